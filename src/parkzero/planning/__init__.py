@@ -1,0 +1,1 @@
+"""Path planning: analytic curves, search and MCTS planners."""

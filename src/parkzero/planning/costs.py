@@ -1,0 +1,139 @@
+"""Path cost C_path (the paper's eq. (2)): efficiency + comfort + safety, lower is better.
+
+Both planners accumulate the same per-motion terms while searching (`motion_cost`) and report
+`path_cost` of the final path, computed from its poses alone, so their reported costs are the same
+quantity whatever produced the path.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+# Curvature differences below this (1/m) are sampling noise along one arc, not a steering change.
+_STEER_CHANGE_EPS_RAD = 1e-3
+
+
+@dataclass(frozen=True, slots=True)
+class CostWeights:
+    """Weights of C_path; names say what one unit of each term costs."""
+
+    forward_per_m: float = 1.0
+    reverse_per_m: float = 1.5
+    gear_change: float = 4.0
+    steer_change_per_rad: float = 1.0
+    safety_per_m: float = 4.0          # per metre driven at zero clearance; falls to 0 at the threshold
+    safety_threshold_m: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name in ("forward_per_m", "reverse_per_m", "gear_change", "steer_change_per_rad",
+                     "safety_per_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"cost.{name} must be a finite number >= 0, got {value!r}")
+        if not (math.isfinite(self.safety_threshold_m) and self.safety_threshold_m > 0):
+            raise ValueError(f"cost.safety_threshold_m must be > 0, got {self.safety_threshold_m!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class CostBreakdown:
+    efficiency: float
+    comfort: float
+    safety: float
+    length_m: float
+    reverse_length_m: float
+    gear_changes: int
+    steer_change_rad: float
+
+    @property
+    def total(self) -> float:
+        return self.efficiency + self.comfort + self.safety
+
+    def to_dict(self) -> dict[str, float]:
+        return {
+            "total": self.total, "efficiency": self.efficiency, "comfort": self.comfort,
+            "safety": self.safety, "length_m": self.length_m,
+            "reverse_length_m": self.reverse_length_m, "gear_changes": self.gear_changes,
+            "steer_change_rad": self.steer_change_rad,
+        }
+
+
+def safety_rate(clearance_m: np.ndarray, weights: CostWeights) -> np.ndarray:
+    """Safety cost per metre driven at the given clearance: quadratic, 0 beyond the threshold."""
+    shortfall = np.clip(1.0 - np.asarray(clearance_m, dtype=float) / weights.safety_threshold_m, 0.0, 1.0)
+    return weights.safety_per_m * shortfall**2
+
+
+def motion_cost(
+    distance_m: np.ndarray,
+    steer_rad: np.ndarray,
+    prev_gear: np.ndarray,
+    prev_steer_rad: np.ndarray,
+    sample_clearance_m: np.ndarray,
+    weights: CostWeights,
+) -> np.ndarray:
+    """Cost [N] of N motions of signed distance (reverse < 0) and steering after a previous state.
+
+    prev_gear 0 means "no previous motion" (the root), which changes no gear.
+    sample_clearance_m [N, K]: clearance at the K evenly spaced poses along each motion.
+    """
+    d = np.asarray(distance_m, dtype=float)
+    gear = np.sign(d)
+    length = np.abs(d)
+    efficiency = np.where(gear < 0, weights.reverse_per_m, weights.forward_per_m) * length
+    prev_gear = np.asarray(prev_gear)
+    gear_change = (prev_gear != 0) & (prev_gear != gear)
+    steer_change = np.abs(np.asarray(steer_rad, dtype=float) - np.asarray(prev_steer_rad, dtype=float))
+    steer_change = np.where(steer_change > _STEER_CHANGE_EPS_RAD, steer_change, 0.0)
+    comfort = weights.gear_change * gear_change + weights.steer_change_per_rad * steer_change
+    clearance = np.atleast_2d(np.asarray(sample_clearance_m, dtype=float))
+    safety = safety_rate(clearance, weights).mean(axis=-1) * length
+    return efficiency + comfort + safety
+
+
+def path_steering(path: np.ndarray, wheelbase_m: float) -> np.ndarray:
+    """Front-wheel angle [K-1] of each step of a path [K, >=3], from its heading change per metre."""
+    p = np.asarray(path, dtype=float)
+    step = np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1]))
+    dyaw = np.angle(np.exp(1j * np.diff(p[:, 2])))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        curvature = np.where(step > 1e-9, dyaw / np.maximum(step, 1e-12), 0.0)
+    if p.shape[1] > 3:
+        # A reversing car turns the other way for the same wheel angle.
+        curvature = curvature * np.where(p[1:, 3] < 0, -1.0, 1.0)
+    return np.arctan(curvature * wheelbase_m)
+
+
+def path_cost(
+    path: np.ndarray,
+    clearance_fn: Callable[[np.ndarray], np.ndarray],
+    wheelbase_m: float,
+    weights: CostWeights,
+) -> CostBreakdown:
+    """C_path of a path [K, 4] = (x_m, y_m, yaw_rad, gear) in driving order, from its poses alone.
+
+    The gear of pose k is the gear of the step arriving at it (pose 0 takes step 1's gear).
+    """
+    p = np.asarray(path, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 4:
+        raise ValueError(f"path must be [K, 4] (x, y, yaw, gear), got shape {p.shape}")
+    if len(p) < 2:
+        return CostBreakdown(0.0, 0.0, 0.0, 0.0, 0.0, 0, 0.0)
+    step = np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1]))
+    gear = p[1:, 3]
+    reverse = gear < 0
+    length = float(step.sum())
+    reverse_length = float(step[reverse].sum())
+    efficiency = weights.forward_per_m * (length - reverse_length) + weights.reverse_per_m * reverse_length
+    gear_changes = int(np.count_nonzero(np.diff(gear) != 0))
+    steer = path_steering(p, wheelbase_m)
+    # The car starts with straight wheels, as the planners' roots do.
+    steer_steps = np.abs(np.diff(np.concatenate([[0.0], steer])))
+    steer_change = float(steer_steps[steer_steps > _STEER_CHANGE_EPS_RAD].sum())
+    comfort = weights.gear_change * gear_changes + weights.steer_change_per_rad * steer_change
+    clearance = np.asarray(clearance_fn(p[1:, :3]), dtype=float)
+    safety = float((safety_rate(clearance, weights) * step).sum())
+    return CostBreakdown(efficiency, comfort, safety, length, reverse_length, gear_changes, steer_change)

@@ -1,0 +1,115 @@
+"""The parking world: poses, bounds, obstacles by kind, and the scenario that holds them."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from parkzero.vehicle import VehicleParams
+
+
+class ObstacleKind(str, enum.Enum):
+    VEHICLE = "vehicle"
+    CURB = "curb"
+    WALL = "wall"
+    PILLAR = "pillar"
+    GENERIC = "generic"
+
+
+class ParkingKind(str, enum.Enum):
+    PARALLEL = "parallel"
+    PERPENDICULAR = "perpendicular"
+    DIAGONAL = "diagonal"
+
+
+class Level(str, enum.Enum):
+    NORMAL = "normal"
+    COMPLEX = "complex"
+    EXTREME = "extreme"
+
+
+@dataclass(frozen=True, slots=True)
+class Pose:
+    """Rear-axle centre pose; yaw wrapped to (-pi, pi]."""
+
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.x_m, self.y_m, self.yaw_rad], dtype=float)
+
+    @staticmethod
+    def from_array(values) -> Pose:
+        from parkzero.vehicle import wrap_angle
+
+        x, y, yaw = (float(v) for v in values)
+        return Pose(x, y, float(wrap_angle(yaw)))
+
+
+@dataclass(frozen=True, slots=True)
+class Bounds:
+    x_min_m: float
+    x_max_m: float
+    y_min_m: float
+    y_max_m: float
+
+    @property
+    def width_m(self) -> float:
+        return self.x_max_m - self.x_min_m
+
+    @property
+    def height_m(self) -> float:
+        return self.y_max_m - self.y_min_m
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """bool [...]: points [..., 2] inside the closed box."""
+        p = np.asarray(points, dtype=float)
+        return (
+            (p[..., 0] >= self.x_min_m)
+            & (p[..., 0] <= self.x_max_m)
+            & (p[..., 1] >= self.y_min_m)
+            & (p[..., 1] <= self.y_max_m)
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Obstacle:
+    kind: ObstacleKind
+    polygon: tuple[tuple[float, float], ...]
+
+    @property
+    def vertices(self) -> np.ndarray:
+        return np.asarray(self.polygon, dtype=float)
+
+
+@dataclass(frozen=True, slots=True)
+class ScenarioMeta:
+    """Where a generated scenario came from; empty for hand-written files."""
+
+    parking_kind: str | None = None
+    level: str | None = None
+    split: str | None = None
+    index: int | None = None
+    seed: int | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    name: str
+    vehicle: VehicleParams
+    start: Pose
+    goal: Pose
+    bounds: Bounds
+    obstacles: tuple[Obstacle, ...]
+    meta: ScenarioMeta = field(default_factory=ScenarioMeta)
+
+    @property
+    def start_goal_distance_m(self) -> float:
+        return math.hypot(self.goal.x_m - self.start.x_m, self.goal.y_m - self.start.y_m)
+
+    def obstacles_of(self, kind: ObstacleKind) -> tuple[Obstacle, ...]:
+        return tuple(o for o in self.obstacles if o.kind == kind)
