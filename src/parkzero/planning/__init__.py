@@ -1,1 +1,1 @@
-"""Path planning: analytic curves, search and MCTS planners."""
+"""Planners (Hybrid A*, MCTS), their shared action set, costs and path checks."""

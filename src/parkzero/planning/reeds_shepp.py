@@ -288,7 +288,8 @@ def _transformed_inputs(x: float, y: float, phi: float, backwards: bool):
 
 def _word(kinds: str, lengths: Sequence[float]) -> str:
     return "".join(
-        k + ("p" if math.copysign(1.0, ln) > 0 else "m") for k, ln in zip(kinds, lengths, strict=True)
+        k + ("p" if math.copysign(1.0, ln) > 0 else "m")
+        for k, ln in zip(kinds, lengths, strict=True)
     )
 
 
@@ -299,7 +300,7 @@ def _make_path(kinds: str, lengths_norm: Sequence[float], radius_m: float) -> RS
 
 
 def all_paths(start: Pose, goal: Pose, radius_m: float) -> list[RSPath]:
-    """Every feasible Reeds–Shepp candidate word (44 evaluations) joining start to goal, by length."""
+    """Every feasible Reeds–Shepp candidate (44 evaluations) from start to goal, by length."""
     x, y, phi = _normalise(start, goal, radius_m)
     paths: list[RSPath] = []
     for fam in _FAMILIES:
@@ -506,30 +507,36 @@ def _curvature(kind: str, radius_m: float) -> float:
     raise ValueError(f"unknown segment kind {kind!r}")
 
 
+def _advance(x0: float, y0: float, th0: float, s: np.ndarray, kappa: float):
+    """Exact pose after signed arc length(s) ``s`` on a constant-curvature segment."""
+    if kappa == 0.0:
+        return x0 + s * math.cos(th0), y0 + s * math.sin(th0), np.full(np.shape(s), th0)
+    th = th0 + kappa * s
+    return x0 + (np.sin(th) - math.sin(th0)) / kappa, y0 - (np.cos(th) - math.cos(th0)) / kappa, th
+
+
 def sample_path(start: Pose, path: RSPath, max_spacing_m: float = 0.1) -> SampledPath:
     """Poses along ``path`` from ``start``, integrated exactly per segment, junctions included."""
     if max_spacing_m <= 0:
         raise ValueError("max_spacing_m must be positive")
     x0, y0, th0 = (float(v) for v in start)
     xs, ys, ths = [np.array([x0])], [np.array([y0])], [np.array([th0])]
-    live = [s for s in path.segments if s.length_m != 0.0]
+    live = [s for s in path.segments if abs(s.length_m) > _GEAR_EPS_M]
     first = live[0] if live else (path.segments[0] if path.segments else Segment("S", 0.0))
     gears = [np.array([first.gear], dtype=np.int8)]
     kappas = [np.array([_curvature(first.kind, path.radius_m)])]
-    for seg in live:
+    for seg in path.segments:
         length_m = seg.length_m
         kappa = _curvature(seg.kind, path.radius_m)
+        if abs(length_m) <= _GEAR_EPS_M:
+            # Formula-noise segments still move the pose (keeps the end exact) but emit no
+            # samples, so they cannot inject a spurious one-pose gear or steering flip.
+            x1, y1, th1 = _advance(x0, y0, th0, np.array([length_m]), kappa)
+            x0, y0, th0 = float(x1[0]), float(y1[0]), float(th1[0])
+            continue
         n = max(1, math.ceil(abs(length_m) / max_spacing_m))
         # k/n is exactly 1 at k = n, so the segment end is hit exactly rather than approximately.
-        s = length_m * (np.arange(1, n + 1) / n)
-        if kappa == 0.0:
-            x = x0 + s * math.cos(th0)
-            y = y0 + s * math.sin(th0)
-            th = np.full(n, th0)
-        else:
-            th = th0 + kappa * s
-            x = x0 + (np.sin(th) - math.sin(th0)) / kappa
-            y = y0 - (np.cos(th) - math.cos(th0)) / kappa
+        x, y, th = _advance(x0, y0, th0, length_m * (np.arange(1, n + 1) / n), kappa)
         xs.append(x)
         ys.append(y)
         ths.append(th)
@@ -538,6 +545,8 @@ def sample_path(start: Pose, path: RSPath, max_spacing_m: float = 0.1) -> Sample
         # Continue from the exact segment end; unwrapped yaw avoids wrap jumps inside arcs.
         x0, y0, th0 = float(x[-1]), float(y[-1]), float(th[-1])
     poses = np.column_stack([np.concatenate(xs), np.concatenate(ys), np.concatenate(ths)])
+    # Trailing noise segments were folded into the pose only; land the last sample on the end.
+    poses[-1] = (x0, y0, th0)
     poses[:, 2] = wrap_angle(poses[:, 2])
     return SampledPath(
         poses=poses,

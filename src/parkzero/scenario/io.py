@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from parkzero.errors import ParkzeroError
 from parkzero.scenario.model import (
     Bounds,
     Obstacle,
@@ -28,7 +29,7 @@ from parkzero.vehicle import VehicleParams, footprint_corners
 FORMAT = "parkzero.scenario/1"
 
 
-class ScenarioError(ValueError):
+class ScenarioError(ParkzeroError, ValueError):
     """A scenario document that is not of the parkzero.scenario/1 form; the message names the field."""
 
     def __init__(self, field: str, problem: str, source: str | None = None) -> None:

@@ -1,0 +1,364 @@
+"""The collision world of one scenario: staged, batched pose checks and clearance.
+
+Checking a batch of poses goes in stages, each exact or conservative, so the answer is fcl's:
+
+1) bounds (exact, vectorised): a footprint corner outside the bounds is a collision;
+2) distance-field prefilter (conservative, vectorised): circles covering the footprint are
+   certainly free, or a point of the footprint is certainly inside an obstacle (see
+   ``distance_field``);
+3) python-fcl, one pose at a time, only for the poses neither stage decided.
+
+fcl sees the plane as the slab z = 0: obstacles are flat triangles there, the car a box of height
+``_BOX_HEIGHT_M`` centred on it, the bound walls four flat rectangles just outside the bounds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import fcl
+import numpy as np
+
+from parkzero.collision.config import CollisionConfig
+from parkzero.collision.distance_field import DistanceField, build_distance_field
+from parkzero.collision.geometry import triangulate_polygon
+from parkzero.scenario.model import Scenario
+from parkzero.vehicle.footprint import body_corners
+
+# The world is planar; any height works as long as the flat triangles at z = 0 lie inside the box.
+_BOX_HEIGHT_M = 1.0
+
+# The prefilter decides only with this much to spare. fcl's GJK tests are exact only up to a
+# tolerance, so a pose that touches an obstacle to within it goes to fcl, whose answer is the reference.
+_DECISION_TOL_M = 1e-5
+
+# Keeps the field's lower bound below fcl's clearance despite rounding in either computation.
+_LOWER_BOUND_SLACK_M = 1e-9
+
+# Verdicts of stages 1-2: free (2.1), outside the bounds (1), certainly hit (2.2), or for fcl.
+FREE, OUTSIDE, HIT, UNDECIDED = 0, 1, 2, 3
+
+
+@dataclass(slots=True)
+class CollisionStats:
+    """Where the staged checks decided each pose; ``collides`` and ``motion_collides`` add to it.
+
+    poses_checked = outside_bounds + free_by_prefilter + colliding_by_prefilter + sent_to_fcl
+    + skipped (poses of a motion already known to collide, never looked at by fcl).
+    """
+
+    poses_checked: int = 0
+    outside_bounds: int = 0
+    free_by_prefilter: int = 0
+    colliding_by_prefilter: int = 0
+    sent_to_fcl: int = 0
+    skipped: int = 0
+
+    def reset(self) -> None:
+        for f in fields(self):
+            setattr(self, f.name, 0)
+
+    @property
+    def fcl_fraction(self) -> float:
+        """Share of the checked poses that needed fcl."""
+        return self.sent_to_fcl / self.poses_checked if self.poses_checked else 0.0
+
+
+def _bvh(triangles_xy: np.ndarray) -> fcl.BVHModel:
+    """A BVH of flat triangles [T, 3, 2] lying in z = 0."""
+    t = np.asarray(triangles_xy, dtype=float).reshape(-1, 3, 2)
+    vertices = np.zeros((3 * len(t), 3))
+    vertices[:, :2] = t.reshape(-1, 2)
+    model = fcl.BVHModel()
+    model.beginModel(len(vertices), len(t))
+    model.addSubModel(vertices, np.arange(len(vertices)).reshape(-1, 3))
+    model.endModel()
+    return model
+
+
+def _box_mesh(length_m: float, width_m: float, height_m: float) -> fcl.BVHModel:
+    """The car's box as a closed triangle mesh (12 triangles), centred at the origin.
+
+    Used for distances only: fcl 0.7's GJK distance between an fcl.Box and a triangle is off by up
+    to ~0.3 m, while mesh-to-mesh distance uses the exact triangle-triangle distance.
+    """
+    half = np.array([length_m, width_m, height_m]) / 2.0
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    vertices = signs * half  # index = 4 * (x > 0) + 2 * (y > 0) + (z > 0)
+    faces = np.array(
+        [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+         [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]]
+    )  # fmt: skip
+    model = fcl.BVHModel()
+    model.beginModel(8, 12)
+    model.addSubModel(vertices.astype(float), faces)
+    model.endModel()
+    return model
+
+
+def _wall_triangles(scenario: Scenario) -> np.ndarray:
+    """Four wall rectangles just outside the bounds as triangles [8, 3, 2].
+
+    Thick enough that any footprint reaching outside the bounds (while not wholly past the walls)
+    overlaps one, and with the corners filled, so the distance from inside the bounds to the walls
+    is the distance to the nearest bound line.
+    """
+    b = scenario.bounds
+    t = max(b.width_m, b.height_m) + 2.0 * scenario.vehicle.length_m
+    rects = [
+        (b.x_min_m - t, b.y_min_m - t, b.x_min_m, b.y_max_m + t),  # left
+        (b.x_max_m, b.y_min_m - t, b.x_max_m + t, b.y_max_m + t),  # right
+        (b.x_min_m - t, b.y_min_m - t, b.x_max_m + t, b.y_min_m),  # bottom
+        (b.x_min_m - t, b.y_max_m, b.x_max_m + t, b.y_max_m + t),  # top
+    ]
+    out = []
+    for x0, y0, x1, y1 in rects:
+        out.append([(x0, y0), (x1, y0), (x1, y1)])
+        out.append([(x0, y0), (x1, y1), (x0, y1)])
+    return np.asarray(out, dtype=float)
+
+
+class CollisionWorld:
+    """Staged collision checks and clearance for one scenario's vehicle, obstacles and bounds.
+
+    Build once per scenario (triangulation, fcl BVHs, distance field); every query is batched over
+    poses [..., 3] of the rear-axle centre.
+    """
+
+    def __init__(self, scenario: Scenario, config: CollisionConfig | None = None) -> None:
+        self.scenario = scenario
+        self.config = config if config is not None else CollisionConfig()
+        self.stats = CollisionStats()
+        vehicle = scenario.vehicle
+        margin_m = self.config.safety_margin_m
+
+        # Footprint in the rear-axle frame, grown by the margin on every side.
+        corners = body_corners(vehicle)
+        grow = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]) * margin_m
+        self._local_corners = corners + grow  # [4, 2]
+        self.length_m = vehicle.length_m + 2.0 * margin_m
+        self.width_m = vehicle.width_m + 2.0 * margin_m
+        rear_m = float(self._local_corners[0, 0])
+        self.centre_offset_m = rear_m + self.length_m / 2.0  # rear axle -> footprint centre
+
+        # k equal slices of the rectangle along its axis, one circle through each slice's corners.
+        k = self.config.num_circles
+        slice_m = self.length_m / k
+        self.circle_offsets_m = rear_m + slice_m * (np.arange(k) + 0.5)  # [k], along heading
+        self.circle_radius_m = math.hypot(slice_m / 2.0, self.width_m / 2.0)
+
+        polygons = [o.vertices for o in scenario.obstacles]
+        self.field: DistanceField = build_distance_field(
+            scenario.bounds, polygons, self.config.grid_resolution_m
+        )
+
+        # One BVH for all obstacles, one for obstacles + walls: one fcl call per pose, no Python
+        # broad-phase callbacks (measured ~1.6x faster than a DynamicAABBTreeCollisionManager).
+        obstacle_tris = [triangulate_polygon(v) for v in polygons]
+        obstacle_tris = [t for t in obstacle_tris if len(t)]
+        self._num_obstacle_triangles = sum(len(t) for t in obstacle_tris)
+        self._obstacles_obj = (
+            fcl.CollisionObject(_bvh(np.concatenate(obstacle_tris))) if obstacle_tris else None
+        )
+        world_tris = np.concatenate([*obstacle_tris, _wall_triangles(scenario)])
+        self._world_obj = fcl.CollisionObject(_bvh(world_tris))
+        self._car_box = fcl.CollisionObject(fcl.Box(self.length_m, self.width_m, _BOX_HEIGHT_M))
+        self._car_mesh = fcl.CollisionObject(_box_mesh(self.length_m, self.width_m, _BOX_HEIGHT_M))
+        self._collision_request = fcl.CollisionRequest()
+        self._distance_request = fcl.DistanceRequest()
+
+    # ----------------------------------------------------------------- grid for other modules
+    @property
+    def signed_distance_grid(self) -> np.ndarray:
+        """Signed distance [ny, nx] (m) to the nearest obstacle or wall, negative inside; read-only."""
+        return self.field.signed_distance_yx_m
+
+    @property
+    def grid_origin_xy_m(self) -> tuple[float, float]:
+        """World (x, y) of grid node [0, 0]; node [iy, ix] is origin + resolution * (ix, iy)."""
+        return self.field.origin_x_m, self.field.origin_y_m
+
+    @property
+    def grid_resolution_m(self) -> float:
+        return self.field.resolution_m
+
+    # ----------------------------------------------------------------- geometry of poses
+    def footprint_corners(self, poses: np.ndarray) -> np.ndarray:
+        """Corners [..., 4, 2] of the checked (margin-grown) footprint."""
+        p = np.asarray(poses, dtype=float)
+        c, s = np.cos(p[..., 2])[..., None], np.sin(p[..., 2])[..., None]
+        lx, ly = self._local_corners[:, 0], self._local_corners[:, 1]
+        x = p[..., 0, None] + c * lx - s * ly
+        y = p[..., 1, None] + s * lx + c * ly
+        return np.stack([x, y], axis=-1)
+
+    def circle_centres(self, poses: np.ndarray) -> np.ndarray:
+        """Centres [..., k, 2] of the circles covering the footprint (radius circle_radius_m)."""
+        p = np.asarray(poses, dtype=float)
+        c, s = np.cos(p[..., 2])[..., None], np.sin(p[..., 2])[..., None]
+        x = p[..., 0, None] + c * self.circle_offsets_m
+        y = p[..., 1, None] + s * self.circle_offsets_m
+        return np.stack([x, y], axis=-1)
+
+    # ----------------------------------------------------------------- stages 1 and 2
+    def _prefilter(self, poses: np.ndarray) -> np.ndarray:
+        """Verdict int8 [N] (FREE / OUTSIDE / HIT / UNDECIDED) of stages 1-2 for poses [N, 3]."""
+        verdict = np.full(len(poses), OUTSIDE, dtype=np.int8)
+        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+        # 1) bounds, from the footprint's axis-aligned box: the footprint and the bounds are convex,
+        #    so it is inside iff its corners are, i.e. iff this box is (equal up to rounding).
+        half_x = 0.5 * (self.length_m * np.abs(c) + self.width_m * np.abs(s))
+        half_y = 0.5 * (self.length_m * np.abs(s) + self.width_m * np.abs(c))
+        mid_x = poses[:, 0] + self.centre_offset_m * c
+        mid_y = poses[:, 1] + self.centre_offset_m * s
+        b = self.scenario.bounds
+        inside = (
+            (mid_x - half_x >= b.x_min_m)
+            & (mid_x + half_x <= b.x_max_m)
+            & (mid_y - half_y >= b.y_min_m)
+            & (mid_y + half_y <= b.y_max_m)
+        )
+        idx = np.flatnonzero(inside)
+        if idx.size == 0:
+            return verdict
+        x, y = poses[idx, 0, None], poses[idx, 1, None]
+        c, s = c[idx, None], s[idx, None]
+        field, k_m = self.field, self.circle_offsets_m
+        # 2) distance field at the circle centres [m, k] and at the corners [m, 4].
+        value, gap = field.nearest_node_xy(x + c * k_m, y + s * k_m)
+        # 2.1) certainly free: every circle's clearance lower bound exceeds its radius.
+        free = np.all(value - gap > self.circle_radius_m + _DECISION_TOL_M, axis=1)
+        # 2.2) certainly colliding: a point of the footprint is certainly inside an obstacle
+        #      (a boundary point strictly inside means the areas overlap).
+        hit = np.any(value + gap < -_DECISION_TOL_M, axis=1)
+        lx, ly = self._local_corners[:, 0], self._local_corners[:, 1]
+        value, gap = field.nearest_node_xy(x + c * lx - s * ly, y + s * lx + c * ly)
+        hit |= np.any(value + gap < -_DECISION_TOL_M, axis=1)
+        sub = np.full(idx.size, UNDECIDED, dtype=np.int8)
+        sub[free] = FREE
+        sub[hit] = HIT
+        verdict[idx] = sub
+        return verdict
+
+    # ----------------------------------------------------------------- stage 3: fcl
+    def _transforms(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """fcl placements of the car box for poses [M, 3]: quaternions wxyz [M, 4], centres [M, 3].
+
+        fcl's box is centred on the footprint centre, not on the rear axle.
+        """
+        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+        centre = np.zeros((len(poses), 3))
+        centre[:, 0] = poses[:, 0] + self.centre_offset_m * c
+        centre[:, 1] = poses[:, 1] + self.centre_offset_m * s
+        quat_wxyz = np.zeros((len(poses), 4))
+        quat_wxyz[:, 0] = np.cos(0.5 * poses[:, 2])
+        quat_wxyz[:, 3] = np.sin(0.5 * poses[:, 2])
+        return quat_wxyz, centre
+
+    def _fcl_collides(self, poses: np.ndarray, target: fcl.CollisionObject | None) -> np.ndarray:
+        out = np.zeros(len(poses), dtype=bool)
+        if target is None:
+            return out
+        car, request = self._car_box, self._collision_request
+        result = fcl.CollisionResult()
+        quat_wxyz, centre = self._transforms(poses)
+        for i in range(len(poses)):
+            car.setTransform(fcl.Transform(quat_wxyz[i], centre[i]))
+            out[i] = fcl.collide(car, target, request, result) > 0
+            result.contacts.clear()  # the result object is reused; it would keep every contact
+        return out
+
+    def _fcl_distances(self, poses: np.ndarray) -> np.ndarray:
+        out = np.empty(len(poses))
+        car, request = self._car_mesh, self._distance_request
+        quat_wxyz, centre = self._transforms(poses)
+        for i in range(len(poses)):
+            car.setTransform(fcl.Transform(quat_wxyz[i], centre[i]))
+            out[i] = fcl.distance(car, self._world_obj, request, fcl.DistanceResult())
+        return out
+
+    # ----------------------------------------------------------------- public queries
+    @staticmethod
+    def _flatten(poses) -> tuple[np.ndarray, tuple[int, ...]]:
+        p = np.asarray(poses, dtype=float)
+        if p.shape[-1:] != (3,):
+            raise ValueError(f"poses must have shape [..., 3], got {p.shape}")
+        return p.reshape(-1, 3), p.shape[:-1]
+
+    def collides(self, poses) -> np.ndarray:
+        """bool [...]: does the footprint at poses [..., 3] hit an obstacle or leave the bounds.
+
+        Equal to ``collides_fcl``; stages 1-2 decide most poses without fcl.
+        """
+        flat, shape = self._flatten(poses)
+        verdict = self._prefilter(flat)
+        out = (verdict == OUTSIDE) | (verdict == HIT)
+        undecided = np.flatnonzero(verdict == UNDECIDED)
+        if undecided.size:
+            # The footprint is inside the bounds here, so the walls cannot be hit: obstacles only.
+            out[undecided] = self._fcl_collides(flat[undecided], self._obstacles_obj)
+        self._count(verdict, undecided.size, 0)
+        return out.reshape(shape)
+
+    def collides_fcl(self, poses) -> np.ndarray:
+        """bool [...]: fcl alone against obstacles and walls, one call per pose; the reference.
+
+        A footprint wholly beyond the (thick) walls is not seen by fcl; ``collides`` calls it colliding.
+        """
+        flat, shape = self._flatten(poses)
+        return self._fcl_collides(flat, self._world_obj).reshape(shape)
+
+    def motion_collides(self, poses_nk3) -> np.ndarray:
+        """bool [N]: does any of the K poses of each of N motions [N, K, 3] collide.
+
+        Same answer as ``collides(poses).any(-1)``; fcl runs only for motions that no pose decides,
+        and stops at a motion's first colliding pose.
+        """
+        p = np.asarray(poses_nk3, dtype=float)
+        if p.ndim != 3 or p.shape[-1] != 3:
+            raise ValueError(f"poses_nk3 must have shape [N, K, 3], got {p.shape}")
+        n, k = p.shape[:2]
+        flat = p.reshape(-1, 3)
+        verdict = self._prefilter(flat).reshape(n, k)
+        out = np.any((verdict == OUTSIDE) | (verdict == HIT), axis=1)
+        sent = 0
+        for m in np.flatnonzero(~out & np.any(verdict == UNDECIDED, axis=1)).tolist():
+            for j in np.flatnonzero(verdict[m] == UNDECIDED).tolist():
+                sent += 1
+                if self._fcl_collides(p[m, j][None], self._obstacles_obj)[0]:
+                    out[m] = True
+                    break
+        undecided_total = int(np.count_nonzero(verdict == UNDECIDED))
+        self._count(verdict.ravel(), sent, undecided_total - sent)
+        return out
+
+    def clearance(self, poses) -> np.ndarray:
+        """float [...]: exact distance (m, fcl) from the footprint to the nearest obstacle or bound
+        wall; 0 where it collides."""
+        flat, shape = self._flatten(poses)
+        out = np.zeros(len(flat))
+        free = np.flatnonzero(~self.collides(flat))
+        if free.size:
+            out[free] = np.maximum(self._fcl_distances(flat[free]), 0.0)
+        return out.reshape(shape)
+
+    def clearance_lower_bound(self, poses) -> np.ndarray:
+        """float [...]: cheap lower bound (m, >= 0) of ``clearance`` from the distance field.
+
+        Every footprint point lies in a circle of radius r about some centre c, so its distance to
+        the obstacles is at least f(c) - r >= f(g) - |c - g| - r.
+        """
+        flat, shape = self._flatten(poses)
+        lower, _ = self.field.bounds_at(self.circle_centres(flat))
+        bound = lower.min(axis=1) - self.circle_radius_m - _LOWER_BOUND_SLACK_M
+        return np.maximum(bound, 0.0).reshape(shape)
+
+    def _count(self, verdict: np.ndarray, sent: int, skipped: int) -> None:
+        st = self.stats
+        st.poses_checked += int(verdict.size)
+        st.free_by_prefilter += int(np.count_nonzero(verdict == FREE))
+        st.sent_to_fcl += sent
+        st.skipped += skipped
+        st.outside_bounds += int(np.count_nonzero(verdict == OUTSIDE))
+        st.colliding_by_prefilter += int(np.count_nonzero(verdict == HIT))

@@ -1,0 +1,484 @@
+"""Hybrid A* (Dolgov et al. 2008): the baseline MCTS is timed against.
+
+States are continuous poses; the closed set is the shared `Discretisation` (one state per cell and
+arriving gear). Motion primitives are the shared `ActionSet` (steer samples x forward/reverse, one
+step length), integrated as exact arcs. g accumulates the shared C_path increments
+(`costs.motion_cost`: efficiency, gear and steering changes, safety from
+`world.clearance_lower_bound`), so the path's reported cost (`paths.cost_of`) is the quantity MCTS
+reports too. h = max(obstacle-aware 2-D grid distance, obstacle-free Reeds–Shepp length) times the
+cheapest cost per metre. Goal shots (Reeds–Shepp or Dubins) are tried periodically, every expansion
+near the goal; a collision-free shot becomes a goal entry of the open list at its full cost, and
+the search ends when that entry is popped (or, with `stop_at_first_connection`, at once).
+
+Hot loop: every child of a node is made, collision-checked, costed and given its heuristic in one
+vectorised call each; the arc samples of each primitive are precomputed in the body frame.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from parkzero.planning import reeds_shepp
+from parkzero.planning.common import ActionSet, Connector, Direction, Discretisation, PlanResult
+from parkzero.planning.costs import CostWeights, motion_cost, safety_rate
+from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic, rs_lengths
+from parkzero.planning.paths import cost_of, join, reverse_path
+from parkzero.scenario.model import Scenario
+from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
+
+__all__ = ["HybridAStarConfig", "Primitives", "plan"]
+
+PLANNER = "hybrid_astar"
+ROOT_ACTION = -1  # action id of the root (no arriving motion)
+GOAL_ENTRY = -1  # node id of an open-list entry that is a complete start..goal path
+_GEAR_EPS_M = 1e-9  # Reeds–Shepp segments shorter than this are formula noise
+_STEER_CHANGE_EPS_RAD = 1e-3  # as in costs.py: smaller steering differences are not changes
+
+
+@dataclass(frozen=True, slots=True)
+class HybridAStarConfig:
+    """Settings of `plan` (``planner.hybrid_astar.*``)."""
+
+    actions: ActionSet = ActionSet()  # the same action set MCTS uses
+    discretisation: Discretisation = Discretisation()  # closed-set cell; paper: 0.1 m / 0.01 rad
+    cost: CostWeights = CostWeights()
+    time_limit_s: float = 10.0
+    max_expansions: int = 1_000_000
+    direction: Direction = Direction.FORWARD
+    connector: Connector = Connector.REEDS_SHEPP
+    heuristic_grid_m: float = 0.2  # node spacing of the 2-D obstacle-aware distance grid
+    # Rear-axle clearance a grid node needs; None = min(rear overhang, front, width / 2), the
+    # clearance of the rear axle in any collision-free pose (largest value that stays admissible).
+    heuristic_inflation_m: float | None = None
+    # > 1 trades optimality for speed (weighted A*); 1 keeps the search close to admissible.
+    heuristic_weight: float = 1.0
+    analytic_every: int = 8  # expansions between goal shots while far from the goal
+    analytic_near_goal_m: float = 10.0  # heuristic distance (m) below which every node shoots
+    max_analytic_words: int = 12  # candidate words sampled and checked per shot, cheapest first
+    # The search still ends only when no open node could beat the best shot; True returns the
+    # first collision-free shot (nav2 / Apollo behaviour): faster, costlier paths.
+    stop_at_first_connection: bool = False
+    # Arriving gear is part of a state: with a gear-change cost, the same pose reached forward and
+    # reversing has different costs-to-go, so merging them loses the cheaper continuation.
+    key_by_gear: bool = True
+    sample_spacing_m: float = 0.1  # collision/cost samples along motions; the path's pose spacing
+
+    def __post_init__(self) -> None:
+        def fail(name: str, rule: str, value) -> None:
+            raise ValueError(f"hybrid_astar.{name} must be {rule}, got {value!r}")
+
+        def positive(name: str) -> None:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                math.isfinite(v) and v > 0
+            ):
+                fail(name, "> 0", v)
+
+        def positive_int(name: str) -> None:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                fail(name, "an integer >= 1", v)
+
+        for name, kind in (("actions", ActionSet), ("discretisation", Discretisation),
+                           ("cost", CostWeights)):
+            if not isinstance(getattr(self, name), kind):
+                fail(name, f"a {kind.__name__}", getattr(self, name))
+        positive("time_limit_s")
+        positive_int("max_expansions")
+        try:
+            object.__setattr__(self, "direction", Direction(self.direction))
+        except ValueError:
+            fail("direction", f"one of {[d.value for d in Direction]}", self.direction)
+        try:
+            object.__setattr__(self, "connector", Connector(self.connector))
+        except ValueError:
+            fail("connector", f"one of {[c.value for c in Connector]}", self.connector)
+        positive("heuristic_grid_m")
+        if self.heuristic_inflation_m is not None:
+            v = self.heuristic_inflation_m
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                math.isfinite(v) and v >= 0
+            ):
+                fail("heuristic_inflation_m", "None or a finite number >= 0", v)
+        v = self.heuristic_weight
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+            math.isfinite(v) and v >= 1
+        ):
+            fail("heuristic_weight", ">= 1", v)
+        positive_int("analytic_every")
+        v = self.analytic_near_goal_m
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v < 0:
+            fail("analytic_near_goal_m", ">= 0", v)
+        positive_int("max_analytic_words")
+        positive("sample_spacing_m")
+        if self.sample_spacing_m > 0.1:
+            fail("sample_spacing_m", "<= 0.1 (returned poses are at most 0.1 m apart)",
+                 self.sample_spacing_m)
+
+
+@dataclass(frozen=True, slots=True)
+class Primitives:
+    """Per-action constants of the search, [A] unless noted (A = actions.num_actions).
+
+    `dist_m` is signed in the search's own time; `drive_gear` is the gear the car drives that
+    motion in (flipped when searching from the goal, where the car drives each motion backwards).
+    """
+
+    steer_rad: np.ndarray
+    dist_m: np.ndarray
+    curvature_per_m: np.ndarray
+    search_gear: np.ndarray  # int8
+    drive_gear: np.ndarray  # int8
+    local_samples: np.ndarray  # [A, K, 3] arc samples from the origin (end included)
+    base_cost: np.ndarray  # [A + 1, A]: C_path increment at infinite clearance; row 0 = root
+    length_m: np.ndarray  # |dist_m|
+
+    @staticmethod
+    def build(config: HybridAStarConfig, vehicle: VehicleParams) -> Primitives:
+        acts = config.actions
+        steer = acts.steer_rad(vehicle.max_steer_rad)
+        dist = acts.distance_m()
+        kappa = acts.curvature_per_m(vehicle.max_steer_rad, vehicle.wheelbase_m)
+        forward = config.direction == Direction.FORWARD
+        search_gear = np.sign(dist).astype(np.int8)
+        drive_gear = search_gear if forward else -search_gear
+        drive_dist = dist if forward else -dist
+        a = len(steer)
+        local = arc_samples(np.zeros((a, 3)), kappa, dist, config.sample_spacing_m)
+        # Row 0: the root. Searching forward the car starts with straight wheels (as path_cost
+        # assumes); from the goal the root's wheels are whatever the last motion used: no change.
+        prev_gear = np.concatenate([[0], drive_gear]).astype(float)
+        prev_steer = np.concatenate([[0.0], steer])
+        rows, cols = np.meshgrid(np.arange(a + 1), np.arange(a), indexing="ij")
+        prev_steer_grid = prev_steer[rows]
+        if not forward:
+            prev_steer_grid[0] = steer
+        far = np.full((rows.size, 1), np.inf)
+        base = motion_cost(
+            drive_dist[cols].ravel(), steer[cols].ravel(), prev_gear[rows].ravel(),
+            prev_steer_grid.ravel(), far, config.cost,
+        ).reshape(a + 1, a)
+        for arr in (steer, dist, kappa, search_gear, drive_gear, local, base):
+            arr.setflags(write=False)
+        return Primitives(steer, dist, kappa, search_gear, drive_gear, local, base, np.abs(dist))
+
+    def child_samples(self, pose: np.ndarray) -> np.ndarray:
+        """Arc samples [A, K, 3] of every action from one pose (body-frame samples moved there)."""
+        return _move(self.local_samples, pose[0], pose[1], pose[2])
+
+    def motion_samples(self, poses: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Arc samples [N, K, 3] of action actions[i] from poses[i] ([N, 3])."""
+        p = np.asarray(poses, dtype=float)
+        return _move(self.local_samples[actions], p[:, 0:1], p[:, 1:2], p[:, 2:3])
+
+
+def _move(local: np.ndarray, x, y, yaw) -> np.ndarray:
+    """Body-frame samples [..., K, 3] placed at pose(s) (x, y, yaw broadcast against [..., K])."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    out = np.empty(local.shape)
+    out[..., 0] = x + c * local[..., 0] - s * local[..., 1]
+    out[..., 1] = y + s * local[..., 0] + c * local[..., 1]
+    out[..., 2] = wrap_angle(yaw + local[..., 2])
+    return out
+
+
+class _Tree:
+    """Search nodes as preallocated arrays indexed by node id, grown by doubling."""
+
+    def __init__(self, capacity: int = 4096) -> None:
+        self.size = 0
+        self.pose = np.empty((capacity, 3))
+        self.g = np.empty(capacity)
+        self.h_m = np.empty(capacity)
+        self.parent = np.empty(capacity, dtype=np.int64)
+        self.action = np.empty(capacity, dtype=np.int64)
+        self.key = np.empty(capacity, dtype=np.int64)
+        self.closed = np.zeros(capacity, dtype=bool)
+
+    def add(self, pose, g, h_m, parent, action, key) -> np.ndarray:
+        """Append n nodes (array arguments of length n); returns their ids."""
+        n = len(g)
+        if self.size + n > len(self.g):
+            self._grow(max(2 * len(self.g), self.size + n))
+        ids = np.arange(self.size, self.size + n)
+        sl = slice(self.size, self.size + n)
+        self.pose[sl] = pose
+        self.g[sl] = g
+        self.h_m[sl] = h_m
+        self.parent[sl] = parent
+        self.action[sl] = action
+        self.key[sl] = key
+        self.size += n
+        return ids
+
+    def _grow(self, capacity: int) -> None:
+        for name in ("pose", "g", "h_m", "parent", "action", "key", "closed"):
+            old = getattr(self, name)
+            new = np.zeros((capacity,) + old.shape[1:], dtype=old.dtype)
+            new[: self.size] = old[: self.size]
+            setattr(self, name, new)
+
+    def lineage(self, node: int) -> np.ndarray:
+        """Node ids root..node."""
+        ids = []
+        while node >= 0:
+            ids.append(node)
+            node = int(self.parent[node])
+        return np.asarray(ids[::-1], dtype=np.int64)
+
+
+@dataclass(frozen=True, slots=True)
+class _Shot:
+    """A collision-free goal connection in driving order: poses [K, 4] and its cost increment."""
+
+    path: np.ndarray
+    cost: float
+
+
+class _Connector:
+    """Goal shots: candidate words sorted by a clearance-free cost, sampled and checked lazily."""
+
+    def __init__(self, config: HybridAStarConfig, vehicle: VehicleParams, world, prims: Primitives):
+        self.radius_m = vehicle.min_turning_radius_m
+        self.max_steer = vehicle.max_steer_rad
+        self.weights = config.cost
+        self.spacing = config.sample_spacing_m
+        self.max_words = config.max_analytic_words
+        self.world = world
+        self.prims = prims
+        self.forward = config.direction == Direction.FORWARD
+        self.words = (
+            reeds_shepp.all_paths if config.connector == Connector.REEDS_SHEPP
+            else reeds_shepp.dubins_all_paths
+        )
+
+    def _steer(self, kind: str) -> float:
+        return {"L": self.max_steer, "R": -self.max_steer, "S": 0.0}[kind]
+
+    def _base_cost(self, path: reeds_shepp.RSPath, node_action: int) -> float:
+        """Cost of a word without its safety term, junction with the tree included."""
+        w = self.weights
+        segs = [s for s in path.segments if abs(s.length_m) > _GEAR_EPS_M]
+        if not segs:
+            return math.inf
+        eff = sum((w.forward_per_m if s.length_m > 0 else w.reverse_per_m) * abs(s.length_m)
+                  for s in segs)
+        gears = [1 if s.length_m > 0 else -1 for s in segs]
+        steers = [self._steer(s.kind) for s in segs]
+        if self.forward:
+            # node (its arriving motion) -> word -> goal
+            if node_action == ROOT_ACTION:
+                gears, steers = [0, *gears], [0.0, *steers]
+            else:
+                gears = [int(self.prims.drive_gear[node_action]), *gears]
+                steers = [float(self.prims.steer_rad[node_action]), *steers]
+        else:
+            # start (straight wheels) -> word -> node -> the motion the car drives out of it
+            steers = [0.0, *steers]
+            if node_action != ROOT_ACTION:
+                gears = [*gears, int(self.prims.drive_gear[node_action])]
+                steers = [*steers, float(self.prims.steer_rad[node_action])]
+        changes = sum(1 for a, b in zip(gears, gears[1:], strict=False) if a and b and a != b)
+        steer = sum(d for d in (abs(b - a) for a, b in zip(steers, steers[1:], strict=False))
+                    if d > _STEER_CHANGE_EPS_RAD)
+        return eff + w.gear_change * changes + w.steer_change_per_rad * steer
+
+    def connect(self, pose: np.ndarray, node_action: int, target: np.ndarray,
+                budget: float) -> _Shot | None:
+        """Cheapest collision-free word between pose and target (driving order) under budget."""
+        start, goal = (pose, target) if self.forward else (target, pose)
+        words = self.words(start, goal, self.radius_m)
+        if not words:
+            return None
+        # 2.1.1) order the words by their cost without safety (a lower bound of the full cost)
+        ranked = sorted(((self._base_cost(p, node_action), i) for i, p in enumerate(words)))
+        best: _Shot | None = None
+        for base, i in ranked[: self.max_words]:
+            limit = budget if best is None else min(budget, best.cost)
+            if base >= limit:
+                break
+            # 2.1.2) sample and check the whole word in one call
+            sp = reeds_shepp.sample_path(start, words[i], self.spacing)
+            if np.any(self.world.collides(sp.poses)):
+                continue
+            step = np.hypot(np.diff(sp.poses[:, 0]), np.diff(sp.poses[:, 1]))
+            clear = self.world.clearance_lower_bound(sp.poses[1:])
+            cost = base + float((safety_rate(clear, self.weights) * step).sum())
+            if cost < limit:
+                best = _Shot(np.column_stack([sp.poses, sp.gears.astype(float)]), cost)
+        return best
+
+
+def _not_found(start_t: float, expansions: int, reason: str, visited=None) -> PlanResult:
+    return PlanResult(
+        found=False, planner=PLANNER, planning_time_s=time.perf_counter() - start_t,
+        expansions=expansions, path=np.zeros((0, 4)), stop_reason=reason, visited_poses=visited,
+    )
+
+
+def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> PlanResult:
+    """Plan start -> goal with Hybrid A*; the path is in driving order, poses <= 0.1 m apart."""
+    config = HybridAStarConfig() if config is None else config
+    t0 = time.perf_counter()
+    vehicle = scenario.vehicle
+    start, goal = scenario.start.as_array(), scenario.goal.as_array()
+    forward = config.direction == Direction.FORWARD
+    root_pose, target = (start, goal) if forward else (goal, start)
+    if np.any(world.collides(start[None])):
+        return _not_found(t0, 0, "start_in_collision")
+    if np.any(world.collides(goal[None])):
+        return _not_found(t0, 0, "goal_in_collision")
+
+    prims = Primitives.build(config, vehicle)
+    grid: GridHeuristic = build_grid_heuristic(
+        scenario, target[:2], config.heuristic_grid_m, config.heuristic_inflation_m
+    )
+    connector = _Connector(config, vehicle, world, prims)
+    disc = config.discretisation
+    radius = vehicle.min_turning_radius_m
+    min_w = min(config.cost.forward_per_m, config.cost.reverse_per_m)
+    h_scale = min_w * config.heuristic_weight
+    key_gear = config.key_by_gear
+
+    def heuristic_m(poses: np.ndarray) -> np.ndarray:
+        h_grid = grid.lookup(poses[:, :2])
+        h_rs = rs_lengths(poses, target, radius, to_target=forward)
+        return np.maximum(h_grid, h_rs)
+
+    tree = _Tree()
+    h0 = float(heuristic_m(root_pose[None])[0])
+    if not math.isfinite(h0):
+        return _not_found(t0, 0, "exhausted")
+    root_key = disc.cell_keys(root_pose[None], np.ones(1) if key_gear else None)
+    tree.add(root_pose[None], np.zeros(1), np.array([h0]), np.array([-1]),
+             np.array([ROOT_ACTION]), root_key)
+    cell: dict[int, int] = {int(root_key[0]): 0}
+    heap: list[tuple[float, int, int]] = [(h0 * h_scale, 0, 0)]
+    seq = 1
+    best_cost = math.inf
+    best: tuple[int, _Shot] | None = None
+    time_to_first: float | None = None
+    expanded: list[int] = []
+    countdown = 0
+    stop_reason = "exhausted"
+    max_exp = config.max_expansions
+    deadline = t0 + config.time_limit_s
+    base_cost = prims.base_cost
+    length = prims.length_m
+    search_gear = prims.search_gear.astype(float)
+    k_samples = prims.local_samples.shape[1]
+    weights = config.cost
+    near_m = config.analytic_near_goal_m
+    every = config.analytic_every
+
+    while heap:
+        if time.perf_counter() > deadline:
+            stop_reason = "time_limit"
+            break
+        f, _, node = heapq.heappop(heap)
+        # 3) a goal entry popped: nothing left in the open list can beat it
+        if node == GOAL_ENTRY:
+            stop_reason = "found"
+            break
+        if tree.closed[node] or cell.get(int(tree.key[node])) != node:
+            continue  # lazy deletion: closed already, or replaced by a cheaper state of its cell
+        if len(expanded) >= max_exp:
+            stop_reason = "max_expansions"
+            break
+        tree.closed[node] = True
+        expanded.append(node)
+        pose = tree.pose[node]
+        g = float(tree.g[node])
+        action = int(tree.action[node])
+
+        # 2.1) analytic goal shot: periodically, at every node near the goal
+        countdown -= 1
+        if countdown <= 0:
+            countdown = 1 if tree.h_m[node] <= near_m else every
+            shot = connector.connect(pose, action, target, best_cost - g)
+            if shot is not None and g + shot.cost < best_cost:
+                best_cost = g + shot.cost
+                best = (node, shot)
+                if time_to_first is None:
+                    time_to_first = time.perf_counter() - t0
+                if config.stop_at_first_connection:
+                    stop_reason = "found"
+                    break
+                heapq.heappush(heap, (best_cost, seq, GOAL_ENTRY))
+                seq += 1
+
+        # 2) expansion: every primitive at once
+        samples = prims.child_samples(pose)  # [A, K, 3]
+        free = np.flatnonzero(~world.motion_collides(samples))
+        if free.size == 0:
+            continue
+        s_free = samples[free]
+        ends = s_free[:, -1, :]
+        h_m = heuristic_m(ends)
+        clear = world.clearance_lower_bound(s_free.reshape(-1, 3)).reshape(len(free), k_samples)
+        g_child = g + base_cost[action + 1, free] + (
+            safety_rate(clear, weights).mean(axis=1) * length[free]
+        )
+        keys = disc.cell_keys(ends, search_gear[free] if key_gear else None)
+        f_child = g_child + h_m * h_scale
+        # 2.2) open-list update: one state per cell; a cheaper arrival replaces the holder
+        accept = []
+        for j in range(len(free)):
+            if not (f_child[j] < best_cost):  # also drops inf-h (grid-unreachable) children
+                continue
+            k = int(keys[j])
+            holder = cell.get(k)
+            if holder is not None and (
+                holder < 0 or tree.closed[holder] or tree.g[holder] <= g_child[j]
+            ):
+                continue
+            cell[k] = -1 - len(accept)  # placeholder: a sibling may land in the same cell
+            accept.append(j)
+        if not accept:
+            continue
+        acc = np.asarray(accept)
+        ids = tree.add(ends[acc], g_child[acc], h_m[acc], np.full(len(acc), node),
+                       free[acc], keys[acc])
+        for j, nid in zip(acc.tolist(), ids.tolist(), strict=True):
+            cell[int(keys[j])] = nid
+            heapq.heappush(heap, (float(f_child[j]), seq, nid))
+            seq += 1
+
+    elapsed = time.perf_counter() - t0
+    visited = tree.pose[np.asarray(expanded, dtype=np.int64)] if expanded else np.zeros((0, 3))
+    if best is None:
+        return _not_found(t0, len(expanded), stop_reason, visited)
+    # A budget that ran out after a shot succeeded still returns that path (stop_reason says why
+    # the search ended before proving nothing cheaper was left).
+    node, shot = best
+    path = _assemble(tree, prims, node, shot, forward)
+    cost = cost_of(path, world, vehicle, config.cost)
+    return PlanResult(
+        found=True, planner=PLANNER, planning_time_s=elapsed, expansions=len(expanded),
+        path=path, cost=cost, time_to_first_s=time_to_first,
+        improvements=((time_to_first, cost.total),), stop_reason=stop_reason,
+        visited_poses=visited,
+    )
+
+
+def _assemble(tree: _Tree, prims: Primitives, node: int, shot: _Shot, forward: bool) -> np.ndarray:
+    """The driving-order path [K, 4]: tree motions root..node and the goal shot."""
+    ids = tree.lineage(node)
+    rows = [np.array([[*tree.pose[ids[0]], 1.0]])]
+    if len(ids) > 1:
+        actions = tree.action[ids[1:]]
+        samples = prims.motion_samples(tree.pose[ids[:-1]], actions)  # [D, K, 3]
+        gears = np.repeat(prims.search_gear[actions].astype(float), samples.shape[1])
+        motion = np.column_stack([samples.reshape(-1, 3), gears])
+        rows.append(motion)
+    tree_path = np.concatenate(rows, axis=0)
+    if len(tree_path) >= 2:
+        tree_path[0, 3] = tree_path[1, 3]
+    if forward:
+        return join(tree_path, shot.path)
+    return join(shot.path, reverse_path(tree_path))

@@ -1,0 +1,67 @@
+"""MCTS settings."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+from parkzero.planning.common import ActionSet, Connector, Direction, Discretisation
+from parkzero.planning.costs import CostWeights
+
+
+class SearchMode(str, enum.Enum):
+    """PLANNING stops by the stop rule and returns the best path; TRAINING searches until termination
+    and keeps the tree for sample extraction (root Dirichlet noise on)."""
+
+    PLANNING = "planning"
+    TRAINING = "training"
+
+
+class FirstPlayUrgency(str, enum.Enum):
+    ZERO = "zero"      # Q of an unvisited action = 0, as eq. (4) reads literally
+    PARENT = "parent"  # Q of an unvisited action = the parent's stored value (common in AlphaZero ports)
+
+
+@dataclass(frozen=True, slots=True)
+class MCTSConfig:
+    actions: ActionSet = field(default_factory=ActionSet)
+    discretisation: Discretisation = field(default_factory=Discretisation)
+    cost: CostWeights = field(default_factory=CostWeights)
+    mode: SearchMode = SearchMode.PLANNING
+    direction: Direction = Direction.FORWARD
+    connector: Connector = Connector.REEDS_SHEPP
+    c_puct: float = 1.25
+    # eq. (5): V = alpha0 * v - C_path / cost_scale (C_path >= 0 here, the paper's negative reward),
+    # clipped to [-1, 1]; cost_scale ~ the cost of a long parking manoeuvre keeps V inside.
+    value_weight: float = 1.0
+    cost_scale: float = 60.0
+    fpu: FirstPlayUrgency = FirstPlayUrgency.PARENT
+    time_limit_s: float = 10.0
+    max_expansions: int = 50_000
+    num_paths: int = 1            # stop after this many distinct connected nodes (K)
+    target_cost: float | None = None   # stop as soon as the best path costs at most this
+    max_connect_words: int = 3    # Reeds-Shepp words tried (shortest first) per connection test
+    max_connect_length_m: float = 40.0
+    dirichlet_alpha: float = 0.3
+    dirichlet_fraction: float = 0.25
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        def check(name: str, ok: bool) -> None:
+            if not ok:
+                raise ValueError(f"mcts.{name} has an invalid value {getattr(self, name)!r}")
+
+        for name in ("c_puct", "cost_scale", "time_limit_s", "max_connect_length_m"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"mcts.{name} must be > 0, got {value!r}")
+        check("value_weight", math.isfinite(self.value_weight) and self.value_weight >= 0)
+        for name in ("max_expansions", "num_paths", "max_connect_words"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"mcts.{name} must be an integer >= 1, got {value!r}")
+        check("dirichlet_alpha", self.dirichlet_alpha > 0)
+        check("dirichlet_fraction", 0 <= self.dirichlet_fraction <= 1)
+        if self.target_cost is not None and not (math.isfinite(self.target_cost) and self.target_cost > 0):
+            raise ValueError(f"mcts.target_cost must be > 0 or null, got {self.target_cost!r}")

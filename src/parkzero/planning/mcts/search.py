@@ -1,0 +1,375 @@
+"""One MCTS search over a scenario, and many of them advanced in lockstep.
+
+Each iteration: 1) selection by eq. (4) PUCT down to an UNEXPLORED node; 2) expansion: every action
+advanced by the bicycle model at once, children trimmed on collision / bounds / repeated cell;
+2.1) connection: collision-free Reeds-Shepp (or Dubins) shots to the destination; 3) simulation:
+V = alpha0 * v - C_path / scale, eq. (5), with v from the evaluator; 4) backpropagation, Alg. 1.
+Steps 1, 2 and 2.1 need no network, so many searches prepare their leaves first and one batched
+evaluator call serves them all (`run_lockstep`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from parkzero.planning import reeds_shepp as rs
+from parkzero.planning.common import Connector, Direction, PlanResult
+from parkzero.planning.costs import motion_cost
+from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
+from parkzero.planning.mcts.evaluators import Evaluator, NodeBatch
+from parkzero.planning.mcts.tree import (
+    EXPLORED,
+    ROOT,
+    TRIMMED,
+    TRIMMED_CHILD,
+    UNEXPLORED,
+    Tree,
+)
+from parkzero.planning.paths import cost_of, gears_from_geometry, reverse_path
+from parkzero.scenario import Scenario
+from parkzero.vehicle import arc_samples
+
+
+@dataclass(slots=True)
+class Candidate:
+    """A complete path found through a connected node (in search order until finalised)."""
+
+    node: int
+    cost: float
+    time_s: float
+    path: np.ndarray  # [K, 4] driving order
+
+
+@dataclass(slots=True)
+class _Pending:
+    leaf: int
+    needs_eval: bool
+
+
+@dataclass
+class Search:
+    """The state of one search; `step()` runs one iteration with its own evaluator call."""
+
+    scenario: Scenario
+    world: object
+    config: MCTSConfig
+    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+
+    def __post_init__(self) -> None:
+        cfg, vehicle = self.config, self.scenario.vehicle
+        self.vehicle = vehicle
+        self.num_actions = cfg.actions.num_actions
+        self.action_steer = cfg.actions.steer_rad(vehicle.max_steer_rad)
+        self.action_distance = cfg.actions.distance_m()
+        self.action_curvature = cfg.actions.curvature_per_m(vehicle.max_steer_rad, vehicle.wheelbase_m)
+        self.action_gear = np.sign(self.action_distance).astype(np.int8)
+        # Searching from the spot out replays motions backwards in time: the car drives each of them
+        # in the other gear, so costs use the flipped gear.
+        self.drive_sign = 1.0 if cfg.direction == Direction.FORWARD else -1.0
+        if cfg.direction == Direction.FORWARD:
+            root_pose, self.target = self.scenario.start.as_array(), self.scenario.goal.as_array()
+        else:
+            root_pose, self.target = self.scenario.goal.as_array(), self.scenario.start.as_array()
+        self.radius_m = vehicle.min_turning_radius_m
+        self.tree = Tree(self.num_actions)
+        self.tree.add_nodes(root_pose[None], 0, 0.0, 0.0, -1, -1)
+        self.cells: set[int] = {int(cfg.discretisation.cell_keys(root_pose[None])[0])}
+        self.candidates: list[Candidate] = []
+        self.improvements: list[tuple[float, float]] = []
+        self.expansions = 0
+        self.simulations = 0
+        self.t0 = time.perf_counter()
+        self.stop_reason = ""
+        self._pending: _Pending | None = None
+        self._cost_scale = 1.0 / cfg.cost_scale
+
+    # ------------------------------------------------------------------ stop rule
+    @property
+    def best(self) -> Candidate | None:
+        return min(self.candidates, key=lambda c: c.cost) if self.candidates else None
+
+    def elapsed_s(self) -> float:
+        return time.perf_counter() - self.t0
+
+    def done(self) -> bool:
+        if self.stop_reason:
+            return True
+        cfg = self.config
+        if self.tree.status[ROOT] == TRIMMED:
+            self.stop_reason = "exhausted"
+        elif cfg.target_cost is not None and self.best is not None and self.best.cost <= cfg.target_cost:
+            self.stop_reason = "target_cost"
+        elif len(self.candidates) >= cfg.num_paths:
+            self.stop_reason = "num_paths"
+        elif self.expansions >= cfg.max_expansions:
+            self.stop_reason = "max_expansions"
+        elif self.elapsed_s() >= cfg.time_limit_s:
+            self.stop_reason = "time_limit"
+        return bool(self.stop_reason)
+
+    # ------------------------------------------------------------------ 1) selection
+    def _select(self) -> int:
+        tree, c_puct = self.tree, self.config.c_puct
+        node = ROOT
+        while tree.status[node] == EXPLORED:
+            children = tree.children[node]
+            alive = children >= 0
+            n_sa = tree.edge_visits[node]
+            q = tree.q[node]
+            if self.config.fpu == FirstPlayUrgency.PARENT:
+                q = np.where(n_sa > 0, q, tree.value[node])
+            # eq. (4) PUCT: Q(n,a) + C_p P(n,a) sqrt((N(n)+1) / (N(n,a)+1))
+            score = q + c_puct * tree.prior[node] * np.sqrt((tree.visits[node] + 1.0) / (n_sa + 1.0))
+            score = np.where(alive, score, -np.inf)
+            node = int(children[int(np.argmax(score))])
+        return node
+
+    # ------------------------------------------------------------------ 2) expansion
+    def _expand(self, leaf: int) -> bool:
+        """Create the leaf's living children; False when every child is trimmed."""
+        tree, cfg = self.tree, self.config
+        pose = tree.pose[leaf]
+        a = self.num_actions
+        samples = arc_samples(np.broadcast_to(pose, (a, 3)), self.action_curvature, self.action_distance)
+        alive = ~self.world.motion_collides(samples)
+        ends = samples[:, -1]
+        keys = cfg.discretisation.cell_keys(ends)
+        for i in np.flatnonzero(alive):
+            key = int(keys[i])
+            if key in self.cells:
+                alive[i] = False  # the tree already holds this cell
+            else:
+                self.cells.add(key)
+        living = np.flatnonzero(alive)
+        tree.children[leaf] = TRIMMED_CHILD
+        if len(living) == 0:
+            return False
+        clearance = self.world.clearance_lower_bound(samples[living].reshape(-1, 3)).reshape(len(living), -1)
+        prev_gear = np.full(len(living), tree.gear[leaf] * self.drive_sign)
+        step_cost = motion_cost(
+            self.action_distance[living] * self.drive_sign, self.action_steer[living], prev_gear,
+            np.full(len(living), tree.steer_rad[leaf]), clearance, cfg.cost,
+        )
+        ids = tree.add_nodes(ends[living], self.action_gear[living], self.action_steer[living],
+                             tree.cost[leaf] + step_cost, leaf, living)
+        tree.children[leaf, living] = ids
+        return True
+
+    # ------------------------------------------------------------------ 2.1) connection
+    def _connect(self, leaf: int) -> Candidate | None:
+        """Shortest collision-free Reeds-Shepp (or Dubins) shot from the leaf to the target."""
+        cfg, tree = self.config, self.tree
+        pose = tree.pose[leaf]
+        if cfg.connector == Connector.REEDS_SHEPP:
+            words = rs.all_paths(pose, self.target, self.radius_m)
+        else:
+            words = rs.dubins_all_paths(pose, self.target, self.radius_m)
+        words = [w for w in words[: cfg.max_connect_words] if w.length_m <= cfg.max_connect_length_m]
+        if not words:
+            return None
+        sampled = [rs.sample_path(pose, w, 0.1).poses for w in words]
+        hits = self.world.collides(np.concatenate(sampled))
+        offset = 0
+        for poses in sampled:
+            if not hits[offset: offset + len(poses)].any():
+                return self._candidate(leaf, poses)
+            offset += len(poses)
+        return None
+
+    def _candidate(self, leaf: int, shot_poses: np.ndarray) -> Candidate:
+        path = np.concatenate([self.tree_poses_to(leaf), shot_poses[1:]])
+        path = gears_from_geometry(path)
+        if self.config.direction == Direction.FROM_GOAL:
+            path = reverse_path(path)
+        cost = cost_of(path, self.world, self.vehicle, self.config.cost).total
+        return Candidate(leaf, cost, self.elapsed_s(), path)
+
+    def tree_poses_to(self, node: int) -> np.ndarray:
+        """Poses [K, 3] along the tree's motions from the root to `node` (0.1 m apart)."""
+        tree = self.tree
+        chain = tree.path_to(node)
+        pieces = [tree.pose[ROOT][None]]
+        for child in chain[1:]:
+            a = int(tree.action[child])
+            parent = int(tree.parent[child])
+            pieces.append(arc_samples(tree.pose[parent][None], self.action_curvature[a],
+                                      self.action_distance[a])[0])
+        return np.concatenate(pieces)
+
+    # ------------------------------------------------------------------ trimming
+    def _trim(self, node: int) -> None:
+        """Mark node TRIMMED; its prior goes evenly to living siblings; dead parents trim upwards."""
+        tree = self.tree
+        while node != -1:
+            tree.status[node] = TRIMMED
+            parent = int(tree.parent[node])
+            if parent < 0:
+                return
+            a = int(tree.action[node])
+            share = tree.prior[parent, a]
+            tree.children[parent, a] = TRIMMED_CHILD
+            tree.prior[parent, a] = 0.0
+            living = tree.living_actions(parent)
+            if len(living):
+                tree.prior[parent, living] += share / len(living)
+                return
+            node = parent
+
+    def _set_priors(self, leaf: int, priors: np.ndarray) -> None:
+        tree = self.tree
+        p = np.asarray(priors, dtype=float).copy()
+        living = tree.living_actions(leaf)
+        if leaf == ROOT and self.config.mode == SearchMode.TRAINING:
+            noise = self.rng.dirichlet([self.config.dirichlet_alpha] * len(p))
+            p = (1 - self.config.dirichlet_fraction) * p + self.config.dirichlet_fraction * noise
+        # Trimmed children's share is split evenly among their living siblings.
+        dead = np.ones(len(p), dtype=bool)
+        dead[living] = False
+        p[living] += p[dead].sum() / len(living)
+        p[dead] = 0.0
+        tree.prior[leaf] = p / p.sum()
+
+    # ------------------------------------------------------------------ 4) backpropagation
+    def backpropagate(self, node: int, value: float) -> None:
+        """Alg. 1: store V(n); walking up, a connected node lifts V to its own stored value."""
+        tree = self.tree
+        tree.value[node] = value
+        v = value
+        while node != ROOT:
+            if tree.connected[node]:
+                v = max(v, tree.value[node])
+            parent, a = int(tree.parent[node]), int(tree.action[node])
+            n_sa = tree.edge_visits[parent, a]
+            tree.q[parent, a] = (n_sa * tree.q[parent, a] + v) / (n_sa + 1)
+            tree.edge_visits[parent, a] = n_sa + 1
+            tree.visits[parent] += 1
+            node = parent
+
+    # ------------------------------------------------------------------ one iteration, in halves
+    def prepare(self) -> _Pending | None:
+        """Selection, expansion and connection of one leaf; returns what still needs evaluating."""
+        leaf = self._select()
+        self.expansions += 1
+        tree = self.tree
+        if tree.status[leaf] != UNEXPLORED:  # the root itself was trimmed on the way
+            return None
+        candidate = self._connect(leaf)
+        if candidate is not None:
+            tree.connected[leaf] = True
+            self.candidates.append(candidate)
+            best = self.best
+            if best is candidate:
+                self.improvements.append((candidate.time_s, candidate.cost))
+        if not self._expand(leaf):
+            # A connected leaf with no room to move is still a solution; value it, then trim it.
+            if candidate is not None:
+                self.backpropagate(leaf, self._value(leaf, 0.0))
+            self._trim(leaf)
+            return None
+        tree.status[leaf] = EXPLORED
+        self._pending = _Pending(leaf, True)
+        return self._pending
+
+    def _value(self, node: int, v: float) -> float:
+        """eq. (5), with a connected node valued as the complete path it closes (r_t = 1)."""
+        tree, cfg = self.tree, self.config
+        if tree.connected[node]:
+            cost = min(c.cost for c in self.candidates if c.node == node)
+            value = cfg.value_weight * 1.0 - cost * self._cost_scale
+        else:
+            value = cfg.value_weight * v - tree.cost[node] * self._cost_scale
+        return float(np.clip(value, -1.0, 1.0))
+
+    def finish(self, pending: _Pending, priors: np.ndarray, value: float) -> None:
+        """Priors for the leaf's children, then 3) simulation value and 4) backpropagation."""
+        self._set_priors(pending.leaf, priors)
+        self.backpropagate(pending.leaf, self._value(pending.leaf, value))
+        self.simulations += 1
+        self._pending = None
+
+    def node_batch(self, leaves: list[int]) -> NodeBatch:
+        return batch_of([(self, leaf) for leaf in leaves])
+
+    def step(self, evaluator: Evaluator) -> None:
+        pending = self.prepare()
+        if pending is not None:
+            ev = evaluator.evaluate(self.node_batch([pending.leaf]))
+            self.finish(pending, ev.priors[0], float(ev.values[0]))
+
+    # ------------------------------------------------------------------ result
+    def result(self) -> PlanResult:
+        best = self.best
+        tree = self.tree
+        explored = tree.status[: tree.size] != UNEXPLORED
+        visited = tree.pose[: tree.size][explored]
+        if best is None:
+            return PlanResult(False, "mcts", self.elapsed_s(), self.expansions, np.zeros((0, 4)),
+                              stop_reason=self.stop_reason, visited_poses=visited)
+        cost = cost_of(best.path, self.world, self.vehicle, self.config.cost)
+        return PlanResult(
+            True, "mcts", self.elapsed_s(), self.expansions, best.path, cost,
+            time_to_first_s=self.candidates[0].time_s, improvements=tuple(self.improvements),
+            stop_reason=self.stop_reason, visited_poses=visited,
+        )
+
+    def good_nodes(self) -> np.ndarray:
+        """Nodes that lie on a found path (root to each connected node)."""
+        good: set[int] = set()
+        for c in self.candidates:
+            good.update(self.tree.path_to(c.node))
+        return np.array(sorted(good), dtype=np.int64)
+
+
+def batch_of(items: list[tuple[Search, int]]) -> NodeBatch:
+    """A NodeBatch of (search, node) pairs, scenes deduplicated."""
+    scenes: list[Scenario] = []
+    scene_ids: dict[int, int] = {}
+    index = np.empty(len(items), dtype=np.int64)
+    pose = np.empty((len(items), 3))
+    parent_pose = np.empty((len(items), 3))
+    target = np.empty((len(items), 3))
+    gear = np.empty(len(items))
+    steer = np.empty(len(items))
+    parent_gear = np.empty(len(items))
+    parent_steer = np.empty(len(items))
+    for i, (search, node) in enumerate(items):
+        key = id(search.scenario)
+        if key not in scene_ids:
+            scene_ids[key] = len(scenes)
+            scenes.append(search.scenario)
+        index[i] = scene_ids[key]
+        tree = search.tree
+        parent = int(tree.parent[node]) if node != ROOT else node
+        pose[i], parent_pose[i], target[i] = tree.pose[node], tree.pose[parent], search.target
+        gear[i], steer[i] = tree.gear[node], tree.steer_rad[node]
+        parent_gear[i], parent_steer[i] = tree.gear[parent], tree.steer_rad[parent]
+    return NodeBatch(tuple(scenes), index, pose, parent_pose, target, gear, steer, parent_gear, parent_steer)
+
+
+def run_lockstep(searches: list[Search], evaluator: Evaluator) -> None:
+    """Advance many searches together: each prepares one leaf, one batched evaluation serves all."""
+    active = [s for s in searches if not s.done()]
+    while active:
+        pending = [(s, s.prepare()) for s in active]
+        todo = [(s, p) for s, p in pending if p is not None]
+        if todo:
+            ev = evaluator.evaluate(batch_of([(s, p.leaf) for s, p in todo]))
+            for i, (s, p) in enumerate(todo):
+                s.finish(p, ev.priors[i], float(ev.values[i]))
+        active = [s for s in active if not s.done()]
+
+
+def plan(scenario: Scenario, world, config: MCTSConfig, evaluator: Evaluator,
+         rng: np.random.Generator | None = None) -> PlanResult:
+    """Plan one scenario in the configured mode; returns the best path found."""
+    search = Search(scenario, world, config, rng if rng is not None else np.random.default_rng(config.seed))
+    # Root: expand and evaluate it before the loop so selection has priors to work with.
+    while not search.done():
+        search.step(evaluator)
+    return search.result()
+
+
+__all__ = ["Candidate", "Search", "batch_of", "plan", "run_lockstep"]
