@@ -135,7 +135,19 @@ def build_distance_field(
     xs = bounds.x_min_m + resolution_m * np.arange(nx)
     ys = bounds.y_min_m + resolution_m * np.arange(ny)
     field = wall_signed_distance(xs, ys, bounds)
-    for vertices in polygons:
-        np.minimum(field, polygon_signed_distance(xs, ys, vertices), out=field)
+    # Largest polygons first: they lower the field most, which narrows the later windows.
+    shapes = [np.asarray(v, dtype=float) for v in polygons]
+    shapes.sort(key=lambda v: -float(np.prod(v.max(axis=0) - v.min(axis=0))))
+    for vertices in shapes:
+        # A node farther than `reach` from the polygon's box is farther than that from the
+        # polygon, and its value is at most `reach` already: only the window can change (exact).
+        reach_m = float(field.max())
+        lo, hi = vertices.min(axis=0) - reach_m, vertices.max(axis=0) + reach_m
+        i0, i1 = np.searchsorted(xs, lo[0], "left"), np.searchsorted(xs, hi[0], "right")
+        j0, j1 = np.searchsorted(ys, lo[1], "left"), np.searchsorted(ys, hi[1], "right")
+        if i0 >= i1 or j0 >= j1:
+            continue
+        window = field[j0:j1, i0:i1]
+        np.minimum(window, polygon_signed_distance(xs[i0:i1], ys[j0:j1], vertices), out=window)
     field.setflags(write=False)
     return DistanceField(bounds.x_min_m, bounds.y_min_m, float(resolution_m), field)

@@ -70,7 +70,11 @@ def ear_clip_triangles(vertices: np.ndarray) -> np.ndarray:
             triangles.append((order[k - 1], order[k], order[(k + 1) % n]))
             del order[k]
     triangles.append((order[0], order[1], order[2]))
-    out = [t for t in triangles if abs(_cross(pts[t[0]], pts[t[1]], pts[t[2]])) > 2 * _MIN_TRIANGLE_AREA_M2]
+    out = [
+        t
+        for t in triangles
+        if abs(_cross(pts[t[0]], pts[t[1]], pts[t[2]])) > 2 * _MIN_TRIANGLE_AREA_M2
+    ]
     return np.asarray(out, dtype=np.intp).reshape(-1, 3)
 
 

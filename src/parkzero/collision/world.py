@@ -3,13 +3,19 @@
 Checking a batch of poses goes in stages, each exact or conservative, so the answer is fcl's:
 
 1) bounds (exact, vectorised): a footprint corner outside the bounds is a collision;
-2) distance-field prefilter (conservative, vectorised): circles covering the footprint are
-   certainly free, or a point of the footprint is certainly inside an obstacle (see
-   ``distance_field``);
+2) distance-field prefilter (conservative both ways, vectorised; see ``distance_field``):
+   2.1) one circle holding the footprint is certainly clear, or the centre certainly inside;
+   2.2) k circles along the axis covering the footprint are all certainly clear, or one of their
+        centres is certainly inside an obstacle;
+   2.3) a corner, then a point along an edge, is certainly inside an obstacle;
 3) python-fcl, one pose at a time, only for the poses neither stage decided.
 
+"Certainly" is with ``_DECISION_TOL_M`` to spare, so stage 2 never contradicts fcl: ``collides``
+equals ``collides_fcl`` pose for pose, the tests check it on hundreds of thousands of poses.
+
 fcl sees the plane as the slab z = 0: obstacles are flat triangles there, the car a box of height
-``_BOX_HEIGHT_M`` centred on it, the bound walls four flat rectangles just outside the bounds.
+``_BOX_HEIGHT_M`` centred on it, the bound walls four thick rectangles just outside the bounds (flat
+triangles too, so that distances to them are mesh-to-mesh; see ``_box_mesh``).
 """
 
 from __future__ import annotations
@@ -30,19 +36,25 @@ from parkzero.vehicle.footprint import body_corners
 _BOX_HEIGHT_M = 1.0
 
 # The prefilter decides only with this much to spare. fcl's GJK tests are exact only up to a
-# tolerance, so a pose that touches an obstacle to within it goes to fcl, whose answer is the reference.
+# tolerance, so a pose touching an obstacle to within it goes to fcl, whose answer is the reference.
 _DECISION_TOL_M = 1e-5
 
 # Keeps the field's lower bound below fcl's clearance despite rounding in either computation.
 _LOWER_BOUND_SLACK_M = 1e-9
 
-# Verdicts of stages 1-2: free (2.1), outside the bounds (1), certainly hit (2.2), or for fcl.
+# Spacing of the outline points of stage 2.3: on cramped generated scenarios 0.5 m halves the
+# poses left for fcl at a quarter of an fcl call's cost; closer points gain little more.
+_EDGE_POINT_SPACING_M = 0.5
+
+# Verdicts of stages 1-2: certainly free (2), outside the bounds (1), certainly colliding (2),
+# or left for fcl (3).
 FREE, OUTSIDE, HIT, UNDECIDED = 0, 1, 2, 3
 
 
 @dataclass(slots=True)
 class CollisionStats:
-    """Where the staged checks decided each pose; ``collides`` and ``motion_collides`` add to it.
+    """Where the staged checks decided each pose; ``collides``, ``motion_collides`` and
+    ``clearance`` (through ``collides``) add to it, ``collides_fcl`` does not.
 
     poses_checked = outside_bounds + free_by_prefilter + colliding_by_prefilter + sent_to_fcl
     + skipped (poses of a motion already known to collide, never looked at by fcl).
@@ -63,6 +75,16 @@ class CollisionStats:
     def fcl_fraction(self) -> float:
         """Share of the checked poses that needed fcl."""
         return self.sent_to_fcl / self.poses_checked if self.poses_checked else 0.0
+
+
+def _outline_points(corners: np.ndarray, spacing_m: float) -> np.ndarray:
+    """Points [P, 2] along the edges of a polygon [4, 2], <= spacing_m apart, corners excluded."""
+    out = []
+    for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+        n = max(1, math.ceil(float(np.linalg.norm(b - a)) / spacing_m - 1e-9))
+        t = np.arange(1, n)[:, None] / n
+        out.append(a + t * (b - a))
+    return np.concatenate(out).reshape(-1, 2)
 
 
 def _bvh(triangles_xy: np.ndarray) -> fcl.BVHModel:
@@ -147,14 +169,17 @@ class CollisionWorld:
         slice_m = self.length_m / k
         self.circle_offsets_m = rear_m + slice_m * (np.arange(k) + 0.5)  # [k], along heading
         self.circle_radius_m = math.hypot(slice_m / 2.0, self.width_m / 2.0)
+        self.bounding_radius_m = math.hypot(self.length_m / 2.0, self.width_m / 2.0)
+        self._edge_points = _outline_points(self._local_corners, _EDGE_POINT_SPACING_M)
 
         polygons = [o.vertices for o in scenario.obstacles]
         self.field: DistanceField = build_distance_field(
             scenario.bounds, polygons, self.config.grid_resolution_m
         )
 
-        # One BVH for all obstacles, one for obstacles + walls: one fcl call per pose, no Python
-        # broad-phase callbacks (measured ~1.6x faster than a DynamicAABBTreeCollisionManager).
+        # One BVH for all obstacles, one for obstacles + walls: one fcl call per pose. Measured 2x
+        # faster than a DynamicAABBTreeCollisionManager of one BVH per obstacle, whose broad
+        # phase calls back into Python for every candidate pair.
         obstacle_tris = [triangulate_polygon(v) for v in polygons]
         obstacle_tris = [t for t in obstacle_tris if len(t)]
         self._num_obstacle_triangles = sum(len(t) for t in obstacle_tris)
@@ -171,7 +196,7 @@ class CollisionWorld:
     # ----------------------------------------------------------------- grid for other modules
     @property
     def signed_distance_grid(self) -> np.ndarray:
-        """Signed distance [ny, nx] (m) to the nearest obstacle or wall, negative inside; read-only."""
+        """Signed distance [ny, nx] (m) to the nearest obstacle or wall, < 0 inside; read-only."""
         return self.field.signed_distance_yx_m
 
     @property
@@ -220,25 +245,42 @@ class CollisionWorld:
             & (mid_y + half_y <= b.y_max_m)
         )
         idx = np.flatnonzero(inside)
+        field, tol = self.field, _DECISION_TOL_M
+        # 2) distance field, cheapest test first; each step looks only at what is still open.
+        # 2.1) one circle about the footprint centre holding the whole footprint, or its centre
+        #      certainly inside an obstacle: one lookup decides most poses away from obstacles.
+        value, gap = field.nearest_node_xy(mid_x[idx], mid_y[idx])
+        free = value - gap > self.bounding_radius_m + tol
+        verdict[idx[free]] = FREE
+        verdict[idx[value + gap < -tol]] = HIT
+        idx = idx[~free & (value + gap >= -tol)]
         if idx.size == 0:
             return verdict
+        # 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
+        #      radius; hit if a centre is certainly inside an obstacle.
         x, y = poses[idx, 0, None], poses[idx, 1, None]
         c, s = c[idx, None], s[idx, None]
-        field, k_m = self.field, self.circle_offsets_m
-        # 2) distance field at the circle centres [m, k] and at the corners [m, 4].
+        k_m = self.circle_offsets_m
         value, gap = field.nearest_node_xy(x + c * k_m, y + s * k_m)
-        # 2.1) certainly free: every circle's clearance lower bound exceeds its radius.
-        free = np.all(value - gap > self.circle_radius_m + _DECISION_TOL_M, axis=1)
-        # 2.2) certainly colliding: a point of the footprint is certainly inside an obstacle
-        #      (a boundary point strictly inside means the areas overlap).
-        hit = np.any(value + gap < -_DECISION_TOL_M, axis=1)
-        lx, ly = self._local_corners[:, 0], self._local_corners[:, 1]
-        value, gap = field.nearest_node_xy(x + c * lx - s * ly, y + s * lx + c * ly)
-        hit |= np.any(value + gap < -_DECISION_TOL_M, axis=1)
-        sub = np.full(idx.size, UNDECIDED, dtype=np.int8)
-        sub[free] = FREE
-        sub[hit] = HIT
-        verdict[idx] = sub
+        free = np.all(value - gap > self.circle_radius_m + tol, axis=1)
+        hit = np.any(value + gap < -tol, axis=1)
+        verdict[idx[free]] = FREE
+        verdict[idx[hit]] = HIT
+        open_ = ~free & ~hit
+        idx, x, y, c, s = idx[open_], x[open_], y[open_], c[open_], s[open_]
+        # 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly
+        #      inside means the areas overlap): the corners, then points along the edges, which
+        #      catch thin walls and curbs crossing the car that no axis point or corner is in.
+        for local in (self._local_corners, self._edge_points):
+            if idx.size == 0:
+                break
+            lx, ly = local[:, 0], local[:, 1]
+            value, gap = field.nearest_node_xy(x + c * lx - s * ly, y + s * lx + c * ly)
+            hit = np.any(value + gap < -tol, axis=1)
+            verdict[idx[hit]] = HIT
+            keep = ~hit
+            idx, x, y, c, s = idx[keep], x[keep], y[keep], c[keep], s[keep]
+        verdict[idx] = UNDECIDED
         return verdict
 
     # ----------------------------------------------------------------- stage 3: fcl
@@ -264,17 +306,49 @@ class CollisionWorld:
         result = fcl.CollisionResult()
         quat_wxyz, centre = self._transforms(poses)
         for i in range(len(poses)):
-            car.setTransform(fcl.Transform(quat_wxyz[i], centre[i]))
+            # Two setters beat building an fcl.Transform per pose (0.8 vs 1.5 us).
+            car.setQuatRotation(quat_wxyz[i])
+            car.setTranslation(centre[i])
             out[i] = fcl.collide(car, target, request, result) > 0
             result.contacts.clear()  # the result object is reused; it would keep every contact
         return out
+
+    def _fcl_any_per_motion(
+        self, poses: np.ndarray, motion: np.ndarray, num_motions: int
+    ) -> tuple[np.ndarray, int]:
+        """Which motions have a pose colliding in fcl, and how many fcl calls that took.
+
+        poses [U, 3] grouped by motion (motion [U], non-decreasing, in 0 .. num_motions - 1); the
+        placements are computed once for all, and each motion stops at its first colliding pose.
+        """
+        hit = np.zeros(num_motions, dtype=bool)
+        target = self._obstacles_obj
+        if target is None or len(poses) == 0:
+            return hit, 0
+        car, request = self._car_box, self._collision_request
+        result = fcl.CollisionResult()
+        quat_wxyz, centre = self._transforms(poses)
+        sent = 0
+        skip = -1  # motion already found colliding
+        for i, m in enumerate(motion.tolist()):
+            if m == skip:
+                continue
+            car.setQuatRotation(quat_wxyz[i])
+            car.setTranslation(centre[i])
+            sent += 1
+            if fcl.collide(car, target, request, result) > 0:
+                hit[m] = True
+                skip = m
+                result.contacts.clear()
+        return hit, sent
 
     def _fcl_distances(self, poses: np.ndarray) -> np.ndarray:
         out = np.empty(len(poses))
         car, request = self._car_mesh, self._distance_request
         quat_wxyz, centre = self._transforms(poses)
         for i in range(len(poses)):
-            car.setTransform(fcl.Transform(quat_wxyz[i], centre[i]))
+            car.setQuatRotation(quat_wxyz[i])
+            car.setTranslation(centre[i])
             out[i] = fcl.distance(car, self._world_obj, request, fcl.DistanceResult())
         return out
 
@@ -304,7 +378,7 @@ class CollisionWorld:
     def collides_fcl(self, poses) -> np.ndarray:
         """bool [...]: fcl alone against obstacles and walls, one call per pose; the reference.
 
-        A footprint wholly beyond the (thick) walls is not seen by fcl; ``collides`` calls it colliding.
+        A footprint wholly beyond the (thick) walls is not seen by fcl; ``collides`` says colliding.
         """
         flat, shape = self._flatten(poses)
         return self._fcl_collides(flat, self._world_obj).reshape(shape)
@@ -322,13 +396,11 @@ class CollisionWorld:
         flat = p.reshape(-1, 3)
         verdict = self._prefilter(flat).reshape(n, k)
         out = np.any((verdict == OUTSIDE) | (verdict == HIT), axis=1)
-        sent = 0
-        for m in np.flatnonzero(~out & np.any(verdict == UNDECIDED, axis=1)).tolist():
-            for j in np.flatnonzero(verdict[m] == UNDECIDED).tolist():
-                sent += 1
-                if self._fcl_collides(p[m, j][None], self._obstacles_obj)[0]:
-                    out[m] = True
-                    break
+        # 3) fcl, only for the motions no pose has decided yet.
+        todo = np.flatnonzero(~out & np.any(verdict == UNDECIDED, axis=1))
+        rows, cols = np.nonzero(verdict[todo] == UNDECIDED)  # row-major: grouped by motion
+        hit, sent = self._fcl_any_per_motion(p[todo[rows], cols], rows, len(todo))
+        out[todo] = hit
         undecided_total = int(np.count_nonzero(verdict == UNDECIDED))
         self._count(verdict.ravel(), sent, undecided_total - sent)
         return out
@@ -350,8 +422,18 @@ class CollisionWorld:
         the obstacles is at least f(c) - r >= f(g) - |c - g| - r.
         """
         flat, shape = self._flatten(poses)
+        finite = np.isfinite(flat).all(axis=1)
+        flat = np.where(finite[:, None], flat, 0.0)  # a NaN would index the grid at random
         lower, _ = self.field.bounds_at(self.circle_centres(flat))
-        bound = lower.min(axis=1) - self.circle_radius_m - _LOWER_BOUND_SLACK_M
+        bound = lower.min(axis=1) - self.circle_radius_m
+        # The one circle about the footprint centre holding the whole footprint gives another
+        # valid bound; it is the tighter one where the nearest obstacle is off the car's ends.
+        c, s = np.cos(flat[:, 2]), np.sin(flat[:, 2])
+        mid_x = flat[:, 0] + self.centre_offset_m * c
+        mid_y = flat[:, 1] + self.centre_offset_m * s
+        value, gap = self.field.nearest_node_xy(mid_x, mid_y)
+        bound = np.maximum(bound, value - gap - self.bounding_radius_m)
+        bound = np.where(finite, bound - _LOWER_BOUND_SLACK_M, 0.0)
         return np.maximum(bound, 0.0).reshape(shape)
 
     def _count(self, verdict: np.ndarray, sent: int, skipped: int) -> None:

@@ -1,4 +1,4 @@
-"""Hybrid A* heuristics: an obstacle-aware 2-D grid distance and the obstacle-free Reeds–Shepp length.
+"""Hybrid A* heuristics: obstacle-aware 2-D grid distance, obstacle-free Reeds–Shepp length.
 
 The grid heuristic is the length of the shortest 8-connected path of the rear-axle centre from a
 pose's grid node to the target's node, through nodes the rear axle can occupy. In any collision-free
@@ -110,7 +110,9 @@ def build_grid_heuristic(
     return GridHeuristic(field.origin_x_m, field.origin_y_m, resolution_m, dist, blocked)
 
 
-def rs_lengths(poses: np.ndarray, target: np.ndarray, radius_m: float, *, to_target: bool) -> np.ndarray:
+def rs_lengths(
+    poses: np.ndarray, target: np.ndarray, radius_m: float, *, to_target: bool
+) -> np.ndarray:
     """Obstacle-free Reeds–Shepp length [N] between poses [N, 3] and one target pose, in driving
     order (poses -> target when to_target, else target -> poses)."""
     if to_target:

@@ -6,9 +6,10 @@ step length), integrated as exact arcs. g accumulates the shared C_path incremen
 (`costs.motion_cost`: efficiency, gear and steering changes, safety from
 `world.clearance_lower_bound`), so the path's reported cost (`paths.cost_of`) is the quantity MCTS
 reports too. h = max(obstacle-aware 2-D grid distance, obstacle-free Reeds–Shepp length) times the
-cheapest cost per metre. Goal shots (Reeds–Shepp or Dubins) are tried periodically, every expansion
-near the goal; a collision-free shot becomes a goal entry of the open list at its full cost, and
-the search ends when that entry is popped (or, with `stop_at_first_connection`, at once).
+cheapest cost per metre. Goal shots (Reeds–Shepp or Dubins, the cheapest collision-free word) are
+tried periodically, at every expansion near the goal. By default the first collision-free shot ends
+the search (classic Hybrid A*); with `stop_at_first_connection=False` a shot becomes a goal entry
+of the open list at its full cost and the search ends when that entry is popped.
 
 Hot loop: every child of a node is made, collision-checked, costed and given its heuristic in one
 vectorised call each; the arc samples of each primitive are precomputed in the body frame.
@@ -20,6 +21,7 @@ import heapq
 import math
 import time
 from dataclasses import dataclass
+from typing import NoReturn
 
 import numpy as np
 
@@ -57,68 +59,62 @@ class HybridAStarConfig:
     heuristic_inflation_m: float | None = None
     # > 1 trades optimality for speed (weighted A*); 1 keeps the search close to admissible.
     heuristic_weight: float = 1.0
-    analytic_every: int = 8  # expansions between goal shots while far from the goal
-    analytic_near_goal_m: float = 10.0  # heuristic distance (m) below which every node shoots
-    max_analytic_words: int = 12  # candidate words sampled and checked per shot, cheapest first
-    # The search still ends only when no open node could beat the best shot; True returns the
-    # first collision-free shot (nav2 / Apollo behaviour): faster, costlier paths.
-    stop_at_first_connection: bool = False
+    # Goal shots cost ~0.2 ms per word sampled and checked, as much as an expansion, so they are
+    # rationed: every analytic_every-th expansion, and every expansion once the node's heuristic
+    # distance is within analytic_near_goal_m (where shots succeed and matter).
+    analytic_every: int = 5
+    analytic_near_goal_m: float = 5.0
+    max_analytic_words: int = 6  # candidate words sampled and checked per shot, cheapest first
+    # True (the classic Hybrid A* of Dolgov et al., nav2 and Apollo): the first
+    # collision-free shot ends the search. False: a shot becomes a goal entry of the open list at
+    # its full cost and the search ends when it is popped, i.e. when no open node could beat it
+    # (cheaper paths, but at 0.1 m / 0.01 rad that rarely happens within 10 s).
+    stop_at_first_connection: bool = True
     # Arriving gear is part of a state: with a gear-change cost, the same pose reached forward and
     # reversing has different costs-to-go, so merging them loses the cheaper continuation.
     key_by_gear: bool = True
     sample_spacing_m: float = 0.1  # collision/cost samples along motions; the path's pose spacing
+    # Pending nodes given their Reeds–Shepp term per vectorised call: the call costs about the
+    # same for 1 or 30 poses, and most children never reach the top of the open list.
+    heuristic_batch: int = 32
 
     def __post_init__(self) -> None:
-        def fail(name: str, rule: str, value) -> None:
-            raise ValueError(f"hybrid_astar.{name} must be {rule}, got {value!r}")
+        def fail(name: str, rule: str) -> NoReturn:
+            raise ValueError(f"hybrid_astar.{name} must be {rule}, got {getattr(self, name)!r}")
 
-        def positive(name: str) -> None:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
-                math.isfinite(v) and v > 0
-            ):
-                fail(name, "> 0", v)
-
-        def positive_int(name: str) -> None:
+        for name, kind in (
+            ("actions", ActionSet),
+            ("discretisation", Discretisation),
+            ("cost", CostWeights),
+        ):
+            if not isinstance(getattr(self, name), kind):
+                fail(name, f"a {kind.__name__}")
+        for name in ("time_limit_s", "heuristic_grid_m", "sample_spacing_m"):
+            if not (_is_number(getattr(self, name)) and getattr(self, name) > 0):
+                fail(name, "a finite number > 0")
+        for name in ("max_expansions", "analytic_every", "max_analytic_words", "heuristic_batch"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                fail(name, "an integer >= 1", v)
-
-        for name, kind in (("actions", ActionSet), ("discretisation", Discretisation),
-                           ("cost", CostWeights)):
-            if not isinstance(getattr(self, name), kind):
-                fail(name, f"a {kind.__name__}", getattr(self, name))
-        positive("time_limit_s")
-        positive_int("max_expansions")
-        try:
-            object.__setattr__(self, "direction", Direction(self.direction))
-        except ValueError:
-            fail("direction", f"one of {[d.value for d in Direction]}", self.direction)
-        try:
-            object.__setattr__(self, "connector", Connector(self.connector))
-        except ValueError:
-            fail("connector", f"one of {[c.value for c in Connector]}", self.connector)
-        positive("heuristic_grid_m")
-        if self.heuristic_inflation_m is not None:
-            v = self.heuristic_inflation_m
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
-                math.isfinite(v) and v >= 0
-            ):
-                fail("heuristic_inflation_m", "None or a finite number >= 0", v)
-        v = self.heuristic_weight
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
-            math.isfinite(v) and v >= 1
-        ):
-            fail("heuristic_weight", ">= 1", v)
-        positive_int("analytic_every")
+                fail(name, "an integer >= 1")
+        for name, enum_type in (("direction", Direction), ("connector", Connector)):
+            try:
+                object.__setattr__(self, name, enum_type(getattr(self, name)))
+            except ValueError:
+                fail(name, f"one of {[e.value for e in enum_type]}")
+        v = self.heuristic_inflation_m
+        if v is not None and not (_is_number(v) and v >= 0):
+            fail("heuristic_inflation_m", "None or a finite number >= 0")
+        if not (_is_number(self.heuristic_weight) and self.heuristic_weight >= 1):
+            fail("heuristic_weight", "a finite number >= 1")
         v = self.analytic_near_goal_m
         if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v < 0:
-            fail("analytic_near_goal_m", ">= 0", v)
-        positive_int("max_analytic_words")
-        positive("sample_spacing_m")
+            fail("analytic_near_goal_m", ">= 0 (inf: shoot at every expansion)")
         if self.sample_spacing_m > 0.1:
-            fail("sample_spacing_m", "<= 0.1 (returned poses are at most 0.1 m apart)",
-                 self.sample_spacing_m)
+            fail("sample_spacing_m", "<= 0.1 (returned poses are at most 0.1 m apart)")
+
+
+def _is_number(v) -> bool:
+    return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
 
 
 @dataclass(frozen=True, slots=True)
@@ -160,8 +156,12 @@ class Primitives:
             prev_steer_grid[0] = steer
         far = np.full((rows.size, 1), np.inf)
         base = motion_cost(
-            drive_dist[cols].ravel(), steer[cols].ravel(), prev_gear[rows].ravel(),
-            prev_steer_grid.ravel(), far, config.cost,
+            drive_dist[cols].ravel(),
+            steer[cols].ravel(),
+            prev_gear[rows].ravel(),
+            prev_steer_grid.ravel(),
+            far,
+            config.cost,
         ).reshape(a + 1, a)
         for arr in (steer, dist, kappa, search_gear, drive_gear, local, base):
             arr.setflags(write=False)
@@ -199,6 +199,7 @@ class _Tree:
         self.action = np.empty(capacity, dtype=np.int64)
         self.key = np.empty(capacity, dtype=np.int64)
         self.closed = np.zeros(capacity, dtype=bool)
+        self.h_done = np.zeros(capacity, dtype=bool)  # h includes the Reeds–Shepp term
 
     def add(self, pose, g, h_m, parent, action, key) -> np.ndarray:
         """Append n nodes (array arguments of length n); returns their ids."""
@@ -217,7 +218,7 @@ class _Tree:
         return ids
 
     def _grow(self, capacity: int) -> None:
-        for name in ("pose", "g", "h_m", "parent", "action", "key", "closed"):
+        for name in ("pose", "g", "h_m", "parent", "action", "key", "closed", "h_done"):
             old = getattr(self, name)
             new = np.zeros((capacity,) + old.shape[1:], dtype=old.dtype)
             new[: self.size] = old[: self.size]
@@ -253,7 +254,8 @@ class _Connector:
         self.prims = prims
         self.forward = config.direction == Direction.FORWARD
         self.words = (
-            reeds_shepp.all_paths if config.connector == Connector.REEDS_SHEPP
+            reeds_shepp.all_paths
+            if config.connector == Connector.REEDS_SHEPP
             else reeds_shepp.dubins_all_paths
         )
 
@@ -266,8 +268,9 @@ class _Connector:
         segs = [s for s in path.segments if abs(s.length_m) > _GEAR_EPS_M]
         if not segs:
             return math.inf
-        eff = sum((w.forward_per_m if s.length_m > 0 else w.reverse_per_m) * abs(s.length_m)
-                  for s in segs)
+        eff = sum(
+            (w.forward_per_m if s.length_m > 0 else w.reverse_per_m) * abs(s.length_m) for s in segs
+        )
         gears = [1 if s.length_m > 0 else -1 for s in segs]
         steers = [self._steer(s.kind) for s in segs]
         if self.forward:
@@ -284,40 +287,77 @@ class _Connector:
                 gears = [*gears, int(self.prims.drive_gear[node_action])]
                 steers = [*steers, float(self.prims.steer_rad[node_action])]
         changes = sum(1 for a, b in zip(gears, gears[1:], strict=False) if a and b and a != b)
-        steer = sum(d for d in (abs(b - a) for a, b in zip(steers, steers[1:], strict=False))
-                    if d > _STEER_CHANGE_EPS_RAD)
+        steer = sum(
+            d
+            for d in (abs(b - a) for a, b in zip(steers, steers[1:], strict=False))
+            if d > _STEER_CHANGE_EPS_RAD
+        )
         return eff + w.gear_change * changes + w.steer_change_per_rad * steer
 
-    def connect(self, pose: np.ndarray, node_action: int, target: np.ndarray,
-                budget: float) -> _Shot | None:
+    def connect(
+        self, pose: np.ndarray, node_action: int, target: np.ndarray, budget: float
+    ) -> _Shot | None:
         """Cheapest collision-free word between pose and target (driving order) under budget."""
         start, goal = (pose, target) if self.forward else (target, pose)
         words = self.words(start, goal, self.radius_m)
-        if not words:
+        # 2.1) rank the words by their cost without safety, a lower bound of their full cost
+        ranked = sorted((self._base_cost(p, node_action), i) for i, p in enumerate(words))
+        ranked = [(c, i) for c, i in ranked[: self.max_words] if c < budget]
+        if not ranked:
             return None
-        # 2.1.1) order the words by their cost without safety (a lower bound of the full cost)
-        ranked = sorted(((self._base_cost(p, node_action), i) for i, p in enumerate(words)))
+        # 2.2) the cheapest word alone first: it is the answer whenever it is free and no other
+        # word's lower bound beats its full cost (the common case away from obstacles)
+        best = self._check(start, words, ranked[:1])
+        if best is not None and (len(ranked) == 1 or best.cost <= ranked[1][0]):
+            return best
+        rest = [(c, i) for c, i in ranked[1:] if c < (budget if best is None else best.cost)]
+        if not rest:
+            return best
+        # 2.3) the others in one vectorised check
+        other = self._check(start, words, rest)
+        if other is not None and (best is None or other.cost < best.cost):
+            best = other
+        return best
+
+    def _check(self, start: np.ndarray, words, ranked) -> _Shot | None:
+        """Sample the words, check all of them in one call; the cheapest free one (or None)."""
+        sampled = [reeds_shepp.sample_path(start, words[i], self.spacing) for _, i in ranked]
+        k_max = max(len(sp.poses) for sp in sampled)
+        padded = np.empty((len(sampled), k_max, 3))
+        for j, sp in enumerate(sampled):
+            n = len(sp.poses)
+            padded[j, :n] = sp.poses
+            padded[j, n:] = sp.poses[-1]  # the end pose again: changes no verdict
+        # Checked as motions: fcl stops at a word's first colliding pose, and never runs for a
+        # word the prefilter already sees hit.
+        free = np.flatnonzero(~self.world.motion_collides(padded))
+        if free.size == 0:
+            return None
+        clear = self.world.clearance_lower_bound(padded[free, 1:]).reshape(len(free), k_max - 1)
         best: _Shot | None = None
-        for base, i in ranked[: self.max_words]:
-            limit = budget if best is None else min(budget, best.cost)
-            if base >= limit:
-                break
-            # 2.1.2) sample and check the whole word in one call
-            sp = reeds_shepp.sample_path(start, words[i], self.spacing)
-            if np.any(self.world.collides(sp.poses)):
-                continue
-            step = np.hypot(np.diff(sp.poses[:, 0]), np.diff(sp.poses[:, 1]))
-            clear = self.world.clearance_lower_bound(sp.poses[1:])
-            cost = base + float((safety_rate(clear, self.weights) * step).sum())
-            if cost < limit:
-                best = _Shot(np.column_stack([sp.poses, sp.gears.astype(float)]), cost)
+        for row, j in enumerate(free.tolist()):
+            poses = sampled[j].poses
+            step = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
+            rate = safety_rate(clear[row, : len(step)], self.weights) * step
+            if not self.forward:
+                # The word ends at the node, whose pose the tree's g already charged (see plan).
+                rate = rate[:-1]
+            safety = float(rate.sum())
+            cost = ranked[j][0] + safety
+            if best is None or cost < best.cost:
+                best = _Shot(np.column_stack([poses, sampled[j].gears.astype(float)]), cost)
         return best
 
 
 def _not_found(start_t: float, expansions: int, reason: str, visited=None) -> PlanResult:
     return PlanResult(
-        found=False, planner=PLANNER, planning_time_s=time.perf_counter() - start_t,
-        expansions=expansions, path=np.zeros((0, 4)), stop_reason=reason, visited_poses=visited,
+        found=False,
+        planner=PLANNER,
+        planning_time_s=time.perf_counter() - start_t,
+        expansions=expansions,
+        path=np.zeros((0, 4)),
+        stop_reason=reason,
+        visited_poses=visited,
     )
 
 
@@ -345,24 +385,40 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
     h_scale = min_w * config.heuristic_weight
     key_gear = config.key_by_gear
 
-    def heuristic_m(poses: np.ndarray) -> np.ndarray:
-        h_grid = grid.lookup(poses[:, :2])
-        h_rs = rs_lengths(poses, target, radius, to_target=forward)
-        return np.maximum(h_grid, h_rs)
+    batch = config.heuristic_batch
+
+    def rs_m(poses: np.ndarray) -> np.ndarray:
+        return rs_lengths(poses, target, radius, to_target=forward)
 
     tree = _Tree()
-    h0 = float(heuristic_m(root_pose[None])[0])
+    h0 = max(float(grid.lookup(root_pose[:2])), float(rs_m(root_pose[None])[0]))
     if not math.isfinite(h0):
-        return _not_found(t0, 0, "exhausted")
+        return _not_found(t0, 0, "exhausted")  # the grid cannot reach the target at all
     root_key = disc.cell_keys(root_pose[None], np.ones(1) if key_gear else None)
-    tree.add(root_pose[None], np.zeros(1), np.array([h0]), np.array([-1]),
-             np.array([ROOT_ACTION]), root_key)
+    g0 = 0.0
+    if not forward:
+        # The tree charges each motion's samples end-included in search order; in driving order
+        # that is every pose but the goal, plus each node's own. Charging the goal here (and the
+        # goal shot not charging its last pose, the node) makes g equal the driven path's C_path.
+        step_m = float(prims.length_m[0]) / prims.local_samples.shape[1]
+        root_clear = world.clearance_lower_bound(root_pose[None])
+        g0 = float(safety_rate(root_clear, config.cost)[0]) * step_m
+    tree.add(
+        root_pose[None],
+        np.array([g0]),
+        np.array([h0]),
+        np.array([-1]),
+        np.array([ROOT_ACTION]),
+        root_key,
+    )
+    tree.h_done[0] = True
     cell: dict[int, int] = {int(root_key[0]): 0}
     heap: list[tuple[float, int, int]] = [(h0 * h_scale, 0, 0)]
     seq = 1
     best_cost = math.inf
     best: tuple[int, _Shot] | None = None
     time_to_first: float | None = None
+    improvements: list[tuple[float, float]] = []  # (time_s, C_path as the search costs it)
     expanded: list[int] = []
     countdown = 0
     stop_reason = "exhausted"
@@ -376,17 +432,46 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
     near_m = config.analytic_near_goal_m
     every = config.analytic_every
 
+    def live(node: int) -> bool:
+        """Not closed and still its cell's state (else a stale heap entry: lazy deletion)."""
+        return not tree.closed[node] and cell.get(int(tree.key[node])) == node
+
     while heap:
         if time.perf_counter() > deadline:
             stop_reason = "time_limit"
             break
+        # 1) the best open entry; a goal entry on top means no open node can beat that path
         f, _, node = heapq.heappop(heap)
-        # 3) a goal entry popped: nothing left in the open list can beat it
         if node == GOAL_ENTRY:
             stop_reason = "found"
             break
-        if tree.closed[node] or cell.get(int(tree.key[node])) != node:
-            continue  # lazy deletion: closed already, or replaced by a cheaper state of its cell
+        if not live(node):
+            continue
+        # 1.1) lazy heuristic: children enter the open list with the grid term only (a lower
+        # bound of the full h); the Reeds–Shepp term is added, for a batch of the best pending
+        # nodes in one vectorised call, when one of them reaches the top.
+        if not tree.h_done[node]:
+            pending, held = [node], []
+            # The best pending nodes among the next few entries; finished ones go back as they were.
+            while heap and len(pending) < batch and len(held) < batch:
+                entry = heapq.heappop(heap)
+                nxt = entry[2]
+                if nxt == GOAL_ENTRY or (live(nxt) and tree.h_done[nxt]):
+                    held.append(entry)
+                elif live(nxt):
+                    pending.append(nxt)
+            for entry in held:
+                heapq.heappush(heap, entry)
+            ids = np.asarray(pending)
+            h_new = np.maximum(tree.h_m[ids], rs_m(tree.pose[ids]))
+            tree.h_m[ids] = h_new
+            tree.h_done[ids] = True
+            f_new = tree.g[ids] + h_new * h_scale
+            for nid, fn in zip(pending, f_new.tolist(), strict=True):
+                if fn < best_cost:
+                    heapq.heappush(heap, (fn, seq, nid))
+                    seq += 1
+            continue
         if len(expanded) >= max_exp:
             stop_reason = "max_expansions"
             break
@@ -396,7 +481,7 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         g = float(tree.g[node])
         action = int(tree.action[node])
 
-        # 2.1) analytic goal shot: periodically, at every node near the goal
+        # 2) analytic expansion: a goal shot periodically, at every node near the goal
         countdown -= 1
         if countdown <= 0:
             countdown = 1 if tree.h_m[node] <= near_m else every
@@ -404,47 +489,56 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
             if shot is not None and g + shot.cost < best_cost:
                 best_cost = g + shot.cost
                 best = (node, shot)
+                found_at = time.perf_counter() - t0
                 if time_to_first is None:
-                    time_to_first = time.perf_counter() - t0
+                    time_to_first = found_at
+                improvements.append((found_at, best_cost))
                 if config.stop_at_first_connection:
                     stop_reason = "found"
                     break
                 heapq.heappush(heap, (best_cost, seq, GOAL_ENTRY))
                 seq += 1
 
-        # 2) expansion: every primitive at once
+        # 3) expansion: every primitive at once
         samples = prims.child_samples(pose)  # [A, K, 3]
         free = np.flatnonzero(~world.motion_collides(samples))
         if free.size == 0:
             continue
         s_free = samples[free]
         ends = s_free[:, -1, :]
-        h_m = heuristic_m(ends)
+        h_m = grid.lookup(ends[:, :2])
         clear = world.clearance_lower_bound(s_free.reshape(-1, 3)).reshape(len(free), k_samples)
-        g_child = g + base_cost[action + 1, free] + (
-            safety_rate(clear, weights).mean(axis=1) * length[free]
+        g_child = (
+            g
+            + base_cost[action + 1, free]
+            + (safety_rate(clear, weights).mean(axis=1) * length[free])
         )
         keys = disc.cell_keys(ends, search_gear[free] if key_gear else None)
         f_child = g_child + h_m * h_scale
-        # 2.2) open-list update: one state per cell; a cheaper arrival replaces the holder
-        accept = []
+        # 3.1) open-list update: one state per cell; a cheaper arrival replaces the holder
+        accept: list[int] = []
         for j in range(len(free)):
             if not (f_child[j] < best_cost):  # also drops inf-h (grid-unreachable) children
                 continue
             k = int(keys[j])
             holder = cell.get(k)
-            if holder is not None and (
-                holder < 0 or tree.closed[holder] or tree.g[holder] <= g_child[j]
-            ):
-                continue
-            cell[k] = -1 - len(accept)  # placeholder: a sibling may land in the same cell
+            if holder is not None:
+                if holder < 0:  # a sibling took this cell a moment ago: keep the cheaper one
+                    slot = -1 - holder
+                    if g_child[accept[slot]] > g_child[j]:
+                        accept[slot] = j
+                    continue
+                if tree.closed[holder] or tree.g[holder] <= g_child[j]:
+                    continue
+            cell[k] = -1 - len(accept)
             accept.append(j)
         if not accept:
             continue
         acc = np.asarray(accept)
-        ids = tree.add(ends[acc], g_child[acc], h_m[acc], np.full(len(acc), node),
-                       free[acc], keys[acc])
-        for j, nid in zip(acc.tolist(), ids.tolist(), strict=True):
+        ids = tree.add(
+            ends[acc], g_child[acc], h_m[acc], np.full(len(acc), node), free[acc], keys[acc]
+        )
+        for j, nid in zip(accept, ids.tolist(), strict=True):
             cell[int(keys[j])] = nid
             heapq.heappush(heap, (float(f_child[j]), seq, nid))
             seq += 1
@@ -459,9 +553,16 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
     path = _assemble(tree, prims, node, shot, forward)
     cost = cost_of(path, world, vehicle, config.cost)
     return PlanResult(
-        found=True, planner=PLANNER, planning_time_s=elapsed, expansions=len(expanded),
-        path=path, cost=cost, time_to_first_s=time_to_first,
-        improvements=((time_to_first, cost.total),), stop_reason=stop_reason,
+        found=True,
+        planner=PLANNER,
+        planning_time_s=elapsed,
+        expansions=len(expanded),
+        path=path,
+        cost=cost,
+        time_to_first_s=time_to_first,
+        # The search's g + shot cost equals C_path up to sampling; report the exact last value.
+        improvements=(*improvements[:-1], (improvements[-1][0], cost.total)),
+        stop_reason=stop_reason,
         visited_poses=visited,
     )
 

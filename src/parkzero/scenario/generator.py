@@ -74,8 +74,8 @@ LEVELS = tuple(Level)
 EXTRA_OBSTACLES = {Level.NORMAL: 3, Level.COMPLEX: 5, Level.EXTREME: 8}
 MAX_AISLE_WIDTH_M = 7.0
 # The narrowest aisle each manoeuvre is still possible in (see the module docstring).
-MIN_AISLE_WIDTH_M = {ParkingKind.PARALLEL: 3.5, ParkingKind.PERPENDICULAR: 4.5}
-MIN_AISLE_DIAGONAL_45_M, MIN_AISLE_DIAGONAL_60_M = 3.5, 4.5
+MIN_AISLE_WIDTH_M = {ParkingKind.PARALLEL: 3.5, ParkingKind.PERPENDICULAR: 4.0}
+MIN_AISLE_DIAGONAL_45_M, MIN_AISLE_DIAGONAL_60_M = 3.5, 4.0
 DIAGONAL_ANGLE_DEG = (45.0, 60.0)
 START_YAW_MAX_RAD = math.radians(20.0)
 START_OFFSET_M = (-10.0, 12.0)  # start centre along the travel direction, relative to the slot centre
@@ -130,6 +130,8 @@ class Layout:
     split: str
     index: int
     aisle_width_m: float
+    aisle_y_min_m: float  # the aisle is the strip aisle_y_min_m <= y <= aisle_y_max_m
+    aisle_y_max_m: float
     row_depth_m: float  # depth of the slot row, perpendicular to the aisle
     slot_length_m: float | None  # parallel: gap between the bumpers of the two neighbours
     bay_width_m: float | None  # perpendicular, diagonal: bay width across the bay's axis
@@ -763,7 +765,8 @@ def _build(
             continue
         layout = Layout(
             name=name, parking_kind=kind.value, level=level.value, split=split, index=index,
-            aisle_width_m=round(d.aisle_m, 4), row_depth_m=round(d.row_depth_m, 4),
+            aisle_width_m=round(d.aisle_m, 4), aisle_y_min_m=0.0, aisle_y_max_m=round(d.aisle_m, 4),
+            row_depth_m=round(d.row_depth_m, 4),
             slot_length_m=None if d.slot_length_m is None else round(d.slot_length_m, 4),
             bay_width_m=None if d.bay_width_m is None else round(d.bay_width_m, 4),
             bay_angle_deg=None if d.bay_angle_deg is None else round(d.bay_angle_deg, 4),

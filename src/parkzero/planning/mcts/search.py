@@ -111,7 +111,7 @@ class Search:
         return bool(self.stop_reason)
 
     # ------------------------------------------------------------------ 1) selection
-    def _select(self) -> int:
+    def select(self) -> int:
         tree, c_puct = self.tree, self.config.c_puct
         node = ROOT
         while tree.status[node] == EXPLORED:
@@ -170,13 +170,14 @@ class Search:
         words = [w for w in words[: cfg.max_connect_words] if w.length_m <= cfg.max_connect_length_m]
         if not words:
             return None
-        sampled = [rs.sample_path(pose, w, 0.1).poses for w in words]
-        hits = self.world.collides(np.concatenate(sampled))
-        offset = 0
-        for poses in sampled:
-            if not hits[offset: offset + len(poses)].any():
+        # Most shots collide: a coarse pass over every 5th pose rejects them at a fifth of the cost,
+        # and words are sampled lazily, shortest first, so a free first word ends the test.
+        for word in words:
+            poses = rs.sample_path(pose, word, 0.1).poses
+            if self.world.motion_collides(poses[None, ::5])[0]:
+                continue
+            if not self.world.motion_collides(poses[None])[0]:
                 return self._candidate(leaf, poses)
-            offset += len(poses)
         return None
 
     def _candidate(self, leaf: int, shot_poses: np.ndarray) -> Candidate:
@@ -200,7 +201,7 @@ class Search:
         return np.concatenate(pieces)
 
     # ------------------------------------------------------------------ trimming
-    def _trim(self, node: int) -> None:
+    def trim(self, node: int) -> None:
         """Mark node TRIMMED; its prior goes evenly to living siblings; dead parents trim upwards."""
         tree = self.tree
         while node != -1:
@@ -218,7 +219,7 @@ class Search:
                 return
             node = parent
 
-    def _set_priors(self, leaf: int, priors: np.ndarray) -> None:
+    def set_priors(self, leaf: int, priors: np.ndarray) -> None:
         tree = self.tree
         p = np.asarray(priors, dtype=float).copy()
         living = tree.living_actions(leaf)
@@ -251,7 +252,7 @@ class Search:
     # ------------------------------------------------------------------ one iteration, in halves
     def prepare(self) -> _Pending | None:
         """Selection, expansion and connection of one leaf; returns what still needs evaluating."""
-        leaf = self._select()
+        leaf = self.select()
         self.expansions += 1
         tree = self.tree
         if tree.status[leaf] != UNEXPLORED:  # the root itself was trimmed on the way
@@ -267,7 +268,7 @@ class Search:
             # A connected leaf with no room to move is still a solution; value it, then trim it.
             if candidate is not None:
                 self.backpropagate(leaf, self._value(leaf, 0.0))
-            self._trim(leaf)
+            self.trim(leaf)
             return None
         tree.status[leaf] = EXPLORED
         self._pending = _Pending(leaf, True)
@@ -285,7 +286,7 @@ class Search:
 
     def finish(self, pending: _Pending, priors: np.ndarray, value: float) -> None:
         """Priors for the leaf's children, then 3) simulation value and 4) backpropagation."""
-        self._set_priors(pending.leaf, priors)
+        self.set_priors(pending.leaf, priors)
         self.backpropagate(pending.leaf, self._value(pending.leaf, value))
         self.simulations += 1
         self._pending = None

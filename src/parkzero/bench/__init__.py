@@ -1,0 +1,1 @@
+"""Benchmarks: both planners on the same scenarios, same checker, same cost."""

@@ -1,0 +1,373 @@
+"""Node state -> stacked grid tensor, the network's input (Section IV-B, Fig. 4 "Input").
+
+The grid is **egocentric**: a square crop centred on the node's rear axle and rotated to its heading
+(row 0 is straight ahead, column 0 is to the left). Why not a fixed, scene-aligned grid over the
+bounds: scenario sizes vary (about 30 x 15 m to 40 x 30 m), so a scene grid would either change shape
+or resolution from scene to scene; and the actions are relative to the car (steer left/right, drive
+forward/back), so in the car's frame "an obstacle ahead on the left" looks the same wherever the car
+stands and whichever way it points -- the network does not have to learn that invariance from data.
+The price is that the crop sees only grid_size * resolution_m around the car (32 m by default, more
+than the scenes' aisles and slots), and that the target may lie off the crop: the target's relative
+pose is therefore also given as four constant planes.
+
+Channels (``channel_names``):
+
+- ``obstacle_<kind>`` x 5: occupancy of vehicle / curb / wall / pillar / generic obstacles;
+- ``out_of_bounds``: cells outside the scenario bounds (leaving them is a collision);
+- ``footprint_current`` / ``footprint_parent`` / ``footprint_target``: the car's rectangle at the
+  node's, its parent's and the destination pose (the current one is the same image at every node of
+  one vehicle -- kept because the paper lists it and it carries the vehicle's size);
+- ``gear``, ``steer``, ``parent_gear``, ``parent_steer``: constant planes in [-1, 1] (gear +1/-1, 0 at
+  a root; steering divided by the vehicle's max steering angle);
+- ``target_dx``, ``target_dy``, ``target_cos``, ``target_sin``: the target pose in the car's frame, the
+  offsets divided by target_scale_m and clipped to [-1, 1].
+
+Static layers (obstacles, bounds) are rasterised once per scenario into a scene-aligned bitmask at
+static_resolution_m and cached by scenario name; each node's crop then gathers from it with
+supersample x supersample points per cell (OR-ed), so thin curbs and walls are not lost between the
+crop's cell centres. Footprints are exact point-in-rectangle tests at the crop's cell centres.
+Everything is vectorised over nodes and cells; the only Python loops run over scenes in a batch and
+over polygon edges when a scene is first rasterised.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from parkzero.planning.mcts.evaluators import NodeBatch
+from parkzero.scenario import ObstacleKind, Scenario
+from parkzero.vehicle import VehicleParams
+
+OBSTACLE_KINDS: tuple[ObstacleKind, ...] = tuple(ObstacleKind)
+
+CHANNEL_NAMES: tuple[str, ...] = (
+    *(f"obstacle_{k.value}" for k in OBSTACLE_KINDS),
+    "out_of_bounds",
+    "footprint_current",
+    "footprint_parent",
+    "footprint_target",
+    "gear",
+    "steer",
+    "parent_gear",
+    "parent_steer",
+    "target_dx",
+    "target_dy",
+    "target_cos",
+    "target_sin",
+)
+_CH = {name: i for i, name in enumerate(CHANNEL_NAMES)}
+
+
+@dataclass(frozen=True, slots=True)
+class FeatureConfig:
+    """How node states become grid tensors (``features.*``)."""
+
+    grid_size: int = 64  # H = W cells
+    resolution_m: float = 0.5  # cell size of the crop
+    static_resolution_m: float = 0.25  # cell size of the cached scene raster (<= resolution_m)
+    dilate_cells: int = 1  # the cached raster is grown by this many of its cells (conservative)
+    supersample: int = 1  # static layers: s x s sample points per crop cell, OR-ed
+    target_scale_m: float = 20.0  # target_dx / target_dy = offset / this, clipped to [-1, 1]
+    cache_size: int = 512  # scenarios whose static raster is kept
+
+    def __post_init__(self) -> None:
+        def positive_int(name: str, minimum: int) -> None:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
+                raise ValueError(f"features.{name} must be an integer >= {minimum}, got {v!r}")
+
+        def positive_float(name: str) -> None:
+            v = getattr(self, name)
+            ok = not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+            if not (ok and v > 0):
+                raise ValueError(f"features.{name} must be a finite number > 0, got {v!r}")
+
+        positive_int("grid_size", 4)
+        if self.grid_size % 2:
+            raise ValueError(f"features.grid_size must be even, got {self.grid_size!r}")
+        positive_int("supersample", 1)
+        positive_int("dilate_cells", 0)
+        positive_int("cache_size", 1)
+        for name in ("resolution_m", "static_resolution_m", "target_scale_m"):
+            positive_float(name)
+        if self.static_resolution_m > self.resolution_m:
+            raise ValueError(
+                f"features.static_resolution_m must be <= resolution_m ({self.resolution_m!r}), "
+                f"got {self.static_resolution_m!r}"
+            )
+
+    @property
+    def extent_m(self) -> float:
+        """Side of the square crop."""
+        return self.grid_size * self.resolution_m
+
+    @property
+    def num_channels(self) -> int:
+        return len(CHANNEL_NAMES)
+
+    def to_dict(self) -> dict:
+        return {name: getattr(self, name) for name in self.__slots__}
+
+
+# ---------------------------------------------------------------------------- static raster
+@dataclass(frozen=True, slots=True)
+class StaticRaster:
+    """A scene's obstacles as a scene-aligned bitmask: bit k set = obstacle of OBSTACLE_KINDS[k].
+
+    Stored with a one-cell zero border so lookups need no bounds test: cell [i, j] of the scene is
+    padded_yx[i + 1, j + 1], whose lower-left corner is (x0_m + j * r, y0_m + i * r).
+    """
+
+    padded_yx: np.ndarray  # uint8 [ny + 2, nx + 2]
+    x0_m: float
+    y0_m: float
+    resolution_m: float
+
+    @property
+    def mask_yx(self) -> np.ndarray:
+        """uint8 [ny, nx] without the border."""
+        return self.padded_yx[1:-1, 1:-1]
+
+
+def _points_in_polygon(px: np.ndarray, py: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """bool [N]: even-odd crossing test of points against a simple polygon [V, 2] (any winding)."""
+    inside = np.zeros(px.shape, dtype=bool)
+    x1, y1 = vertices[:, 0], vertices[:, 1]
+    x2, y2 = np.roll(x1, -1), np.roll(y1, -1)
+    for ax, ay, bx, by in zip(x1, y1, x2, y2, strict=True):
+        if ay == by:
+            continue
+        crosses = (ay > py) != (by > py)
+        x_at = ax + (py - ay) * (bx - ax) / (by - ay)
+        inside ^= crosses & (px < x_at)
+    return inside
+
+
+def rasterise_scenario(
+    scenario: Scenario, resolution_m: float, dilate_cells: int = 0
+) -> StaticRaster:
+    """The scene's obstacle bitmask: a cell is set if its centre is inside a polygon or a polygon edge
+    passes through it (so obstacles thinner than a cell still show), then grown by dilate_cells."""
+    b = scenario.bounds
+    nx = max(1, math.ceil(b.width_m / resolution_m))
+    ny = max(1, math.ceil(b.height_m / resolution_m))
+    mask = np.zeros((ny, nx), dtype=np.uint8)
+    for obstacle in scenario.obstacles:
+        bit = np.uint8(1 << OBSTACLE_KINDS.index(obstacle.kind))
+        v = obstacle.vertices
+        # Only cells of the polygon's bounding box are tested.
+        j0 = max(0, int(math.floor((v[:, 0].min() - b.x_min_m) / resolution_m)))
+        j1 = min(nx, int(math.ceil((v[:, 0].max() - b.x_min_m) / resolution_m)) + 1)
+        i0 = max(0, int(math.floor((v[:, 1].min() - b.y_min_m) / resolution_m)))
+        i1 = min(ny, int(math.ceil((v[:, 1].max() - b.y_min_m) / resolution_m)) + 1)
+        if j0 >= j1 or i0 >= i1:
+            continue
+        cx = b.x_min_m + (np.arange(j0, j1) + 0.5) * resolution_m
+        cy = b.y_min_m + (np.arange(i0, i1) + 0.5) * resolution_m
+        gx, gy = np.meshgrid(cx, cy)
+        inside = _points_in_polygon(gx.ravel(), gy.ravel(), v).reshape(gx.shape)
+        mask[i0:i1, j0:j1] |= np.where(inside, bit, np.uint8(0))
+        # Edges, sampled at half a cell, mark the cells they pass through.
+        a, e = v, np.roll(v, -1, axis=0)
+        lengths = np.linalg.norm(e - a, axis=1)
+        steps = np.maximum(2, np.ceil(lengths / (0.5 * resolution_m)).astype(int) + 1)
+        t = np.concatenate([np.linspace(0.0, 1.0, n) for n in steps])
+        rep = np.repeat(np.arange(len(v)), steps)
+        pts = a[rep] + t[:, None] * (e - a)[rep]
+        jj = np.floor((pts[:, 0] - b.x_min_m) / resolution_m).astype(np.int64)
+        ii = np.floor((pts[:, 1] - b.y_min_m) / resolution_m).astype(np.int64)
+        ok = (jj >= 0) & (jj < nx) & (ii >= 0) & (ii < ny)
+        mask[ii[ok], jj[ok]] |= bit
+    padded = np.pad(mask, dilate_cells + 1)
+    if dilate_cells:
+        # Square max filter, per bit: OR of the shifted masks.
+        grown = np.zeros_like(padded)
+        d, (h, w) = dilate_cells, padded.shape
+        for di in range(-d, d + 1):
+            for dj in range(-d, d + 1):
+                grown[d + di : h - d + di, d + dj : w - d + dj] |= padded[d : h - d, d : w - d]
+        padded = grown[d:-d, d:-d]
+        # Lookups beyond the raster are clipped onto its border, so the border must stay empty
+        # (what lies outside the bounds is the out_of_bounds layer's business).
+        padded[[0, -1], :] = 0
+        padded[:, [0, -1]] = 0
+    return StaticRaster(padded, b.x_min_m, b.y_min_m, resolution_m)
+
+
+# ---------------------------------------------------------------------------- footprints
+def _rect_mask(
+    gx: np.ndarray, gy: np.ndarray, rel: np.ndarray, vehicle: VehicleParams
+) -> np.ndarray:
+    """bool [B, P]: which ego points (gx, gy) [P] lie in the car's rectangle at ego poses rel [B, 3]."""
+    c, s = np.cos(rel[:, 2:3]), np.sin(rel[:, 2:3])
+    # Into the footprint's own frame, centred on the rectangle's middle: |u| <= L/2, |v| <= W/2.
+    front = vehicle.wheelbase_m + vehicle.front_overhang_m
+    mid = 0.5 * (front - vehicle.rear_overhang_m)
+    u0 = (c * rel[:, 0:1] + s * rel[:, 1:2] + mid).astype(np.float32)
+    v0 = (-s * rel[:, 0:1] + c * rel[:, 1:2]).astype(np.float32)
+    c, s = c.astype(np.float32), s.astype(np.float32)
+    u = c * gx + s * gy
+    u -= u0
+    inside = np.abs(u, out=u) <= np.float32(0.5 * vehicle.length_m)
+    v = c * gy - s * gx
+    v -= v0
+    inside &= np.abs(v, out=v) <= np.float32(0.5 * vehicle.width_m)
+    return inside
+
+
+def to_ego(pose: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """Poses other [B, 3] expressed in the frames of poses pose [B, 3] (x ahead, y left)."""
+    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+    dx, dy = other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1]
+    dyaw = np.mod(other[:, 2] - pose[:, 2] + np.pi, 2 * np.pi) - np.pi
+    return np.stack([c * dx + s * dy, -s * dx + c * dy, dyaw], axis=1)
+
+
+class FeatureRenderer:
+    """Renders NodeBatches to [B, C, H, W] float32; holds the per-scenario static raster cache."""
+
+    def __init__(self, config: FeatureConfig | None = None) -> None:
+        self.config = config if config is not None else FeatureConfig()
+        cfg = self.config
+        n, r = cfg.grid_size, cfg.resolution_m
+        # Cell centres in the ego frame, row-major [H * W]: row 0 ahead, column 0 on the left.
+        ex = (n / 2 - np.arange(n) - 0.5) * r
+        ey = (n / 2 - np.arange(n) - 0.5) * r
+        gx, gy = np.meshgrid(ex, ey, indexing="ij")
+        self.cell_x_m, self.cell_y_m = gx.ravel(), gy.ravel()
+        # Supersample points [H * W * s * s] for the static layers.
+        s = cfg.supersample
+        sub = ((np.arange(s) + 0.5) / s - 0.5) * r
+        ox, oy = np.meshgrid(sub, sub, indexing="ij")
+        self._sub_x = (self.cell_x_m[:, None] + ox.ravel()[None, :]).ravel().astype(np.float32)
+        self._sub_y = (self.cell_y_m[:, None] + oy.ravel()[None, :]).ravel().astype(np.float32)
+        self._cell_x32 = self.cell_x_m.astype(np.float32)
+        self._cell_y32 = self.cell_y_m.astype(np.float32)
+        self._cache: OrderedDict[str, tuple[Scenario, StaticRaster]] = OrderedDict()
+        self.cache_misses = 0
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        return CHANNEL_NAMES
+
+    @property
+    def num_channels(self) -> int:
+        return len(CHANNEL_NAMES)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        n = self.config.grid_size
+        return (len(CHANNEL_NAMES), n, n)
+
+    # ------------------------------------------------------------------ cache
+    def static_raster(self, scenario: Scenario) -> StaticRaster:
+        """The scene's cached raster, (re)built when its name is new or names another scene."""
+        hit = self._cache.get(scenario.name)
+        if hit is not None and (hit[0] is scenario or hit[0] == scenario):
+            self._cache.move_to_end(scenario.name)
+            return hit[1]
+        raster = rasterise_scenario(
+            scenario, self.config.static_resolution_m, self.config.dilate_cells
+        )
+        self.cache_misses += 1
+        self._cache[scenario.name] = (scenario, raster)
+        self._cache.move_to_end(scenario.name)
+        while len(self._cache) > self.config.cache_size:
+            self._cache.popitem(last=False)
+        return raster
+
+    # ------------------------------------------------------------------ render
+    def render(self, batch: NodeBatch) -> np.ndarray:
+        """features_nchw [B, C, H, W] float32 of the batch's nodes."""
+        cfg = self.config
+        b, n = len(batch), cfg.grid_size
+        out = np.zeros((b, len(CHANNEL_NAMES), n * n), dtype=np.float32)
+        if b == 0:
+            return out.reshape(b, len(CHANNEL_NAMES), n, n)
+        pose = np.asarray(batch.pose, dtype=float)
+        scene_index = np.asarray(batch.scene_index)
+        rel_parent = to_ego(pose, np.asarray(batch.parent_pose, dtype=float))
+        rel_target = to_ego(pose, np.asarray(batch.target_pose, dtype=float))
+        max_steer = np.empty(b)
+        for k, scene in enumerate(batch.scenes):
+            rows = np.flatnonzero(scene_index == k)
+            if rows.size == 0:
+                continue
+            vehicle = scene.vehicle
+            max_steer[rows] = vehicle.max_steer_rad
+            self._static_layers(scene, pose[rows], out, rows)
+            gx, gy = self._cell_x32, self._cell_y32
+            out[rows, _CH["footprint_current"]] = _rect_mask(gx, gy, np.zeros((1, 3)), vehicle)
+            out[rows, _CH["footprint_parent"]] = _rect_mask(gx, gy, rel_parent[rows], vehicle)
+            out[rows, _CH["footprint_target"]] = _rect_mask(gx, gy, rel_target[rows], vehicle)
+        scale = cfg.target_scale_m
+        planes = {
+            "gear": np.clip(np.asarray(batch.gear, dtype=float), -1, 1),
+            "steer": np.clip(np.asarray(batch.steer_rad, dtype=float) / max_steer, -1, 1),
+            "parent_gear": np.clip(np.asarray(batch.parent_gear, dtype=float), -1, 1),
+            "parent_steer": np.clip(
+                np.asarray(batch.parent_steer_rad, dtype=float) / max_steer, -1, 1
+            ),
+            "target_dx": np.clip(rel_target[:, 0] / scale, -1, 1),
+            "target_dy": np.clip(rel_target[:, 1] / scale, -1, 1),
+            "target_cos": np.cos(rel_target[:, 2]),
+            "target_sin": np.sin(rel_target[:, 2]),
+        }
+        for name, value in planes.items():
+            out[:, _CH[name]] = value[:, None]
+        return out.reshape(b, len(CHANNEL_NAMES), n, n)
+
+    def _static_layers(self, scene: Scenario, pose: np.ndarray, out: np.ndarray, rows) -> None:
+        """Obstacle and out-of-bounds layers of nodes `rows` (poses [m, 3]) of one scene, in place."""
+        raster = self.static_raster(scene)
+        padded = raster.padded_yx
+        ny, nx = padded.shape[0] - 2, padded.shape[1] - 2
+        inv_r = 1.0 / raster.resolution_m
+        c, s = np.cos(pose[:, 2:3]), np.sin(pose[:, 2:3])
+        # Fractional raster column / row of every sample point: affine in the ego coordinates.
+        col0 = ((pose[:, 0:1] - raster.x0_m) * inv_r).astype(np.float32)
+        row0 = ((pose[:, 1:2] - raster.y0_m) * inv_r).astype(np.float32)
+        cr, sr = (c * inv_r).astype(np.float32), (s * inv_r).astype(np.float32)
+        sx, sy = self._sub_x, self._sub_y
+        fx = col0 + cr * sx - sr * sy
+        fy = row0 + sr * sx + cr * sy
+        # +1 for the zero border of the padded mask; clipping to the border and truncating = floor
+        # for every value >= -1, and everything below lands on the border anyway.
+        jj = np.clip(fx + 1.0, 0.0, nx + 1.0, out=fx).astype(np.int32)
+        ii = np.clip(fy + 1.0, 0.0, ny + 1.0, out=fy).astype(np.int32)
+        bits = padded[ii, jj]  # [m, P * s * s]
+        ss = self.config.supersample**2
+        if ss > 1:
+            bits = np.bitwise_or.reduce(bits.reshape(len(pose), -1, ss), axis=2)
+        for k in range(len(OBSTACLE_KINDS)):
+            out[rows, k] = (bits >> k) & 1
+        # Out of bounds: exact test of the cell centres.
+        bnd = scene.bounds
+        gx, gy = self._cell_x32, self._cell_y32
+        c32, s32 = c.astype(np.float32), s.astype(np.float32)
+        px, py = pose[:, 0:1].astype(np.float32), pose[:, 1:2].astype(np.float32)
+        cx = px + c32 * gx - s32 * gy
+        inside = (cx >= bnd.x_min_m) & (cx <= bnd.x_max_m)
+        cy = py + s32 * gx + c32 * gy
+        inside &= (cy >= bnd.y_min_m) & (cy <= bnd.y_max_m)
+        out[rows, _CH["out_of_bounds"]] = ~inside
+
+
+def channel_names() -> tuple[str, ...]:
+    return CHANNEL_NAMES
+
+
+__all__ = [
+    "CHANNEL_NAMES",
+    "OBSTACLE_KINDS",
+    "FeatureConfig",
+    "FeatureRenderer",
+    "StaticRaster",
+    "channel_names",
+    "rasterise_scenario",
+    "to_ego",
+]

@@ -1,0 +1,5 @@
+"""MLflow tracking (the only package that imports mlflow)."""
+
+from parkzero.tracking.mlflow_run import Tracker, flatten, local_store
+
+__all__ = ["Tracker", "flatten", "local_store"]

@@ -1,0 +1,185 @@
+import math
+
+import numpy as np
+import pytest
+from learning_helpers import make_scenario, square
+
+from parkzero.learning.features import (
+    CHANNEL_NAMES,
+    FeatureConfig,
+    FeatureRenderer,
+    rasterise_scenario,
+)
+from parkzero.planning.mcts.evaluators import NodeBatch
+from parkzero.scenario import Obstacle, ObstacleKind
+from parkzero.vehicle import VehicleParams, footprint_corners
+
+CH = {name: i for i, name in enumerate(CHANNEL_NAMES)}
+
+
+def _batch(scenes, scene_index, pose, parent=None, target=None, gear=None, steer=None):
+    pose = np.asarray(pose, float).reshape(-1, 3)
+    b = len(pose)
+    parent = pose if parent is None else np.asarray(parent, float).reshape(-1, 3)
+    target = pose if target is None else np.asarray(target, float).reshape(-1, 3)
+    gear = np.ones(b) if gear is None else np.asarray(gear, float)
+    steer = np.zeros(b) if steer is None else np.asarray(steer, float)
+    return NodeBatch(tuple(scenes), np.asarray(scene_index), pose, parent, target, gear, steer,
+                     -gear, -steer)
+
+
+def _cell_centres_world(renderer, pose):
+    """World (x, y) [H, W] of the crop's cell centres, by a plain loop (reference)."""
+    cfg = renderer.config
+    n, r = cfg.grid_size, cfg.resolution_m
+    out = np.empty((n, n, 2))
+    x, y, yaw = pose
+    for i in range(n):
+        for j in range(n):
+            ex, ey = (n / 2 - i - 0.5) * r, (n / 2 - j - 0.5) * r
+            out[i, j] = (x + math.cos(yaw) * ex - math.sin(yaw) * ey,
+                         y + math.sin(yaw) * ex + math.cos(yaw) * ey)
+    return out
+
+
+def _inside_rect(points, corners):
+    """bool [...]: points [..., 2] inside the convex quadrilateral corners [4, 2] (CCW)."""
+    inside = np.ones(points.shape[:-1], bool)
+    for k in range(4):
+        a, b = corners[k], corners[(k + 1) % 4]
+        cross = (b[0] - a[0]) * (points[..., 1] - a[1]) - (b[1] - a[1]) * (points[..., 0] - a[0])
+        inside &= cross >= -1e-9
+    return inside
+
+
+def test_config_is_validated_with_the_field_named():
+    with pytest.raises(ValueError, match="features.grid_size must be"):
+        FeatureConfig(grid_size=0)
+    with pytest.raises(ValueError, match="features.resolution_m must be .* got -1"):
+        FeatureConfig(resolution_m=-1.0)
+    with pytest.raises(ValueError, match="features.static_resolution_m"):
+        FeatureConfig(resolution_m=0.2, static_resolution_m=0.5)
+
+
+def test_shapes_channels_and_dtype(open_scenario, cluttered_scenario):
+    renderer = FeatureRenderer(FeatureConfig(grid_size=32))
+    batch = _batch([open_scenario, cluttered_scenario], [0, 1, 1], [[0, 0, 0], [1, 2, 0.5], [3, -1, 2]])
+    x = renderer.render(batch)
+    assert x.shape == (3, len(CHANNEL_NAMES), 32, 32) == (3, *renderer.shape)
+    assert x.dtype == np.float32 and renderer.channel_names == CHANNEL_NAMES
+    assert len(CHANNEL_NAMES) == len(set(CHANNEL_NAMES)) == renderer.num_channels == 17
+    assert [c for c in CHANNEL_NAMES if c.startswith("obstacle_")] == [
+        f"obstacle_{k.value}" for k in ObstacleKind
+    ]
+    assert np.all(x >= -1) and np.all(x <= 1)
+    assert x[0, : CH["obstacle_generic"] + 1].sum() == 0  # the open scene has no obstacles
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.7, -2.5])
+def test_footprint_layers_light_exactly_the_cells_under_the_car(open_scenario, yaw):
+    renderer = FeatureRenderer(FeatureConfig(grid_size=48, resolution_m=0.25,
+                                             static_resolution_m=0.25))
+    pose = np.array([2.0, 1.0, yaw])
+    parent = np.array([1.2, 0.4, yaw - 0.3])
+    target = np.array([4.0, -1.5, 1.0])
+    x = renderer.render(_batch([open_scenario], [0], pose, parent, target))[0]
+    centres = _cell_centres_world(renderer, pose)
+    vehicle = VehicleParams()
+    for name, p in (("footprint_current", pose), ("footprint_parent", parent),
+                    ("footprint_target", target)):
+        expected = _inside_rect(centres, footprint_corners(p, vehicle))
+        assert expected.sum() > 50  # the car covers many cells at 0.25 m
+        np.testing.assert_array_equal(x[CH[name]] > 0.5, expected, err_msg=name)
+
+
+def test_obstacle_and_bounds_layers_are_where_the_world_puts_them(cluttered_scenario):
+    renderer = FeatureRenderer(FeatureConfig(grid_size=64, resolution_m=0.5))
+    pose = np.array([3.0, 1.0, 0.4])
+    x = renderer.render(_batch([cluttered_scenario], [0], pose))[0]
+    centres = _cell_centres_world(renderer, pose)
+    b = cluttered_scenario.bounds
+    outside = ~((centres[..., 0] >= b.x_min_m) & (centres[..., 0] <= b.x_max_m)
+                & (centres[..., 1] >= b.y_min_m) & (centres[..., 1] <= b.y_max_m))
+    np.testing.assert_array_equal(x[CH["out_of_bounds"]] > 0.5, outside)
+    for obstacle in cluttered_scenario.obstacles:
+        layer = x[CH[f"obstacle_{obstacle.kind.value}"]] > 0.5
+        v = obstacle.vertices
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        in_box = np.all((centres >= lo) & (centres <= hi), axis=-1)
+        near = np.all((centres >= lo - 1.0) & (centres <= hi + 1.0), axis=-1)
+        # Every lit cell is near the obstacle, and the obstacle lights at least one cell -- the
+        # 0.15 m thin curb included.
+        assert layer.any(), obstacle.kind
+        assert not (layer & ~near).any(), obstacle.kind
+        if obstacle.kind == ObstacleKind.PILLAR:  # a convex square: its inner cells are all lit
+            assert (layer | ~in_box).all()
+
+
+def test_egocentric_crop_is_invariant_to_moving_the_whole_world():
+    pillar = Obstacle(ObstacleKind.PILLAR, square(5.0, 2.0, 0.6))
+    a = make_scenario("a", obstacles=[pillar])
+    shift = np.array([2.5, -1.0])  # multiples of the raster's 0.25 m keep cells aligned
+    moved = Obstacle(ObstacleKind.PILLAR, square(5.0 + shift[0], 2.0 + shift[1], 0.6))
+    b = make_scenario("b", obstacles=[moved], goal=(8.0 + shift[0], shift[1], 0.0))
+    from dataclasses import replace
+
+    from parkzero.scenario import Bounds
+
+    bb = a.bounds
+    b = replace(b, bounds=Bounds(bb.x_min_m + shift[0], bb.x_max_m + shift[0],
+                                 bb.y_min_m + shift[1], bb.y_max_m + shift[1]))
+    renderer = FeatureRenderer()
+    pose = np.array([1.0, 0.5, 0.3])
+    moved_pose = pose + [shift[0], shift[1], 0.0]
+    target = np.array([8.0, 0.0, 0.0])
+    xa = renderer.render(_batch([a], [0], pose, pose, target))
+    xb = renderer.render(_batch([b], [0], moved_pose, moved_pose, target + [*shift, 0]))
+    mismatch = np.mean(np.abs(xa - xb) > 1e-4)
+    assert mismatch < 1e-3
+
+
+def test_numeric_planes_are_constant_and_normalised(open_scenario):
+    renderer = FeatureRenderer(FeatureConfig(grid_size=16))
+    x = renderer.render(_batch([open_scenario], [0, 0], [[0, 0, 0], [1, 0, np.pi / 2]],
+                               target=[[10, 5, 0], [1, 0, np.pi / 2]],
+                               gear=[1, -1], steer=[0.375, -0.75]))
+    assert np.all(x[:, CH["gear"]] == np.array([1, -1])[:, None, None])
+    np.testing.assert_allclose(x[:, CH["steer"], 0, 0], [0.5, -1.0])
+    np.testing.assert_allclose(x[:, CH["parent_steer"], 3, 3], [-0.5, 1.0])
+    np.testing.assert_allclose(x[0, CH["target_dx"]], 0.5)  # 10 m / 20 m
+    np.testing.assert_allclose(x[0, CH["target_dy"]], 0.25)
+    np.testing.assert_allclose(x[1, [CH["target_dx"], CH["target_dy"], CH["target_sin"]]], 0.0,
+                               atol=1e-7)
+    np.testing.assert_allclose(x[1, CH["target_cos"]], 1.0)
+
+
+def test_static_layers_are_cached_per_scenario_name(open_scenario, cluttered_scenario):
+    renderer = FeatureRenderer(FeatureConfig(grid_size=16))
+    renderer.render(_batch([cluttered_scenario], [0], [0, 0, 0]))
+    renderer.render(_batch([cluttered_scenario, open_scenario], [0, 1], [[0, 0, 0], [1, 1, 1]]))
+    assert renderer.cache_misses == 2
+    renderer.render(_batch([cluttered_scenario], [0], [2, 0, 0]))
+    assert renderer.cache_misses == 2
+    # Another scene under a cached name is not served the old raster.
+    impostor = make_scenario("cluttered-000")
+    x = renderer.render(_batch([impostor], [0], [5, 4, 0]))
+    assert renderer.cache_misses == 3 and x[0, : CH["obstacle_generic"] + 1].sum() == 0
+
+
+def test_rasteriser_keeps_thin_obstacles_and_non_convex_shapes():
+    l_shape = ((0.0, 0.0), (4.0, 0.0), (4.0, 1.0), (1.0, 1.0), (1.0, 4.0), (0.0, 4.0))
+    thin = ((0.0, -3.0), (6.0, -3.0), (6.0, -2.95), (0.0, -2.95))  # 5 cm wide
+    sc = make_scenario("shapes", obstacles=[Obstacle(ObstacleKind.WALL, l_shape),
+                                            Obstacle(ObstacleKind.CURB, thin)])
+    raster = rasterise_scenario(sc, 0.25)
+    mask = raster.mask_yx
+    b = sc.bounds
+
+    def cell(x, y):
+        return mask[int((y - b.y_min_m) / 0.25), int((x - b.x_min_m) / 0.25)]
+
+    wall, curb = 1 << 2, 1 << 1
+    assert cell(0.5, 3.0) & wall and cell(3.0, 0.5) & wall
+    assert not cell(2.5, 2.5) & wall  # the L's notch stays free
+    assert all(cell(x, -2.97) & curb for x in np.arange(0.1, 6.0, 0.25))
+    assert not cell(3.0, -3.6) & curb

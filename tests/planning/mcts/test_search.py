@@ -1,0 +1,232 @@
+"""MCTS unit properties on hand-built trees, and whole searches on small scenarios."""
+
+import math
+
+import numpy as np
+import pytest
+
+from parkzero.collision import CollisionWorld
+from parkzero.planning.common import ActionSet, Direction
+from parkzero.planning.mcts import (
+    EXPLORED,
+    ROOT,
+    TRIMMED,
+    UNEXPLORED,
+    MCTSConfig,
+    NodeBatch,
+    Search,
+    UniformEvaluator,
+    plan,
+    run_lockstep,
+)
+from parkzero.planning.mcts.tree import TRIMMED_CHILD, Tree
+from parkzero.planning.paths import check_path
+from parkzero.scenario import scenario_from_dict
+
+VEHICLE = {"wheelbase_m": 2.8, "front_overhang_m": 0.96, "rear_overhang_m": 0.929,
+           "width_m": 1.942, "max_steer_rad": 0.75}
+
+
+def _scenario(obstacles=(), start=(-6.0, 4.0, 0.0), goal=(0.0, -3.5, math.pi / 2), name="bay"):
+    return scenario_from_dict({
+        "format": "parkzero.scenario/1", "name": name, "vehicle": VEHICLE,
+        "start": dict(zip(("x_m", "y_m", "yaw_rad"), start, strict=True)),
+        "goal": dict(zip(("x_m", "y_m", "yaw_rad"), goal, strict=True)),
+        "bounds": {"x_min_m": -15.0, "x_max_m": 15.0, "y_min_m": -9.0, "y_max_m": 10.0},
+        "obstacles": list(obstacles),
+    })
+
+
+BAY = [
+    {"kind": "vehicle", "polygon": [[-3.6, -6], [-1.6, -6], [-1.6, -1.3], [-3.6, -1.3]]},
+    {"kind": "vehicle", "polygon": [[1.6, -6], [3.6, -6], [3.6, -1.3], [1.6, -1.3]]},
+    {"kind": "wall", "polygon": [[-15, 8], [15, 8], [15, 8.3], [-15, 8.3]]},
+]
+
+
+@pytest.fixture(scope="module")
+def bay():
+    s = _scenario(BAY)
+    return s, CollisionWorld(s)
+
+
+def _search(bay, **kw):
+    scenario, world = bay
+    cfg = MCTSConfig(actions=ActionSet(num_steer=3, step_m=1.0), **kw)
+    return Search(scenario, world, cfg, np.random.default_rng(0))
+
+
+def _hand_tree(search, num_children=3):
+    """Root EXPLORED with `num_children` UNEXPLORED children on actions 0..n-1, others trimmed."""
+    tree = search.tree
+    a = tree.num_actions
+    ids = tree.add_nodes(np.zeros((num_children, 3)), 1, 0.0, 0.0, ROOT, np.arange(num_children))
+    tree.children[ROOT] = TRIMMED_CHILD
+    tree.children[ROOT, :num_children] = ids
+    tree.status[ROOT] = EXPLORED
+    tree.prior[ROOT] = 0.0
+    tree.prior[ROOT, :num_children] = 1.0 / num_children
+    assert a > num_children
+    return ids
+
+
+def test_puct_prefers_high_q_then_explores_unvisited(bay):
+    s = _search(bay, fpu="zero")
+    ids = _hand_tree(s)
+    t = s.tree
+    t.visits[ROOT] = 10
+    t.edge_visits[ROOT, :3] = [5, 5, 0]
+    t.q[ROOT, :3] = [0.9, 0.1, 0.0]
+    # eq. (4): Q + c P sqrt((N+1)/(n+1)): 0.9+1.25/3*sqrt(11/6) = 1.464 vs unvisited 0+1.25/3*sqrt(11) = 1.382
+    assert s.select() == ids[0]
+    t.q[ROOT, 0] = 0.5   # now 1.064 < 1.382: the unvisited action wins
+    assert s.select() == ids[2]
+
+
+def test_puct_follows_priors_when_nothing_visited(bay):
+    s = _search(bay, fpu="zero")
+    ids = _hand_tree(s)
+    s.tree.prior[ROOT, :3] = [0.2, 0.7, 0.1]
+    assert s.select() == ids[1]
+
+
+def test_trimmed_child_shares_its_prior_evenly_and_is_never_selected(bay):
+    s = _search(bay)
+    ids = _hand_tree(s)
+    s.tree.prior[ROOT, :3] = [0.6, 0.3, 0.1]
+    s.trim(int(ids[0]))
+    assert s.tree.status[ids[0]] == TRIMMED
+    assert s.tree.prior[ROOT, 0] == 0.0
+    assert s.tree.prior[ROOT, 1] == pytest.approx(0.3 + 0.3)
+    assert s.tree.prior[ROOT, 2] == pytest.approx(0.1 + 0.3)
+    assert s.tree.prior[ROOT].sum() == pytest.approx(1.0)
+    for _ in range(5):
+        assert s.select() != ids[0]
+
+
+def test_set_priors_redistributes_trimmed_actions(bay):
+    s = _search(bay)
+    _hand_tree(s, num_children=2)
+    a = s.tree.num_actions
+    network = np.full(a, 1.0 / a)
+    s.set_priors(ROOT, network)
+    living = s.tree.prior[ROOT, :2]
+    assert np.allclose(living, 0.5) and s.tree.prior[ROOT, 2:].sum() == 0.0
+
+
+def test_all_children_trimmed_propagates_to_ancestors(bay):
+    s = _search(bay)
+    ids = _hand_tree(s, num_children=1)
+    t = s.tree
+    grand = t.add_nodes(np.zeros((2, 3)), 1, 0.0, 0.0, int(ids[0]), np.array([0, 1]))
+    t.children[ids[0]] = TRIMMED_CHILD
+    t.children[ids[0], :2] = grand
+    t.status[ids[0]] = EXPLORED
+    t.prior[ids[0], :2] = 0.5
+    s.trim(int(grand[0]))
+    assert t.status[ids[0]] == EXPLORED and t.prior[ids[0], 1] == pytest.approx(1.0)
+    s.trim(int(grand[1]))
+    # The only child's children are all gone: it dies, and the root with it.
+    assert t.status[ids[0]] == TRIMMED and t.status[ROOT] == TRIMMED
+    assert s.done() and s.stop_reason == "exhausted"
+
+
+def test_backpropagation_alg1_chain_and_max_rule(bay):
+    s = _search(bay)
+    t = s.tree
+    # root -> a (action 0) -> b (action 1) -> c (action 2)
+    a = t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, ROOT, np.array([0]))[0]
+    b = t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, a, np.array([1]))[0]
+    c = t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, b, np.array([2]))[0]
+    s.backpropagate(int(c), 0.2)
+    assert t.value[c] == 0.2
+    assert t.q[b, 2] == 0.2 and t.q[a, 1] == 0.2 and t.q[ROOT, 0] == 0.2
+    assert t.edge_visits[b, 2] == t.edge_visits[a, 1] == t.edge_visits[ROOT, 0] == 1
+    assert t.visits[b] == t.visits[a] == t.visits[ROOT] == 1
+    # b is connected with a stored value 0.8: values passing through b are lifted to 0.8 above it.
+    t.connected[b] = True
+    t.value[b] = 0.8
+    s.backpropagate(int(c), -0.4)
+    assert t.q[b, 2] == pytest.approx((0.2 - 0.4) / 2)       # below b: the plain value
+    assert t.q[a, 1] == pytest.approx((0.2 + 0.8) / 2)       # at and above b: max(V, V(b))
+    assert t.q[ROOT, 0] == pytest.approx((0.2 + 0.8) / 2)
+    # A better value than b's passes unchanged.
+    s.backpropagate(int(c), 0.95)
+    assert t.q[a, 1] == pytest.approx((0.2 + 0.8 + 0.95) / 3)
+
+
+def test_policy_target_eq6():
+    t = Tree(num_actions=4)
+    t.add_nodes(np.zeros((1, 3)), 0, 0.0, 0.0, -1, -1)
+    assert t.policy_target(0, 1.0) is None
+    t.edge_visits[0] = [1, 3, 0, 4]
+    assert np.allclose(t.policy_target(0, 1.0), [1 / 8, 3 / 8, 0, 4 / 8])
+    p = t.policy_target(0, 0.5)
+    assert np.allclose(p, np.array([1, 9, 0, 16]) / 26)
+    assert np.allclose(t.policy_target(0, 0.0), [0, 0, 0, 1])
+
+
+def test_tree_grows_by_doubling_and_keeps_data():
+    t = Tree(num_actions=2, capacity=2)
+    t.add_nodes(np.zeros((1, 3)), 0, 0.0, 0.0, -1, -1)
+    for i in range(20):
+        t.add_nodes(np.full((1, 3), float(i)), 1, 0.1, float(i), i, np.array([0]))
+    assert t.size == 21 and t.capacity >= 21
+    assert t.cost[20] == 19.0 and t.parent[20] == 19 and t.depth[20] == 20
+
+
+@pytest.mark.parametrize("direction", [Direction.FORWARD, Direction.FROM_GOAL])
+def test_found_paths_are_valid_in_driving_order(bay, direction):
+    scenario, world = bay
+    cfg = MCTSConfig(direction=direction, max_expansions=6000, time_limit_s=60)
+    result = plan(scenario, world, cfg, UniformEvaluator(cfg.actions.num_actions))
+    assert result.found, result.stop_reason
+    check = check_path(result.path, world, scenario.vehicle, scenario.start.as_array(),
+                       scenario.goal.as_array())
+    assert check.ok, check.problems
+    assert result.cost.total == pytest.approx(result.improvements[-1][1])
+    assert result.time_to_first_s <= result.planning_time_s
+
+
+def test_same_seed_same_path_in_training_mode(bay):
+    scenario, world = bay
+    cfg = MCTSConfig(mode="training", direction=Direction.FROM_GOAL, max_expansions=300, num_paths=3)
+    paths = [plan(scenario, world, cfg, UniformEvaluator(cfg.actions.num_actions),
+                  np.random.default_rng(7)).path for _ in range(2)]
+    assert paths[0].shape == paths[1].shape and np.array_equal(paths[0], paths[1])
+
+
+def test_enclosed_goal_is_not_found_within_budget():
+    ring = [{"kind": "wall", "polygon": [[-4, -8], [4, -8], [4, 1], [3.7, 1], [3.7, -7.7],
+                                         [-3.7, -7.7], [-3.7, 1], [-4, 1]]},
+            {"kind": "wall", "polygon": [[-4, 1], [4, 1], [4, 1.3], [-4, 1.3]]}]
+    scenario = _scenario(ring, start=(-8.0, 5.0, 0.0), goal=(0.0, -5.0, math.pi / 2), name="ring")
+    world = CollisionWorld(scenario)
+    cfg = MCTSConfig(max_expansions=300)
+    result = plan(scenario, world, cfg, UniformEvaluator(cfg.actions.num_actions))
+    assert not result.found and result.stop_reason in ("max_expansions", "exhausted")
+    assert result.expansions <= 300
+
+
+class _CountingEvaluator(UniformEvaluator):
+    def __init__(self, num_actions):
+        super().__init__(num_actions)
+        self.batch_sizes = []
+
+    def evaluate(self, batch: NodeBatch):
+        self.batch_sizes.append(len(batch))
+        assert len(batch.scenes) >= 1 and batch.pose.shape == (len(batch), 3)
+        return super().evaluate(batch)
+
+
+def test_lockstep_batches_leaves_of_many_searches(bay):
+    scenario, world = bay
+    cfg = MCTSConfig(mode="training", direction=Direction.FROM_GOAL, max_expansions=40, num_paths=1000)
+    searches = [Search(scenario, world, cfg, np.random.default_rng(i)) for i in range(4)]
+    ev = _CountingEvaluator(cfg.actions.num_actions)
+    run_lockstep(searches, ev)
+    assert max(ev.batch_sizes) == 4
+    assert all(s.done() for s in searches)
+    assert all(s.tree.status[ROOT] in (EXPLORED, TRIMMED) for s in searches)
+    assert sum(ev.batch_sizes) == sum(s.simulations for s in searches)
+    _ = UNEXPLORED
