@@ -64,9 +64,8 @@ def bench_net(args) -> None:
     renderer = FeatureRenderer(fcfg)
     evaluator = NetworkEvaluator(model, fcfg)
     rng = np.random.default_rng(0)
-    print(
-        f"{'batch':>5} {'model ms':>9} {'ms/node':>8} {'render ms':>9} {'evaluator ms':>12} {'ms/node':>8}"
-    )
+    head = ("batch", "model ms", "ms/node", "render ms", "evaluator ms", "ms/node")
+    print(" ".join(f"{h:>{w}}" for h, w in zip(head, (5, 9, 8, 9, 12, 8), strict=True)))
     for b in (1, 8, 32, 128):
         batch = _random_batch(scenario, b, rng)
         x = torch.from_numpy(renderer.render(batch))
@@ -84,13 +83,60 @@ def bench_net(args) -> None:
         )
 
 
+def packed_planes_table(samples, renderer: FeatureRenderer):
+    """The other replay layout: the binary feature planes bit-packed per row, plus the numeric
+    planes' 8 scalars and the labels (what a learner would need without re-rendering)."""
+    import pyarrow as pa
+
+    from parkzero.learning.replay import COMPRESSION  # noqa: F401  (same codec for both)
+
+    x = renderer.render(samples.node_batch())
+    names = renderer.channel_names
+    binary = [
+        i for i, n in enumerate(names) if n.startswith(("obstacle_", "out_of_", "footprint_"))
+    ]
+    scalar = [i for i in range(len(names)) if i not in binary]
+    packed = np.packbits(x[:, binary].astype(bool).reshape(len(samples), -1), axis=1)
+    width = packed.shape[1]
+    a = samples.num_actions
+
+    def fixed(v, dtype):
+        v = np.ascontiguousarray(v)
+        return pa.FixedSizeListArray.from_arrays(pa.array(v.reshape(-1), type=dtype), v.shape[1])
+
+    return (
+        pa.table(
+            {
+                "planes": pa.FixedSizeBinaryArray.from_buffers(
+                    pa.binary(width), len(samples), [None, pa.py_buffer(packed.tobytes())]
+                ),
+                "scalars": fixed(x[:, scalar, 0, 0].astype(np.float32), pa.float32()),
+                "visit_counts": fixed(samples.visit_counts, pa.int32()),
+                "policy": fixed(samples.policy, pa.float32()),
+                "value": pa.array(samples.value),
+                "weights_version": pa.array(samples.weights_version),
+            }
+        ),
+        width,
+        a,
+    )
+
+
 def bench_replay_bytes(args) -> None:
-    """Bytes per row of the replay store: compact state + scenario vs bit-packed feature planes."""
+    """Bytes per row of the replay store: compact state + scenario vs bit-packed feature planes.
+
+    Rows are real tree nodes (every good / bad node with a policy target of 12 training-mode
+    searches, not just the FPS picks, to get a shard of realistic size). Reported per layout: the
+    whole shard / rows, and the marginal bytes of a row (shard of all rows minus shard of half,
+    which cancels the fixed footer / scenario cost).
+    """
     import os
 
+    import pyarrow.parquet as pq
+
     from parkzero.collision import CollisionWorld
-    from parkzero.learning.replay import ReplayReader, ReplayWriter, packed_planes_bytes_per_row
-    from parkzero.learning.samples import SampleConfig, episode_samples
+    from parkzero.learning.replay import COMPRESSION, ReplayReader, ReplayWriter
+    from parkzero.learning.samples import SampleSet, samples_of_nodes, split_nodes
     from parkzero.planning.mcts import (
         MCTSConfig,
         Search,
@@ -99,28 +145,47 @@ def bench_replay_bytes(args) -> None:
         run_lockstep,
     )
 
-    cfg = MCTSConfig(mode=SearchMode.TRAINING, max_expansions=300, num_paths=20, time_limit_s=60)
+    cfg = MCTSConfig(mode=SearchMode.TRAINING, max_expansions=600, num_paths=32, time_limit_s=120)
     searches = []
-    for i, kind in enumerate(("perpendicular", "diagonal", "parallel") * 2):
-        sc = generate(kind, "normal", "train", i)
+    for i, kind in enumerate(("parallel", "perpendicular", "diagonal") * 4):
+        sc = generate(kind, ("normal", "complex")[i % 2], "train", 100 + i)
         searches.append(Search(sc, CollisionWorld(sc), cfg, np.random.default_rng(i)))
     run_lockstep(searches, UniformEvaluator(cfg.actions.num_actions))
-    rng = np.random.default_rng(0)
-    sets = [episode_samples(s, SampleConfig(max_per_class=64), rng) for s in searches]
-    from parkzero.learning.samples import SampleSet
-
+    sets = []
+    for s in searches:
+        split = split_nodes(s)
+        sets.append(samples_of_nodes(s, split.good, split.bad, 1.0))
     samples = SampleSet.concat([s for s in sets if len(s)])
-    print(f"{len(samples)} samples from {len(searches)} episodes")
+    n = len(samples)
+    half = samples.subset(slice(0, n // 2))
+    print(
+        f"{n} rows (all labelled nodes of {len(searches)} searches), "
+        f"{len(samples.scenarios)} scenarios, compression {COMPRESSION}"
+    )
     with tempfile.TemporaryDirectory() as root:
-        path = ReplayWriter(root, "bench").write_shard(samples)
-        size = os.path.getsize(path)
+        sizes = []
+        for part in (samples, half):
+            path = ReplayWriter(root, "bench").write_shard(part)
+            sizes.append(os.path.getsize(path))
+        assert len(ReplayReader(root).read_window(10**9)) >= n
+        marginal = (sizes[0] - sizes[1]) / (n - n // 2)
         print(
-            f"compact state + scenarios in the footer: {size} B, {size / len(samples):.1f} B/row "
-            f"(scenario JSON {sum(len(s) for s in samples.scenario_json())} B in all)"
+            f"compact state + scenarios: {sizes[0]} B/shard = {sizes[0] / n:.1f} B/row, "
+            f"marginal {marginal:.1f} B/row"
         )
-        assert len(ReplayReader(root).read_window(10**9)) == len(samples)
-        packed = packed_planes_bytes_per_row(samples, FeatureRenderer(FeatureConfig()), root)
-        print(f"bit-packed planes (9 binary planes + 8 scalars + labels): {packed:.1f} B/row")
+        for grid in (64, 32):
+            renderer = FeatureRenderer(FeatureConfig(grid_size=grid))
+            sizes = []
+            for k, part in enumerate((samples, half)):
+                table, width, _ = packed_planes_table(part, renderer)
+                other = os.path.join(root, f"packed-{grid}-{k}.parquet")
+                pq.write_table(table, other, compression=COMPRESSION)
+                sizes.append(os.path.getsize(other))
+            marginal = (sizes[0] - sizes[1]) / (n - n // 2)
+            print(
+                f"bit-packed planes, grid {grid} ({width} B/row before compression): "
+                f"{sizes[0]} B/shard = {sizes[0] / n:.1f} B/row, marginal {marginal:.1f} B/row"
+            )
 
 
 def main() -> None:

@@ -20,8 +20,12 @@ def make_scenario(name: str = "open-000", obstacles=(), goal=(8.0, 0.0, 0.0)) ->
 
 
 def square(cx: float, cy: float, half: float) -> tuple[tuple[float, float], ...]:
-    return ((cx - half, cy - half), (cx + half, cy - half), (cx + half, cy + half),
-            (cx - half, cy + half))
+    return (
+        (cx - half, cy - half),
+        (cx + half, cy - half),
+        (cx + half, cy + half),
+        (cx - half, cy + half),
+    )
 
 
 def cluttered() -> Scenario:
@@ -30,7 +34,9 @@ def cluttered() -> Scenario:
         obstacles=(
             Obstacle(ObstacleKind.PILLAR, square(5.0, 4.0, 0.4)),
             Obstacle(ObstacleKind.VEHICLE, ((2.0, -5.0), (6.7, -5.0), (6.7, -3.0), (2.0, -3.0))),
-            Obstacle(ObstacleKind.CURB, ((-10.0, -7.9), (20.0, -7.9), (20.0, -7.75), (-10.0, -7.75))),
+            Obstacle(
+                ObstacleKind.CURB, ((-10.0, -7.9), (20.0, -7.9), (20.0, -7.75), (-10.0, -7.75))
+            ),
             Obstacle(ObstacleKind.WALL, ((12.0, 2.0), (14.0, 2.0), (14.0, 6.0), (12.0, 6.0))),
             Obstacle(ObstacleKind.GENERIC, ((-6.0, 3.0), (-4.0, 3.0), (-5.0, 5.0))),
         ),

@@ -24,8 +24,9 @@ def _batch(scenes, scene_index, pose, parent=None, target=None, gear=None, steer
     target = pose if target is None else np.asarray(target, float).reshape(-1, 3)
     gear = np.ones(b) if gear is None else np.asarray(gear, float)
     steer = np.zeros(b) if steer is None else np.asarray(steer, float)
-    return NodeBatch(tuple(scenes), np.asarray(scene_index), pose, parent, target, gear, steer,
-                     -gear, -steer)
+    return NodeBatch(
+        tuple(scenes), np.asarray(scene_index), pose, parent, target, gear, steer, -gear, -steer
+    )
 
 
 def _cell_centres_world(renderer, pose):
@@ -37,8 +38,10 @@ def _cell_centres_world(renderer, pose):
     for i in range(n):
         for j in range(n):
             ex, ey = (n / 2 - i - 0.5) * r, (n / 2 - j - 0.5) * r
-            out[i, j] = (x + math.cos(yaw) * ex - math.sin(yaw) * ey,
-                         y + math.sin(yaw) * ex + math.cos(yaw) * ey)
+            out[i, j] = (
+                x + math.cos(yaw) * ex - math.sin(yaw) * ey,
+                y + math.sin(yaw) * ex + math.cos(yaw) * ey,
+            )
     return out
 
 
@@ -63,7 +66,9 @@ def test_config_is_validated_with_the_field_named():
 
 def test_shapes_channels_and_dtype(open_scenario, cluttered_scenario):
     renderer = FeatureRenderer(FeatureConfig(grid_size=32))
-    batch = _batch([open_scenario, cluttered_scenario], [0, 1, 1], [[0, 0, 0], [1, 2, 0.5], [3, -1, 2]])
+    batch = _batch(
+        [open_scenario, cluttered_scenario], [0, 1, 1], [[0, 0, 0], [1, 2, 0.5], [3, -1, 2]]
+    )
     x = renderer.render(batch)
     assert x.shape == (3, len(CHANNEL_NAMES), 32, 32) == (3, *renderer.shape)
     assert x.dtype == np.float32 and renderer.channel_names == CHANNEL_NAMES
@@ -77,16 +82,20 @@ def test_shapes_channels_and_dtype(open_scenario, cluttered_scenario):
 
 @pytest.mark.parametrize("yaw", [0.0, 0.7, -2.5])
 def test_footprint_layers_light_exactly_the_cells_under_the_car(open_scenario, yaw):
-    renderer = FeatureRenderer(FeatureConfig(grid_size=48, resolution_m=0.25,
-                                             static_resolution_m=0.25))
+    renderer = FeatureRenderer(
+        FeatureConfig(grid_size=48, resolution_m=0.25, static_resolution_m=0.25)
+    )
     pose = np.array([2.0, 1.0, yaw])
     parent = np.array([1.2, 0.4, yaw - 0.3])
     target = np.array([4.0, -1.5, 1.0])
     x = renderer.render(_batch([open_scenario], [0], pose, parent, target))[0]
     centres = _cell_centres_world(renderer, pose)
     vehicle = VehicleParams()
-    for name, p in (("footprint_current", pose), ("footprint_parent", parent),
-                    ("footprint_target", target)):
+    for name, p in (
+        ("footprint_current", pose),
+        ("footprint_parent", parent),
+        ("footprint_target", target),
+    ):
         expected = _inside_rect(centres, footprint_corners(p, vehicle))
         assert expected.sum() > 50  # the car covers many cells at 0.25 m
         np.testing.assert_array_equal(x[CH[name]] > 0.5, expected, err_msg=name)
@@ -98,8 +107,12 @@ def test_obstacle_and_bounds_layers_are_where_the_world_puts_them(cluttered_scen
     x = renderer.render(_batch([cluttered_scenario], [0], pose))[0]
     centres = _cell_centres_world(renderer, pose)
     b = cluttered_scenario.bounds
-    outside = ~((centres[..., 0] >= b.x_min_m) & (centres[..., 0] <= b.x_max_m)
-                & (centres[..., 1] >= b.y_min_m) & (centres[..., 1] <= b.y_max_m))
+    outside = ~(
+        (centres[..., 0] >= b.x_min_m)
+        & (centres[..., 0] <= b.x_max_m)
+        & (centres[..., 1] >= b.y_min_m)
+        & (centres[..., 1] <= b.y_max_m)
+    )
     np.testing.assert_array_equal(x[CH["out_of_bounds"]] > 0.5, outside)
     for obstacle in cluttered_scenario.obstacles:
         layer = x[CH[f"obstacle_{obstacle.kind.value}"]] > 0.5
@@ -126,8 +139,15 @@ def test_egocentric_crop_is_invariant_to_moving_the_whole_world():
     from parkzero.scenario import Bounds
 
     bb = a.bounds
-    b = replace(b, bounds=Bounds(bb.x_min_m + shift[0], bb.x_max_m + shift[0],
-                                 bb.y_min_m + shift[1], bb.y_max_m + shift[1]))
+    b = replace(
+        b,
+        bounds=Bounds(
+            bb.x_min_m + shift[0],
+            bb.x_max_m + shift[0],
+            bb.y_min_m + shift[1],
+            bb.y_max_m + shift[1],
+        ),
+    )
     renderer = FeatureRenderer()
     pose = np.array([1.0, 0.5, 0.3])
     moved_pose = pose + [shift[0], shift[1], 0.0]
@@ -140,16 +160,24 @@ def test_egocentric_crop_is_invariant_to_moving_the_whole_world():
 
 def test_numeric_planes_are_constant_and_normalised(open_scenario):
     renderer = FeatureRenderer(FeatureConfig(grid_size=16))
-    x = renderer.render(_batch([open_scenario], [0, 0], [[0, 0, 0], [1, 0, np.pi / 2]],
-                               target=[[10, 5, 0], [1, 0, np.pi / 2]],
-                               gear=[1, -1], steer=[0.375, -0.75]))
+    x = renderer.render(
+        _batch(
+            [open_scenario],
+            [0, 0],
+            [[0, 0, 0], [1, 0, np.pi / 2]],
+            target=[[10, 5, 0], [1, 0, np.pi / 2]],
+            gear=[1, -1],
+            steer=[0.375, -0.75],
+        )
+    )
     assert np.all(x[:, CH["gear"]] == np.array([1, -1])[:, None, None])
     np.testing.assert_allclose(x[:, CH["steer"], 0, 0], [0.5, -1.0])
     np.testing.assert_allclose(x[:, CH["parent_steer"], 3, 3], [-0.5, 1.0])
     np.testing.assert_allclose(x[0, CH["target_dx"]], 0.5)  # 10 m / 20 m
     np.testing.assert_allclose(x[0, CH["target_dy"]], 0.25)
-    np.testing.assert_allclose(x[1, [CH["target_dx"], CH["target_dy"], CH["target_sin"]]], 0.0,
-                               atol=1e-7)
+    np.testing.assert_allclose(
+        x[1, [CH["target_dx"], CH["target_dy"], CH["target_sin"]]], 0.0, atol=1e-7
+    )
     np.testing.assert_allclose(x[1, CH["target_cos"]], 1.0)
 
 
@@ -169,8 +197,10 @@ def test_static_layers_are_cached_per_scenario_name(open_scenario, cluttered_sce
 def test_rasteriser_keeps_thin_obstacles_and_non_convex_shapes():
     l_shape = ((0.0, 0.0), (4.0, 0.0), (4.0, 1.0), (1.0, 1.0), (1.0, 4.0), (0.0, 4.0))
     thin = ((0.0, -3.0), (6.0, -3.0), (6.0, -2.95), (0.0, -2.95))  # 5 cm wide
-    sc = make_scenario("shapes", obstacles=[Obstacle(ObstacleKind.WALL, l_shape),
-                                            Obstacle(ObstacleKind.CURB, thin)])
+    sc = make_scenario(
+        "shapes",
+        obstacles=[Obstacle(ObstacleKind.WALL, l_shape), Obstacle(ObstacleKind.CURB, thin)],
+    )
     raster = rasterise_scenario(sc, 0.25)
     mask = raster.mask_yx
     b = sc.bounds

@@ -117,7 +117,10 @@ def test_checkpoint_loads_with_weights_only_and_old_ones_are_pruned(tmp_path, op
     for _ in range(4):
         learner.train_steps(samples, 1)
         learner.save_checkpoint(tmp_path)
-    assert [p.name for p in list_checkpoints(tmp_path)] == ["ckpt-000000003.pt", "ckpt-000000004.pt"]
+    assert [p.name for p in list_checkpoints(tmp_path)] == [
+        "ckpt-000000003.pt",
+        "ckpt-000000004.pt",
+    ]
     state = torch.load(list_checkpoints(tmp_path)[-1], weights_only=True)
     assert state["step"] == 4 and state["config"]["net"]["channels"] == 8
     assert isinstance(state["rng"]["numpy"]["state"]["state"], int)

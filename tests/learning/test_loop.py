@@ -24,9 +24,18 @@ def test_run_episodes_is_deterministic_and_balanced():
     scenes = [make_scenario(), cluttered()]
     torch.manual_seed(0)
     evaluator = NetworkEvaluator(PolicyValueNet(17, 14, SMALL_NET), SMALL_FEATURES)
-    runs = [run_episodes(scenes, evaluator, _mcts(), SampleConfig(max_per_class=5),
-                         np.random.default_rng(3), lockstep=2, weights_version=4)
-            for _ in range(2)]
+    runs = [
+        run_episodes(
+            scenes,
+            evaluator,
+            _mcts(),
+            SampleConfig(max_per_class=5),
+            np.random.default_rng(3),
+            lockstep=2,
+            weights_version=4,
+        )
+        for _ in range(2)
+    ]
     for a, b in zip(*runs, strict=True):
         assert a.samples.equals(b.samples) and a.num_paths == b.num_paths
     for e in runs[0]:
@@ -42,22 +51,30 @@ def test_mode_must_be_training():
 
 
 def test_uniform_evaluator_fits_run_episodes():
-    out = run_episodes([make_scenario()], UniformEvaluator(14), _mcts(), SampleConfig(),
-                       np.random.default_rng(0))
+    out = run_episodes(
+        [make_scenario()], UniformEvaluator(14), _mcts(), SampleConfig(), np.random.default_rng(0)
+    )
     assert len(out) == 1 and out[0].expansions > 0
 
 
 def test_policy_iteration_rounds_write_shards_checkpoints_and_resume(tmp_path):
     cfg = LoopConfig(
-        rounds=2, episodes_per_round=2, lockstep=2, kinds=("perpendicular", "diagonal"),
-        mcts=_mcts(max_expansions=60, num_paths=16), samples=SampleConfig(max_per_class=8),
-        learner=LearnerConfig(batch_size=8, steps_per_round=3), net=SMALL_NET,
-        features=SMALL_FEATURES, torch_threads=1,
+        rounds=2,
+        episodes_per_round=2,
+        lockstep=2,
+        kinds=("perpendicular", "diagonal"),
+        mcts=_mcts(max_expansions=60, num_paths=16),
+        samples=SampleConfig(max_per_class=8),
+        learner=LearnerConfig(batch_size=8, steps_per_round=3),
+        net=SMALL_NET,
+        features=SMALL_FEATURES,
+        torch_threads=1,
     )
     stats = run_policy_iteration(tmp_path, cfg, log=None)
     assert [s.round for s in stats] == [0, 1]
     assert all(s.episodes == 2 for s in stats)
     total = sum(s.samples for s in stats)
+    assert total > 0
     window = ReplayReader(tmp_path / "replay").read_window(10_000)
     assert len(window) == total
     trained = np.cumsum([s.losses.get("steps", 0) > 0 for s in stats])

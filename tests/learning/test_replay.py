@@ -106,7 +106,9 @@ def test_other_schema_version_and_truncated_shards_are_refused_and_skipped(tmp_p
     ReplayWriter(tmp_path, "w0").write_shard(good)
     newer = tmp_path / "shard-w5-00000000.parquet"
     _other_version(newer, random_samples(two_scenes, 5, seed=2))
-    with pytest.raises(ReplayError, match=f"shard-w5-00000000.parquet: schema version {SCHEMA_VERSION + 1}"):
+    with pytest.raises(
+        ReplayError, match=f"shard-w5-00000000.parquet: schema version {SCHEMA_VERSION + 1}"
+    ):
         read_shard(newer)
 
     truncated = tmp_path / "shard-w6-00000000.parquet"

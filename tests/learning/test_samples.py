@@ -70,17 +70,20 @@ def test_policy_label_follows_eq6_and_sums_to_one():
     tree.add_nodes(np.zeros((1, 3)), 0, 0.0, 0.0, -1, -1)
     tree.edge_visits[0] = counts[0]
     for tau in (1.0, 0.5, 0.0):
-        np.testing.assert_allclose(tree.policy_target(0, tau), policy_from_counts(counts[:1], tau)[0])
+        np.testing.assert_allclose(
+            tree.policy_target(0, tau), policy_from_counts(counts[:1], tau)[0]
+        )
 
 
 # ---------------------------------------------------------------------------- hand-built tree
 def _hand_tree():
-    """root 0 -> {1, 2, 3}; 1 -> {4, 5}; 2 -> {6}. Node 5 connects (a path 0-1-5), 4 is a dead end."""
+    """root 0 -> {1, 2, 3}; 1 -> {4, 5}; 2 -> {6}. Node 5 connects (path 0-1-5); 4 is a dead end."""
     a = 4
     tree = Tree(a)
     tree.add_nodes(np.array([[0.0, 0.0, 0.0]]), 0, 0.0, 0.0, -1, -1)
-    tree.add_nodes(np.array([[1.0, 0, 0], [1.0, 1, 0.5], [-1.0, 0, 0]]), [1, 1, -1], 0.1, 1.0, 0,
-                   [0, 1, 2])
+    tree.add_nodes(
+        np.array([[1.0, 0, 0], [1.0, 1, 0.5], [-1.0, 0, 0]]), [1, 1, -1], 0.1, 1.0, 0, [0, 1, 2]
+    )
     tree.add_nodes(np.array([[2.0, 0, 0], [2.0, -1, -0.5]]), 1, [0.0, -0.3], 2.0, 1, [0, 3])
     tree.add_nodes(np.array([[1.5, 2.0, 1.0]]), 1, 0.2, 2.0, 2, [1])
     tree.children[0, :3] = [1, 2, 3]
@@ -139,7 +142,13 @@ def test_fps_balances_good_and_bad_counts_and_caps_them():
 
 def test_real_search_on_an_open_scenario_yields_labelled_path_nodes(open_scenario):
     from parkzero.collision import CollisionWorld
-    from parkzero.planning.mcts import MCTSConfig, Search, SearchMode, UniformEvaluator, run_lockstep
+    from parkzero.planning.mcts import (
+        MCTSConfig,
+        Search,
+        SearchMode,
+        UniformEvaluator,
+        run_lockstep,
+    )
 
     cfg = MCTSConfig(mode=SearchMode.TRAINING, max_expansions=60, num_paths=6, time_limit_s=30)
     search = Search(open_scenario, CollisionWorld(open_scenario), cfg, np.random.default_rng(1))

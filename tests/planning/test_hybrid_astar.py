@@ -11,7 +11,7 @@ from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Direction, Discretisation
 from parkzero.planning.costs import CostWeights, motion_cost, safety_rate
 from parkzero.planning.heuristics import build_grid_heuristic, rear_axle_clearance_m
-from parkzero.planning.hybrid_astar import HybridAStarConfig, Primitives, plan
+from parkzero.planning.hybrid_astar import HybridAStarConfig, Primitives, admit_children, plan
 from parkzero.planning.paths import check_path, cost_of
 from parkzero.scenario import Bounds, Obstacle, ObstacleKind, Pose, Scenario
 from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
@@ -240,6 +240,22 @@ def test_primitive_costs_are_the_shared_motion_cost(rng):
         )  # fmt: skip
         safety = safety_rate(clear, config.cost).mean(axis=1) * np.abs(drive_d)
         np.testing.assert_allclose(prims.base_cost[prev + 1, act] + safety, ref, atol=1e-12)
+
+
+def test_open_list_update_keeps_the_cheapest_state_per_cell():
+    # Nodes 0..2 hold cells 10 (open, g 5), 11 (closed, g 9) and 12 (open, g 1).
+    cell = {10: 0, 11: 1, 12: 2}
+    closed = np.array([False, True, False])
+    g_node = np.array([5.0, 9.0, 1.0])
+    keys = [10, 11, 12, 13, 13, 14, 10]
+    g = np.array([4.0, 1.0, 2.0, 3.0, 2.5, 1.0, 4.5])
+    f = g + 1.0
+    f[5] = np.inf  # the grid cannot reach the target from child 5
+    accept = admit_children(keys, g, f, np.inf, cell, closed, g_node)
+    # 0 replaces the worse open holder of 10 (6 is worse than 0); 1 hits a closed cell; 2 is
+    # worse than 12's holder; 4 beats its sibling 3 in the new cell 13; 5 is unreachable.
+    assert accept == [0, 4]
+    assert admit_children(keys, g, f, 4.0, cell, closed, g_node) == [4]  # f must beat the best
 
 
 @pytest.mark.parametrize(

@@ -27,7 +27,7 @@ SMALL = GeneratorConfig(size_per_cell=20, seed=7)  # train 14, test 3, val 3 per
 
 
 def _corners(pose, vehicle) -> np.ndarray:
-    """Footprint corners written out here, not taken from parkzero.vehicle, so the check is independent."""
+    """Footprint corners written out here, not from parkzero.vehicle: an independent check."""
     c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
     front = vehicle.wheelbase_m + vehicle.front_overhang_m
     rear = -vehicle.rear_overhang_m
@@ -80,13 +80,22 @@ def test_every_cell_generates_valid_scenarios(kind: str, level: str) -> None:
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_poses_follow_the_documented_conventions(kind: str) -> None:
-    for index in range(6):
+    for index in range(5):
         for level in LEVELS:
             s = generate(kind, level, "train", index, SMALL)
             layout = describe(kind, level, "train", index, SMALL)
             travel = math.pi if layout["mirrored"] else 0.0
-            # start heads along the aisle within 20 degrees
-            assert abs(_wrap(s.start.yaw_rad - travel)) <= math.radians(20.0) + 1e-6
+            # start heads along the aisle within the level's 10 / 15 / 20 degrees
+            max_yaw = math.radians({"normal": 10.0, "complex": 15.0, "extreme": 20.0}[level])
+            assert abs(_wrap(s.start.yaw_rad - travel)) <= max_yaw + 1e-6
+            # ... and its offset along the aisle is measured in the direction of travel
+            goal_cx = s.goal.x_m + s.vehicle.centre_offset_m * math.cos(s.goal.yaw_rad)
+            start_cx = s.start.x_m + s.vehicle.centre_offset_m * math.cos(s.start.yaw_rad)
+            along = (start_cx - goal_cx) * math.cos(travel)
+            assert along == pytest.approx(layout["start_offset_m"], abs=1e-3)
+            if level == "normal":  # normal starts where the manoeuvre naturally begins
+                natural = -along if kind == "diagonal" else along
+                assert 2.0 - 1e-3 <= natural <= 10.0 + 1e-3
             goal_yaw = s.goal.yaw_rad
             if kind == "parallel":  # along the curb, the same way as the start
                 assert abs(_wrap(goal_yaw - travel)) < math.radians(3.0)
@@ -242,7 +251,8 @@ def test_aisle_between_start_and_goal_is_clear() -> None:
 
 
 def test_iter_split_round_robin() -> None:
-    got = list(iter_split("val", SMALL, kinds=["parallel", "diagonal"], levels=["normal", "extreme"]))
+    kinds, levels = ["parallel", "diagonal"], ["normal", "extreme"]
+    got = list(iter_split("val", SMALL, kinds=kinds, levels=levels))
     assert len(got) == 4 * SMALL.split_size("val")
     assert [s.name for s in got[:5]] == [
         "parallel-normal-val-000000",
@@ -255,9 +265,9 @@ def test_iter_split_round_robin() -> None:
 
 
 def test_iter_split_defaults_cover_every_cell() -> None:
-    first = [next(iter_split("test", SMALL)) for _ in range(1)][0]
-    assert first.name == "parallel-normal-test-000000"
-    names = [s.name for _, s in zip(range(9), iter_split("test", SMALL))]
+    stream = iter_split("test", SMALL)
+    names = [next(stream).name for _ in range(9)]
+    assert names[0] == "parallel-normal-test-000000"
     assert len({n.rsplit("-", 2)[0] for n in names}) == 9
 
 

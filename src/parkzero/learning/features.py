@@ -2,8 +2,8 @@
 
 The grid is **egocentric**: a square crop centred on the node's rear axle and rotated to its heading
 (row 0 is straight ahead, column 0 is to the left). Why not a fixed, scene-aligned grid over the
-bounds: scenario sizes vary (about 30 x 15 m to 40 x 30 m), so a scene grid would either change shape
-or resolution from scene to scene; and the actions are relative to the car (steer left/right, drive
+bounds: scenario sizes vary (about 30 x 15 m to 40 x 30 m), so a scene grid would change shape or
+resolution from scene to scene; and the actions are relative to the car (steer left/right, drive
 forward/back), so in the car's frame "an obstacle ahead on the left" looks the same wherever the car
 stands and whichever way it points -- the network does not have to learn that invariance from data.
 The price is that the crop sees only grid_size * resolution_m around the car (32 m by default, more
@@ -17,15 +17,17 @@ Channels (``channel_names``):
 - ``footprint_current`` / ``footprint_parent`` / ``footprint_target``: the car's rectangle at the
   node's, its parent's and the destination pose (the current one is the same image at every node of
   one vehicle -- kept because the paper lists it and it carries the vehicle's size);
-- ``gear``, ``steer``, ``parent_gear``, ``parent_steer``: constant planes in [-1, 1] (gear +1/-1, 0 at
-  a root; steering divided by the vehicle's max steering angle);
-- ``target_dx``, ``target_dy``, ``target_cos``, ``target_sin``: the target pose in the car's frame, the
-  offsets divided by target_scale_m and clipped to [-1, 1].
+- ``gear``, ``steer``, ``parent_gear``, ``parent_steer``: constant planes in [-1, 1] (gear +1/-1,
+  0 at a root; steering divided by the vehicle's max steering angle);
+- ``target_dx``, ``target_dy``, ``target_cos``, ``target_sin``: the target pose in the car's frame,
+  the offsets divided by target_scale_m and clipped to [-1, 1].
 
-Static layers (obstacles, bounds) are rasterised once per scenario into a scene-aligned bitmask at
-static_resolution_m and cached by scenario name; each node's crop then gathers from it with
-supersample x supersample points per cell (OR-ed), so thin curbs and walls are not lost between the
-crop's cell centres. Footprints are exact point-in-rectangle tests at the crop's cell centres.
+Obstacles are rasterised once per scenario into a scene-aligned bitmask (one bit per kind) at
+static_resolution_m -- a cell is set when a polygon covers its centre or an edge crosses it -- grown
+by dilate_cells, and cached by scenario name; each node's crop gathers from it by nearest lookup
+(supersample^2 points per cell, OR-ed, if asked). The growth keeps a 5 cm curb from slipping between
+the rotated crop's cell centres, at the price of obstacles looking up to one raster cell larger.
+Out-of-bounds and footprints are exact point tests at the crop's cell centres.
 Everything is vectorised over nodes and cells; the only Python loops run over scenes in a batch and
 over polygon edges when a scene is first rasterised.
 """
@@ -150,8 +152,9 @@ def _points_in_polygon(px: np.ndarray, py: np.ndarray, vertices: np.ndarray) -> 
 def rasterise_scenario(
     scenario: Scenario, resolution_m: float, dilate_cells: int = 0
 ) -> StaticRaster:
-    """The scene's obstacle bitmask: a cell is set if its centre is inside a polygon or a polygon edge
-    passes through it (so obstacles thinner than a cell still show), then grown by dilate_cells."""
+    """The scene's obstacle bitmask: a cell is set if its centre is inside a polygon or a polygon
+    edge passes through it (so obstacles thinner than a cell still show), then grown by
+    dilate_cells."""
     b = scenario.bounds
     nx = max(1, math.ceil(b.width_m / resolution_m))
     ny = max(1, math.ceil(b.height_m / resolution_m))
@@ -202,7 +205,7 @@ def rasterise_scenario(
 def _rect_mask(
     gx: np.ndarray, gy: np.ndarray, rel: np.ndarray, vehicle: VehicleParams
 ) -> np.ndarray:
-    """bool [B, P]: which ego points (gx, gy) [P] lie in the car's rectangle at ego poses rel [B, 3]."""
+    """bool [B, P]: which ego points (gx, gy) [P] lie in the car's rectangle at ego poses rel."""
     c, s = np.cos(rel[:, 2:3]), np.sin(rel[:, 2:3])
     # Into the footprint's own frame, centred on the rectangle's middle: |u| <= L/2, |v| <= W/2.
     front = vehicle.wheelbase_m + vehicle.front_overhang_m
@@ -322,7 +325,7 @@ class FeatureRenderer:
         return out.reshape(b, len(CHANNEL_NAMES), n, n)
 
     def _static_layers(self, scene: Scenario, pose: np.ndarray, out: np.ndarray, rows) -> None:
-        """Obstacle and out-of-bounds layers of nodes `rows` (poses [m, 3]) of one scene, in place."""
+        """Obstacle and out-of-bounds layers of nodes `rows` (poses [m, 3]) of one scene."""
         raster = self.static_raster(scene)
         padded = raster.padded_yx
         ny, nx = padded.shape[0] - 2, padded.shape[1] - 2

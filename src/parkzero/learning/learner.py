@@ -32,6 +32,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from parkzero.errors import ParkzeroError
 from parkzero.learning.features import FeatureConfig, FeatureRenderer
 from parkzero.learning.net import NetConfig, NetworkEvaluator, PolicyValueNet
 from parkzero.learning.replay import ReplayCursor
@@ -42,7 +43,7 @@ TORCHSCRIPT_META = "parkzero.json"
 _CKPT_RE = re.compile(r"^ckpt-(\d{9,})\.pt$")
 
 
-class CheckpointError(RuntimeError):
+class CheckpointError(ParkzeroError, RuntimeError):
     """A checkpoint that cannot be loaded (corrupt, truncated, not a parkzero checkpoint)."""
 
     def __init__(self, path: str | os.PathLike, problem: str) -> None:
@@ -325,7 +326,7 @@ class Learner:
         }
 
     def save_checkpoint(self, directory: str | os.PathLike) -> Path:
-        """Write ckpt-{step}.pt atomically into directory; prune all but the newest keep_checkpoints."""
+        """Write ckpt-{step}.pt atomically; prune all but the newest keep_checkpoints."""
         path = _atomic_save(self.state_dict(), Path(directory) / f"ckpt-{self.step:09d}.pt")
         for old in list_checkpoints(directory)[: -self.cfg.keep_checkpoints]:
             old.unlink(missing_ok=True)
@@ -373,7 +374,7 @@ def _is_torchscript(path: str | os.PathLike) -> bool:
 
 
 def load_evaluator(path: str | os.PathLike, device: str | torch.device = "cpu") -> NetworkEvaluator:
-    """A NetworkEvaluator from a checkpoint (ckpt-*.pt) or a TorchScript file (export_torchscript)."""
+    """A NetworkEvaluator from a checkpoint (ckpt-*.pt) or a file of export_torchscript."""
     if _is_torchscript(path):
         extra = {TORCHSCRIPT_META: ""}
         try:

@@ -2,7 +2,7 @@
 
 Each round: train-split scenarios -> training-mode MCTS episodes, several searches in lockstep with
 the current NetworkEvaluator (policy improvement) -> FPS samples and labels -> one replay shard ->
-learner steps on the replay window (policy evaluation) -> a checkpoint and new weights -> next round.
+learner steps on the replay window (policy evaluation) -> a checkpoint, new weights -> next round.
 
 The pieces are pure functions (``run_episodes``, ``train_scenarios``) so Ray actors can wrap them;
 ``run_policy_iteration`` is the single-process driver around them. Everything it needs to continue
@@ -30,7 +30,11 @@ from parkzero.scenario import Scenario
 
 
 def _default_mcts() -> MCTSConfig:
-    return MCTSConfig(mode=SearchMode.TRAINING, max_expansions=300, num_paths=8, time_limit_s=60.0)
+    # A training search goes on past its first path (K = 32) so a tree holds good *and* bad nodes;
+    # the time limit is only a guard: in lockstep every search's clock includes the others' work.
+    return MCTSConfig(
+        mode=SearchMode.TRAINING, max_expansions=600, num_paths=32, time_limit_s=120.0
+    )
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,9 +1,10 @@
 """The policy/value network of Fig. 4, and the MCTS evaluator that runs it.
 
-Input [B, C, H, W] -> backbone (a stem conv / batch norm / ReLU with stride stem_stride, then
-residual blocks of conv / batch norm / ReLU, the first `downsample` of them with stride 2) -> adaptive average pool to pool_size x pool_size ->
-flatten -> a 1-D hidden feature (linear + ReLU) -> two MLP heads: policy logits [B, A] and a value in
-[0, 1] (sigmoid: the chance that the node lies on a good path, the label r of eq. (7)).
+Input [B, C, H, W] -> backbone: a stem conv / batch norm / ReLU (stride stem_stride), then residual
+blocks of conv / batch norm / ReLU, the first `downsample` of them with stride 2 -> adaptive
+average pool to pool_size x pool_size -> flatten -> a 1-D hidden feature (linear + ReLU) -> two MLP
+heads: policy logits [B, A] and a value in [0, 1] (sigmoid: the chance that the node lies on a good
+path, the label r of eq. (7)).
 
 The feature is flattened from a small spatial map rather than globally pooled: the crop is
 egocentric, so *where* an obstacle is relative to the car is what the policy needs.

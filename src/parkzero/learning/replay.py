@@ -1,4 +1,4 @@
-"""The replay store: parquet shards under one directory, written atomically, read as a sliding window.
+"""The replay store: parquet shards in one directory, written atomically, read as a sliding window.
 
 Layout: ``ROOT/shard-{worker}-{seq:08d}.parquet``, one shard per batch of episodes of one worker.
 A shard is written to ``ROOT/.tmp-shard-...`` (a name parquet dataset discovery and this reader
@@ -6,22 +6,25 @@ skip), flushed to disk, then ``os.replace``d to its final name, so a reader sees
 none. Shards are never modified after that.
 
 Rows hold the compact node state and labels (``SampleSet``), not feature planes: the learner
-re-renders features with its cached static layers. Measured with ``scripts/bench_net.py
---replay-bytes``: about 60-80 B/row this way against several hundred B/row for bit-packed planes
-(see the report in the issue); and a feature change needs no new data.
-Each shard's scenarios are stored once, as JSON in the parquet schema metadata
+re-renders features with its cached static layers (~0.3 ms a row on one CPU core). Measured with
+``scripts/bench_net.py --replay-bytes`` on 1131 real tree nodes (zstd): 47.5 B/row for a whole shard
+(26 B/row marginal) against 246 B/row for the 9 binary planes bit-packed at 64 x 64 (113 B/row at
+32 x 32) -- 5-10x smaller, and a change of the features needs no new data.
+Each shard's scenarios are stored once, as zlib'd JSON in the parquet schema metadata
 (``parkzero.replay.scenarios``); rows name theirs in a dictionary-encoded ``scenario_name`` column.
 The schema's version is ``parkzero.replay.schema_version``; writer and reader share ``SCHEMA``.
 """
 
 from __future__ import annotations
 
+import base64
 import json
 import os
 import re
 import time
 import uuid
 import warnings
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +33,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from parkzero.errors import ParkzeroError
 from parkzero.learning.samples import SampleSet
 from parkzero.scenario import ScenarioError, loads
 
@@ -44,7 +48,7 @@ _SHARD_RE = re.compile(r"^shard-(?P<worker>[A-Za-z0-9][A-Za-z0-9_.-]*)-(?P<seq>\
 _WORKER_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
-class ReplayError(RuntimeError):
+class ReplayError(ParkzeroError, RuntimeError):
     """A shard that cannot be used: wrong schema version, not parquet, truncated; names the file."""
 
     def __init__(self, path: str | os.PathLike, problem: str) -> None:
@@ -101,11 +105,21 @@ def to_table(samples: SampleSet, extra: dict | None = None) -> pa.Table:
     ]
     metadata = {
         VERSION_KEY: str(SCHEMA_VERSION).encode(),
-        SCENARIOS_KEY: json.dumps(samples.scenario_json()).encode(),
+        SCENARIOS_KEY: encode_scenarios(samples.scenario_json()),
         NUM_ACTIONS_KEY: str(samples.num_actions).encode(),
         EXTRA_KEY: json.dumps(extra or {}).encode(),
     }
     return pa.Table.from_arrays(columns, schema=schema(samples.num_actions).with_metadata(metadata))
+
+
+def encode_scenarios(docs: list[str]) -> bytes:
+    """Scenario JSON texts -> the metadata value: base64 of zlib'd JSON (pyarrow repeats the schema
+    metadata inside ARROW:schema, so the text is stored twice; compressed it is ~6x smaller)."""
+    return base64.b64encode(zlib.compress(json.dumps(docs).encode(), 9))
+
+
+def decode_scenarios(raw: bytes) -> list[str]:
+    return json.loads(zlib.decompress(base64.b64decode(raw, validate=True)))
 
 
 def _numpy_list(column: pa.ChunkedArray, width: int, dtype) -> np.ndarray:
@@ -139,9 +153,9 @@ def from_table(table: pa.Table, path: str | os.PathLike = "<table>") -> SampleSe
             path, f"columns {table.schema.names} do not match schema v{SCHEMA_VERSION}"
         )
     try:
-        docs = json.loads(table.schema.metadata[SCENARIOS_KEY])
+        docs = decode_scenarios(table.schema.metadata[SCENARIOS_KEY])
         scenarios = tuple(loads(doc) for doc in docs)
-    except (KeyError, ValueError, TypeError, ScenarioError) as err:
+    except (KeyError, ValueError, TypeError, zlib.error, ScenarioError) as err:
         raise ReplayError(path, f"bad scenarios in the metadata: {err}") from None
     by_name = {sc.name: i for i, sc in enumerate(scenarios)}
     names = table.column("scenario_name").combine_chunks()

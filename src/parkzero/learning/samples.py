@@ -3,8 +3,8 @@
 Good nodes lie on a found path (``Search.good_nodes()``), bad nodes are the other expanded nodes;
 only nodes with a defined policy target (some child visited) are kept. Farthest Point Sampling in
 pose space picks the same number of each (the smaller count, capped per episode), so the samples
-spread over the tree instead of piling up near the root. Labels: policy eq. (6) with temperature tau,
-value r = 1 for good and 0 for bad nodes.
+spread over the tree instead of piling up near the root. Labels: policy eq. (6) with temperature
+tau, value r = 1 for good and 0 for bad nodes.
 """
 
 from __future__ import annotations
@@ -220,10 +220,8 @@ def policy_from_counts(counts: np.ndarray, temperature: float) -> np.ndarray:
     top = c.max(axis=1, keepdims=True)
     if np.any(top <= 0):
         raise ValueError("policy_from_counts: a row has no visited action")
-    if temperature <= 1e-6:
-        out = (c == top).astype(float)
-    else:
-        out = (c / top) ** (1.0 / temperature)  # normalised first: no overflow for small tau
+    # Normalised by the row maximum before the power: no overflow for small tau.
+    out = (c == top).astype(float) if temperature <= 1e-6 else (c / top) ** (1.0 / temperature)
     return out / out.sum(axis=1, keepdims=True)
 
 
@@ -285,7 +283,7 @@ def samples_of_nodes(
     weights_version: int = -1,
     mask_trimmed: bool = True,
 ) -> SampleSet:
-    """SampleSet of the given nodes of one search: state, eq. (6) policy, value 1 (good) / 0 (bad)."""
+    """SampleSet of the given nodes of a search: state, eq. (6) policy, value 1 good / 0 bad."""
     tree = search.tree
     nodes = np.concatenate([np.asarray(good, np.int64), np.asarray(bad, np.int64)])
     value = np.concatenate([np.ones(len(good)), np.zeros(len(bad))]).astype(np.float32)

@@ -93,15 +93,17 @@ def build_grid_heuristic(
     rows, cols, weights = [], [], []
     diag = resolution_m * math.sqrt(2.0)
     # Four of the eight neighbours; the graph is undirected, so that covers all eight.
-    for dy, dx, w in ((0, 1, resolution_m), (1, 0, resolution_m), (1, 1, diag), (1, -1, diag)):
+    for dy, dx, edge_m in (
+        (0, 1, resolution_m), (1, 0, resolution_m), (1, 1, diag), (1, -1, diag)
+    ):  # fmt: skip
         a_sl = (slice(0, ny - dy), slice(max(0, -dx), nx - max(0, dx)))
         b_sl = (slice(dy, ny), slice(max(0, dx), nx - max(0, -dx)))
         both = free[a_sl] & free[b_sl]
         rows.append(index[a_sl][both])
         cols.append(index[b_sl][both])
-        weights.append(np.full(int(both.sum()), w))
-    r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
-    graph = coo_matrix((w, (r, c)), shape=(ny * nx, ny * nx)).tocsr()
+        weights.append(np.full(int(both.sum()), edge_m))
+    edges = (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols)))
+    graph = coo_matrix(edges, shape=(ny * nx, ny * nx)).tocsr()
     dist = dijkstra(graph, directed=False, indices=target)
     dist = np.asarray(dist, dtype=float).reshape(ny, nx)
     dist[blocked] = np.inf

@@ -33,7 +33,7 @@ from parkzero.planning.paths import cost_of, join, reverse_path
 from parkzero.scenario.model import Scenario
 from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
 
-__all__ = ["HybridAStarConfig", "Primitives", "plan"]
+__all__ = ["HybridAStarConfig", "Primitives", "admit_children", "plan"]
 
 PLANNER = "hybrid_astar"
 ROOT_ACTION = -1  # action id of the root (no arriving motion)
@@ -451,7 +451,8 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         # bound of the full h); the Reeds–Shepp term is added, for a batch of the best pending
         # nodes in one vectorised call, when one of them reaches the top.
         if not tree.h_done[node]:
-            pending, held = [node], []
+            pending: list[int] = [node]
+            held: list[tuple[float, int, int]] = []
             # The best pending nodes among the next few entries; finished ones go back as they were.
             while heap and len(pending) < batch and len(held) < batch:
                 entry = heapq.heappop(heap)
@@ -516,22 +517,8 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         keys = disc.cell_keys(ends, search_gear[free] if key_gear else None)
         f_child = g_child + h_m * h_scale
         # 3.1) open-list update: one state per cell; a cheaper arrival replaces the holder
-        accept: list[int] = []
-        for j in range(len(free)):
-            if not (f_child[j] < best_cost):  # also drops inf-h (grid-unreachable) children
-                continue
-            k = int(keys[j])
-            holder = cell.get(k)
-            if holder is not None:
-                if holder < 0:  # a sibling took this cell a moment ago: keep the cheaper one
-                    slot = -1 - holder
-                    if g_child[accept[slot]] > g_child[j]:
-                        accept[slot] = j
-                    continue
-                if tree.closed[holder] or tree.g[holder] <= g_child[j]:
-                    continue
-            cell[k] = -1 - len(accept)
-            accept.append(j)
+        key_list = keys.tolist()
+        accept = admit_children(key_list, g_child, f_child, best_cost, cell, tree.closed, tree.g)
         if not accept:
             continue
         acc = np.asarray(accept)
@@ -539,7 +526,7 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
             ends[acc], g_child[acc], h_m[acc], np.full(len(acc), node), free[acc], keys[acc]
         )
         for j, nid in zip(accept, ids.tolist(), strict=True):
-            cell[int(keys[j])] = nid
+            cell[key_list[j]] = nid  # the old holder's heap entry is now stale
             heapq.heappush(heap, (float(f_child[j]), seq, nid))
             seq += 1
 
@@ -565,6 +552,41 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         stop_reason=stop_reason,
         visited_poses=visited,
     )
+
+
+def admit_children(
+    keys: list[int],
+    g_child: np.ndarray,
+    f_child: np.ndarray,
+    best_cost: float,
+    cell: dict[int, int],
+    closed: np.ndarray,
+    g_node: np.ndarray,
+) -> list[int]:
+    """Which children enter the open list: indices into keys, at most one per cell.
+
+    A child is dropped when its f cannot beat the best path (inf f: the grid cannot reach the
+    target from it), when its cell's state is closed, or when that state's g is no worse; of
+    siblings landing in one cell the cheapest wins. `cell` maps a cell key to its node id.
+    """
+    accept: list[int] = []
+    slot_of: dict[int, int] = {}
+    g = g_child.tolist()
+    f = f_child.tolist()
+    for j, k in enumerate(keys):
+        if not f[j] < best_cost:
+            continue
+        slot = slot_of.get(k)
+        if slot is not None:
+            if g[accept[slot]] > g[j]:
+                accept[slot] = j
+            continue
+        holder = cell.get(k)
+        if holder is not None and (closed[holder] or g_node[holder] <= g[j]):
+            continue
+        slot_of[k] = len(accept)
+        accept.append(j)
+    return accept
 
 
 def _assemble(tree: _Tree, prims: Primitives, node: int, shot: _Shot, forward: bool) -> np.ndarray:

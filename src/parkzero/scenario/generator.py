@@ -14,31 +14,34 @@ Goal conventions (one per kind):
     perpendicular   backed in: the car faces out of the bay, towards the aisle
     diagonal        driven in forwards, as angled bays off a one-way aisle are meant to be used
 
-The start is in the aisle, heading along the direction of travel (+x canonical) within +-20 degrees,
-somewhere between 10 m before and 12 m past the slot. After mirroring, the car drives towards -x
-with the slot on its left.
+The start is in the aisle, its footprint 0.2 m clear of both sides, heading along the direction of
+travel (+x canonical; -x once mirrored, with the slot on the car's left).
 
 Difficulty: the slot length (parallel), the bay width (perpendicular, diagonal) and the aisle width
 are each drawn from a sub-range of the span below, normal taking the widest third, complex the
 middle third, extreme the narrowest, so the levels are monotone:
 
-    parallel slot length   L + 0.6 .. 1.25 L + 0.5 m    (L = vehicle length)
-    bay width              W + 0.4 .. W + 1.2 m         (W = vehicle width)
-    aisle width            A_min .. 7.0 m, A_min = 3.5 m for parallel, 4.5 m for perpendicular,
-                           3.5 m (45 deg) .. 4.5 m (60 deg) for diagonal
+    parallel slot length   L + 0.6 .. 1.25 L + 0.5 m    (L = vehicle length; 5.29 .. 6.36 m)
+    bay width              W + 0.4 .. W + 1.2 m         (W = vehicle width; 2.34 .. 3.14 m)
+    aisle width            A_min .. 7.0 m, A_min = 3.5 m for parallel, 4.0 m for perpendicular,
+                           3.5 m (45 deg) .. 4.0 m (60 deg) for diagonal
 
-The aisle's lower end is not 3.5 m for bays: a 4.7 m car cannot turn square to a 3.5 m aisle at all
-when the bays beside it are taken, so the lower end is the narrowest aisle in which the manoeuvre is
-still possible with several back-and-forth moves (design guides give 3.6 m for one-way 45-degree
-aisles and about 6 m for one-move perpendicular parking). Neighbour occupancy also rises with the
-level, and each level adds 3 / 5 / 8 extra obstacles (pillars, boxes, L-shapes, barriers, extra parked
-cars) beside the neighbours, on the far side, behind the row or at the ends of the aisle -- never in
-the goal slot, in a corridor in front of it, near the start or in the aisle between start and goal.
+The aisle's lower end is not 3.5 m for bays: a 4.7 m car cannot turn square to a 3.5 m aisle with a
+wall opposite and the bays beside it taken, so the lower end is about the narrowest aisle in which
+the manoeuvre still works with several back-and-forth moves (design guides give 3.6 m for one-way
+45-degree aisles and about 6 m for one-move perpendicular parking). The start also gets harder with
+the level: its heading is within 10 / 15 / 20 degrees of the travel direction, and normal starts on
+the side the manoeuvre naturally begins from (2..10 m past the slot for the reversing kinds, before
+it for diagonal), complex up to 3 m and extreme up to 10 m on the wrong side. Neighbour occupancy
+rises with the level, and each level adds 3 / 5 / 8 extra obstacles (pillars, boxes, L-shapes,
+barriers, extra parked cars) beside the neighbours, on the far side, behind the row or at the ends
+of the aisle -- never in the goal slot, in a corridor in front of it, within 1 m of the start or in
+the aisle between start and goal.
 
 Determinism: scenario `index` of a split draws from
-``np.random.default_rng([seed, split_id, kind_id, level_id, index])`` and nothing else; a layout that
-fails its checks is redrawn from the same stream. All coordinates are rounded to 1e-4 m and angles to
-1e-6 rad, so the JSON text is identical on every machine.
+``np.random.default_rng([seed, split_id, kind_id, level_id, index])`` and nothing else; a layout
+that fails its checks is redrawn from the same stream. All coordinates are rounded to 1e-4 m and
+angles to 1e-6 rad, so the JSON text is identical on every machine.
 """
 
 from __future__ import annotations
@@ -77,8 +80,17 @@ MAX_AISLE_WIDTH_M = 7.0
 MIN_AISLE_WIDTH_M = {ParkingKind.PARALLEL: 3.5, ParkingKind.PERPENDICULAR: 4.0}
 MIN_AISLE_DIAGONAL_45_M, MIN_AISLE_DIAGONAL_60_M = 3.5, 4.0
 DIAGONAL_ANGLE_DEG = (45.0, 60.0)
-START_YAW_MAX_RAD = math.radians(20.0)
-START_OFFSET_M = (-10.0, 12.0)  # start centre along the travel direction, relative to the slot centre
+# Start heading: travel direction +- this much.
+START_YAW_MAX_DEG = {Level.NORMAL: 10.0, Level.COMPLEX: 15.0, Level.EXTREME: 20.0}
+# Start centre's distance along the aisle from the slot centre, on the side the manoeuvre naturally
+# starts from (positive): past the slot for the reversing kinds (parallel, perpendicular), before
+# it for diagonal's forward-in. Normal starts there; complex and extreme may start on the wrong
+# side: driving on past the slot, or backing up along the aisle, before the manoeuvre can begin.
+START_APPROACH_M = {
+    Level.NORMAL: (2.0, 10.0),
+    Level.COMPLEX: (-3.0, 11.0),
+    Level.EXTREME: (-10.0, 12.0),
+}
 
 # Occupancy of the bays next to the goal, of the other bays in its row, and of the far row.
 _ADJACENT_OCCUPIED = {Level.NORMAL: 0.75, Level.COMPLEX: 0.9, Level.EXTREME: 1.0}
@@ -380,21 +392,35 @@ def _layout_parallel(rng: np.random.Generator, level: Level, v: VehicleParams) -
     else:
         y_hi = aisle_m + 0.3 + float(rng.uniform(0.5, 1.2))
     d = _Draft(
-        x_lo, x_hi, y_lo, y_hi, aisle_m, lane_m, goal, slot,
-        corridor_half_m=slot_m / 2 + 3.0, far_side=far_side, back_side="curb",
+        x_lo=x_lo,
+        x_hi=x_hi,
+        y_lo=y_lo,
+        y_hi=y_hi,
+        aisle_m=aisle_m,
+        row_depth_m=lane_m,
+        goal=goal,
+        slot=slot,
+        corridor_half_m=slot_m / 2 + 3.0,
+        far_side=far_side,
+        back_side="curb",
         back_zone=box(x_lo, y_lo, x_hi, -lane_m - curb_m),
-        slot_length_m=slot_m, goal_direction="reverse-in",
+        slot_length_m=slot_m,
+        goal_direction="reverse-in",
     )
     d.add(ObstacleKind.CURB, _rect((x_lo + x_hi) / 2, -lane_m - curb_m / 2, x_hi - x_lo, curb_m, 0))
 
     # 3) the two neighbours that make the slot, and the rest of the lane
-    d.num_neighbours += _parallel_lane_cars(d, rng, level, -slot_m / 2, -1, -lane_m, 0.0, "low")
-    d.num_neighbours += _parallel_lane_cars(d, rng, level, slot_m / 2, +1, -lane_m, 0.0, "low")
-    if d.num_neighbours < 2:
+    behind = _parallel_lane_cars(d, rng, level, -slot_m / 2, -1, -lane_m, 0.0, "low")
+    ahead = _parallel_lane_cars(d, rng, level, slot_m / 2, +1, -lane_m, 0.0, "low")
+    if behind == 0 or ahead == 0:
         raise _Retry("parallel slot without both neighbours")
+    d.num_neighbours = behind + ahead
 
     if far_side == "curb":
-        d.add(ObstacleKind.CURB, _rect((x_lo + x_hi) / 2, aisle_m + curb_m / 2, x_hi - x_lo, curb_m, 0))
+        d.add(
+            ObstacleKind.CURB,
+            _rect((x_lo + x_hi) / 2, aisle_m + curb_m / 2, x_hi - x_lo, curb_m, 0),
+        )
     elif far_side == "parked":
         top = aisle_m + far_lane_m
         d.add(ObstacleKind.CURB, _rect((x_lo + x_hi) / 2, top + curb_m / 2, x_hi - x_lo, curb_m, 0))
@@ -408,7 +434,7 @@ def _layout_parallel(rng: np.random.Generator, level: Level, v: VehicleParams) -
 def _bay_polygon(x_ref: float, y_mid: float, depth: float, pitch: float, axis_yaw: float):
     """Parallelogram bay whose axis (direction axis_yaw) passes through (x_ref, y_mid).
 
-    Its near and far edges are parallel to the aisle, depth apart; pitch is its width along the aisle.
+    Near and far edges are parallel to the aisle, depth apart; pitch is its width along the aisle.
     """
     u = np.array([math.cos(axis_yaw), math.sin(axis_yaw)])
     half = (depth / 2) / abs(u[1])
@@ -498,10 +524,20 @@ def _layout_bays(
     if far_side == "bays":
         y_hi += far_depth
     d = _Draft(
-        x_lo, x_hi, y_lo, y_hi, aisle_m, depth, goal, slot,
-        corridor_half_m=max(4.0, 1.5 * pitch), far_side=far_side, back_side=back_side,
+        x_lo=x_lo,
+        x_hi=x_hi,
+        y_lo=y_lo,
+        y_hi=y_hi,
+        aisle_m=aisle_m,
+        row_depth_m=depth,
+        goal=goal,
+        slot=slot,
+        corridor_half_m=max(4.0, 1.5 * pitch),
+        far_side=far_side,
+        back_side=back_side,
         back_zone=box(x_lo, y_lo, x_hi, -depth - back_t),
-        bay_width_m=bay_w, bay_angle_deg=angle_deg,
+        bay_width_m=bay_w,
+        bay_angle_deg=angle_deg,
         goal_direction="backed-in" if kind == ParkingKind.PERPENDICULAR else "forward-in",
     )
     back_kind = ObstacleKind.WALL if back_side == "wall" else ObstacleKind.CURB
@@ -558,14 +594,17 @@ class _Retry(Exception):
     """This draw failed a check; draw the layout again from the same stream."""
 
 
-def _sample_start(d: _Draft, rng: np.random.Generator, v: VehicleParams) -> tuple[np.ndarray, float]:
-    """Start pose in the aisle, heading +x within START_YAW_MAX_RAD; also returns its offset."""
+def _sample_start(
+    d: _Draft, rng: np.random.Generator, v: VehicleParams, level: Level
+) -> tuple[np.ndarray, float]:
+    """Start pose in the aisle, heading +x within the level's yaw range; also returns its offset."""
     obstacles = [Obstacle(k, tuple(map(tuple, p))) for k, p in d.obstacles]
     bounds = Bounds(d.x_lo, d.x_hi, d.y_lo, d.y_hi)
     goal_cx = d.goal[0] + v.centre_offset_m * math.cos(d.goal[2])
     for _ in range(50):
-        yaw = float(rng.uniform(-1.0, 1.0)) * START_YAW_MAX_RAD
-        offset = _uniform(rng, START_OFFSET_M)
+        yaw = float(rng.uniform(-1.0, 1.0)) * math.radians(START_YAW_MAX_DEG[level])
+        approach = _uniform(rng, START_APPROACH_M[level])
+        offset = -approach if d.goal_direction == "forward-in" else approach
         y_span = (_AISLE_MARGIN_M, d.aisle_m - _AISLE_MARGIN_M)
         for _halve in range(8):
             hy = _half_extent_y(v.length_m, v.width_m, yaw)
@@ -608,7 +647,9 @@ def _extra_shape(
     if shape == "pillar":
         size = float(rng.uniform(0.4, 0.8))
         if rng.random() < 0.5:
-            return ObstacleKind.PILLAR, _rect(cx, cy, size, size, float(rng.choice([0.0, math.pi / 4])))
+            return ObstacleKind.PILLAR, _rect(
+                cx, cy, size, size, float(rng.choice([0.0, math.pi / 4]))
+            )
         return ObstacleKind.PILLAR, _octagon(cx, cy, size / 2, 0.0)
     if shape == "box":
         a, b = float(rng.uniform(0.4, 1.6)), float(rng.uniform(0.4, 1.2))
@@ -670,7 +711,7 @@ def _place_extras(
     extras: list[tuple[ObstacleKind, np.ndarray]] = []
     for _n in range(count):
         for attempt in range(400):
-            # after many misses fall back to small pillars behind the row, where there is always room
+            # after many misses fall back to small pillars behind the row: there is always room
             site = "back" if attempt >= 300 else str(rng.choice(sites, p=weights))
             cand = _extra_shape(rng, site, d) if attempt < 300 else _fallback_pillar(rng, d)
             if cand is None:
@@ -742,7 +783,10 @@ def _build(
     if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
         raise ValueError(f"index must be an integer, got {index!r}")
     if not 0 <= index < size:
-        raise ValueError(f"index {index} outside the {split} split's [0, {size}) for size_per_cell {config.size_per_cell}")
+        raise ValueError(
+            f"index {index} outside the {split} split's [0, {size}) "
+            f"(size_per_cell {config.size_per_cell})"
+        )
     index = int(index)
     v = VehicleParams()
     rng = _rng(config, split, kind, level, index)
@@ -755,25 +799,38 @@ def _build(
             else:
                 d = _layout_bays(rng, kind, level, v)
             # 2) start in the aisle
-            start, offset = _sample_start(d, rng, v)
+            start, offset = _sample_start(d, rng, v, level)
             # 3) extra obstacles
             extras = _place_extras(d, rng, v, start, EXTRA_OBSTACLES[level])
             # 4) mirror half of the scenes, round, check
             mirrored = bool(rng.random() < 0.5)
-            scenario = _assemble(name, d, start, extras, mirrored, v, config, kind, level, split, index)
+            scenario = _assemble(
+                name, d, start, extras, mirrored, v, config, kind, level, split, index
+            )
         except _Retry:
             continue
         layout = Layout(
-            name=name, parking_kind=kind.value, level=level.value, split=split, index=index,
-            aisle_width_m=round(d.aisle_m, 4), aisle_y_min_m=0.0, aisle_y_max_m=round(d.aisle_m, 4),
+            name=name,
+            parking_kind=kind.value,
+            level=level.value,
+            split=split,
+            index=index,
+            aisle_width_m=round(d.aisle_m, 4),
+            aisle_y_min_m=0.0,
+            aisle_y_max_m=round(d.aisle_m, 4),
             row_depth_m=round(d.row_depth_m, 4),
             slot_length_m=None if d.slot_length_m is None else round(d.slot_length_m, 4),
             bay_width_m=None if d.bay_width_m is None else round(d.bay_width_m, 4),
             bay_angle_deg=None if d.bay_angle_deg is None else round(d.bay_angle_deg, 4),
-            goal_direction=d.goal_direction, far_side=d.far_side, back_side=d.back_side,
-            mirrored=mirrored, start_offset_m=round(offset, 4),
-            start_yaw_offset_rad=round(float(start[2]), 6), num_neighbours=d.num_neighbours,
-            num_layout_obstacles=len(d.obstacles), num_extra_obstacles=len(extras),
+            goal_direction=d.goal_direction,
+            far_side=d.far_side,
+            back_side=d.back_side,
+            mirrored=mirrored,
+            start_offset_m=round(offset, 4),
+            start_yaw_offset_rad=round(float(start[2]), 6),
+            num_neighbours=d.num_neighbours,
+            num_layout_obstacles=len(d.obstacles),
+            num_extra_obstacles=len(extras),
             attempts=attempt,
         )
         return scenario, layout

@@ -8,4 +8,10 @@ from parkzero.viz.figures import (
     plot_plan,
 )
 
-__all__ = ["OBSTACLE_COLOURS", "_write_figure_atomic", "draw_scenario", "plot_overview", "plot_plan"]
+__all__ = [
+    "OBSTACLE_COLOURS",
+    "_write_figure_atomic",
+    "draw_scenario",
+    "plot_overview",
+    "plot_plan",
+]

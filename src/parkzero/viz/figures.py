@@ -17,9 +17,8 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Rectangle
 from matplotlib.patches import Polygon as PolygonPatch
-from matplotlib.patches import Rectangle
 
 from parkzero.scenario.model import ObstacleKind, Scenario
 from parkzero.vehicle import footprint_corners
@@ -81,22 +80,37 @@ def draw_scenario(
         keep = visited[_subsample(len(visited), MAX_VISITED_FOOTPRINTS)]
         if len(keep):
             _footprint_patches(
-                ax, footprint_corners(keep, v), facecolor=VISITED_COLOUR, edgecolor="none",
-                alpha=0.15, zorder=1,
+                ax,
+                footprint_corners(keep, v),
+                facecolor=VISITED_COLOUR,
+                edgecolor="none",
+                alpha=0.15,
+                zorder=1,
             )
 
     ax.add_patch(
         Rectangle(
-            (b.x_min_m, b.y_min_m), b.width_m, b.height_m, fill=False, edgecolor="#444444",
-            linewidth=1.0, linestyle="--", zorder=2,
+            (b.x_min_m, b.y_min_m),
+            b.width_m,
+            b.height_m,
+            fill=False,
+            edgecolor="#444444",
+            linewidth=1.0,
+            linestyle="--",
+            zorder=2,
         )
     )
     for o in scenario.obstacles:
         colour = OBSTACLE_COLOURS[o.kind]
         ax.add_patch(
             PolygonPatch(
-                o.vertices, closed=True, facecolor=colour, edgecolor=colour, alpha=0.85,
-                linewidth=0.5, zorder=3,
+                o.vertices,
+                closed=True,
+                facecolor=colour,
+                edgecolor=colour,
+                alpha=0.85,
+                linewidth=0.5,
+                zorder=3,
             )
         )
 
@@ -105,16 +119,19 @@ def draw_scenario(
         if len(path):
             some = path[_subsample(len(path), PATH_FOOTPRINTS)]
             _footprint_patches(
-                ax, footprint_corners(some, v), facecolor="none", edgecolor=PATH_COLOUR,
-                alpha=0.35, linewidth=0.8, zorder=4,
+                ax,
+                footprint_corners(some, v),
+                facecolor="none",
+                edgecolor=PATH_COLOUR,
+                alpha=0.35,
+                linewidth=0.8,
+                zorder=4,
             )
             ax.plot(path[:, 0], path[:, 1], color=PATH_COLOUR, linewidth=1.8, zorder=6)
 
     for pose, colour in ((scenario.start, START_COLOUR), (scenario.goal, GOAL_COLOUR)):
         corners = footprint_corners(pose.as_array(), v)
-        ax.add_patch(
-            PolygonPatch(corners, closed=True, facecolor=colour, alpha=0.3, zorder=5)
-        )
+        ax.add_patch(PolygonPatch(corners, closed=True, facecolor=colour, alpha=0.3, zorder=5))
         ax.add_patch(
             PolygonPatch(
                 corners, closed=True, fill=False, edgecolor=colour, linewidth=1.5, zorder=5
@@ -124,8 +141,11 @@ def draw_scenario(
         nose = v.wheelbase_m + v.front_overhang_m
         x, y, yaw = pose.x_m, pose.y_m, pose.yaw_rad
         ax.plot(
-            [x, x + nose * math.cos(yaw)], [y, y + nose * math.sin(yaw)], color=colour,
-            linewidth=1.0, zorder=5,
+            [x, x + nose * math.cos(yaw)],
+            [y, y + nose * math.sin(yaw)],
+            color=colour,
+            linewidth=1.0,
+            zorder=5,
         )
 
     pad = 0.5

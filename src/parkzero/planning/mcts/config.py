@@ -11,8 +11,9 @@ from parkzero.planning.costs import CostWeights
 
 
 class SearchMode(str, enum.Enum):
-    """PLANNING stops by the stop rule and returns the best path; TRAINING searches until termination
-    and keeps the tree for sample extraction (root Dirichlet noise on)."""
+    """PLANNING stops by the stop rule and returns the best path; TRAINING runs to the paper's
+    termination (fully expanded, node/time limit, or K = num_paths paths found) with root Dirichlet
+    noise on, and keeps the tree for sample extraction."""
 
     PLANNING = "planning"
     TRAINING = "training"

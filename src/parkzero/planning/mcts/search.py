@@ -367,7 +367,6 @@ def plan(scenario: Scenario, world, config: MCTSConfig, evaluator: Evaluator,
          rng: np.random.Generator | None = None) -> PlanResult:
     """Plan one scenario in the configured mode; returns the best path found."""
     search = Search(scenario, world, config, rng if rng is not None else np.random.default_rng(config.seed))
-    # Root: expand and evaluate it before the loop so selection has priors to work with.
     while not search.done():
         search.step(evaluator)
     return search.result()

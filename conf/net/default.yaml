@@ -1,0 +1,3 @@
+channels: 32
+blocks: 4
+hidden: 128

@@ -1,0 +1,3 @@
+channels: 16
+blocks: 2
+hidden: 64

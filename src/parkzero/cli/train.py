@@ -1,0 +1,111 @@
+"""parkzero-train: distributed actor-learner training (Hydra main)."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+from parkzero.cli.config import ConfigError, build, conf_dir, run_cli, without
+from parkzero.cli.factory import collision_config, generator_config, planner_config
+
+
+def _setup(cfg: DictConfig, composed: dict):
+    from parkzero.distributed.driver import TrainingSetup
+    from parkzero.distributed.settings import TrainConfig
+    from parkzero.distributed.tasks import TaskContext
+    from parkzero.learning.features import FeatureConfig
+    from parkzero.learning.learner import LearnerConfig
+    from parkzero.learning.net import NetConfig
+    from parkzero.learning.samples import SampleConfig
+    from parkzero.planning.mcts import SearchMode
+    from parkzero.tracking import local_store
+
+    train = build(TrainConfig, cfg.train, "train")
+    selfplay = planner_config("mcts", cfg.selfplay, cfg, "selfplay")
+    if selfplay.mode != SearchMode.TRAINING:
+        raise ConfigError(f"selfplay.mode must be 'training', got {selfplay.mode.value!r}")
+    ctx = TaskContext(
+        generator=generator_config(cfg), collision=collision_config(cfg), selfplay_mcts=selfplay,
+        eval_mcts=planner_config("mcts", cfg.mcts, cfg, "mcts"),
+        hybrid=planner_config("hybrid_astar", cfg.hybrid_astar, cfg, "hybrid_astar"),
+        samples=build(SampleConfig, cfg.samples, "samples"),
+        features=build(FeatureConfig, cfg.features, "features"), net=build(NetConfig, cfg.net, "net"),
+    )
+    learner = build(LearnerConfig, without(cfg.learner), "learner")
+    uri, artifacts = cfg.tracking.uri, None
+    if not uri:
+        store = local_store("runs")
+        uri, artifacts = store.tracking_uri, store.artifact_uri
+    return TrainingSetup(train=train, ctx=ctx, learner=learner, composed=composed,
+                         experiment=cfg.tracking.experiment, tracking_uri=uri, artifact_uri=artifacts,
+                         cluster_address=cfg.cluster.address, num_cpus=cfg.cluster.num_cpus,
+                         temp_dir=cfg.cluster.temp_dir)
+
+
+def _resumed_config(cfg: DictConfig) -> tuple[DictConfig, Path]:
+    """The run's own stored config, with only what this command line overrode on top."""
+    from hydra.core.hydra_config import HydraConfig
+
+    run_dir = Path(str(cfg.resume)).expanduser().resolve()
+    stored = run_dir / "config.yaml"
+    if not stored.exists():
+        raise ConfigError(f"resume: {run_dir} has no config.yaml; is it a parkzero run directory?")
+    base = OmegaConf.load(stored)
+    for override in HydraConfig.get().overrides.task:
+        key, _, value = override.partition("=")
+        key = key.lstrip("+~")
+        if key in ("resume", "display"):
+            continue
+        OmegaConf.update(base, key, OmegaConf.select(cfg, key), merge=False, force_add=True)
+    base.resume = str(run_dir)
+    base.run_dir = str(run_dir)
+    return base, run_dir
+
+
+def train_main(cfg: DictConfig) -> int:
+    from parkzero.distributed.driver import train
+    from parkzero.distributed.progress import LiveDisplay
+
+    display_on = bool(cfg.display)
+    if cfg.resume:
+        cfg, run_dir = _resumed_config(cfg)
+        resume = True
+    else:
+        run_dir = Path(cfg.run_dir or f"runs/{time.strftime('%Y-%m-%d_%H-%M-%S')}").resolve()
+        if (run_dir / "run.json").exists():
+            raise ConfigError(f"run_dir: {run_dir} already holds a run; use resume={run_dir} to continue it")
+        cfg.run_dir = str(run_dir)
+        resume = False
+    composed = OmegaConf.to_container(cfg, resolve=True)
+    setup = _setup(cfg, composed)
+    with LiveDisplay(enabled=display_on) as display:
+        summary = train(setup, run_dir, resume, display)
+    info = json.loads((run_dir / "run.json").read_text())
+    print(json.dumps({"run_id": info["mlflow_run_id"], "run_dir": str(run_dir),
+                      "learner_step": summary["step"], "episodes": summary["episodes"],
+                      "last_eval": summary["last_eval"], "model": summary["model"]}))
+    ui = (f"mlflow ui --backend-store-uri {info['mlflow_tracking_uri']}"
+          if info["mlflow_tracking_uri"].startswith("sqlite") else f"open {info['mlflow_tracking_uri']}")
+    print(f"MLflow run {info['mlflow_run_id']} in {run_dir}\n  inspect: {ui}\n  resume:  parkzero-train resume={run_dir}",
+          file=sys.stderr)
+    return 0
+
+
+@hydra.main(config_path=str(conf_dir()), config_name="train", version_base="1.3")
+def _hydra_main(cfg: DictConfig) -> None:
+    code = run_cli("parkzero-train", lambda: train_main(cfg))
+    if code:
+        sys.exit(code)
+
+
+def main() -> None:
+    _hydra_main()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Distributed actor-learner training on Ray (the only package that imports ray)."""

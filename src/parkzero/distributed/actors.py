@@ -1,0 +1,67 @@
+"""Self-play workers as Ray actors: thin shells around `tasks`."""
+
+from __future__ import annotations
+
+import os
+import socket
+
+import numpy as np
+import ray
+
+from parkzero.distributed import tasks
+
+
+@ray.remote(num_cpus=1, max_restarts=-1, max_task_retries=0)
+class SelfPlayWorker:
+    """Holds a network copy and a world cache; loads weights only when their version changes.
+
+    max_restarts=-1: a killed worker comes back (its __init__ runs again, the replay writer resumes
+    its shard numbering); the driver resubmits the task that was in flight.
+    """
+
+    def __init__(self, worker_id: str, replay_dir: str, ctx: tasks.TaskContext, torch_threads: int = 1):
+        import torch
+
+        from parkzero.learning.net import NetworkEvaluator, PolicyValueNet
+        from parkzero.learning.replay import ReplayWriter
+
+        torch.set_num_threads(torch_threads)
+        self.worker_id = worker_id
+        self.ctx = ctx
+        self.writer = ReplayWriter(replay_dir, worker_id)
+        num_actions = ctx.selfplay_mcts.actions.num_actions
+        self.model = PolicyValueNet(ctx.features.num_channels, num_actions, ctx.net)
+        self.model.eval()
+        self.evaluator = NetworkEvaluator(self.model, ctx.features)
+        self.version: int | None = None
+        self.worlds = tasks.WorldCache(ctx)
+
+    def _sync(self, version: int, weights_box: list) -> None:
+        # The ref travels inside a list so Ray does not fetch it unless the version is new.
+        if version != self.version:
+            self.model.load_state_dict(ray.get(weights_box[0]))
+            self.model.eval()
+            self.version = version
+
+    def identity(self) -> dict:
+        return {"worker_id": self.worker_id, "pid": os.getpid(), "host": socket.gethostname(),
+                "node_id": ray.get_runtime_context().get_node_id()}
+
+    def play(self, version: int, weights_box: list, specs: list, seed: list[int]) -> dict:
+        self._sync(version, weights_box)
+        rng = np.random.default_rng(seed)
+        samples, stats = tasks.play(specs, self.evaluator, self.ctx, self.worlds, rng, version)
+        if samples is not None:
+            shard = self.writer.write_shard(samples, {"weights_version": version, **stats})
+            stats["shard"] = shard.name
+        stats.update(self.identity())
+        return stats
+
+    def reference(self, spec, time_limit_s: float) -> dict:
+        return tasks.reference(spec, self.ctx, self.worlds, time_limit_s)
+
+    def evaluate(self, version: int, weights_box: list, spec, ref: dict, epsilon: float,
+                 time_limit_s: float, keep_path: bool) -> dict:
+        self._sync(version, weights_box)
+        return tasks.evaluate(spec, ref, self.evaluator, self.ctx, self.worlds, epsilon, time_limit_s,
+                              keep_path)

@@ -1,0 +1,454 @@
+"""The training driver: owns the learner, the weight version, checkpoints and all MLflow logging.
+
+Loop: keep every worker busy with self-play tasks (in flight bounded with ray.wait); as shards land,
+train the learner from the newest replay window, at most `train_ratio` rows trained per row
+produced; publish new weights once per version (one ray.put); checkpoint every few steps; evaluate
+trained MCTS against cached Hybrid A* results every `eval.every_steps`. Everything needed to go on
+is on disk in run_dir, so `resume=RUN_DIR` after a crash (even kill -9) loses only work in flight.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from parkzero.distributed import tasks
+from parkzero.distributed.settings import TrainConfig
+from parkzero.scenario.io import atomic_write_text
+
+log = logging.getLogger("parkzero.train")
+
+
+@dataclass(frozen=True, slots=True)
+class TrainingSetup:
+    """Built, validated configs for one run, plus the composed config as plain data (for logging)."""
+
+    train: TrainConfig
+    ctx: tasks.TaskContext
+    learner: object          # LearnerConfig
+    composed: dict           # the whole Hydra config, resolved
+    experiment: str = "parkzero"
+    tracking_uri: str = ""
+    artifact_uri: str | None = None
+    cluster_address: str | None = None
+    num_cpus: int | None = None
+    temp_dir: str | None = None
+
+
+@dataclass
+class Counters:
+    """Driver facts saved in every checkpoint's meta, so a resumed run continues its numbers."""
+
+    episodes: int = 0
+    episodes_with_path: int = 0
+    rows_produced: int = 0
+    rows_trained: int = 0
+    tasks_done: int = 0
+    tasks_failed: int = 0
+    worker_restarts: int = 0
+    evaluations: int = 0
+    best_eval_time_s: float | None = None
+    elapsed_s: float = 0.0
+    nodes: list = field(default_factory=list)   # Ray node ids that ran self-play tasks
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, list) else v) for k, v in self.__dict__.items()}
+
+    @staticmethod
+    def from_dict(doc: dict | None) -> Counters:
+        c = Counters()
+        for k, v in (doc or {}).items():
+            if hasattr(c, k):
+                setattr(c, k, v)
+        return c
+
+
+@dataclass
+class RunDir:
+    root: Path
+    replay: Path = field(init=False)
+    checkpoints: Path = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.root = Path(self.root).resolve()
+        self.replay = self.root / "replay"
+        self.checkpoints = self.root / "checkpoints"
+
+    @property
+    def run_json(self) -> Path:
+        return self.root / "run.json"
+
+    @property
+    def references(self) -> Path:
+        return self.root / "eval_reference.json"
+
+    @property
+    def config_yaml(self) -> Path:
+        return self.root / "config.yaml"
+
+    def read_run_json(self) -> dict:
+        try:
+            return json.loads(self.run_json.read_text())
+        except FileNotFoundError:
+            from parkzero.cli.config import ConfigError
+
+            raise ConfigError(f"resume: {self.root} has no run.json; is it a parkzero run directory?") from None
+
+
+def _ray_init(setup: TrainingSetup) -> bool:
+    """Start or join Ray; returns True if we started it (and so must shut it down)."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    if setup.cluster_address:
+        ray.init(address=setup.cluster_address, log_to_driver=False)
+    else:
+        # A local instance: bound to loopback, no dashboard. Ray has no authentication, so its ports
+        # must never face an untrusted network.
+        ray.init(num_cpus=setup.num_cpus or os.cpu_count(), include_dashboard=False,
+                 _node_ip_address="127.0.0.1", log_to_driver=False, _temp_dir=setup.temp_dir)
+    return True
+
+
+class Driver:
+    def __init__(self, setup: TrainingSetup, run_dir: Path, resume: bool, display=None) -> None:
+        import torch
+
+        from parkzero.learning.learner import Learner, latest_checkpoint
+        from parkzero.learning.net import PolicyValueNet
+        from parkzero.learning.replay import ReplayReader
+        from parkzero.tracking import Tracker
+
+        self.setup = setup
+        self.cfg = setup.train
+        self.dirs = RunDir(run_dir)
+        self.display = display
+        torch.set_num_threads(self.cfg.learner_torch_threads)
+        torch.manual_seed(self.cfg.seed)
+        ctx = setup.ctx
+        self.num_actions = ctx.selfplay_mcts.actions.num_actions
+        model = PolicyValueNet(ctx.features.num_channels, self.num_actions, ctx.net)
+        self.learner = Learner(model, ctx.features, setup.learner, "cpu", np.random.default_rng(self.cfg.seed))
+        self.reader = ReplayReader(self.dirs.replay)
+        self.tracker = Tracker(setup.tracking_uri, setup.experiment, setup.artifact_uri)
+        if resume:
+            info = self.dirs.read_run_json()
+            self.tracker.resume(info["mlflow_run_id"])
+            latest = latest_checkpoint(self.dirs.checkpoints)
+            if latest is not None:
+                self.reader.cursor = self.learner.load_checkpoint(latest)
+            self.counters = Counters.from_dict(self.learner.meta.get("counters"))
+            self.tracker.set_tag("parkzero.resumed_at_step", str(self.learner.step))
+        else:
+            self.dirs.root.mkdir(parents=True, exist_ok=True)
+            self.counters = Counters()
+            run_id = self.tracker.start(self.dirs.root.name, tags={"parkzero.run_dir": str(self.dirs.root)})
+            self.tracker.log_params(setup.composed)
+            self._write_run_json(run_id)
+            self.tracker.log_artifact(self.dirs.config_yaml, "config")
+        self.run_id = self.tracker.run_id
+        self.references: dict[str, dict] = {}
+        self.version = -1
+        self.weights_box: list = []
+        self.t_start = time.monotonic() - float(self.counters.elapsed_s)
+        self.last_eval: dict = {}
+        self.rate_window: list[tuple[float, int]] = []
+
+    # ------------------------------------------------------------------ files
+    def _write_run_json(self, run_id: str) -> None:
+        from omegaconf import OmegaConf
+
+        atomic_write_text(self.dirs.config_yaml, OmegaConf.to_yaml(OmegaConf.create(self.setup.composed)))
+        info = {
+            "format": "parkzero.run/1",
+            "run_dir": str(self.dirs.root),
+            "mlflow_tracking_uri": self.setup.tracking_uri,
+            "mlflow_experiment": self.setup.experiment,
+            "mlflow_run_id": run_id,
+            "hydra_config": str(self.dirs.config_yaml),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        }
+        atomic_write_text(self.dirs.run_json, json.dumps(info, indent=1) + "\n")
+
+    def _checkpoint(self) -> Path:
+        self.counters.elapsed_s = time.monotonic() - self.t_start
+        self.learner.meta["counters"] = self.counters.to_dict()
+        return self.learner.save_checkpoint(self.dirs.checkpoints)
+
+    # ------------------------------------------------------------------ weights
+    def _publish(self) -> None:
+        import ray
+
+        if self.learner.step != self.version:
+            self.version = self.learner.step
+            self.weights_box = [ray.put(self.learner.export_weights())]
+
+    # ------------------------------------------------------------------ workers
+    def _start_workers(self) -> list:
+        from parkzero.distributed.actors import SelfPlayWorker
+
+        return [SelfPlayWorker.remote(f"w{i}", str(self.dirs.replay), self.setup.ctx, self.cfg.worker_torch_threads)
+                for i in range(self.cfg.num_workers)]
+
+    def _submit_play(self, worker):
+        gen = self.setup.ctx.generator
+        n = self.counters.tasks_done + self.counters.tasks_failed + len(getattr(self, "_inflight", {}))
+        rng = np.random.default_rng([self.cfg.seed, self.learner.step, n, 17])
+        specs = tasks.selfplay_specs(self.cfg.kinds, self.cfg.levels, self.cfg.episodes_per_task, rng, gen)
+        seed = [self.cfg.seed, int(self.learner.step), int(n)]
+        return worker.play.remote(self.version, self.weights_box, specs, seed)
+
+    # ------------------------------------------------------------------ evaluation
+    def _eval_specs(self) -> list[tasks.ScenarioSpec]:
+        e = self.cfg.eval
+        return tasks.eval_specs(e.kinds, e.levels, e.split, e.num_scenarios, e.start_index)
+
+    def _map(self, workers, calls) -> list:
+        """Run (method, args) calls round-robin on the workers; retry a call whose worker died."""
+        import ray
+
+        pending = {}
+        results: dict[int, object] = {}
+        queue = list(enumerate(calls))
+        busy: set[int] = set()
+        while queue or pending:
+            for w in range(len(workers)):
+                if w not in busy and queue:
+                    i, (method, args) = queue.pop(0)
+                    pending[getattr(workers[w], method).remote(*args)] = (i, w, method, args)
+                    busy.add(w)
+            done, _ = ray.wait(list(pending), num_returns=1, timeout=5.0)
+            for ref in done:
+                i, w, method, args = pending.pop(ref)
+                busy.discard(w)
+                try:
+                    results[i] = ray.get(ref)
+                except ray.exceptions.RayActorError:
+                    self.counters.worker_restarts += 1
+                    queue.insert(0, (i, (method, args)))
+            self._refresh()
+        return [results[i] for i in range(len(calls))]
+
+    def _load_references(self, workers) -> None:
+        if self.dirs.references.exists():
+            self.references = json.loads(self.dirs.references.read_text())
+        specs = [s for s in self._eval_specs() if s.key not in self.references]
+        if specs:
+            self._status("computing Hybrid A* references")
+            rows = self._map(workers, [("reference", (s, self.cfg.eval.hybrid_time_limit_s)) for s in specs])
+            for row in rows:
+                self.references[row["key"]] = row
+            atomic_write_text(self.dirs.references, json.dumps(self.references, indent=1) + "\n")
+
+    def _evaluate(self, workers) -> dict:
+        e = self.cfg.eval
+        self._publish()
+        self._status(f"evaluating at step {self.learner.step}")
+        specs = self._eval_specs()
+        calls = [("evaluate", (self.version, self.weights_box, s, self.references[s.key], e.epsilon,
+                               e.mcts_time_limit_s, i < e.plots)) for i, s in enumerate(specs)]
+        rows = self._map(workers, calls)
+        metrics = tasks.eval_metrics(self.references, rows, e.mcts_time_limit_s)
+        step = self.learner.step
+        self.tracker.log_metrics(metrics, step)
+        self.counters.evaluations += 1
+        self.last_eval = {"step": step, **metrics}
+        self._eval_history_append(step, metrics)
+        self._log_eval_artifacts(specs, rows, step)
+        median = metrics["eval/mcts_time_median_s"]
+        if self.counters.best_eval_time_s is None or median < self.counters.best_eval_time_s:
+            self.counters.best_eval_time_s = median
+            best = self.dirs.root / "best.pt"
+            self.learner.export_torchscript(best)
+            self.tracker.log_artifact(best, "checkpoints")
+        return metrics
+
+    def _eval_history_append(self, step: int, metrics: dict) -> None:
+        path = self.dirs.root / "eval_history.jsonl"
+        with open(path, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps({"step": step, **metrics}) + "\n")
+
+    def _log_eval_artifacts(self, specs, rows, step: int) -> None:
+        from parkzero.scenario.generator import generate
+        from parkzero.viz import plot_plan
+        from parkzero.viz.training_figures import plot_fig5a
+
+        figures = self.dirs.root / "figures"
+        try:
+            fig5a = plot_fig5a(self.tracker, figures / "fig5a.png")
+            if fig5a is not None:
+                self.tracker.log_artifact(fig5a, "figures")
+            for spec, row in zip(specs, rows, strict=True):
+                if "path" not in row:
+                    continue
+                scenario = generate(spec.kind, spec.level, spec.split, spec.index, self.setup.ctx.generator)
+                out = figures / f"plan-{spec.key}-step{step:07d}.png"
+                plot_plan(scenario, out, path_poses=np.array(row["path"]),
+                          visited_poses=np.array(row["visited"]).reshape(-1, 3),
+                          title=f"{scenario.name} step {step}: cost {row['cost']:.1f}, "
+                                f"{row['planning_time_s'] * 1e3:.0f} ms")
+                self.tracker.log_artifact(out, f"figures/step{step:07d}")
+        except Exception as err:  # figures are a convenience; never let them stop training
+            log.warning("could not draw evaluation figures: %s", err)
+
+    # ------------------------------------------------------------------ display
+    def _status(self, text: str) -> None:
+        if self.display is not None:
+            self.display.update(self.snapshot(text))
+
+    def _refresh(self) -> None:
+        self._status(getattr(self, "_phase", "training"))
+
+    def samples_per_s(self) -> float:
+        now = time.monotonic()
+        self.rate_window = [(t, r) for t, r in self.rate_window if now - t < 120]
+        if len(self.rate_window) < 2:
+            return 0.0
+        (t0, r0), (t1, r1) = self.rate_window[0], self.rate_window[-1]
+        return (r1 - r0) / max(1e-9, t1 - t0)
+
+    def snapshot(self, phase: str) -> dict:
+        return {"phase": phase, "run_id": self.run_id, "run_dir": str(self.dirs.root),
+                "step": self.learner.step, "max_steps": self.cfg.max_learner_steps,
+                "elapsed_s": time.monotonic() - self.t_start, "budget_s": self.cfg.time_budget_s,
+                "samples_per_s": self.samples_per_s(), **self.counters.to_dict(), "last_eval": self.last_eval}
+
+    # ------------------------------------------------------------------ main loop
+    def _budget_left(self) -> bool:
+        return (self.learner.step < self.cfg.max_learner_steps
+                and time.monotonic() - self.t_start < self.cfg.time_budget_s)
+
+    def _train_if_allowed(self) -> dict | None:
+        c = self.counters
+        total = self.reader.scan()
+        rows_available = sum(i.rows for i in total)
+        c.rows_produced = rows_available
+        if rows_available < self.cfg.min_replay_rows:
+            return None
+        batch = self.learner.cfg.batch_size
+        allowed = int((self.cfg.train_ratio * rows_available - c.rows_trained) // batch)
+        steps = min(allowed, self.cfg.steps_per_update, self.cfg.max_learner_steps - self.learner.step)
+        if steps <= 0:
+            return None
+        window = self.reader.read_window(self.cfg.window_rows)
+        t0 = time.perf_counter()
+        losses = self.learner.train_steps(window, steps)
+        dt = time.perf_counter() - t0
+        c.rows_trained += int(losses.get("steps", 0)) * batch
+        losses["learner_samples_per_s"] = losses.get("steps", 0) * batch / max(dt, 1e-9)
+        return losses
+
+    def run(self) -> dict:
+        import ray
+
+        phase_start = self.learner.step
+        workers = self._start_workers()
+        self._load_references(workers)
+        if self.counters.evaluations == 0:
+            self._evaluate(workers)   # step 0: the untrained network, the left end of Fig. 5a
+        self._publish()
+        inflight: dict = {}
+        self._inflight = inflight
+        next_ckpt = (self.learner.step // self.cfg.checkpoint_every_steps + 1) * self.cfg.checkpoint_every_steps
+        next_eval = (self.learner.step // self.cfg.eval.every_steps + 1) * self.cfg.eval.every_steps
+        while self._budget_left():
+            for w in workers:
+                while sum(1 for v in inflight.values() if v is w) < self.cfg.inflight_per_worker:
+                    inflight[self._submit_play(w)] = w
+            done, _ = ray.wait(list(inflight), num_returns=1, timeout=1.0)
+            metrics: dict = {}
+            for ref in done:
+                worker = inflight.pop(ref)
+                try:
+                    stats = ray.get(ref)
+                except ray.exceptions.RayActorError:
+                    # The worker died mid-task; Ray restarts it. Its shard, if any, was never renamed.
+                    self.counters.tasks_failed += 1
+                    self.counters.worker_restarts += 1
+                    continue
+                except ray.exceptions.RayTaskError as err:
+                    self.counters.tasks_failed += 1
+                    log.warning("self-play task failed: %s", err)
+                    continue
+                del worker
+                c = self.counters
+                c.tasks_done += 1
+                if stats.get("node_id") and stats["node_id"] not in c.nodes:
+                    c.nodes.append(stats["node_id"])
+                c.episodes += stats["episodes"]
+                c.episodes_with_path += stats["episodes_with_path"]
+                metrics.update({
+                    "selfplay/paths_per_episode": stats["paths"] / max(1, stats["episodes"]),
+                    "selfplay/path_rate": stats["episodes_with_path"] / max(1, stats["episodes"]),
+                    "selfplay/samples_per_task": stats["samples"],
+                    "selfplay/expansions_per_s": stats["expansions"] / max(1e-9, stats["search_s"]),
+                    "selfplay/weights_lag": self.learner.step - stats["weights_version"],
+                })
+            losses = self._train_if_allowed()
+            if losses:
+                metrics.update({f"learner/{k}": v for k, v in losses.items()})
+                self._publish()
+            c = self.counters
+            self.rate_window.append((time.monotonic(), c.rows_produced))
+            if metrics:
+                metrics.update({"episodes": c.episodes, "replay_rows": c.rows_produced,
+                                "rows_trained": c.rows_trained, "samples_per_s": self.samples_per_s(),
+                                "worker_restarts": c.worker_restarts})
+                self.tracker.log_metrics(metrics, self.learner.step)
+            if self.learner.step >= next_ckpt:
+                self._checkpoint()
+                next_ckpt += self.cfg.checkpoint_every_steps
+            if self.learner.step >= next_eval:
+                self._phase = "evaluating"
+                self._evaluate(workers)
+                self._checkpoint()
+                next_eval += self.cfg.eval.every_steps
+            self._phase = "training"
+            self._refresh()
+        # Final: evaluation at the last step (unless one just ran), checkpoint, model, summary.
+        if self.last_eval.get("step") != self.learner.step:
+            self._evaluate(workers)
+        latest = self._checkpoint()
+        self.tracker.log_artifact(latest, "checkpoints")
+        model = self.learner.export_torchscript(self.dirs.root / "model.pt")
+        self.tracker.log_artifact(model, "checkpoints")
+        for ref in inflight:
+            ray.cancel(ref, force=True)
+        summary = {**self.snapshot("finished"), "steps_this_session": self.learner.step - phase_start,
+                   "model": str(model), "latest_checkpoint": str(latest)}
+        atomic_write_text(self.dirs.root / "summary.json", json.dumps(summary, indent=1, default=str) + "\n")
+        self.tracker.log_artifact(self.dirs.root / "summary.json")
+        self.tracker.finish("FINISHED")
+        return summary
+
+
+def train(setup: TrainingSetup, run_dir: Path, resume: bool, display=None) -> dict:
+    """Run (or resume) a training; on an error, save what we have and mark the MLflow run FAILED."""
+    started_ray = _ray_init(setup)
+    driver = None
+    try:
+        driver = Driver(setup, run_dir, resume, display)
+        return driver.run()
+    except BaseException as err:
+        if driver is not None:
+            try:
+                driver._checkpoint()
+            except Exception:  # pragma: no cover - the last periodic checkpoint still stands
+                log.error("could not write a final checkpoint:\n%s", traceback.format_exc())
+            status = "KILLED" if isinstance(err, KeyboardInterrupt) else "FAILED"
+            driver.tracker.set_tag("parkzero.error", f"{type(err).__name__}: {err}"[:5000])
+            driver.tracker.finish(status)
+        raise
+    finally:
+        if started_ray:
+            import ray
+
+            ray.shutdown()

@@ -1,0 +1,83 @@
+"""Training-service settings (`train.*`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+def _positive_int(owner: str, name: str, value, minimum: int = 1) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ValueError(f"{owner}.{name} must be an integer >= {minimum}, got {value!r}")
+
+
+def _positive(owner: str, name: str, value, allow_zero: bool = False) -> None:
+    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+    if not ok or value < 0 or (value == 0 and not allow_zero):
+        raise ValueError(f"{owner}.{name} must be a number > {'= ' if allow_zero else ''}0, got {value!r}")
+
+
+KINDS = ("parallel", "perpendicular", "diagonal")
+
+
+@dataclass(frozen=True, slots=True)
+class EvalConfig:
+    """Fixed validation subset: trained MCTS vs Hybrid A* (computed once, cached) every K steps."""
+
+    every_steps: int = 200
+    num_scenarios: int = 12
+    kinds: tuple[str, ...] = KINDS
+    levels: tuple[str, ...] = ("normal",)
+    split: str = "val"
+    start_index: int = 0
+    epsilon: float = 0.05
+    mcts_time_limit_s: float = 5.0
+    hybrid_time_limit_s: float = 10.0
+    plots: int = 3
+
+    def __post_init__(self) -> None:
+        _positive_int("train.eval", "every_steps", self.every_steps)
+        _positive_int("train.eval", "num_scenarios", self.num_scenarios)
+        _positive_int("train.eval", "plots", self.plots, 0)
+        _positive_int("train.eval", "start_index", self.start_index, 0)
+        _positive("train.eval", "epsilon", self.epsilon, allow_zero=True)
+        _positive("train.eval", "mcts_time_limit_s", self.mcts_time_limit_s)
+        _positive("train.eval", "hybrid_time_limit_s", self.hybrid_time_limit_s)
+        if self.split not in ("train", "test", "val"):
+            raise ValueError(f"train.eval.split must be train, test or val, got {self.split!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class TrainConfig:
+    max_learner_steps: int = 3000
+    time_budget_s: float = 1800.0       # the run ends (cleanly, with a final evaluation) after this
+    num_workers: int = 2
+    episodes_per_task: int = 4          # searches one task advances in lockstep (batched evaluation)
+    inflight_per_worker: int = 1
+    kinds: tuple[str, ...] = KINDS
+    levels: tuple[str, ...] = ("normal", "complex")
+    # KataGo's "train bucket": at most this many rows trained per row produced, so the learner
+    # cannot overfit stale data while actors are slow.
+    train_ratio: float = 4.0
+    min_replay_rows: int = 256
+    window_rows: int = 20_000
+    steps_per_update: int = 10
+    checkpoint_every_steps: int = 100
+    seed: int = 0
+    worker_torch_threads: int = 1
+    learner_torch_threads: int = 1
+    eval: EvalConfig = field(default_factory=EvalConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("max_learner_steps", "num_workers", "episodes_per_task", "inflight_per_worker",
+                     "min_replay_rows", "window_rows", "steps_per_update", "checkpoint_every_steps",
+                     "worker_torch_threads", "learner_torch_threads"):
+            _positive_int("train", name, getattr(self, name))
+        _positive("train", "time_budget_s", self.time_budget_s)
+        _positive("train", "train_ratio", self.train_ratio)
+        for kind in self.kinds:
+            if kind not in KINDS:
+                raise ValueError(f"train.kinds: unknown kind {kind!r}; one of {list(KINDS)}")
+        for level in (*self.levels, *self.eval.levels):
+            if level not in ("normal", "complex", "extreme"):
+                raise ValueError(f"train.levels: unknown level {level!r}")
