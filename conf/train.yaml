@@ -25,10 +25,6 @@ selfplay:
   max_expansions: 400
   num_paths: 8
   time_limit_s: 60.0
-mcts:
-  direction: from_goal
-hybrid_astar:
-  direction: forward
 
 features: {grid_size: 64, resolution_m: 0.5}
 samples: {temperature: 1.0, max_per_class: 64, heading_scale_m: 2.0, mask_trimmed: true}

@@ -1,6 +1,6 @@
 name: mcts
 mode: planning
-direction: forward
+direction: from_goal   # plan from the parking spot out, as the paper deploys it
 connector: reeds_shepp
 c_puct: 1.25
 value_weight: 1.0

@@ -17,7 +17,7 @@ from parkzero.scenario import Bounds, Obstacle, ObstacleKind, Pose, Scenario
 from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
 
 V = VehicleParams()
-FAST = HybridAStarConfig(time_limit_s=20.0)
+GENEROUS = HybridAStarConfig(time_limit_s=20.0)
 
 
 def _rect(x0, y0, x1, y1, kind=ObstacleKind.VEHICLE) -> Obstacle:
@@ -125,7 +125,7 @@ def test_open_lot_straight_ahead_is_the_straight_line():
         "straight", V, Pose(0.0, 0.0, 0.0), Pose(10.0, 0.0, 0.0), Bounds(-5, 20, -6, 6), ()
     )
     world = CollisionWorld(scenario)
-    result = plan(scenario, world, FAST)
+    result = plan(scenario, world, GENEROUS)
     _assert_valid(result, scenario, world)
     assert result.length_m == pytest.approx(10.0, abs=1e-6)
     assert result.cost.total == pytest.approx(10.0, abs=1e-6)
@@ -139,7 +139,7 @@ def test_heading_wrap_around():
         Bounds(-20, 5, -6, 6), (_rect(-7.0, 1.5, -5.0, 3.5, ObstacleKind.PILLAR),),
     )  # fmt: skip
     world = CollisionWorld(scenario)
-    result = plan(scenario, world, FAST)
+    result = plan(scenario, world, GENEROUS)
     _assert_valid(result, scenario, world)
     assert result.length_m < 13.0  # a U-turn loop would be far longer
     turned = np.abs(np.diff(np.unwrap(result.path[:, 2]))).sum()
@@ -149,8 +149,8 @@ def test_heading_wrap_around():
 def test_same_input_same_path():
     scenario = parallel_slot()
     world = CollisionWorld(scenario)
-    first = plan(scenario, world, FAST)
-    second = plan(scenario, CollisionWorld(scenario), FAST)
+    first = plan(scenario, world, GENEROUS)
+    second = plan(scenario, CollisionWorld(scenario), GENEROUS)
     assert first.found and second.found
     assert first.expansions == second.expansions
     np.testing.assert_array_equal(first.path, second.path)
@@ -192,7 +192,7 @@ def test_goal_behind_a_too_narrow_gap_stops_at_the_budget(config, reason):
 def test_start_in_collision_is_refused():
     s = parallel_slot()
     blocked = Scenario(s.name, V, Pose(-6.0, -2.0, 0.0), s.goal, s.bounds, s.obstacles)
-    result = plan(blocked, CollisionWorld(blocked), FAST)
+    result = plan(blocked, CollisionWorld(blocked), GENEROUS)
     assert not result.found and result.stop_reason == "start_in_collision"
 
 

@@ -29,7 +29,8 @@ class ActionSet:
     """The paper's action space: uniformly sampled front-wheel angles x travel distances +/-d."""
 
     num_steer: int = 7
-    step_m: float = 1.0
+    # 0.5 m: with 1 m, no move out of a parallel slot with ~1 m slack is collision-free.
+    step_m: float = 0.5
 
     def __post_init__(self) -> None:
         if not (isinstance(self.num_steer, int) and self.num_steer >= 2 and self.num_steer % 2 == 1):

@@ -378,7 +378,8 @@ def _layout_parallel(rng: np.random.Generator, level: Level, v: VehicleParams) -
 
     # 1) goal in the slot: aligned with the curb, a little off its centre
     cx = float(rng.uniform(-1.0, 1.0)) * 0.25 * (slot_m - v.length_m) / 2
-    cy = -lane_m + float(rng.uniform(0.15, 0.35)) + v.width_m / 2
+    # 0.25 m or more from the curb: the rear corner swings towards it while the car wriggles out
+    cy = -lane_m + float(rng.uniform(0.25, 0.35)) + v.width_m / 2
     goal = _pose_from_centre(cx, cy, 0.0, v)
     slot = box(-slot_m / 2, -lane_m, slot_m / 2, 0.0)
 

@@ -178,7 +178,9 @@ def test_tree_grows_by_doubling_and_keeps_data():
 @pytest.mark.parametrize("direction", [Direction.FORWARD, Direction.FROM_GOAL])
 def test_found_paths_are_valid_in_driving_order(bay, direction):
     scenario, world = bay
-    cfg = MCTSConfig(direction=direction, max_expansions=6000, time_limit_s=60)
+    # 1 m steps: untrained forward search needs fewer expansions; validity is what is tested here.
+    cfg = MCTSConfig(actions=ActionSet(step_m=1.0), direction=direction, max_expansions=6000,
+                     time_limit_s=60)
     result = plan(scenario, world, cfg, UniformEvaluator(cfg.actions.num_actions))
     assert result.found, result.stop_reason
     check = check_path(result.path, world, scenario.vehicle, scenario.start.as_array(),
