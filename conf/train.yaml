@@ -8,7 +8,7 @@ defaults:
   - planner@mcts: mcts                   # MCTS in planning mode, for the evaluation
   - planner@selfplay: mcts               # MCTS in training mode, for self-play
   - _self_
-  - net: default
+  - net: small      # 38k parameters, ~1 ms per node on one CPU core: planning time is the metric
   - train: default
   - cluster: local
   - tracking: local
@@ -26,7 +26,7 @@ selfplay:
   num_paths: 8
   time_limit_s: 60.0
 
-features: {grid_size: 64, resolution_m: 0.5}
+features: {grid_size: 32, resolution_m: 1.0}
 samples: {temperature: 1.0, max_per_class: 64, heading_scale_m: 2.0, mask_trimmed: true}
 learner: {lr: 0.001, weight_decay: 0.0001, batch_size: 64, value_loss_weight: 1.0, grad_clip_norm: 5.0,
           keep_checkpoints: 3}

@@ -47,7 +47,11 @@ class Pose:
         from parkzero.vehicle import wrap_angle
 
         x, y, yaw = (float(v) for v in values)
-        return Pose(x, y, float(wrap_angle(yaw)))
+        # Keep an in-range heading bit-exact: re-wrapping can move it by one ulp, which would make
+        # a saved scenario load back different from itself.
+        if not (-math.pi < yaw <= math.pi):
+            yaw = float(wrap_angle(yaw))
+        return Pose(x, y, yaw)
 
 
 @dataclass(frozen=True, slots=True)
