@@ -12,9 +12,15 @@ import pytest
 BIN = Path(sys.executable).parent
 
 BAY = {
-    "format": "parkzero.scenario/1", "name": "cli-bay",
-    "vehicle": {"wheelbase_m": 2.8, "front_overhang_m": 0.96, "rear_overhang_m": 0.929,
-                "width_m": 1.942, "max_steer_rad": 0.75},
+    "format": "parkzero.scenario/1",
+    "name": "cli-bay",
+    "vehicle": {
+        "wheelbase_m": 2.8,
+        "front_overhang_m": 0.96,
+        "rear_overhang_m": 0.929,
+        "width_m": 1.942,
+        "max_steer_rad": 0.75,
+    },
     "start": {"x_m": -6.0, "y_m": 4.0, "yaw_rad": 0.0},
     "goal": {"x_m": 0.0, "y_m": -3.5, "yaw_rad": math.pi / 2},
     "bounds": {"x_min_m": -15.0, "x_max_m": 15.0, "y_min_m": -9.0, "y_max_m": 10.0},
@@ -37,20 +43,37 @@ def bay_file(tmp_path_factory):
     return path
 
 
-@pytest.mark.parametrize("planner, extra", [
-    ("hybrid_astar", []),
-    ("mcts", ["checkpoint=none", "planner.direction=from_goal"]),
-])
+@pytest.mark.parametrize(
+    "planner, extra",
+    [
+        ("hybrid_astar", []),
+        ("mcts", ["checkpoint=none", "planner.direction=from_goal"]),
+    ],
+)
 def test_plan_writes_json_png_and_prints_the_design_line(bay_file, tmp_path, planner, extra):
     out = tmp_path / "out"
-    proc = _run("parkzero-plan", f"scenario={bay_file}", f"planner={planner}",
-                "planner.time_limit_s=20", f"out={out}", *extra)
+    proc = _run(
+        "parkzero-plan",
+        f"scenario={bay_file}",
+        f"planner={planner}",
+        "planner.time_limit_s=20",
+        f"out={out}",
+        *extra,
+    )
     assert proc.returncode == 0, proc.stderr
     lines = [ln for ln in proc.stdout.splitlines() if ln.strip()]
     assert len(lines) == 1
     doc = json.loads(lines[0])
-    for key in ("found", "planner", "planning_time_s", "cost", "length_m", "gear_changes",
-                "expansions", "path"):
+    for key in (
+        "found",
+        "planner",
+        "planning_time_s",
+        "cost",
+        "length_m",
+        "gear_changes",
+        "expansions",
+        "path",
+    ):
         assert key in doc
     assert doc["found"] and doc["planner"] == planner
     path = np.array(doc["path"])
@@ -63,18 +86,33 @@ def test_plan_writes_json_png_and_prints_the_design_line(bay_file, tmp_path, pla
 
 
 def test_plan_generated_scenario_by_kind_level_index(tmp_path):
-    proc = _run("parkzero-plan", "planner=hybrid_astar", "scenario.kind=parallel",
-                "scenario.level=normal", "scenario.index=1", "split=val", f"out={tmp_path}")
+    proc = _run(
+        "parkzero-plan",
+        "planner=hybrid_astar",
+        "scenario.kind=parallel",
+        "scenario.level=normal",
+        "scenario.index=1",
+        "split=val",
+        f"out={tmp_path}",
+    )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["scenario"] == "parallel-normal-val-000001"
 
 
-@pytest.mark.parametrize("mutate, message", [
-    (lambda d: "{not json", "invalid JSON"),
-    (lambda d: {**d, "start": {"x_m": -2.6, "y_m": -3.0, "yaw_rad": 1.57}}, "start: vehicle footprint collides"),
-    (lambda d: {**d, "obstacles": [{"kind": "tree", "polygon": [[0, 0], [1, 0], [1, 1]]}]},
-     "obstacles[0].kind: unknown obstacle kind"),
-])
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda d: "{not json", "invalid JSON"),
+        (
+            lambda d: {**d, "start": {"x_m": -2.6, "y_m": -3.0, "yaw_rad": 1.57}},
+            "start: vehicle footprint collides",
+        ),
+        (
+            lambda d: {**d, "obstacles": [{"kind": "tree", "polygon": [[0, 0], [1, 0], [1, 1]]}]},
+            "obstacles[0].kind: unknown obstacle kind",
+        ),
+    ],
+)
 def test_plan_bad_input_is_one_line_and_nonzero(tmp_path, mutate, message):
     doc = mutate(dict(BAY))
     path = tmp_path / "bad.json"
@@ -93,8 +131,15 @@ def test_plan_bad_config_value(bay_file):
 
 
 def test_generate_writes_scenarios_and_overview(tmp_path):
-    proc = _run("parkzero-generate", "split=val", "kind=diagonal", "level=complex", "n=3", "seed=0",
-                f"out={tmp_path}")
+    proc = _run(
+        "parkzero-generate",
+        "split=val",
+        "kind=diagonal",
+        "level=complex",
+        "n=3",
+        "seed=0",
+        f"out={tmp_path}",
+    )
     assert proc.returncode == 0, proc.stderr
     files = sorted(tmp_path.glob("*.json"))
     assert [f.name for f in files] == [f"diagonal-complex-val-{i:06d}.json" for i in range(3)]
@@ -110,24 +155,48 @@ def test_generate_rejects_unknown_kind(tmp_path):
 
 
 def test_bench_rows_and_summary(tmp_path):
-    proc = _run("parkzero-bench", "planners=[hybrid_astar,mcts]", "n=3", "levels=[normal]",
-                "checkpoint=none", "hybrid_astar.time_limit_s=5", "mcts.time_limit_s=3",
-                "mcts.direction=from_goal", "figures=1", f"out={tmp_path}", timeout=400)
+    proc = _run(
+        "parkzero-bench",
+        "planners=[hybrid_astar,mcts]",
+        "n=3",
+        "levels=[normal]",
+        "checkpoint=none",
+        "hybrid_astar.time_limit_s=5",
+        "mcts.time_limit_s=3",
+        "mcts.direction=from_goal",
+        "figures=1",
+        f"out={tmp_path}",
+        timeout=400,
+    )
     assert proc.returncode == 0, proc.stderr
     results = json.loads((tmp_path / "results.json").read_text())
     rows = results["scenarios"]
     assert len(rows) == 6 and {r["planner"] for r in rows} == {"hybrid_astar", "mcts"}
     for r in rows:
-        for key in ("scenario", "kind", "level", "planner", "discretisation", "found",
-                    "planning_time_s", "cost", "expansions", "time_to_first_s", "time_to_quality_s"):
+        for key in (
+            "scenario",
+            "kind",
+            "level",
+            "planner",
+            "discretisation",
+            "found",
+            "planning_time_s",
+            "cost",
+            "expansions",
+            "time_to_first_s",
+            "time_to_quality_s",
+        ):
             assert key in r
         assert r["path_ok"] in (True, None)
     kinds = {r["kind"] for r in rows}
     assert kinds == {"parallel", "perpendicular", "diagonal"}
     # The summary's success rate is recomputable from the rows.
     ha = [r for r in rows if r["planner"] == "hybrid_astar"]
-    group = next(g for g in results["summary"]["groups"]
-                 if g["planner"] == "hybrid_astar" and g["kind"] == "all" and g["level"] == "all")
+    group = next(
+        g
+        for g in results["summary"]["groups"]
+        if g["planner"] == "hybrid_astar" and g["kind"] == "all" and g["level"] == "all"
+    )
     assert group["success_rate"] == pytest.approx(sum(r["found"] for r in ha) / len(ha))
     assert "| planner |" in (tmp_path / "summary.md").read_text()
     assert (tmp_path / "planning_times.png").exists()

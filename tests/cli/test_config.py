@@ -18,7 +18,7 @@ def _compose(name, overrides=()):
 
 
 def test_conf_dir_is_the_repository_tree():
-    assert (CONF / "plan.yaml").exists() and CONF == Path(__file__).resolve().parents[2] / "conf"
+    assert (CONF / "plan.yaml").exists() and Path(__file__).resolve().parents[2] / "conf" == CONF
 
 
 @pytest.mark.parametrize("planner", ["hybrid_astar", "mcts"])
@@ -36,7 +36,9 @@ def test_bench_and_generate_compose():
     assert _compose("generate").n == 10
 
 
-@pytest.mark.parametrize("overrides", [[], ["train=smoke"], ["net=small"], ["train=smoke", "net=small"]])
+@pytest.mark.parametrize(
+    "overrides", [[], ["train=smoke"], ["net=small"], ["train=smoke", "net=small"]]
+)
 def test_train_configs_build(overrides):
     from parkzero.cli.train import _setup
 
@@ -59,14 +61,17 @@ def test_every_yaml_file_is_used_by_some_composition():
     assert mains <= files
 
 
-@pytest.mark.parametrize("override, message", [
-    ("planner.c_puct=-1", "planner.c_puct must be > 0"),
-    ("planner.fpu=middle", "planner.fpu must be one of"),
-    ("actions.num_steer=4", "actions.num_steer must be an odd integer"),
-    ("discretisation.xy_m=0", "discretisation.xy_m must be > 0"),
-    ("cost.gear_change=-2", "cost.gear_change"),
-    ("planner.max_expansions=0", "planner.max_expansions must be an integer >= 1"),
-])
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("planner.c_puct=-1", "planner.c_puct must be > 0"),
+        ("planner.fpu=middle", "planner.fpu must be one of"),
+        ("actions.num_steer=4", "actions.num_steer must be an odd integer"),
+        ("discretisation.xy_m=0", "discretisation.xy_m must be > 0"),
+        ("cost.gear_change=-2", "cost.gear_change"),
+        ("planner.max_expansions=0", "planner.max_expansions must be an integer >= 1"),
+    ],
+)
 def test_invalid_values_name_the_setting(override, message):
     cfg = _compose("plan", ["planner=mcts", override])
     with pytest.raises(ConfigError, match=message.replace("(", r"\(")):

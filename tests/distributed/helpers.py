@@ -12,10 +12,17 @@ from parkzero.cli.config import conf_dir
 
 # Smaller than train=smoke: a few learner steps, two evaluations.
 FAST = [
-    "train=smoke", "train.max_learner_steps=20", "train.checkpoint_every_steps=5",
-    "train.eval.every_steps=10", "train.eval.num_scenarios=2", "train.eval.mcts_time_limit_s=1.0",
-    "train.eval.hybrid_time_limit_s=3.0", "train.min_replay_rows=32", "train.steps_per_update=5",
-    "selfplay.max_expansions=60", "display=false",
+    "train=smoke",
+    "train.max_learner_steps=20",
+    "train.checkpoint_every_steps=5",
+    "train.eval.every_steps=10",
+    "train.eval.num_scenarios=2",
+    "train.eval.mcts_time_limit_s=1.0",
+    "train.eval.hybrid_time_limit_s=3.0",
+    "train.min_replay_rows=32",
+    "train.steps_per_update=5",
+    "selfplay.max_expansions=60",
+    "display=false",
 ]
 
 

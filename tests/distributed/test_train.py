@@ -3,6 +3,7 @@ mid-run; a learner error. Bounded: every run is a few learner steps with hard ti
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -15,7 +16,6 @@ from pathlib import Path
 
 import pytest
 import torch
-
 from helpers import FAST, compose_train, mlflow_run, shards_read_back
 
 BIN = Path(sys.executable).parent
@@ -33,7 +33,12 @@ def _leftovers(marker: str) -> list[int]:
         if not pid.isdigit():
             continue
         try:
-            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="ignore")
+            cmdline = (
+                Path(f"/proc/{pid}/cmdline")
+                .read_bytes()
+                .replace(b"\0", b" ")
+                .decode(errors="ignore")
+            )
         except OSError:
             continue
         if marker in cmdline:
@@ -43,10 +48,8 @@ def _leftovers(marker: str) -> list[int]:
 
 def _kill_all(marker: str) -> None:
     for pid in _leftovers(marker):
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.kill(pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
 
 
 def _wait_for(predicate, timeout_s: float, what: str) -> None:
@@ -60,11 +63,19 @@ def _wait_for(predicate, timeout_s: float, what: str) -> None:
 def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
     run_dir = tmp_path / "run"
     ray_tmp = _short_tmp()
-    args = [str(BIN / "parkzero-train"), *FAST, "train.max_learner_steps=30", f"run_dir={run_dir}",
-            f"cluster.temp_dir={ray_tmp}"]
-    proc = subprocess.Popen(args, cwd=tmp_path, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=open(tmp_path / "first.log", "w"))
+    args = [
+        str(BIN / "parkzero-train"),
+        *FAST,
+        "train.max_learner_steps=30",
+        f"run_dir={run_dir}",
+        f"cluster.temp_dir={ray_tmp}",
+    ]
+    log = open(tmp_path / "first.log", "w")  # noqa: SIM115 - the child writes to it; closed below
+    proc = subprocess.Popen(
+        args, cwd=tmp_path, start_new_session=True, stdout=subprocess.DEVNULL, stderr=log
+    )
     try:
+
         def progressed():
             ckpts = list((run_dir / "checkpoints").glob("ckpt-*.pt"))
             return bool(ckpts) and any((run_dir / "replay").glob("shard-*.parquet"))
@@ -73,30 +84,42 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
         assert proc.poll() is None, "the run ended before it could be killed"
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
-        _kill_all(ray_tmp)   # Ray's own daemons, in case any escaped the process group
+        _kill_all(ray_tmp)  # Ray's own daemons, in case any escaped the process group
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
         _kill_all(ray_tmp)
+        log.close()
     before = {p.name: p.stat().st_size for p in (run_dir / "replay").glob("shard-*.parquet")}
     run_id = json.loads((run_dir / "run.json").read_text())["mlflow_run_id"]
     shards_read_back(run_dir)  # what the crash left is whole
 
     ray_tmp2 = _short_tmp()
-    done = subprocess.run([str(BIN / "parkzero-train"), f"resume={run_dir}", "display=false",
-                           f"cluster.temp_dir={ray_tmp2}"], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=300)
+    done = subprocess.run(
+        [
+            str(BIN / "parkzero-train"),
+            f"resume={run_dir}",
+            "display=false",
+            f"cluster.temp_dir={ray_tmp2}",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     _kill_all(ray_tmp2)
     assert done.returncode == 0, done.stderr[-3000:]
     assert json.loads(done.stdout.strip().splitlines()[-1])["run_id"] == run_id
     client, run = mlflow_run(run_dir)
     assert run.info.run_id == run_id and run.info.status == "FINISHED"
     resumed_at = int(run.data.tags["parkzero.resumed_at_step"])
-    assert resumed_at >= 5                       # it went on from the checkpoint, not from zero
+    assert resumed_at >= 5  # it went on from the checkpoint, not from zero
     steps = [m.step for m in client.get_metric_history(run_id, "eval/mcts_time_median_s")]
-    assert steps[0] == 0 and max(steps) == 30    # planning-time metrics before and after the crash
+    assert steps[0] == 0 and max(steps) == 30  # planning-time metrics before and after the crash
     after = {p.name: p.stat().st_size for p in (run_dir / "replay").glob("shard-*.parquet")}
-    assert all(after.get(name) == size for name, size in before.items())   # nothing lost or rewritten
+    assert all(
+        after.get(name) == size for name, size in before.items()
+    )  # nothing lost or rewritten
     assert len(after) > len(before)
     assert shards_read_back(run_dir) > 0
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -108,16 +131,22 @@ def ray_cluster():
     import ray
 
     ray_tmp = _short_tmp()
-    ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1",
-             log_to_driver=False, _temp_dir=ray_tmp)
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        _node_ip_address="127.0.0.1",
+        log_to_driver=False,
+        _temp_dir=ray_tmp,
+    )
     yield
     ray.shutdown()
     _kill_all(ray_tmp)
 
 
 def _setup(tmp_path, overrides=()):
-    from parkzero.cli.train import _setup as build_setup
     from omegaconf import OmegaConf
+
+    from parkzero.cli.train import _setup as build_setup
 
     cfg = compose_train([*FAST, f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}", *overrides])
     return build_setup(cfg, OmegaConf.to_container(cfg, resolve=True))
@@ -158,7 +187,9 @@ def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch,
     assert run.info.status == "FINISHED"
 
 
-def test_a_learner_error_leaves_a_usable_checkpoint_and_a_failed_run(tmp_path, monkeypatch, ray_cluster):
+def test_a_learner_error_leaves_a_usable_checkpoint_and_a_failed_run(
+    tmp_path, monkeypatch, ray_cluster
+):
     from parkzero.distributed.driver import train
     from parkzero.learning.learner import Learner, latest_checkpoint
 
@@ -184,13 +215,18 @@ def test_a_learner_error_leaves_a_usable_checkpoint_and_a_failed_run(tmp_path, m
     state = torch.load(latest, weights_only=True)
     assert state["step"] > 0 and "model" in state and "optimizer" in state
     # The checkpoint written on the way out holds the step the learner had reached.
-    history = [m.step for m in mlflow_run(run_dir)[0].get_metric_history(run.info.run_id, "learner/loss")]
+    history = [
+        m.step for m in mlflow_run(run_dir)[0].get_metric_history(run.info.run_id, "learner/loss")
+    ]
     assert state["step"] == max(history)
     from parkzero.learning.learner import Learner as L
     from parkzero.learning.net import PolicyValueNet
 
     ctx = setup.ctx
-    fresh = L(PolicyValueNet(ctx.features.num_channels, ctx.selfplay_mcts.actions.num_actions, ctx.net),
-              ctx.features, setup.learner)
+    fresh = L(
+        PolicyValueNet(ctx.features.num_channels, ctx.selfplay_mcts.actions.num_actions, ctx.net),
+        ctx.features,
+        setup.learner,
+    )
     fresh.load_checkpoint(latest)
     assert fresh.step == state["step"]

@@ -9,7 +9,10 @@ from parkzero.vehicle import VehicleParams, advance, arc_samples
 FAR = lambda poses: np.full(len(poses), 10.0)  # noqa: E731 - clearance far above the threshold
 
 
-def _drive(pieces, vehicle=VehicleParams()):
+VEHICLE = VehicleParams()
+
+
+def _drive(pieces, vehicle=VEHICLE):
     """Sample a path [K, 4] from (steer_rad, distance_m) pieces, starting at the origin."""
     pose = np.zeros(3)
     rows = [np.array([0.0, 0.0, 0.0, np.sign(pieces[0][1])])]
@@ -46,8 +49,10 @@ def test_steering_change_counted_once_per_change():
 def test_safety_grows_as_clearance_shrinks():
     w = CostWeights()
     path = _drive([(0.0, 4.0)])
-    costs = [path_cost(path, lambda p, c=c: np.full(len(p), c), 2.8, w).safety
-             for c in (0.5, 0.25, 0.1, 0.0)]
+    costs = [
+        path_cost(path, lambda p, c=c: np.full(len(p), c), 2.8, w).safety
+        for c in (0.5, 0.25, 0.1, 0.0)
+    ]
     assert costs[0] == 0.0 and costs[1] < costs[2] < costs[3]
     assert costs[3] == pytest.approx(4.0 * w.safety_per_m)
 
@@ -58,8 +63,16 @@ def test_incremental_motion_costs_sum_to_path_cost():
     total, prev_gear, prev_steer = 0.0, 0, 0.0
     for steer, d in pieces:
         k = math.ceil(abs(d) / 0.1)
-        total += float(motion_cost(np.array([d]), np.array([steer]), np.array([prev_gear]),
-                                   np.array([prev_steer]), np.full((1, k), 10.0), w)[0])
+        total += float(
+            motion_cost(
+                np.array([d]),
+                np.array([steer]),
+                np.array([prev_gear]),
+                np.array([prev_steer]),
+                np.full((1, k), 10.0),
+                w,
+            )[0]
+        )
         prev_gear, prev_steer = int(np.sign(d)), steer
     assert total == pytest.approx(path_cost(_drive(pieces), FAR, 2.8, w).total, rel=1e-3)
 

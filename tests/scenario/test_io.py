@@ -8,8 +8,13 @@ from parkzero.scenario import ScenarioError, dumps, load, loads, save, scenario_
 GOOD = {
     "format": "parkzero.scenario/1",
     "name": "hand-written-001",
-    "vehicle": {"wheelbase_m": 2.8, "front_overhang_m": 0.96, "rear_overhang_m": 0.929,
-                "width_m": 1.942, "max_steer_rad": 0.75},
+    "vehicle": {
+        "wheelbase_m": 2.8,
+        "front_overhang_m": 0.96,
+        "rear_overhang_m": 0.929,
+        "width_m": 1.942,
+        "max_steer_rad": 0.75,
+    },
     "start": {"x_m": 0.0, "y_m": 0.0, "yaw_rad": 0.0},
     "goal": {"x_m": 8.0, "y_m": -6.0, "yaw_rad": 1.5708},
     "bounds": {"x_min_m": -15.0, "x_max_m": 25.0, "y_min_m": -15.0, "y_max_m": 15.0},
@@ -51,14 +56,25 @@ BAD = [
     (_with(("bounds", "x_max_m"), float("inf")), "bounds.x_max_m: must be finite"),
     (_with(("start", "y_m"), float("nan")), "start.y_m: must be finite"),
     (_with(("vehicle", "width_m"), -1.0), "vehicle.width_m"),
-    (_with(("obstacles", 0, "polygon"), [[0, 0], [1, 1]]), "obstacles[0].polygon: needs at least 3"),
-    (_with(("obstacles", 0, "polygon"), [[0, 0], [2, 2], [2, 0], [0, 2]]),
-     "obstacles[0].polygon: is not a simple polygon"),
+    (
+        _with(("obstacles", 0, "polygon"), [[0, 0], [1, 1]]),
+        "obstacles[0].polygon: needs at least 3",
+    ),
+    (
+        _with(("obstacles", 0, "polygon"), [[0, 0], [2, 2], [2, 0], [0, 2]]),
+        "obstacles[0].polygon: is not a simple polygon",
+    ),
     (_with(("obstacles", 1, "kind"), "lamp"), "obstacles[1].kind: unknown obstacle kind"),
     (_with(("obstacles", 0, "polygon", 1), [1.0]), "obstacles[0].polygon[1]"),
     (_with(("obstacles",), {}), "obstacles: must be a list"),
-    (_with(("start",), {"x_m": 30.0, "y_m": 0.0, "yaw_rad": 0.0}), "start: vehicle footprint leaves"),
-    (_with(("goal",), {"x_m": 2.0, "y_m": 3.0, "yaw_rad": 0.0}), "goal: vehicle footprint collides"),
+    (
+        _with(("start",), {"x_m": 30.0, "y_m": 0.0, "yaw_rad": 0.0}),
+        "start: vehicle footprint leaves",
+    ),
+    (
+        _with(("goal",), {"x_m": 2.0, "y_m": 3.0, "yaw_rad": 0.0}),
+        "goal: vehicle footprint collides",
+    ),
     (_with(("bounds", "x_min_m"), 30.0), "bounds: min must be below max"),
 ]
 

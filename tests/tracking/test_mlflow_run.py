@@ -3,7 +3,10 @@ from parkzero.tracking import Tracker, flatten, local_store
 
 def test_flatten_nested_config():
     assert flatten({"a": {"b": 1, "c": {"d": [1, 2]}}, "e": None}) == {
-        "a.b": "1", "a.c.d": "[1, 2]", "e": "None"}
+        "a.b": "1",
+        "a.c.d": "[1, 2]",
+        "e": "None",
+    }
 
 
 def test_run_round_trip_and_resume(tmp_path):

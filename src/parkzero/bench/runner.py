@@ -31,7 +31,9 @@ class BenchCase:
 def cases(kinds, levels, split: str, n: int, start_index: int = 0) -> list[BenchCase]:
     """n scenarios round-robin over kinds x levels, so any prefix is balanced across cells."""
     cells = [(k, lv) for lv in levels for k in kinds]
-    return [BenchCase(*cells[i % len(cells)], split, start_index + i // len(cells)) for i in range(n)]
+    return [
+        BenchCase(*cells[i % len(cells)], split, start_index + i // len(cells)) for i in range(n)
+    ]
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,7 +46,7 @@ class BenchSetup:
     discretisations: tuple[Discretisation, ...]
     epsilon: float
     checkpoint: str | None
-    keep_paths: int = 0   # keep paths (and visited poses) of the first few cases for figures
+    keep_paths: int = 0  # keep paths (and visited poses) of the first few cases for figures
 
 
 _EVALUATOR = None
@@ -59,12 +61,27 @@ def _evaluator(setup: BenchSetup):
     return _EVALUATOR
 
 
-def _row(case: BenchCase, scenario: Scenario, planner: str, disc: Discretisation, result, world) -> dict:
-    check = (check_path(result.path, world, scenario.vehicle, scenario.start.as_array(),
-                        scenario.goal.as_array()) if result.found else None)
+def _row(
+    case: BenchCase, scenario: Scenario, planner: str, disc: Discretisation, result, world
+) -> dict:
+    check = (
+        check_path(
+            result.path,
+            world,
+            scenario.vehicle,
+            scenario.start.as_array(),
+            scenario.goal.as_array(),
+        )
+        if result.found
+        else None
+    )
     return {
-        "scenario": scenario.name, "kind": case.kind, "level": case.level, "index": case.index,
-        "planner": planner, "discretisation": disc.label,
+        "scenario": scenario.name,
+        "kind": case.kind,
+        "level": case.level,
+        "index": case.index,
+        "planner": planner,
+        "discretisation": disc.label,
         "found": bool(result.found and check.ok),
         "path_ok": None if check is None else check.ok,
         "path_problems": [] if check is None else list(check.problems),
@@ -72,12 +89,16 @@ def _row(case: BenchCase, scenario: Scenario, planner: str, disc: Discretisation
         "time_to_first_s": result.time_to_first_s,
         "time_to_quality_s": None,
         "cost": None if result.cost is None else result.cost.total,
-        "length_m": result.length_m, "gear_changes": result.gear_changes,
-        "expansions": result.expansions, "stop_reason": result.stop_reason,
+        "length_m": result.length_m,
+        "gear_changes": result.gear_changes,
+        "expansions": result.expansions,
+        "stop_reason": result.stop_reason,
     }
 
 
-def run_case(setup: BenchSetup, case: BenchCase, keep: bool = False) -> tuple[list[dict], dict | None]:
+def run_case(
+    setup: BenchSetup, case: BenchCase, keep: bool = False
+) -> tuple[list[dict], dict | None]:
     """All planners and discretisations on one scenario; returns rows and (optionally) paths."""
     from parkzero.planning import hybrid_astar
     from parkzero.planning.mcts import plan as mcts_plan
@@ -101,7 +122,9 @@ def run_case(setup: BenchSetup, case: BenchCase, keep: bool = False) -> tuple[li
             target = None if reference_cost is None else reference_cost * (1 + setup.epsilon)
             if target is not None:
                 cfg = replace(cfg, target_cost=target, num_paths=10**6)
-            result = mcts_plan(scenario, world, cfg, _evaluator(setup), np.random.default_rng(cfg.seed))
+            result = mcts_plan(
+                scenario, world, cfg, _evaluator(setup), np.random.default_rng(cfg.seed)
+            )
             row = _row(case, scenario, "mcts", disc, result, world)
             if target is not None and row["found"]:
                 row["time_to_quality_s"] = result.time_to_cost(target)
@@ -126,12 +149,14 @@ def _run_remote(args):
     return run_case(setup, case)[0]
 
 
-def run(setup: BenchSetup, all_cases: list[BenchCase], workers: int = 1) -> Iterator[tuple[int, list[dict], dict | None]]:
+def run(
+    setup: BenchSetup, all_cases: list[BenchCase], workers: int = 1
+) -> Iterator[tuple[int, list[dict], dict | None]]:
     """Yield (case number, rows, kept paths) as cases finish; the first keep_paths run in-process."""
     for i, case in enumerate(all_cases[: setup.keep_paths]):
         rows, kept = run_case(setup, case, keep=True)
         yield i, rows, kept
-    rest = list(enumerate(all_cases))[setup.keep_paths:]
+    rest = list(enumerate(all_cases))[setup.keep_paths :]
     if workers <= 1:
         for i, case in rest:
             yield i, run_case(setup, case)[0], None
@@ -139,7 +164,9 @@ def run(setup: BenchSetup, all_cases: list[BenchCase], workers: int = 1) -> Iter
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker) as pool:
-        for (i, _), rows in zip(rest, pool.map(_run_remote, [(setup, c) for _, c in rest]), strict=True):
+        for (i, _), rows in zip(
+            rest, pool.map(_run_remote, [(setup, c) for _, c in rest]), strict=True
+        ):
             yield i, rows, None
 
 

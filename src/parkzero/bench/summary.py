@@ -17,7 +17,9 @@ def _stats(rows: list[dict], time_key: str = "planning_time_s") -> dict:
     return {
         "n": len(rows),
         "success_rate": len(found) / len(rows) if rows else None,
-        "median_time_s": _pct(times, 50), "p10_time_s": _pct(times, 10), "p90_time_s": _pct(times, 90),
+        "median_time_s": _pct(times, 50),
+        "p10_time_s": _pct(times, 10),
+        "p90_time_s": _pct(times, 90),
         "median_cost": _pct([r["cost"] for r in found], 50),
     }
 
@@ -39,18 +41,27 @@ def ratios(rows: list[dict], epsilon: float) -> dict:
         if m.get("time_to_quality_s") is not None:
             quality_met += 1
             per.append(m["time_to_quality_s"] / h["planning_time_s"])
-    ha_times = [p["hybrid_astar"]["planning_time_s"] for p in by.values()
-                if p.get("hybrid_astar") and p["hybrid_astar"]["found"]]
-    mq_times = [p["mcts"]["time_to_quality_s"] for p in by.values()
-                if p.get("mcts") and p["mcts"].get("time_to_quality_s") is not None]
+    ha_times = [
+        p["hybrid_astar"]["planning_time_s"]
+        for p in by.values()
+        if p.get("hybrid_astar") and p["hybrid_astar"]["found"]
+    ]
+    mq_times = [
+        p["mcts"]["time_to_quality_s"]
+        for p in by.values()
+        if p.get("mcts") and p["mcts"].get("time_to_quality_s") is not None
+    ]
     return {
         "epsilon": epsilon,
         "scenarios_hybrid_astar_found": both,
         "mcts_met_quality": quality_met,
         "median_ratio_per_scenario": _pct(per, 50),
         # The paper's headline: MCTS median time-to-quality over Hybrid A*'s median planning time.
-        "ratio_of_medians": (None if not (ha_times and mq_times) else
-                             float(np.median(mq_times) / np.median(ha_times))),
+        "ratio_of_medians": (
+            None
+            if not (ha_times and mq_times)
+            else float(np.median(mq_times) / np.median(ha_times))
+        ),
         "mean_cost_ratio": None if not cost_ratio else float(np.mean(cost_ratio)),
     }
 
@@ -64,13 +75,22 @@ def summarise(rows: list[dict], epsilon: float) -> dict:
         groups[(r["planner"], r["discretisation"], "all", r["level"])].append(r)
     table = []
     for (planner, disc, kind, level), rs in sorted(groups.items()):
-        entry = {"planner": planner, "discretisation": disc, "kind": kind, "level": level, **_stats(rs)}
+        entry = {
+            "planner": planner,
+            "discretisation": disc,
+            "kind": kind,
+            "level": level,
+            **_stats(rs),
+        }
         if planner == "mcts":
             entry["median_time_to_quality_s"] = _stats(rs, "time_to_quality_s")["median_time_s"]
             entry["median_time_to_first_s"] = _stats(rs, "time_to_first_s")["median_time_s"]
         table.append(entry)
-    return {"groups": table, "ratio": ratios(rows, epsilon),
-            "invalid_paths": sum(1 for r in rows if r["path_ok"] is False)}
+    return {
+        "groups": table,
+        "ratio": ratios(rows, epsilon),
+        "invalid_paths": sum(1 for r in rows if r["path_ok"] is False),
+    }
 
 
 def _fmt(v, digits=3):
@@ -82,19 +102,42 @@ def _fmt(v, digits=3):
 
 
 def markdown(summary: dict, header: str = "") -> str:
-    lines = [header, "", "| planner | discretisation | kind | level | n | success | median s | p10 s | p90 s | "
-             "median time-to-quality s | median cost |", "|" + "---|" * 11]
+    lines = [
+        header,
+        "",
+        "| planner | discretisation | kind | level | n | success | median s | p10 s | p90 s | "
+        "median time-to-quality s | median cost |",
+        "|" + "---|" * 11,
+    ]
     for g in summary["groups"]:
-        lines.append("| " + " | ".join([
-            g["planner"], g["discretisation"], g["kind"], g["level"], str(g["n"]),
-            _fmt(g["success_rate"], 2), _fmt(g["median_time_s"]), _fmt(g["p10_time_s"]),
-            _fmt(g["p90_time_s"]), _fmt(g.get("median_time_to_quality_s")), _fmt(g["median_cost"], 1),
-        ]) + " |")
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    g["planner"],
+                    g["discretisation"],
+                    g["kind"],
+                    g["level"],
+                    str(g["n"]),
+                    _fmt(g["success_rate"], 2),
+                    _fmt(g["median_time_s"]),
+                    _fmt(g["p10_time_s"]),
+                    _fmt(g["p90_time_s"]),
+                    _fmt(g.get("median_time_to_quality_s")),
+                    _fmt(g["median_cost"], 1),
+                ]
+            )
+            + " |"
+        )
     r = summary["ratio"]
-    lines += ["", f"MCTS vs Hybrid A* (quality: cost <= (1 + {r['epsilon']}) x Hybrid A*'s): "
-              f"met on {r['mcts_met_quality']} of {r['scenarios_hybrid_astar_found']} scenarios Hybrid A* "
-              f"solved; median per-scenario time ratio {_fmt(r['median_ratio_per_scenario'])}; "
-              f"ratio of medians {_fmt(r['ratio_of_medians'])}; mean cost ratio "
-              f"{_fmt(r['mean_cost_ratio'])}.",
-              f"Paths failing the independent check: {summary['invalid_paths']}.", ""]
+    lines += [
+        "",
+        f"MCTS vs Hybrid A* (quality: cost <= (1 + {r['epsilon']}) x Hybrid A*'s): "
+        f"met on {r['mcts_met_quality']} of {r['scenarios_hybrid_astar_found']} scenarios Hybrid A* "
+        f"solved; median per-scenario time ratio {_fmt(r['median_ratio_per_scenario'])}; "
+        f"ratio of medians {_fmt(r['ratio_of_medians'])}; mean cost ratio "
+        f"{_fmt(r['mean_cost_ratio'])}.",
+        f"Paths failing the independent check: {summary['invalid_paths']}.",
+        "",
+    ]
     return "\n".join(lines)

@@ -67,7 +67,9 @@ def build(cls: type[T], node: Mapping | None, path: str, **fixed: Any) -> T:
         message = str(err)
         # Dataclasses name themselves by domain ("mcts.c_puct"); say where in this config it is.
         head, _, rest = message.partition(".")
-        raise ConfigError(f"{path}.{rest}" if rest and " " not in head else f"{path}: {message}") from None
+        raise ConfigError(
+            f"{path}.{rest}" if rest and " " not in head else f"{path}: {message}"
+        ) from None
     except TypeError as err:
         raise ConfigError(f"{path}: {err}") from None
 
@@ -85,7 +87,9 @@ def _coerce(hint: Any, value: Any, path: str) -> Any:
         try:
             return hint(value)
         except ValueError:
-            raise ConfigError(f"{path} must be one of {[m.value for m in hint]}, got {value!r}") from None
+            raise ConfigError(
+                f"{path} must be one of {[m.value for m in hint]}, got {value!r}"
+            ) from None
     if hint is float and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
     if hint in (int, float) and (isinstance(value, bool) or not isinstance(value, (int, float))):
@@ -114,7 +118,7 @@ def rewrite_scalar_group(argv: list[str], key: str, field: str) -> list[str]:
     out = []
     for arg in argv:
         if arg.startswith(f"{key}="):
-            out.append(f"{key}.{field}={arg[len(key) + 1:]}")
+            out.append(f"{key}.{field}={arg[len(key) + 1 :]}")
         else:
             out.append(arg)
     return out

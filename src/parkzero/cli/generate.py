@@ -51,8 +51,15 @@ def generate_files(cfg: DictConfig) -> int:
 
         overview = out / "overview.png"
         plot_overview(scenarios[:60], overview)
-    print(json.dumps({"written": len(written), "out": str(out),
-                      "overview": None if overview is None else str(overview)}))
+    print(
+        json.dumps(
+            {
+                "written": len(written),
+                "out": str(out),
+                "overview": None if overview is None else str(overview),
+            }
+        )
+    )
     return 0
 
 

@@ -43,9 +43,16 @@ def plan_once(cfg: DictConfig) -> int:
 
             title = f"{scenario.name} — {name}: " + (
                 f"cost {result.cost.total:.1f}, {result.planning_time_s * 1e3:.0f} ms"
-                if result.found else f"not found ({result.stop_reason})")
-            plot_plan(scenario, out / "plan.png", path_poses=result.path if result.found else None,
-                      visited_poses=result.visited_poses, title=title)
+                if result.found
+                else f"not found ({result.stop_reason})"
+            )
+            plot_plan(
+                scenario,
+                out / "plan.png",
+                path_poses=result.path if result.found else None,
+                visited_poses=result.visited_poses,
+                title=title,
+            )
     print(json.dumps(line))
     return 0
 

@@ -30,21 +30,32 @@ def _setup(cfg: DictConfig, composed: dict):
     if selfplay.mode != SearchMode.TRAINING:
         raise ConfigError(f"selfplay.mode must be 'training', got {selfplay.mode.value!r}")
     ctx = TaskContext(
-        generator=generator_config(cfg), collision=collision_config(cfg), selfplay_mcts=selfplay,
+        generator=generator_config(cfg),
+        collision=collision_config(cfg),
+        selfplay_mcts=selfplay,
         eval_mcts=planner_config("mcts", cfg.mcts, cfg, "mcts"),
         hybrid=planner_config("hybrid_astar", cfg.hybrid_astar, cfg, "hybrid_astar"),
         samples=build(SampleConfig, cfg.samples, "samples"),
-        features=build(FeatureConfig, cfg.features, "features"), net=build(NetConfig, cfg.net, "net"),
+        features=build(FeatureConfig, cfg.features, "features"),
+        net=build(NetConfig, cfg.net, "net"),
     )
     learner = build(LearnerConfig, without(cfg.learner), "learner")
     uri, artifacts = cfg.tracking.uri, None
     if not uri:
         store = local_store("runs")
         uri, artifacts = store.tracking_uri, store.artifact_uri
-    return TrainingSetup(train=train, ctx=ctx, learner=learner, composed=composed,
-                         experiment=cfg.tracking.experiment, tracking_uri=uri, artifact_uri=artifacts,
-                         cluster_address=cfg.cluster.address, num_cpus=cfg.cluster.num_cpus,
-                         temp_dir=cfg.cluster.temp_dir)
+    return TrainingSetup(
+        train=train,
+        ctx=ctx,
+        learner=learner,
+        composed=composed,
+        experiment=cfg.tracking.experiment,
+        tracking_uri=uri,
+        artifact_uri=artifacts,
+        cluster_address=cfg.cluster.address,
+        num_cpus=cfg.cluster.num_cpus,
+        temp_dir=cfg.cluster.temp_dir,
+    )
 
 
 def _resumed_config(cfg: DictConfig) -> tuple[DictConfig, Path]:
@@ -78,7 +89,9 @@ def train_main(cfg: DictConfig) -> int:
     else:
         run_dir = Path(cfg.run_dir or f"runs/{time.strftime('%Y-%m-%d_%H-%M-%S')}").resolve()
         if (run_dir / "run.json").exists():
-            raise ConfigError(f"run_dir: {run_dir} already holds a run; use resume={run_dir} to continue it")
+            raise ConfigError(
+                f"run_dir: {run_dir} already holds a run; use resume={run_dir} to continue it"
+            )
         cfg.run_dir = str(run_dir)
         resume = False
     composed = OmegaConf.to_container(cfg, resolve=True)
@@ -86,13 +99,27 @@ def train_main(cfg: DictConfig) -> int:
     with LiveDisplay(enabled=display_on) as display:
         summary = train(setup, run_dir, resume, display)
     info = json.loads((run_dir / "run.json").read_text())
-    print(json.dumps({"run_id": info["mlflow_run_id"], "run_dir": str(run_dir),
-                      "learner_step": summary["step"], "episodes": summary["episodes"],
-                      "last_eval": summary["last_eval"], "model": summary["model"]}))
-    ui = (f"mlflow ui --backend-store-uri {info['mlflow_tracking_uri']}"
-          if info["mlflow_tracking_uri"].startswith("sqlite") else f"open {info['mlflow_tracking_uri']}")
-    print(f"MLflow run {info['mlflow_run_id']} in {run_dir}\n  inspect: {ui}\n  resume:  parkzero-train resume={run_dir}",
-          file=sys.stderr)
+    print(
+        json.dumps(
+            {
+                "run_id": info["mlflow_run_id"],
+                "run_dir": str(run_dir),
+                "learner_step": summary["step"],
+                "episodes": summary["episodes"],
+                "last_eval": summary["last_eval"],
+                "model": summary["model"],
+            }
+        )
+    )
+    ui = (
+        f"mlflow ui --backend-store-uri {info['mlflow_tracking_uri']}"
+        if info["mlflow_tracking_uri"].startswith("sqlite")
+        else f"open {info['mlflow_tracking_uri']}"
+    )
+    print(
+        f"MLflow run {info['mlflow_run_id']} in {run_dir}\n  inspect: {ui}\n  resume:  parkzero-train resume={run_dir}",
+        file=sys.stderr,
+    )
     return 0
 
 

@@ -19,7 +19,9 @@ class SelfPlayWorker:
     its shard numbering); the driver resubmits the task that was in flight.
     """
 
-    def __init__(self, worker_id: str, replay_dir: str, ctx: tasks.TaskContext, torch_threads: int = 1):
+    def __init__(
+        self, worker_id: str, replay_dir: str, ctx: tasks.TaskContext, torch_threads: int = 1
+    ):
         import torch
 
         from parkzero.learning.net import NetworkEvaluator, PolicyValueNet
@@ -44,8 +46,12 @@ class SelfPlayWorker:
             self.version = version
 
     def identity(self) -> dict:
-        return {"worker_id": self.worker_id, "pid": os.getpid(), "host": socket.gethostname(),
-                "node_id": ray.get_runtime_context().get_node_id()}
+        return {
+            "worker_id": self.worker_id,
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "node_id": ray.get_runtime_context().get_node_id(),
+        }
 
     def play(self, version: int, weights_box: list, specs: list, seed: list[int]) -> dict:
         self._sync(version, weights_box)
@@ -60,8 +66,17 @@ class SelfPlayWorker:
     def reference(self, spec, time_limit_s: float) -> dict:
         return tasks.reference(spec, self.ctx, self.worlds, time_limit_s)
 
-    def evaluate(self, version: int, weights_box: list, spec, ref: dict, epsilon: float,
-                 time_limit_s: float, keep_path: bool) -> dict:
+    def evaluate(
+        self,
+        version: int,
+        weights_box: list,
+        spec,
+        ref: dict,
+        epsilon: float,
+        time_limit_s: float,
+        keep_path: bool,
+    ) -> dict:
         self._sync(version, weights_box)
-        return tasks.evaluate(spec, ref, self.evaluator, self.ctx, self.worlds, epsilon, time_limit_s,
-                              keep_path)
+        return tasks.evaluate(
+            spec, ref, self.evaluator, self.ctx, self.worlds, epsilon, time_limit_s, keep_path
+        )

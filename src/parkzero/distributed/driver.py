@@ -32,8 +32,8 @@ class TrainingSetup:
 
     train: TrainConfig
     ctx: tasks.TaskContext
-    learner: object          # LearnerConfig
-    composed: dict           # the whole Hydra config, resolved
+    learner: object  # LearnerConfig
+    composed: dict  # the whole Hydra config, resolved
     experiment: str = "parkzero"
     tracking_uri: str = ""
     artifact_uri: str | None = None
@@ -56,7 +56,7 @@ class Counters:
     evaluations: int = 0
     best_eval_time_s: float | None = None
     elapsed_s: float = 0.0
-    nodes: list = field(default_factory=list)   # Ray node ids that ran self-play tasks
+    nodes: list = field(default_factory=list)  # Ray node ids that ran self-play tasks
 
     def to_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, list) else v) for k, v in self.__dict__.items()}
@@ -99,7 +99,9 @@ class RunDir:
         except FileNotFoundError:
             from parkzero.cli.config import ConfigError
 
-            raise ConfigError(f"resume: {self.root} has no run.json; is it a parkzero run directory?") from None
+            raise ConfigError(
+                f"resume: {self.root} has no run.json; is it a parkzero run directory?"
+            ) from None
 
 
 def _ray_init(setup: TrainingSetup) -> bool:
@@ -113,8 +115,13 @@ def _ray_init(setup: TrainingSetup) -> bool:
     else:
         # A local instance: bound to loopback, no dashboard. Ray has no authentication, so its ports
         # must never face an untrusted network.
-        ray.init(num_cpus=setup.num_cpus or os.cpu_count(), include_dashboard=False,
-                 _node_ip_address="127.0.0.1", log_to_driver=False, _temp_dir=setup.temp_dir)
+        ray.init(
+            num_cpus=setup.num_cpus or os.cpu_count(),
+            include_dashboard=False,
+            _node_ip_address="127.0.0.1",
+            log_to_driver=False,
+            _temp_dir=setup.temp_dir,
+        )
     return True
 
 
@@ -136,7 +143,9 @@ class Driver:
         ctx = setup.ctx
         self.num_actions = ctx.selfplay_mcts.actions.num_actions
         model = PolicyValueNet(ctx.features.num_channels, self.num_actions, ctx.net)
-        self.learner = Learner(model, ctx.features, setup.learner, "cpu", np.random.default_rng(self.cfg.seed))
+        self.learner = Learner(
+            model, ctx.features, setup.learner, "cpu", np.random.default_rng(self.cfg.seed)
+        )
         self.reader = ReplayReader(self.dirs.replay)
         self.tracker = Tracker(setup.tracking_uri, setup.experiment, setup.artifact_uri)
         if resume:
@@ -150,7 +159,9 @@ class Driver:
         else:
             self.dirs.root.mkdir(parents=True, exist_ok=True)
             self.counters = Counters()
-            run_id = self.tracker.start(self.dirs.root.name, tags={"parkzero.run_dir": str(self.dirs.root)})
+            run_id = self.tracker.start(
+                self.dirs.root.name, tags={"parkzero.run_dir": str(self.dirs.root)}
+            )
             self.tracker.log_params(setup.composed)
             self._write_run_json(run_id)
             self.tracker.log_artifact(self.dirs.config_yaml, "config")
@@ -166,7 +177,9 @@ class Driver:
     def _write_run_json(self, run_id: str) -> None:
         from omegaconf import OmegaConf
 
-        atomic_write_text(self.dirs.config_yaml, OmegaConf.to_yaml(OmegaConf.create(self.setup.composed)))
+        atomic_write_text(
+            self.dirs.config_yaml, OmegaConf.to_yaml(OmegaConf.create(self.setup.composed))
+        )
         info = {
             "format": "parkzero.run/1",
             "run_dir": str(self.dirs.root),
@@ -195,14 +208,24 @@ class Driver:
     def _start_workers(self) -> list:
         from parkzero.distributed.actors import SelfPlayWorker
 
-        return [SelfPlayWorker.remote(f"w{i}", str(self.dirs.replay), self.setup.ctx, self.cfg.worker_torch_threads)
-                for i in range(self.cfg.num_workers)]
+        return [
+            SelfPlayWorker.remote(
+                f"w{i}", str(self.dirs.replay), self.setup.ctx, self.cfg.worker_torch_threads
+            )
+            for i in range(self.cfg.num_workers)
+        ]
 
     def _submit_play(self, worker):
         gen = self.setup.ctx.generator
-        n = self.counters.tasks_done + self.counters.tasks_failed + len(getattr(self, "_inflight", {}))
+        n = (
+            self.counters.tasks_done
+            + self.counters.tasks_failed
+            + len(getattr(self, "_inflight", {}))
+        )
         rng = np.random.default_rng([self.cfg.seed, self.learner.step, n, 17])
-        specs = tasks.selfplay_specs(self.cfg.kinds, self.cfg.levels, self.cfg.episodes_per_task, rng, gen)
+        specs = tasks.selfplay_specs(
+            self.cfg.kinds, self.cfg.levels, self.cfg.episodes_per_task, rng, gen
+        )
         seed = [self.cfg.seed, int(self.learner.step), int(n)]
         return worker.play.remote(self.version, self.weights_box, specs, seed)
 
@@ -243,7 +266,9 @@ class Driver:
         specs = [s for s in self._eval_specs() if s.key not in self.references]
         if specs:
             self._status("computing Hybrid A* references")
-            rows = self._map(workers, [("reference", (s, self.cfg.eval.hybrid_time_limit_s)) for s in specs])
+            rows = self._map(
+                workers, [("reference", (s, self.cfg.eval.hybrid_time_limit_s)) for s in specs]
+            )
             for row in rows:
                 self.references[row["key"]] = row
             atomic_write_text(self.dirs.references, json.dumps(self.references, indent=1) + "\n")
@@ -253,8 +278,21 @@ class Driver:
         self._publish()
         self._status(f"evaluating at step {self.learner.step}")
         specs = self._eval_specs()
-        calls = [("evaluate", (self.version, self.weights_box, s, self.references[s.key], e.epsilon,
-                               e.mcts_time_limit_s, i < e.plots)) for i, s in enumerate(specs)]
+        calls = [
+            (
+                "evaluate",
+                (
+                    self.version,
+                    self.weights_box,
+                    s,
+                    self.references[s.key],
+                    e.epsilon,
+                    e.mcts_time_limit_s,
+                    i < e.plots,
+                ),
+            )
+            for i, s in enumerate(specs)
+        ]
         rows = self._map(workers, calls)
         metrics = tasks.eval_metrics(self.references, rows, e.mcts_time_limit_s)
         step = self.learner.step
@@ -289,12 +327,18 @@ class Driver:
             for spec, row in zip(specs, rows, strict=True):
                 if "path" not in row:
                     continue
-                scenario = generate(spec.kind, spec.level, spec.split, spec.index, self.setup.ctx.generator)
+                scenario = generate(
+                    spec.kind, spec.level, spec.split, spec.index, self.setup.ctx.generator
+                )
                 out = figures / f"plan-{spec.key}-step{step:07d}.png"
-                plot_plan(scenario, out, path_poses=np.array(row["path"]),
-                          visited_poses=np.array(row["visited"]).reshape(-1, 3),
-                          title=f"{scenario.name} step {step}: cost {row['cost']:.1f}, "
-                                f"{row['planning_time_s'] * 1e3:.0f} ms")
+                plot_plan(
+                    scenario,
+                    out,
+                    path_poses=np.array(row["path"]),
+                    visited_poses=np.array(row["visited"]).reshape(-1, 3),
+                    title=f"{scenario.name} step {step}: cost {row['cost']:.1f}, "
+                    f"{row['planning_time_s'] * 1e3:.0f} ms",
+                )
                 self.tracker.log_artifact(out, f"figures/step{step:07d}")
         except Exception as err:  # figures are a convenience; never let them stop training
             log.warning("could not draw evaluation figures: %s", err)
@@ -316,15 +360,25 @@ class Driver:
         return (r1 - r0) / max(1e-9, t1 - t0)
 
     def snapshot(self, phase: str) -> dict:
-        return {"phase": phase, "run_id": self.run_id, "run_dir": str(self.dirs.root),
-                "step": self.learner.step, "max_steps": self.cfg.max_learner_steps,
-                "elapsed_s": time.monotonic() - self.t_start, "budget_s": self.cfg.time_budget_s,
-                "samples_per_s": self.samples_per_s(), **self.counters.to_dict(), "last_eval": self.last_eval}
+        return {
+            "phase": phase,
+            "run_id": self.run_id,
+            "run_dir": str(self.dirs.root),
+            "step": self.learner.step,
+            "max_steps": self.cfg.max_learner_steps,
+            "elapsed_s": time.monotonic() - self.t_start,
+            "budget_s": self.cfg.time_budget_s,
+            "samples_per_s": self.samples_per_s(),
+            **self.counters.to_dict(),
+            "last_eval": self.last_eval,
+        }
 
     # ------------------------------------------------------------------ main loop
     def _budget_left(self) -> bool:
-        return (self.learner.step < self.cfg.max_learner_steps
-                and time.monotonic() - self.t_start < self.cfg.time_budget_s)
+        return (
+            self.learner.step < self.cfg.max_learner_steps
+            and time.monotonic() - self.t_start < self.cfg.time_budget_s
+        )
 
     def _train_if_allowed(self) -> dict | None:
         c = self.counters
@@ -335,7 +389,9 @@ class Driver:
             return None
         batch = self.learner.cfg.batch_size
         allowed = int((self.cfg.train_ratio * rows_available - c.rows_trained) // batch)
-        steps = min(allowed, self.cfg.steps_per_update, self.cfg.max_learner_steps - self.learner.step)
+        steps = min(
+            allowed, self.cfg.steps_per_update, self.cfg.max_learner_steps - self.learner.step
+        )
         if steps <= 0:
             return None
         window = self.reader.read_window(self.cfg.window_rows)
@@ -353,11 +409,13 @@ class Driver:
         workers = self._start_workers()
         self._load_references(workers)
         if self.counters.evaluations == 0:
-            self._evaluate(workers)   # step 0: the untrained network, the left end of Fig. 5a
+            self._evaluate(workers)  # step 0: the untrained network, the left end of Fig. 5a
         self._publish()
         inflight: dict = {}
         self._inflight = inflight
-        next_ckpt = (self.learner.step // self.cfg.checkpoint_every_steps + 1) * self.cfg.checkpoint_every_steps
+        next_ckpt = (
+            self.learner.step // self.cfg.checkpoint_every_steps + 1
+        ) * self.cfg.checkpoint_every_steps
         next_eval = (self.learner.step // self.cfg.eval.every_steps + 1) * self.cfg.eval.every_steps
         while self._budget_left():
             for w in workers:
@@ -385,13 +443,17 @@ class Driver:
                     c.nodes.append(stats["node_id"])
                 c.episodes += stats["episodes"]
                 c.episodes_with_path += stats["episodes_with_path"]
-                metrics.update({
-                    "selfplay/paths_per_episode": stats["paths"] / max(1, stats["episodes"]),
-                    "selfplay/path_rate": stats["episodes_with_path"] / max(1, stats["episodes"]),
-                    "selfplay/samples_per_task": stats["samples"],
-                    "selfplay/expansions_per_s": stats["expansions"] / max(1e-9, stats["search_s"]),
-                    "selfplay/weights_lag": self.learner.step - stats["weights_version"],
-                })
+                metrics.update(
+                    {
+                        "selfplay/paths_per_episode": stats["paths"] / max(1, stats["episodes"]),
+                        "selfplay/path_rate": stats["episodes_with_path"]
+                        / max(1, stats["episodes"]),
+                        "selfplay/samples_per_task": stats["samples"],
+                        "selfplay/expansions_per_s": stats["expansions"]
+                        / max(1e-9, stats["search_s"]),
+                        "selfplay/weights_lag": self.learner.step - stats["weights_version"],
+                    }
+                )
             losses = self._train_if_allowed()
             if losses:
                 metrics.update({f"learner/{k}": v for k, v in losses.items()})
@@ -399,9 +461,15 @@ class Driver:
             c = self.counters
             self.rate_window.append((time.monotonic(), c.rows_produced))
             if metrics:
-                metrics.update({"episodes": c.episodes, "replay_rows": c.rows_produced,
-                                "rows_trained": c.rows_trained, "samples_per_s": self.samples_per_s(),
-                                "worker_restarts": c.worker_restarts})
+                metrics.update(
+                    {
+                        "episodes": c.episodes,
+                        "replay_rows": c.rows_produced,
+                        "rows_trained": c.rows_trained,
+                        "samples_per_s": self.samples_per_s(),
+                        "worker_restarts": c.worker_restarts,
+                    }
+                )
                 self.tracker.log_metrics(metrics, self.learner.step)
             if self.learner.step >= next_ckpt:
                 self._checkpoint()
@@ -422,9 +490,15 @@ class Driver:
         self.tracker.log_artifact(model, "checkpoints")
         for ref in inflight:
             ray.cancel(ref, force=True)
-        summary = {**self.snapshot("finished"), "steps_this_session": self.learner.step - phase_start,
-                   "model": str(model), "latest_checkpoint": str(latest)}
-        atomic_write_text(self.dirs.root / "summary.json", json.dumps(summary, indent=1, default=str) + "\n")
+        summary = {
+            **self.snapshot("finished"),
+            "steps_this_session": self.learner.step - phase_start,
+            "model": str(model),
+            "latest_checkpoint": str(latest),
+        }
+        atomic_write_text(
+            self.dirs.root / "summary.json", json.dumps(summary, indent=1, default=str) + "\n"
+        )
         self.tracker.log_artifact(self.dirs.root / "summary.json")
         self.tracker.finish("FINISHED")
         return summary

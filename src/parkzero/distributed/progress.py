@@ -24,7 +24,9 @@ class LiveDisplay:
         if self.enabled and self.tty:
             from rich.live import Live
 
-            self._live = Live(self._render({"phase": "starting"}), refresh_per_second=2, transient=False)
+            self._live = Live(
+                self._render({"phase": "starting"}), refresh_per_second=2, transient=False
+            )
             self._live.__enter__()
         return self
 
@@ -35,7 +37,9 @@ class LiveDisplay:
     def _render(self, s: dict):
         from rich.table import Table
 
-        table = Table(title=f"parkzero-train  [{s.get('phase', '')}]", show_header=False, expand=False)
+        table = Table(
+            title=f"parkzero-train  [{s.get('phase', '')}]", show_header=False, expand=False
+        )
         table.add_column("what", style="bold")
         table.add_column("value")
         e = s.get("last_eval") or {}
@@ -44,13 +48,19 @@ class LiveDisplay:
             ("learner step", f"{s.get('step', 0)} / {s.get('max_steps', '?')}"),
             ("elapsed", f"{s.get('elapsed_s', 0):.0f} s of {s.get('budget_s', 0):.0f} s"),
             ("episodes", f"{s.get('episodes', 0)} ({s.get('episodes_with_path', 0)} found a path)"),
-            ("replay rows", f"{s.get('rows_produced', 0)} produced, {s.get('rows_trained', 0)} trained"),
+            (
+                "replay rows",
+                f"{s.get('rows_produced', 0)} produced, {s.get('rows_trained', 0)} trained",
+            ),
             ("samples/s", f"{s.get('samples_per_s', 0):.1f}"),
             ("workers", f"{s.get('tasks_done', 0)} tasks, {s.get('worker_restarts', 0)} restarts"),
-            ("last eval", f"step {e.get('step', '–')}: MCTS median {_fmt(e.get('eval/mcts_time_median_s'))} s, "
-                          f"HA* {_fmt(e.get('eval/hybrid_time_median_s'))} s, ratio "
-                          f"{_fmt(e.get('eval/ratio_of_medians'))}, quality met "
-                          f"{_fmt(e.get('eval/mcts_quality_rate'), '.2f')}"),
+            (
+                "last eval",
+                f"step {e.get('step', '–')}: MCTS median {_fmt(e.get('eval/mcts_time_median_s'))} s, "
+                f"HA* {_fmt(e.get('eval/hybrid_time_median_s'))} s, ratio "
+                f"{_fmt(e.get('eval/ratio_of_medians'))}, quality met "
+                f"{_fmt(e.get('eval/mcts_quality_rate'), '.2f')}",
+            ),
         ]
         for k, v in rows:
             table.add_row(k, v)
@@ -66,7 +76,10 @@ class LiveDisplay:
         if now - self._last_plain >= self.plain_every_s or snapshot.get("phase") != "training":
             self._last_plain = now
             e = snapshot.get("last_eval") or {}
-            print(f"[{snapshot.get('phase')}] step {snapshot.get('step')} episodes {snapshot.get('episodes')} "
-                  f"rows {snapshot.get('rows_produced')} samples/s {snapshot.get('samples_per_s', 0):.1f} "
-                  f"eval median {_fmt(e.get('eval/mcts_time_median_s'))} s "
-                  f"ratio {_fmt(e.get('eval/ratio_of_medians'))}", flush=True)
+            print(
+                f"[{snapshot.get('phase')}] step {snapshot.get('step')} episodes {snapshot.get('episodes')} "
+                f"rows {snapshot.get('rows_produced')} samples/s {snapshot.get('samples_per_s', 0):.1f} "
+                f"eval median {_fmt(e.get('eval/mcts_time_median_s'))} s "
+                f"ratio {_fmt(e.get('eval/ratio_of_medians'))}",
+                flush=True,
+            )

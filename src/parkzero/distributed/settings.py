@@ -14,7 +14,9 @@ def _positive_int(owner: str, name: str, value, minimum: int = 1) -> None:
 def _positive(owner: str, name: str, value, allow_zero: bool = False) -> None:
     ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
     if not ok or value < 0 or (value == 0 and not allow_zero):
-        raise ValueError(f"{owner}.{name} must be a number > {'= ' if allow_zero else ''}0, got {value!r}")
+        raise ValueError(
+            f"{owner}.{name} must be a number > {'= ' if allow_zero else ''}0, got {value!r}"
+        )
 
 
 KINDS = ("parallel", "perpendicular", "diagonal")
@@ -50,9 +52,9 @@ class EvalConfig:
 @dataclass(frozen=True, slots=True)
 class TrainConfig:
     max_learner_steps: int = 3000
-    time_budget_s: float = 1800.0       # the run ends (cleanly, with a final evaluation) after this
+    time_budget_s: float = 1800.0  # the run ends (cleanly, with a final evaluation) after this
     num_workers: int = 2
-    episodes_per_task: int = 4          # searches one task advances in lockstep (batched evaluation)
+    episodes_per_task: int = 4  # searches one task advances in lockstep (batched evaluation)
     inflight_per_worker: int = 1
     kinds: tuple[str, ...] = KINDS
     levels: tuple[str, ...] = ("normal", "complex")
@@ -69,9 +71,18 @@ class TrainConfig:
     eval: EvalConfig = field(default_factory=EvalConfig)
 
     def __post_init__(self) -> None:
-        for name in ("max_learner_steps", "num_workers", "episodes_per_task", "inflight_per_worker",
-                     "min_replay_rows", "window_rows", "steps_per_update", "checkpoint_every_steps",
-                     "worker_torch_threads", "learner_torch_threads"):
+        for name in (
+            "max_learner_steps",
+            "num_workers",
+            "episodes_per_task",
+            "inflight_per_worker",
+            "min_replay_rows",
+            "window_rows",
+            "steps_per_update",
+            "checkpoint_every_steps",
+            "worker_torch_threads",
+            "learner_torch_threads",
+        ):
             _positive_int("train", name, getattr(self, name))
         _positive("train", "time_budget_s", self.time_budget_s)
         _positive("train", "train_ratio", self.train_ratio)

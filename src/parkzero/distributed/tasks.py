@@ -27,18 +27,24 @@ class ScenarioSpec:
         return f"{self.kind}-{self.level}-{self.split}-{self.index:06d}"
 
 
-def selfplay_specs(kinds, levels, count: int, rng: np.random.Generator, gen: GeneratorConfig) -> list[ScenarioSpec]:
+def selfplay_specs(
+    kinds, levels, count: int, rng: np.random.Generator, gen: GeneratorConfig
+) -> list[ScenarioSpec]:
     """count random train-split scenarios, cycling kinds x levels."""
     size = gen.split_size("train")
     cells = [(k, lv) for lv in levels for k in kinds]
     start = int(rng.integers(len(cells)))
-    return [ScenarioSpec(*cells[(start + i) % len(cells)], "train", int(rng.integers(size)))
-            for i in range(count)]
+    return [
+        ScenarioSpec(*cells[(start + i) % len(cells)], "train", int(rng.integers(size)))
+        for i in range(count)
+    ]
 
 
 def eval_specs(kinds, levels, split: str, n: int, start_index: int = 0) -> list[ScenarioSpec]:
     cells = [(k, lv) for lv in levels for k in kinds]
-    return [ScenarioSpec(*cells[i % len(cells)], split, start_index + i // len(cells)) for i in range(n)]
+    return [
+        ScenarioSpec(*cells[i % len(cells)], split, start_index + i // len(cells)) for i in range(n)
+    ]
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,12 +53,12 @@ class TaskContext:
 
     generator: GeneratorConfig
     collision: CollisionConfig
-    selfplay_mcts: object   # MCTSConfig, mode TRAINING
-    eval_mcts: object       # MCTSConfig, mode PLANNING
-    hybrid: object          # HybridAStarConfig
-    samples: object         # SampleConfig
-    features: object        # FeatureConfig
-    net: object             # NetConfig
+    selfplay_mcts: object  # MCTSConfig, mode TRAINING
+    eval_mcts: object  # MCTSConfig, mode PLANNING
+    hybrid: object  # HybridAStarConfig
+    samples: object  # SampleConfig
+    features: object  # FeatureConfig
+    net: object  # NetConfig
 
 
 class WorldCache:
@@ -73,8 +79,14 @@ class WorldCache:
         return hit
 
 
-def play(specs: list[ScenarioSpec], evaluator, ctx: TaskContext, worlds: WorldCache,
-         rng: np.random.Generator, weights_version: int):
+def play(
+    specs: list[ScenarioSpec],
+    evaluator,
+    ctx: TaskContext,
+    worlds: WorldCache,
+    rng: np.random.Generator,
+    weights_version: int,
+):
     """Training-mode MCTS on the specs in lockstep; returns (SampleSet or None, stats dict)."""
     from parkzero.learning.loop import run_episodes
     from parkzero.learning.samples import SampleSet
@@ -82,8 +94,15 @@ def play(specs: list[ScenarioSpec], evaluator, ctx: TaskContext, worlds: WorldCa
     pairs = [worlds.get(s) for s in specs]
     by_name = {sc.name: w for sc, w in pairs}
     t0 = time.perf_counter()
-    results = run_episodes([sc for sc, _ in pairs], evaluator, ctx.selfplay_mcts, ctx.samples, rng,
-                           weights_version=weights_version, world_factory=lambda sc: by_name[sc.name])
+    results = run_episodes(
+        [sc for sc, _ in pairs],
+        evaluator,
+        ctx.selfplay_mcts,
+        ctx.samples,
+        rng,
+        weights_version=weights_version,
+        world_factory=lambda sc: by_name[sc.name],
+    )
     elapsed = time.perf_counter() - t0
     sets = [r.samples for r in results if len(r.samples)]
     samples = SampleSet.concat(sets) if sets else None
@@ -99,21 +118,46 @@ def play(specs: list[ScenarioSpec], evaluator, ctx: TaskContext, worlds: WorldCa
     return samples, stats
 
 
-def reference(spec: ScenarioSpec, ctx: TaskContext, worlds: WorldCache, time_limit_s: float) -> dict:
+def reference(
+    spec: ScenarioSpec, ctx: TaskContext, worlds: WorldCache, time_limit_s: float
+) -> dict:
     """Hybrid A* on one evaluation scenario (cached by the driver for the whole run)."""
     from parkzero.planning import hybrid_astar
 
     scenario, world = worlds.get(spec)
     result = hybrid_astar.plan(scenario, world, replace(ctx.hybrid, time_limit_s=time_limit_s))
-    ok = result.found and check_path(result.path, world, scenario.vehicle, scenario.start.as_array(),
-                                     scenario.goal.as_array()).ok
-    return {"key": spec.key, "scenario": scenario.name, "kind": spec.kind, "level": spec.level,
-            "found": bool(ok), "planning_time_s": result.planning_time_s,
-            "cost": None if result.cost is None else result.cost.total, "expansions": result.expansions}
+    ok = (
+        result.found
+        and check_path(
+            result.path,
+            world,
+            scenario.vehicle,
+            scenario.start.as_array(),
+            scenario.goal.as_array(),
+        ).ok
+    )
+    return {
+        "key": spec.key,
+        "scenario": scenario.name,
+        "kind": spec.kind,
+        "level": spec.level,
+        "found": bool(ok),
+        "planning_time_s": result.planning_time_s,
+        "cost": None if result.cost is None else result.cost.total,
+        "expansions": result.expansions,
+    }
 
 
-def evaluate(spec: ScenarioSpec, reference_row: dict, evaluator, ctx: TaskContext, worlds: WorldCache,
-             epsilon: float, time_limit_s: float, keep_path: bool = False) -> dict:
+def evaluate(
+    spec: ScenarioSpec,
+    reference_row: dict,
+    evaluator,
+    ctx: TaskContext,
+    worlds: WorldCache,
+    epsilon: float,
+    time_limit_s: float,
+    keep_path: bool = False,
+) -> dict:
     """MCTS in planning mode until it meets Hybrid A*'s quality (or its time limit)."""
     from parkzero.planning.mcts import plan as mcts_plan
 
@@ -124,12 +168,25 @@ def evaluate(spec: ScenarioSpec, reference_row: dict, evaluator, ctx: TaskContex
         target = reference_row["cost"] * (1 + epsilon)
         cfg = replace(cfg, target_cost=target, num_paths=10**6)
     result = mcts_plan(scenario, world, cfg, evaluator, np.random.default_rng(cfg.seed))
-    ok = result.found and check_path(result.path, world, scenario.vehicle, scenario.start.as_array(),
-                                     scenario.goal.as_array()).ok
-    row = {"key": spec.key, "found": bool(ok), "planning_time_s": result.planning_time_s,
-           "time_to_first_s": result.time_to_first_s,
-           "time_to_quality_s": result.time_to_cost(target) if (ok and target is not None) else None,
-           "cost": None if result.cost is None else result.cost.total, "expansions": result.expansions}
+    ok = (
+        result.found
+        and check_path(
+            result.path,
+            world,
+            scenario.vehicle,
+            scenario.start.as_array(),
+            scenario.goal.as_array(),
+        ).ok
+    )
+    row = {
+        "key": spec.key,
+        "found": bool(ok),
+        "planning_time_s": result.planning_time_s,
+        "time_to_first_s": result.time_to_first_s,
+        "time_to_quality_s": result.time_to_cost(target) if (ok and target is not None) else None,
+        "cost": None if result.cost is None else result.cost.total,
+        "expansions": result.expansions,
+    }
     if keep_path and ok:
         row["path"] = result.path.tolist()
         row["visited"] = result.visited_poses[:: max(1, len(result.visited_poses) // 1500)].tolist()
@@ -143,8 +200,11 @@ def eval_metrics(refs: dict[str, dict], rows: list[dict], time_limit_s: float) -
     met = 0
     for row in rows:
         ref = refs[row["key"]]
-        t = row["time_to_quality_s"] if row["time_to_quality_s"] is not None else (
-            row["planning_time_s"] if (row["found"] and not ref["found"]) else time_limit_s)
+        t = (
+            row["time_to_quality_s"]
+            if row["time_to_quality_s"] is not None
+            else (row["planning_time_s"] if (row["found"] and not ref["found"]) else time_limit_s)
+        )
         times.append(t)
         if ref["found"]:
             ha_times.append(ref["planning_time_s"])
@@ -164,5 +224,7 @@ def eval_metrics(refs: dict[str, dict], rows: list[dict], time_limit_s: float) -
         "eval/cost_ratio_mean": float(np.mean(cost_ratios)) if cost_ratios else None,
     }
     if ha_times:
-        out["eval/ratio_of_medians"] = out["eval/mcts_time_median_s"] / out["eval/hybrid_time_median_s"]
+        out["eval/ratio_of_medians"] = (
+            out["eval/mcts_time_median_s"] / out["eval/hybrid_time_median_s"]
+        )
     return out

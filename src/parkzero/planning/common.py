@@ -33,9 +33,13 @@ class ActionSet:
     step_m: float = 0.5
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.num_steer, int) and self.num_steer >= 2 and self.num_steer % 2 == 1):
-            raise ValueError(f"actions.num_steer must be an odd integer >= 3 (straight included), "
-                             f"got {self.num_steer!r}")
+        if not (
+            isinstance(self.num_steer, int) and self.num_steer >= 2 and self.num_steer % 2 == 1
+        ):
+            raise ValueError(
+                f"actions.num_steer must be an odd integer >= 3 (straight included), "
+                f"got {self.num_steer!r}"
+            )
         if not (math.isfinite(self.step_m) and 0.05 <= self.step_m <= 10.0):
             raise ValueError(f"actions.step_m must be in [0.05, 10], got {self.step_m!r}")
 
@@ -50,7 +54,9 @@ class ActionSet:
 
     def distance_m(self) -> np.ndarray:
         """[A] signed travel distance of each action."""
-        return np.concatenate([np.full(self.num_steer, self.step_m), np.full(self.num_steer, -self.step_m)])
+        return np.concatenate(
+            [np.full(self.num_steer, self.step_m), np.full(self.num_steer, -self.step_m)]
+        )
 
     def curvature_per_m(self, max_steer_rad: float, wheelbase_m: float) -> np.ndarray:
         return np.tan(self.steer_rad(max_steer_rad)) / wheelbase_m
@@ -83,7 +89,9 @@ class Discretisation:
         ix = np.floor(p[..., 0] / self.xy_m).astype(np.int64) + (1 << 20)
         iy = np.floor(p[..., 1] / self.xy_m).astype(np.int64) + (1 << 20)
         nyaw = self.num_yaw_bins
-        iyaw = np.floor(np.mod(p[..., 2], 2 * math.pi) / (2 * math.pi) * nyaw).astype(np.int64) % nyaw
+        iyaw = (
+            np.floor(np.mod(p[..., 2], 2 * math.pi) / (2 * math.pi) * nyaw).astype(np.int64) % nyaw
+        )
         key = (ix << 42) | (iy << 21) | iyaw
         if gear is not None:
             key = key * 2 + (np.asarray(gear) > 0)
@@ -129,12 +137,16 @@ class PlanResult:
             "length_m": None if self.cost is None else round(self.cost.length_m, 6),
             "gear_changes": self.gear_changes,
             "expansions": int(self.expansions),
-            "time_to_first_s": None if self.time_to_first_s is None else round(self.time_to_first_s, 6),
+            "time_to_first_s": None
+            if self.time_to_first_s is None
+            else round(self.time_to_first_s, 6),
             "stop_reason": self.stop_reason,
         }
         if self.cost is not None:
             doc["cost_breakdown"] = {k: round(float(v), 6) for k, v in self.cost.to_dict().items()}
         doc["improvements"] = [[round(t, 6), round(c, 6)] for t, c in self.improvements]
         if include_path:
-            doc["path"] = [[round(float(v), 6) for v in row[:3]] + [int(row[3])] for row in self.path]
+            doc["path"] = [
+                [round(float(v), 6) for v in row[:3]] + [int(row[3])] for row in self.path
+            ]
         return doc

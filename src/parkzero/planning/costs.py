@@ -25,17 +25,24 @@ class CostWeights:
     reverse_per_m: float = 1.5
     gear_change: float = 4.0
     steer_change_per_rad: float = 1.0
-    safety_per_m: float = 4.0          # per metre driven at zero clearance; falls to 0 at the threshold
+    safety_per_m: float = 4.0  # per metre driven at zero clearance; falls to 0 at the threshold
     safety_threshold_m: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("forward_per_m", "reverse_per_m", "gear_change", "steer_change_per_rad",
-                     "safety_per_m"):
+        for name in (
+            "forward_per_m",
+            "reverse_per_m",
+            "gear_change",
+            "steer_change_per_rad",
+            "safety_per_m",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"cost.{name} must be a finite number >= 0, got {value!r}")
         if not (math.isfinite(self.safety_threshold_m) and self.safety_threshold_m > 0):
-            raise ValueError(f"cost.safety_threshold_m must be > 0, got {self.safety_threshold_m!r}")
+            raise ValueError(
+                f"cost.safety_threshold_m must be > 0, got {self.safety_threshold_m!r}"
+            )
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,16 +61,22 @@ class CostBreakdown:
 
     def to_dict(self) -> dict[str, float]:
         return {
-            "total": self.total, "efficiency": self.efficiency, "comfort": self.comfort,
-            "safety": self.safety, "length_m": self.length_m,
-            "reverse_length_m": self.reverse_length_m, "gear_changes": self.gear_changes,
+            "total": self.total,
+            "efficiency": self.efficiency,
+            "comfort": self.comfort,
+            "safety": self.safety,
+            "length_m": self.length_m,
+            "reverse_length_m": self.reverse_length_m,
+            "gear_changes": self.gear_changes,
             "steer_change_rad": self.steer_change_rad,
         }
 
 
 def safety_rate(clearance_m: np.ndarray, weights: CostWeights) -> np.ndarray:
     """Safety cost per metre driven at the given clearance: quadratic, 0 beyond the threshold."""
-    shortfall = np.clip(1.0 - np.asarray(clearance_m, dtype=float) / weights.safety_threshold_m, 0.0, 1.0)
+    shortfall = np.clip(
+        1.0 - np.asarray(clearance_m, dtype=float) / weights.safety_threshold_m, 0.0, 1.0
+    )
     return weights.safety_per_m * shortfall**2
 
 
@@ -86,7 +99,9 @@ def motion_cost(
     efficiency = np.where(gear < 0, weights.reverse_per_m, weights.forward_per_m) * length
     prev_gear = np.asarray(prev_gear)
     gear_change = (prev_gear != 0) & (prev_gear != gear)
-    steer_change = np.abs(np.asarray(steer_rad, dtype=float) - np.asarray(prev_steer_rad, dtype=float))
+    steer_change = np.abs(
+        np.asarray(steer_rad, dtype=float) - np.asarray(prev_steer_rad, dtype=float)
+    )
     steer_change = np.where(steer_change > _STEER_CHANGE_EPS_RAD, steer_change, 0.0)
     comfort = weights.gear_change * gear_change + weights.steer_change_per_rad * steer_change
     clearance = np.atleast_2d(np.asarray(sample_clearance_m, dtype=float))
@@ -127,7 +142,9 @@ def path_cost(
     reverse = gear < 0
     length = float(step.sum())
     reverse_length = float(step[reverse].sum())
-    efficiency = weights.forward_per_m * (length - reverse_length) + weights.reverse_per_m * reverse_length
+    efficiency = (
+        weights.forward_per_m * (length - reverse_length) + weights.reverse_per_m * reverse_length
+    )
     gear_changes = int(np.count_nonzero(np.diff(gear) != 0))
     steer = path_steering(p, wheelbase_m)
     # The car starts with straight wheels, as the planners' roots do.
@@ -136,4 +153,6 @@ def path_cost(
     comfort = weights.gear_change * gear_changes + weights.steer_change_per_rad * steer_change
     clearance = np.asarray(clearance_fn(p[1:, :3]), dtype=float)
     safety = float((safety_rate(clearance, weights) * step).sum())
-    return CostBreakdown(efficiency, comfort, safety, length, reverse_length, gear_changes, steer_change)
+    return CostBreakdown(
+        efficiency, comfort, safety, length, reverse_length, gear_changes, steer_change
+    )

@@ -61,9 +61,15 @@ def check_path(
     p = np.asarray(path, dtype=float)
     if p.ndim != 2 or p.shape[1] != 4 or len(p) < 2:
         return PathCheck(False, (f"path must be [K>=2, 4], got {p.shape}",))
-    if np.hypot(*(p[0, :2] - start[:2])) > tolerance_m or abs(wrap_angle(p[0, 2] - start[2])) > 1e-3:
+    if (
+        np.hypot(*(p[0, :2] - start[:2])) > tolerance_m
+        or abs(wrap_angle(p[0, 2] - start[2])) > 1e-3
+    ):
         problems.append("does not begin at the start pose")
-    if np.hypot(*(p[-1, :2] - goal[:2])) > tolerance_m or abs(wrap_angle(p[-1, 2] - goal[2])) > 1e-3:
+    if (
+        np.hypot(*(p[-1, :2] - goal[:2])) > tolerance_m
+        or abs(wrap_angle(p[-1, 2] - goal[2])) > 1e-3
+    ):
         problems.append("does not end at the goal pose")
     step = np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1]))
     if step.max() > max_spacing_m + 1e-6:
@@ -80,7 +86,9 @@ def check_path(
     with np.errstate(divide="ignore", invalid="ignore"):
         curvature = np.where(moving, dyaw / np.maximum(step, 1e-12), 0.0)
     if np.any(curvature[moving] > vehicle.max_curvature_per_m * 1.02 + 1e-6):
-        problems.append(f"curvature {curvature.max():.3f}/m above max {vehicle.max_curvature_per_m:.3f}/m")
+        problems.append(
+            f"curvature {curvature.max():.3f}/m above max {vehicle.max_curvature_per_m:.3f}/m"
+        )
     hits = world.collides_fcl(p[:, :3])
     if np.any(hits):
         problems.append(f"{int(hits.sum())} poses collide")
@@ -91,8 +99,15 @@ def max_curvature_ok(curvature_per_m: np.ndarray, vehicle: VehicleParams) -> boo
     return bool(np.all(np.abs(curvature_per_m) <= vehicle.max_curvature_per_m * (1 + 1e-9)))
 
 
-__all__ = ["PathCheck", "check_path", "cost_of", "gears_from_geometry", "join", "max_curvature_ok",
-           "reverse_path"]
+__all__ = [
+    "PathCheck",
+    "check_path",
+    "cost_of",
+    "gears_from_geometry",
+    "join",
+    "max_curvature_ok",
+    "reverse_path",
+]
 
 
 def gears_from_geometry(poses: np.ndarray) -> np.ndarray:

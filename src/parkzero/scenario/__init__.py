@@ -23,7 +23,21 @@ from parkzero.scenario.model import (
 )
 
 __all__ = [
-    "FORMAT", "Bounds", "Level", "Obstacle", "ObstacleKind", "ParkingKind", "Pose", "Scenario",
-    "ScenarioError", "ScenarioMeta", "dumps", "load", "loads", "pose_problem", "save",
-    "scenario_from_dict", "scenario_to_dict",
+    "FORMAT",
+    "Bounds",
+    "Level",
+    "Obstacle",
+    "ObstacleKind",
+    "ParkingKind",
+    "Pose",
+    "Scenario",
+    "ScenarioError",
+    "ScenarioMeta",
+    "dumps",
+    "load",
+    "loads",
+    "pose_problem",
+    "save",
+    "scenario_from_dict",
+    "scenario_to_dict",
 ]

@@ -142,7 +142,9 @@ def _meta(doc: Any) -> ScenarioMeta:
     return ScenarioMeta(doc.get("parking_kind"), doc.get("level"), doc.get("split"), index, seed)
 
 
-def pose_problem(scenario_bounds: Bounds, obstacles, vehicle: VehicleParams, pose: Pose) -> str | None:
+def pose_problem(
+    scenario_bounds: Bounds, obstacles, vehicle: VehicleParams, pose: Pose
+) -> str | None:
     """Why the vehicle cannot stand at pose (outside bounds, overlapping an obstacle), or None.
 
     Uses shapely, independently of the planners' fcl checker, so the two cross-check each other.
@@ -179,7 +181,9 @@ def scenario_from_dict(doc: Any, source: str | None = None) -> Scenario:
             problem = pose_problem(bounds, obstacles, vehicle, pose)
             if problem:
                 raise ScenarioError(key, problem)
-        return Scenario(doc["name"], vehicle, start, goal, bounds, obstacles, _meta(doc.get("meta")))
+        return Scenario(
+            doc["name"], vehicle, start, goal, bounds, obstacles, _meta(doc.get("meta"))
+        )
     except ScenarioError as err:
         if source and err.source is None:
             raise ScenarioError(err.field, err.problem, source) from None
@@ -198,16 +202,25 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "vehicle": scenario.vehicle.to_dict(),
         "start": _pose_dict(scenario.start),
         "goal": _pose_dict(scenario.goal),
-        "bounds": {"x_min_m": b.x_min_m, "x_max_m": b.x_max_m, "y_min_m": b.y_min_m, "y_max_m": b.y_max_m},
+        "bounds": {
+            "x_min_m": b.x_min_m,
+            "x_max_m": b.x_max_m,
+            "y_min_m": b.y_min_m,
+            "y_max_m": b.y_max_m,
+        },
         "obstacles": [
-            {"kind": o.kind.value, "polygon": [[x, y] for x, y in o.polygon]} for o in scenario.obstacles
+            {"kind": o.kind.value, "polygon": [[x, y] for x, y in o.polygon]}
+            for o in scenario.obstacles
         ],
     }
     m = scenario.meta
     if any(v is not None for v in (m.parking_kind, m.level, m.split, m.index, m.seed)):
         doc["meta"] = {
-            "parking_kind": m.parking_kind, "level": m.level, "split": m.split,
-            "index": m.index, "seed": m.seed,
+            "parking_kind": m.parking_kind,
+            "level": m.level,
+            "split": m.split,
+            "index": m.index,
+            "seed": m.seed,
         }
     return doc
 
@@ -221,7 +234,9 @@ def loads(text: str, source: str | None = None) -> Scenario:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as err:
-        raise ScenarioError("document", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}", source) from None
+        raise ScenarioError(
+            "document", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}", source
+        ) from None
     return scenario_from_dict(doc, source)
 
 

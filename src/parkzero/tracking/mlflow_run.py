@@ -59,7 +59,9 @@ class Tracker:
         existing = self.client.get_experiment_by_name(experiment)
         if existing is None:
             try:
-                self.experiment_id = self.client.create_experiment(experiment, artifact_location=artifact_uri)
+                self.experiment_id = self.client.create_experiment(
+                    experiment, artifact_location=artifact_uri
+                )
             except Exception:  # another process created it first
                 self.experiment_id = self.client.get_experiment_by_name(experiment).experiment_id
         else:
@@ -86,16 +88,19 @@ class Tracker:
         # Params are immutable in MLflow: on resume, only new keys are logged.
         items = [Param(k, v) for k, v in flat.items() if k not in have]
         for i in range(0, len(items), _BATCH):
-            self.client.log_batch(self.run_id, params=items[i: i + _BATCH])
+            self.client.log_batch(self.run_id, params=items[i : i + _BATCH])
 
     def log_metrics(self, metrics: Mapping[str, float | None], step: int) -> None:
         from mlflow.entities import Metric
 
         now = int(time.time() * 1000)
-        items = [Metric(k, float(v), now, int(step)) for k, v in metrics.items()
-                 if v is not None and math.isfinite(float(v))]
+        items = [
+            Metric(k, float(v), now, int(step))
+            for k, v in metrics.items()
+            if v is not None and math.isfinite(float(v))
+        ]
         for i in range(0, len(items), _BATCH):
-            self.client.log_batch(self.run_id, metrics=items[i: i + _BATCH])
+            self.client.log_batch(self.run_id, metrics=items[i : i + _BATCH])
 
     def log_artifact(self, path: str | os.PathLike, artifact_path: str | None = None) -> None:
         self.client.log_artifact(self.run_id, str(path), artifact_path)

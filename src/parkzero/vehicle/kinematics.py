@@ -22,9 +22,7 @@ def wrap_angle(angle_rad):
     return wrapped if np.ndim(wrapped) else float(wrapped)
 
 
-def advance(
-    poses: np.ndarray, curvature_per_m: np.ndarray, distance_m: np.ndarray
-) -> np.ndarray:
+def advance(poses: np.ndarray, curvature_per_m: np.ndarray, distance_m: np.ndarray) -> np.ndarray:
     """Advance poses [..., 3] by signed distances along arcs of the given curvature (broadcasts).
 
     distance_m < 0 drives in reverse. Curvature = tan(steer) / wheelbase.

@@ -23,14 +23,26 @@ def plot_bench(rows: list[dict], out_png) -> None:
     for j, planner in enumerate(planners):
         data = []
         for kind in kinds:
-            times = [r["time_to_quality_s"] if planner == "mcts" and r.get("time_to_quality_s") is not None
-                     else r["planning_time_s"]
-                     for r in rows if r["planner"] == planner and r["kind"] == kind and r["found"]
-                     and r["discretisation"] == discs[0]]
+            times = [
+                r["time_to_quality_s"]
+                if planner == "mcts" and r.get("time_to_quality_s") is not None
+                else r["planning_time_s"]
+                for r in rows
+                if r["planner"] == planner
+                and r["kind"] == kind
+                and r["found"]
+                and r["discretisation"] == discs[0]
+            ]
             data.append(times or [np.nan])
         positions = np.arange(len(kinds)) + (j - (len(planners) - 1) / 2) * width
-        parts = ax.boxplot(data, positions=positions, widths=width * 0.9, patch_artist=True,
-                           showfliers=False, manage_ticks=False)
+        parts = ax.boxplot(
+            data,
+            positions=positions,
+            widths=width * 0.9,
+            patch_artist=True,
+            showfliers=False,
+            manage_ticks=False,
+        )
         for box in parts["boxes"]:
             box.set_facecolor(PLANNER_COLOURS.get(planner, "grey"))
             box.set_alpha(0.6)
@@ -48,15 +60,30 @@ def plot_bench(rows: list[dict], out_png) -> None:
         for d in discs:
             rs = [r for r in rows if r["planner"] == planner and r["discretisation"] == d]
             ok = [r for r in rs if r["found"]]
-            t = [r["time_to_quality_s"] if planner == "mcts" and r.get("time_to_quality_s") is not None
-                 else r["planning_time_s"] for r in ok]
+            t = [
+                r["time_to_quality_s"]
+                if planner == "mcts" and r.get("time_to_quality_s") is not None
+                else r["planning_time_s"]
+                for r in ok
+            ]
             med.append(np.median(t) if t else np.nan)
             succ.append(len(ok) / len(rs) if rs else np.nan)
         x = np.arange(len(discs)) + (j - (len(planners) - 1) / 2) * width
-        ax2.bar(x, med, width=width * 0.9, color=PLANNER_COLOURS.get(planner, "grey"), alpha=0.7,
-                label=f"{planner} median time")
-        ax3.plot(np.arange(len(discs)), succ, marker="o", color=PLANNER_COLOURS.get(planner, "grey"),
-                 label=f"{planner} success")
+        ax2.bar(
+            x,
+            med,
+            width=width * 0.9,
+            color=PLANNER_COLOURS.get(planner, "grey"),
+            alpha=0.7,
+            label=f"{planner} median time",
+        )
+        ax3.plot(
+            np.arange(len(discs)),
+            succ,
+            marker="o",
+            color=PLANNER_COLOURS.get(planner, "grey"),
+            label=f"{planner} success",
+        )
     ax2.set_xticks(np.arange(len(discs)), discs)
     ax2.set_ylabel("median planning time s")
     ax3.set_ylabel("success rate")
@@ -74,10 +101,18 @@ def plot_kept(item: dict, out_dir) -> None:
     fig = Figure(figsize=(6 * len(results), 5))
     for i, ((planner, disc), result) in enumerate(sorted(results.items())):
         ax = fig.add_subplot(1, len(results), i + 1)
-        title = (f"{planner} {disc}: cost {result.cost.total:.1f}, {result.planning_time_s * 1e3:.0f} ms"
-                 if result.found else f"{planner} {disc}: not found ({result.stop_reason})")
-        draw_scenario(ax, scenario, path_poses=result.path if result.found else None,
-                      visited_poses=result.visited_poses, title=title)
+        title = (
+            f"{planner} {disc}: cost {result.cost.total:.1f}, {result.planning_time_s * 1e3:.0f} ms"
+            if result.found
+            else f"{planner} {disc}: not found ({result.stop_reason})"
+        )
+        draw_scenario(
+            ax,
+            scenario,
+            path_poses=result.path if result.found else None,
+            visited_poses=result.visited_poses,
+            title=title,
+        )
     fig.tight_layout()
     _write_figure_atomic(fig, Path(out_dir) / f"plan-{scenario.name}.png", 90)
 

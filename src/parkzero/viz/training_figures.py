@@ -9,8 +9,13 @@ from matplotlib.figure import Figure
 
 from parkzero.viz.figures import _write_figure_atomic
 
-KEYS = ("eval/mcts_time_median_s", "eval/mcts_time_p10_s", "eval/mcts_time_p90_s",
-        "eval/hybrid_time_median_s", "eval/mcts_quality_rate")
+KEYS = (
+    "eval/mcts_time_median_s",
+    "eval/mcts_time_p10_s",
+    "eval/mcts_time_p90_s",
+    "eval/hybrid_time_median_s",
+    "eval/mcts_quality_rate",
+)
 
 
 def plot_fig5a_from_history(history: dict[str, list[tuple[int, float]]], out_png) -> Path | None:
@@ -24,9 +29,21 @@ def plot_fig5a_from_history(history: dict[str, list[tuple[int, float]]], out_png
     lo = dict(history.get(KEYS[1], []))
     hi = dict(history.get(KEYS[2], []))
     if lo and hi:
-        ax.fill_between(steps, [lo.get(s, np.nan) for s in steps], [hi.get(s, np.nan) for s in steps],
-                        color="#d62728", alpha=0.18, label="MCTS p10-p90")
-    ax.plot(steps, [v for _, v in median], color="#d62728", marker="o", label="MCTS median (to HA* quality)")
+        ax.fill_between(
+            steps,
+            [lo.get(s, np.nan) for s in steps],
+            [hi.get(s, np.nan) for s in steps],
+            color="#d62728",
+            alpha=0.18,
+            label="MCTS p10-p90",
+        )
+    ax.plot(
+        steps,
+        [v for _, v in median],
+        color="#d62728",
+        marker="o",
+        label="MCTS median (to HA* quality)",
+    )
     hybrid = sorted(history.get(KEYS[3], []))
     if hybrid:
         ax.axhline(hybrid[-1][1], color="#1f77b4", label="Hybrid A* median")
@@ -36,8 +53,14 @@ def plot_fig5a_from_history(history: dict[str, list[tuple[int, float]]], out_png
     quality = sorted(history.get(KEYS[4], []))
     if quality:
         ax2 = ax.twinx()
-        ax2.plot([s for s, _ in quality], [v for _, v in quality], color="grey", ls="--", lw=1,
-                 label="MCTS met quality (rate)")
+        ax2.plot(
+            [s for s, _ in quality],
+            [v for _, v in quality],
+            color="grey",
+            ls="--",
+            lw=1,
+            label="MCTS met quality (rate)",
+        )
         ax2.set_ylim(0, 1.05)
         ax2.set_ylabel("rate")
         ax2.legend(loc="upper right", fontsize=8)

@@ -23,18 +23,27 @@ from parkzero.planning.mcts.tree import TRIMMED_CHILD, Tree
 from parkzero.planning.paths import check_path
 from parkzero.scenario import scenario_from_dict
 
-VEHICLE = {"wheelbase_m": 2.8, "front_overhang_m": 0.96, "rear_overhang_m": 0.929,
-           "width_m": 1.942, "max_steer_rad": 0.75}
+VEHICLE = {
+    "wheelbase_m": 2.8,
+    "front_overhang_m": 0.96,
+    "rear_overhang_m": 0.929,
+    "width_m": 1.942,
+    "max_steer_rad": 0.75,
+}
 
 
 def _scenario(obstacles=(), start=(-6.0, 4.0, 0.0), goal=(0.0, -3.5, math.pi / 2), name="bay"):
-    return scenario_from_dict({
-        "format": "parkzero.scenario/1", "name": name, "vehicle": VEHICLE,
-        "start": dict(zip(("x_m", "y_m", "yaw_rad"), start, strict=True)),
-        "goal": dict(zip(("x_m", "y_m", "yaw_rad"), goal, strict=True)),
-        "bounds": {"x_min_m": -15.0, "x_max_m": 15.0, "y_min_m": -9.0, "y_max_m": 10.0},
-        "obstacles": list(obstacles),
-    })
+    return scenario_from_dict(
+        {
+            "format": "parkzero.scenario/1",
+            "name": name,
+            "vehicle": VEHICLE,
+            "start": dict(zip(("x_m", "y_m", "yaw_rad"), start, strict=True)),
+            "goal": dict(zip(("x_m", "y_m", "yaw_rad"), goal, strict=True)),
+            "bounds": {"x_min_m": -15.0, "x_max_m": 15.0, "y_min_m": -9.0, "y_max_m": 10.0},
+            "obstacles": list(obstacles),
+        }
+    )
 
 
 BAY = [
@@ -79,7 +88,7 @@ def test_puct_prefers_high_q_then_explores_unvisited(bay):
     t.q[ROOT, :3] = [0.9, 0.1, 0.0]
     # eq. (4): Q + c P sqrt((N+1)/(n+1)): 0.9+1.25/3*sqrt(11/6) = 1.464 vs unvisited 0+1.25/3*sqrt(11) = 1.382
     assert s.select() == ids[0]
-    t.q[ROOT, 0] = 0.5   # now 1.064 < 1.382: the unvisited action wins
+    t.q[ROOT, 0] = 0.5  # now 1.064 < 1.382: the unvisited action wins
     assert s.select() == ids[2]
 
 
@@ -147,8 +156,8 @@ def test_backpropagation_alg1_chain_and_max_rule(bay):
     t.connected[b] = True
     t.value[b] = 0.8
     s.backpropagate(int(c), -0.4)
-    assert t.q[b, 2] == pytest.approx((0.2 - 0.4) / 2)       # below b: the plain value
-    assert t.q[a, 1] == pytest.approx((0.2 + 0.8) / 2)       # at and above b: max(V, V(b))
+    assert t.q[b, 2] == pytest.approx((0.2 - 0.4) / 2)  # below b: the plain value
+    assert t.q[a, 1] == pytest.approx((0.2 + 0.8) / 2)  # at and above b: max(V, V(b))
     assert t.q[ROOT, 0] == pytest.approx((0.2 + 0.8) / 2)
     # A better value than b's passes unchanged.
     s.backpropagate(int(c), 0.95)
@@ -179,12 +188,14 @@ def test_tree_grows_by_doubling_and_keeps_data():
 def test_found_paths_are_valid_in_driving_order(bay, direction):
     scenario, world = bay
     # 1 m steps: untrained forward search needs fewer expansions; validity is what is tested here.
-    cfg = MCTSConfig(actions=ActionSet(step_m=1.0), direction=direction, max_expansions=6000,
-                     time_limit_s=60)
+    cfg = MCTSConfig(
+        actions=ActionSet(step_m=1.0), direction=direction, max_expansions=6000, time_limit_s=60
+    )
     result = plan(scenario, world, cfg, UniformEvaluator(cfg.actions.num_actions))
     assert result.found, result.stop_reason
-    check = check_path(result.path, world, scenario.vehicle, scenario.start.as_array(),
-                       scenario.goal.as_array())
+    check = check_path(
+        result.path, world, scenario.vehicle, scenario.start.as_array(), scenario.goal.as_array()
+    )
     assert check.ok, check.problems
     assert result.cost.total == pytest.approx(result.improvements[-1][1])
     assert result.time_to_first_s <= result.planning_time_s
@@ -192,16 +203,39 @@ def test_found_paths_are_valid_in_driving_order(bay, direction):
 
 def test_same_seed_same_path_in_training_mode(bay):
     scenario, world = bay
-    cfg = MCTSConfig(mode="training", direction=Direction.FROM_GOAL, max_expansions=300, num_paths=3)
-    paths = [plan(scenario, world, cfg, UniformEvaluator(cfg.actions.num_actions),
-                  np.random.default_rng(7)).path for _ in range(2)]
+    cfg = MCTSConfig(
+        mode="training", direction=Direction.FROM_GOAL, max_expansions=300, num_paths=3
+    )
+    paths = [
+        plan(
+            scenario,
+            world,
+            cfg,
+            UniformEvaluator(cfg.actions.num_actions),
+            np.random.default_rng(7),
+        ).path
+        for _ in range(2)
+    ]
     assert paths[0].shape == paths[1].shape and np.array_equal(paths[0], paths[1])
 
 
 def test_enclosed_goal_is_not_found_within_budget():
-    ring = [{"kind": "wall", "polygon": [[-4, -8], [4, -8], [4, 1], [3.7, 1], [3.7, -7.7],
-                                         [-3.7, -7.7], [-3.7, 1], [-4, 1]]},
-            {"kind": "wall", "polygon": [[-4, 1], [4, 1], [4, 1.3], [-4, 1.3]]}]
+    ring = [
+        {
+            "kind": "wall",
+            "polygon": [
+                [-4, -8],
+                [4, -8],
+                [4, 1],
+                [3.7, 1],
+                [3.7, -7.7],
+                [-3.7, -7.7],
+                [-3.7, 1],
+                [-4, 1],
+            ],
+        },
+        {"kind": "wall", "polygon": [[-4, 1], [4, 1], [4, 1.3], [-4, 1.3]]},
+    ]
     scenario = _scenario(ring, start=(-8.0, 5.0, 0.0), goal=(0.0, -5.0, math.pi / 2), name="ring")
     world = CollisionWorld(scenario)
     cfg = MCTSConfig(max_expansions=300)
@@ -223,7 +257,9 @@ class _CountingEvaluator(UniformEvaluator):
 
 def test_lockstep_batches_leaves_of_many_searches(bay):
     scenario, world = bay
-    cfg = MCTSConfig(mode="training", direction=Direction.FROM_GOAL, max_expansions=40, num_paths=1000)
+    cfg = MCTSConfig(
+        mode="training", direction=Direction.FROM_GOAL, max_expansions=40, num_paths=1000
+    )
     searches = [Search(scenario, world, cfg, np.random.default_rng(i)) for i in range(4)]
     ev = _CountingEvaluator(cfg.actions.num_actions)
     run_lockstep(searches, ev)

@@ -11,6 +11,18 @@ from parkzero.planning.mcts.search import Search, plan, run_lockstep
 from parkzero.planning.mcts.tree import EXPLORED, ROOT, TRIMMED, UNEXPLORED, Tree
 
 __all__ = [
-    "EXPLORED", "ROOT", "TRIMMED", "UNEXPLORED", "Evaluation", "Evaluator", "MCTSConfig",
-    "NodeBatch", "Search", "SearchMode", "Tree", "UniformEvaluator", "plan", "run_lockstep",
+    "EXPLORED",
+    "ROOT",
+    "TRIMMED",
+    "UNEXPLORED",
+    "Evaluation",
+    "Evaluator",
+    "MCTSConfig",
+    "NodeBatch",
+    "Search",
+    "SearchMode",
+    "Tree",
+    "UniformEvaluator",
+    "plan",
+    "run_lockstep",
 ]

@@ -20,8 +20,10 @@ class SearchMode(str, enum.Enum):
 
 
 class FirstPlayUrgency(str, enum.Enum):
-    ZERO = "zero"      # Q of an unvisited action = 0, as eq. (4) reads literally
-    PARENT = "parent"  # Q of an unvisited action = the parent's stored value (common in AlphaZero ports)
+    ZERO = "zero"  # Q of an unvisited action = 0, as eq. (4) reads literally
+    PARENT = (
+        "parent"  # Q of an unvisited action = the parent's stored value (common in AlphaZero ports)
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -40,9 +42,9 @@ class MCTSConfig:
     fpu: FirstPlayUrgency = FirstPlayUrgency.PARENT
     time_limit_s: float = 10.0
     max_expansions: int = 50_000
-    num_paths: int = 1            # stop after this many distinct connected nodes (K)
-    target_cost: float | None = None   # stop as soon as the best path costs at most this
-    max_connect_words: int = 3    # Reeds-Shepp words tried (shortest first) per connection test
+    num_paths: int = 1  # stop after this many distinct connected nodes (K)
+    target_cost: float | None = None  # stop as soon as the best path costs at most this
+    max_connect_words: int = 3  # Reeds-Shepp words tried (shortest first) per connection test
     max_connect_length_m: float = 40.0
     dirichlet_alpha: float = 0.3
     dirichlet_fraction: float = 0.25
@@ -64,5 +66,7 @@ class MCTSConfig:
                 raise ValueError(f"mcts.{name} must be an integer >= 1, got {value!r}")
         check("dirichlet_alpha", self.dirichlet_alpha > 0)
         check("dirichlet_fraction", 0 <= self.dirichlet_fraction <= 1)
-        if self.target_cost is not None and not (math.isfinite(self.target_cost) and self.target_cost > 0):
+        if self.target_cost is not None and not (
+            math.isfinite(self.target_cost) and self.target_cost > 0
+        ):
             raise ValueError(f"mcts.target_cost must be > 0 or null, got {self.target_cost!r}")

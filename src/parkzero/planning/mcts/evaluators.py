@@ -19,13 +19,13 @@ class NodeBatch:
     """
 
     scenes: tuple[Scenario, ...]
-    scene_index: np.ndarray   # [B] int
-    pose: np.ndarray          # [B, 3]
-    parent_pose: np.ndarray   # [B, 3] (the node's own pose at a root)
-    target_pose: np.ndarray   # [B, 3]
-    gear: np.ndarray          # [B] +1 / -1, 0 at a root
-    steer_rad: np.ndarray     # [B]
-    parent_gear: np.ndarray   # [B]
+    scene_index: np.ndarray  # [B] int
+    pose: np.ndarray  # [B, 3]
+    parent_pose: np.ndarray  # [B, 3] (the node's own pose at a root)
+    target_pose: np.ndarray  # [B, 3]
+    gear: np.ndarray  # [B] +1 / -1, 0 at a root
+    steer_rad: np.ndarray  # [B]
+    parent_gear: np.ndarray  # [B]
     parent_steer_rad: np.ndarray  # [B]
 
     def __len__(self) -> int:
@@ -54,4 +54,6 @@ class UniformEvaluator:
 
     def evaluate(self, batch: NodeBatch) -> Evaluation:
         b = len(batch)
-        return Evaluation(np.full((b, self.num_actions), 1.0 / self.num_actions), np.full(b, self.value))
+        return Evaluation(
+            np.full((b, self.num_actions), 1.0 / self.num_actions), np.full(b, self.value)
+        )

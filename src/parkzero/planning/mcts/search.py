@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from parkzero.collision import CollisionWorld
 from parkzero.planning import reeds_shepp as rs
 from parkzero.planning.common import Connector, Direction, PlanResult
 from parkzero.planning.costs import motion_cost
@@ -54,7 +55,7 @@ class Search:
     """The state of one search; `step()` runs one iteration with its own evaluator call."""
 
     scenario: Scenario
-    world: object
+    world: CollisionWorld
     config: MCTSConfig
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
 
@@ -64,7 +65,9 @@ class Search:
         self.num_actions = cfg.actions.num_actions
         self.action_steer = cfg.actions.steer_rad(vehicle.max_steer_rad)
         self.action_distance = cfg.actions.distance_m()
-        self.action_curvature = cfg.actions.curvature_per_m(vehicle.max_steer_rad, vehicle.wheelbase_m)
+        self.action_curvature = cfg.actions.curvature_per_m(
+            vehicle.max_steer_rad, vehicle.wheelbase_m
+        )
         self.action_gear = np.sign(self.action_distance).astype(np.int8)
         # Searching from the spot out replays motions backwards in time: the car drives each of them
         # in the other gear, so costs use the flipped gear.
@@ -100,7 +103,11 @@ class Search:
         cfg = self.config
         if self.tree.status[ROOT] == TRIMMED:
             self.stop_reason = "exhausted"
-        elif cfg.target_cost is not None and self.best is not None and self.best.cost <= cfg.target_cost:
+        elif (
+            cfg.target_cost is not None
+            and self.best is not None
+            and self.best.cost <= cfg.target_cost
+        ):
             self.stop_reason = "target_cost"
         elif len(self.candidates) >= cfg.num_paths:
             self.stop_reason = "num_paths"
@@ -122,7 +129,9 @@ class Search:
             if self.config.fpu == FirstPlayUrgency.PARENT:
                 q = np.where(n_sa > 0, q, tree.value[node])
             # eq. (4) PUCT: Q(n,a) + C_p P(n,a) sqrt((N(n)+1) / (N(n,a)+1))
-            score = q + c_puct * tree.prior[node] * np.sqrt((tree.visits[node] + 1.0) / (n_sa + 1.0))
+            score = q + c_puct * tree.prior[node] * np.sqrt(
+                (tree.visits[node] + 1.0) / (n_sa + 1.0)
+            )
             score = np.where(alive, score, -np.inf)
             node = int(children[int(np.argmax(score))])
         return node
@@ -133,7 +142,9 @@ class Search:
         tree, cfg = self.tree, self.config
         pose = tree.pose[leaf]
         a = self.num_actions
-        samples = arc_samples(np.broadcast_to(pose, (a, 3)), self.action_curvature, self.action_distance)
+        samples = arc_samples(
+            np.broadcast_to(pose, (a, 3)), self.action_curvature, self.action_distance
+        )
         alive = ~self.world.motion_collides(samples)
         ends = samples[:, -1]
         keys = cfg.discretisation.cell_keys(ends)
@@ -147,14 +158,26 @@ class Search:
         tree.children[leaf] = TRIMMED_CHILD
         if len(living) == 0:
             return False
-        clearance = self.world.clearance_lower_bound(samples[living].reshape(-1, 3)).reshape(len(living), -1)
+        clearance = self.world.clearance_lower_bound(samples[living].reshape(-1, 3)).reshape(
+            len(living), -1
+        )
         prev_gear = np.full(len(living), tree.gear[leaf] * self.drive_sign)
         step_cost = motion_cost(
-            self.action_distance[living] * self.drive_sign, self.action_steer[living], prev_gear,
-            np.full(len(living), tree.steer_rad[leaf]), clearance, cfg.cost,
+            self.action_distance[living] * self.drive_sign,
+            self.action_steer[living],
+            prev_gear,
+            np.full(len(living), tree.steer_rad[leaf]),
+            clearance,
+            cfg.cost,
         )
-        ids = tree.add_nodes(ends[living], self.action_gear[living], self.action_steer[living],
-                             tree.cost[leaf] + step_cost, leaf, living)
+        ids = tree.add_nodes(
+            ends[living],
+            self.action_gear[living],
+            self.action_steer[living],
+            tree.cost[leaf] + step_cost,
+            leaf,
+            living,
+        )
         tree.children[leaf, living] = ids
         return True
 
@@ -167,7 +190,9 @@ class Search:
             words = rs.all_paths(pose, self.target, self.radius_m)
         else:
             words = rs.dubins_all_paths(pose, self.target, self.radius_m)
-        words = [w for w in words[: cfg.max_connect_words] if w.length_m <= cfg.max_connect_length_m]
+        words = [
+            w for w in words[: cfg.max_connect_words] if w.length_m <= cfg.max_connect_length_m
+        ]
         if not words:
             return None
         # Most shots collide: a coarse pass over every 5th pose rejects them at a fifth of the cost,
@@ -196,8 +221,11 @@ class Search:
         for child in chain[1:]:
             a = int(tree.action[child])
             parent = int(tree.parent[child])
-            pieces.append(arc_samples(tree.pose[parent][None], self.action_curvature[a],
-                                      self.action_distance[a])[0])
+            pieces.append(
+                arc_samples(
+                    tree.pose[parent][None], self.action_curvature[a], self.action_distance[a]
+                )[0]
+            )
         return np.concatenate(pieces)
 
     # ------------------------------------------------------------------ trimming
@@ -307,13 +335,27 @@ class Search:
         explored = tree.status[: tree.size] != UNEXPLORED
         visited = tree.pose[: tree.size][explored]
         if best is None:
-            return PlanResult(False, "mcts", self.elapsed_s(), self.expansions, np.zeros((0, 4)),
-                              stop_reason=self.stop_reason, visited_poses=visited)
+            return PlanResult(
+                False,
+                "mcts",
+                self.elapsed_s(),
+                self.expansions,
+                np.zeros((0, 4)),
+                stop_reason=self.stop_reason,
+                visited_poses=visited,
+            )
         cost = cost_of(best.path, self.world, self.vehicle, self.config.cost)
         return PlanResult(
-            True, "mcts", self.elapsed_s(), self.expansions, best.path, cost,
-            time_to_first_s=self.candidates[0].time_s, improvements=tuple(self.improvements),
-            stop_reason=self.stop_reason, visited_poses=visited,
+            True,
+            "mcts",
+            self.elapsed_s(),
+            self.expansions,
+            best.path,
+            cost,
+            time_to_first_s=self.candidates[0].time_s,
+            improvements=tuple(self.improvements),
+            stop_reason=self.stop_reason,
+            visited_poses=visited,
         )
 
     def good_nodes(self) -> np.ndarray:
@@ -347,7 +389,9 @@ def batch_of(items: list[tuple[Search, int]]) -> NodeBatch:
         pose[i], parent_pose[i], target[i] = tree.pose[node], tree.pose[parent], search.target
         gear[i], steer[i] = tree.gear[node], tree.steer_rad[node]
         parent_gear[i], parent_steer[i] = tree.gear[parent], tree.steer_rad[parent]
-    return NodeBatch(tuple(scenes), index, pose, parent_pose, target, gear, steer, parent_gear, parent_steer)
+    return NodeBatch(
+        tuple(scenes), index, pose, parent_pose, target, gear, steer, parent_gear, parent_steer
+    )
 
 
 def run_lockstep(searches: list[Search], evaluator: Evaluator) -> None:
@@ -363,10 +407,17 @@ def run_lockstep(searches: list[Search], evaluator: Evaluator) -> None:
         active = [s for s in active if not s.done()]
 
 
-def plan(scenario: Scenario, world, config: MCTSConfig, evaluator: Evaluator,
-         rng: np.random.Generator | None = None) -> PlanResult:
+def plan(
+    scenario: Scenario,
+    world,
+    config: MCTSConfig,
+    evaluator: Evaluator,
+    rng: np.random.Generator | None = None,
+) -> PlanResult:
     """Plan one scenario in the configured mode; returns the best path found."""
-    search = Search(scenario, world, config, rng if rng is not None else np.random.default_rng(config.seed))
+    search = Search(
+        scenario, world, config, rng if rng is not None else np.random.default_rng(config.seed)
+    )
     while not search.done():
         search.step(evaluator)
     return search.result()

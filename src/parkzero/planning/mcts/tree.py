@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 ROOT = 0
-NO_CHILD = -1        # the action's child is not created yet (its parent is UNEXPLORED)
-TRIMMED_CHILD = -2   # the action's child was trimmed (collision, bounds, repeated cell) or died
+NO_CHILD = -1  # the action's child is not created yet (its parent is UNEXPLORED)
+TRIMMED_CHILD = -2  # the action's child was trimmed (collision, bounds, repeated cell) or died
 
 UNEXPLORED, EXPLORED, TRIMMED = 0, 1, 2
 
@@ -50,9 +50,26 @@ class Tree:
         capacity = self.capacity
         while capacity < needed:
             capacity *= 2
-        old = {name: getattr(self, name) for name in (
-            "pose", "gear", "steer_rad", "cost", "parent", "action", "depth", "status", "visits",
-            "value", "connected", "children", "prior", "edge_visits", "q")}
+        old = {
+            name: getattr(self, name)
+            for name in (
+                "pose",
+                "gear",
+                "steer_rad",
+                "cost",
+                "parent",
+                "action",
+                "depth",
+                "status",
+                "visits",
+                "value",
+                "connected",
+                "children",
+                "prior",
+                "edge_visits",
+                "q",
+            )
+        }
         self._alloc(capacity)
         for name, array in old.items():
             getattr(self, name)[: len(array)] = array
