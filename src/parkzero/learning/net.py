@@ -153,7 +153,8 @@ class NetworkEvaluator:
         b = len(batch)
         priors = np.empty((b, self.num_actions))
         values = np.empty(b)
-        self.model.eval()
+        if self.model.training:  # .eval() walks every submodule: ~0.2 ms a call on a script module
+            self.model.eval()
         features = self.renderer.render(batch)
         with torch.inference_mode():
             for lo in range(0, b, self.max_batch):

@@ -1,0 +1,107 @@
+"""Self-play and learner throughput on this machine: episodes/min and MCTS simulations/s with 1 and 2
+Ray workers, and learner samples/s.
+
+    .venv/bin/python scripts/bench_selfplay.py --tasks 6 --episodes-per-task 4
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import ray
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from parkzero.cli.config import conf_dir
+from parkzero.cli.train import _setup
+from parkzero.distributed import tasks
+from parkzero.distributed.actors import SelfPlayWorker
+
+
+def selfplay(setup, workers: int, n_tasks: int, per_task: int, replay_dir: str) -> dict:
+    from parkzero.learning.net import PolicyValueNet
+
+    ctx = setup.ctx
+    model = PolicyValueNet(
+        ctx.features.num_channels, ctx.selfplay_mcts.actions.num_actions, ctx.net
+    )
+    box = [ray.put({k: v for k, v in model.state_dict().items()})]
+    actors = [SelfPlayWorker.remote(f"b{i}", replay_dir, ctx) for i in range(workers)]
+    ray.get([a.identity.remote() for a in actors])  # started and warm before the clock
+    rng = np.random.default_rng(0)
+    specs = [
+        tasks.selfplay_specs(setup.train.kinds, setup.train.levels, per_task, rng, ctx.generator)
+        for _ in range(n_tasks)
+    ]
+    t0 = time.perf_counter()
+    refs = [actors[i % workers].play.remote(0, box, s, [0, i]) for i, s in enumerate(specs)]
+    stats = ray.get(refs)
+    wall = time.perf_counter() - t0
+    for a in actors:
+        ray.kill(a)
+    episodes = sum(s["episodes"] for s in stats)
+    expansions = sum(s["expansions"] for s in stats)
+    return {
+        "workers": workers,
+        "tasks": n_tasks,
+        "episodes": episodes,
+        "wall_s": round(wall, 2),
+        "episodes_per_min": round(episodes / wall * 60, 1),
+        "simulations_per_s": round(expansions / wall, 1),
+        "samples_per_s": round(sum(s["samples"] for s in stats) / wall, 1),
+    }
+
+
+def learner_rate(setup, replay_dir: str, steps: int) -> dict:
+    import torch
+
+    from parkzero.learning.learner import Learner
+    from parkzero.learning.net import PolicyValueNet
+    from parkzero.learning.replay import ReplayReader
+
+    torch.set_num_threads(1)
+    ctx = setup.ctx
+    window = ReplayReader(replay_dir).read_window(20_000)
+    model = PolicyValueNet(
+        ctx.features.num_channels, ctx.selfplay_mcts.actions.num_actions, ctx.net
+    )
+    learner = Learner(model, ctx.features, setup.learner)
+    learner.train_steps(window, 3)
+    t0 = time.perf_counter()
+    learner.train_steps(window, steps)
+    wall = time.perf_counter() - t0
+    return {
+        "learner_steps": steps,
+        "batch": setup.learner.batch_size,
+        "window_rows": len(window),
+        "learner_samples_per_s": round(steps * setup.learner.batch_size / wall, 1),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--tasks", type=int, default=6)
+    parser.add_argument("--episodes-per-task", type=int, default=4)
+    parser.add_argument("--learner-steps", type=int, default=60)
+    parser.add_argument("--out", default="/tmp/parkzero-bench-selfplay")
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides of the train config")
+    args = parser.parse_args()
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        cfg = compose(config_name="train", overrides=args.overrides)
+    setup = _setup(cfg, OmegaConf.to_container(cfg, resolve=True))
+    ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False)
+    rows = [
+        selfplay(setup, w, args.tasks, args.episodes_per_task, f"{args.out}/replay-{w}")
+        for w in (1, 2)
+    ]
+    ray.shutdown()
+    rows.append(learner_rate(setup, f"{args.out}/replay-2", args.learner_steps))
+    for row in rows:
+        print(json.dumps(row))
+
+
+if __name__ == "__main__":
+    main()
