@@ -1,6 +1,6 @@
 """Fig. 5a from a training run's MLflow history.
 
-    .venv/bin/python scripts/plot_fig5a.py runs/RUN_DIR [--out fig5a.png]
+.venv/bin/python scripts/plot_fig5a.py runs/RUN_DIR [--out fig5a.png]
 """
 
 from __future__ import annotations

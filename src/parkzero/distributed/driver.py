@@ -143,8 +143,11 @@ class Driver:
         ctx = setup.ctx
         self.num_actions = ctx.selfplay_mcts.actions.num_actions
         model = PolicyValueNet(ctx.features.num_channels, self.num_actions, ctx.net)
+        device = self.cfg.learner_device
+        if device == "auto":
+            device = "cuda" if torch.cuda.is_available() else "cpu"
         self.learner = Learner(
-            model, ctx.features, setup.learner, "cpu", np.random.default_rng(self.cfg.seed)
+            model, ctx.features, setup.learner, device, np.random.default_rng(self.cfg.seed)
         )
         self.reader = ReplayReader(self.dirs.replay)
         self.tracker = Tracker(setup.tracking_uri, setup.experiment, setup.artifact_uri)

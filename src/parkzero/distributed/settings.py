@@ -68,6 +68,7 @@ class TrainConfig:
     seed: int = 0
     worker_torch_threads: int = 1
     learner_torch_threads: int = 1
+    learner_device: str = "auto"  # auto: the driver's GPU when it has one, else cpu; or cpu, cuda:0
     eval: EvalConfig = field(default_factory=EvalConfig)
 
     def __post_init__(self) -> None:
@@ -85,6 +86,13 @@ class TrainConfig:
         ):
             _positive_int("train", name, getattr(self, name))
         _positive("train", "time_budget_s", self.time_budget_s)
+        if not (
+            self.learner_device in ("auto", "cpu", "cuda")
+            or self.learner_device.startswith("cuda:")
+        ):
+            raise ValueError(
+                f"train.learner_device must be auto, cpu, cuda or cuda:N, got {self.learner_device!r}"
+            )
         _positive("train", "train_ratio", self.train_ratio)
         for kind in self.kinds:
             if kind not in KINDS:
