@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import sys
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -169,6 +170,14 @@ class Driver:
             self._write_run_json(run_id)
             self.tracker.log_artifact(self.dirs.config_yaml, "config")
         self.run_id = self.tracker.run_id
+        uri = setup.tracking_uri
+        ui = f"mlflow ui --backend-store-uri {uri}" if uri.startswith("sqlite") else f"open {uri}"
+        print(
+            f"parkzero-train: {'resuming' if resume else 'started'} MLflow run {self.run_id} "
+            f"in {self.dirs.root}\n  inspect: {ui}",
+            file=sys.stderr,
+            flush=True,
+        )
         self.references: dict[str, dict] = {}
         self.version = -1
         self.weights_box: list = []
