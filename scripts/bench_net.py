@@ -1,6 +1,6 @@
 """Parameter count and CPU inference time of the policy/value net per batch size.
 
-    PYTHONPATH=src python scripts/bench_net.py [--threads 2] [--repeats 20]
+    PYTHONPATH=src python scripts/bench_net.py [--threads 2] [--repeats 20] [--net small]
     PYTHONPATH=src python scripts/bench_net.py --replay-bytes   # replay row size, both layouts
 
 Times the model alone (features pre-rendered) and the whole NetworkEvaluator (render + model), in
@@ -55,8 +55,13 @@ def _median_ms(fn, repeats: int) -> float:
 
 def bench_net(args) -> None:
     torch.manual_seed(0)
-    fcfg = FeatureConfig()
-    ncfg = NetConfig()
+    if args.net == "small":  # conf/net/small.yaml with the training features: the shipped model
+        fcfg = FeatureConfig(grid_size=32, resolution_m=1.0)
+        ncfg = NetConfig(channels=16, blocks=2, hidden=64)
+    else:
+        fcfg = FeatureConfig()
+        ncfg = NetConfig()
+    print(f"net={args.net}: features {fcfg.grid_size}x{fcfg.grid_size} at {fcfg.resolution_m} m")
     model = PolicyValueNet(fcfg.num_channels, 14, ncfg).eval()
     print(f"torch {torch.__version__}, threads {torch.get_num_threads()}, features {fcfg}")
     print(f"net {ncfg}: {parameter_count(model):,} parameters")
@@ -193,6 +198,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--replay-bytes", action="store_true")
+    parser.add_argument("--net", choices=["default", "small"], default="default")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     if args.replay_bytes:

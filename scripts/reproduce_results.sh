@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every measured figure in the README, in the order they appear there. About an hour on 2 cores.
+# Every measured figure in the README (the headline comparison first). About an hour on 2 cores.
 #   bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -7,11 +7,18 @@ out=${1:-bench-out}
 bin=.venv/bin
 mkdir -p "$out"
 
+# Hybrid A* vs untrained MCTS vs trained MCTS (the shipped model), 210 val scenarios (issues 4, 7)
+$bin/parkzero-bench planners=[hybrid_astar,mcts] split=val n=210 levels=[normal,complex] workers=2 \
+  checkpoint=none figures=3 out="$out/untrained"
+$bin/parkzero-bench planners=[hybrid_astar,mcts] split=val n=210 levels=[normal,complex] workers=2 \
+  checkpoint=default figures=3 out="$out/trained"
+
 # Collision: poses checked per second, fcl alone vs staged (issue 2)
 $bin/python scripts/bench_collision.py --n 100000 --repeats 3 | tee "$out/collision.md"
 
 # Network: parameters and CPU inference time per batch size; replay bytes per row (issue 5)
 $bin/python scripts/bench_net.py --threads 1 | tee "$out/net.md"
+$bin/python scripts/bench_net.py --threads 1 --net small | tee "$out/net-small.md"
 $bin/python scripts/bench_net.py --replay-bytes | tee "$out/replay-bytes.md"
 
 # Hybrid A* at three discretisations, 60 val scenarios per level (issue 3)
@@ -24,12 +31,6 @@ $bin/parkzero-bench planners=[hybrid_astar] split=val n=30 levels=[extreme] work
 # ... and searching forward (start -> goal) instead of from the parking spot out
 $bin/parkzero-bench planners=[hybrid_astar] split=val n=60 levels=[normal,complex] workers=2 \
   hybrid_astar.direction=forward figures=0 out="$out/hybrid-forward"
-
-# Hybrid A* vs untrained MCTS vs trained MCTS (the shipped model), 210 val scenarios (issues 4, 7)
-$bin/parkzero-bench planners=[hybrid_astar,mcts] split=val n=210 levels=[normal,complex] workers=2 \
-  checkpoint=none figures=3 out="$out/untrained"
-$bin/parkzero-bench planners=[hybrid_astar,mcts] split=val n=210 levels=[normal,complex] workers=2 \
-  checkpoint=default figures=3 out="$out/trained"
 
 # Self-play and learner throughput with 1 and 2 workers (issue 6)
 $bin/python scripts/bench_selfplay.py --tasks 6 --episodes-per-task 4 | tee "$out/selfplay.jsonl"

@@ -1,0 +1,118 @@
+actions:
+  num_steer: 7
+  step_m: 0.5
+discretisation:
+  xy_m: 0.1
+  yaw_rad: 0.01
+cost:
+  forward_per_m: 1.0
+  reverse_per_m: 1.5
+  gear_change: 4.0
+  steer_change_per_rad: 1.0
+  safety_per_m: 4.0
+  safety_threshold_m: 0.3
+collision:
+  grid_resolution_m: 0.1
+  num_circles: 5
+  safety_margin_m: 0.0
+generator:
+  size_per_cell: 1000
+  seed: 0
+hybrid_astar:
+  name: hybrid_astar
+  time_limit_s: 10.0
+  max_expansions: 1000000
+  direction: from_goal
+  connector: reeds_shepp
+mcts:
+  name: mcts
+  mode: planning
+  direction: from_goal
+  connector: reeds_shepp
+  c_puct: 1.25
+  value_weight: 1.0
+  cost_scale: 60.0
+  fpu: parent
+  time_limit_s: 10.0
+  max_expansions: 50000
+  num_paths: 1
+  target_cost: null
+  max_connect_words: 3
+  max_connect_length_m: 40.0
+  dirichlet_alpha: 0.3
+  dirichlet_fraction: 0.25
+  seed: 0
+selfplay:
+  name: mcts
+  mode: training
+  direction: from_goal
+  connector: reeds_shepp
+  c_puct: 1.25
+  value_weight: 1.0
+  cost_scale: 60.0
+  fpu: parent
+  time_limit_s: 60.0
+  max_expansions: 400
+  num_paths: 8
+  target_cost: null
+  max_connect_words: 3
+  max_connect_length_m: 40.0
+  dirichlet_alpha: 0.3
+  dirichlet_fraction: 0.25
+  seed: 0
+run_dir: /work/main/runs/shipped-2026-12-13
+resume: null
+display: false
+features:
+  grid_size: 32
+  resolution_m: 1.0
+samples:
+  temperature: 1.0
+  max_per_class: 64
+  heading_scale_m: 2.0
+  mask_trimmed: true
+learner:
+  lr: 0.001
+  weight_decay: 0.0001
+  batch_size: 64
+  value_loss_weight: 1.0
+  grad_clip_norm: 5.0
+  keep_checkpoints: 3
+net:
+  channels: 16
+  blocks: 2
+  hidden: 64
+train:
+  max_learner_steps: 6000
+  time_budget_s: 1800
+  num_workers: 2
+  episodes_per_task: 4
+  inflight_per_worker: 1
+  kinds:
+  - parallel
+  - perpendicular
+  - diagonal
+  levels:
+  - normal
+  - complex
+  train_ratio: 4.0
+  min_replay_rows: 256
+  window_rows: 20000
+  steps_per_update: 10
+  checkpoint_every_steps: 250
+  seed: 0
+  eval:
+    every_steps: 500
+    num_scenarios: 12
+    levels:
+    - normal
+    mcts_time_limit_s: 5.0
+    hybrid_time_limit_s: 10.0
+    plots: 3
+cluster:
+  address: null
+  num_cpus: null
+  temp_dir: null
+tracking:
+  uri: null
+  experiment: parkzero
