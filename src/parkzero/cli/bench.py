@@ -8,12 +8,11 @@ import sys
 import time
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from parkzero.bench.runner import BenchSetup, cases, run
 from parkzero.bench.summary import markdown, summarise
-from parkzero.cli.config import ConfigError, conf_dir, run_cli
+from parkzero.cli.config import ConfigError, entry_point
 from parkzero.cli.factory import (
     PLANNERS,
     collision_config,
@@ -132,15 +131,7 @@ def bench(cfg: DictConfig) -> int:
     return 0
 
 
-@hydra.main(config_path=str(conf_dir()), config_name="bench", version_base="1.3")
-def _hydra_main(cfg: DictConfig) -> None:
-    code = run_cli("parkzero-bench", lambda: bench(cfg))
-    if code:
-        sys.exit(code)
-
-
-def main() -> None:
-    _hydra_main()
+main = entry_point("parkzero-bench", "bench", bench)
 
 
 if __name__ == "__main__":

@@ -122,3 +122,27 @@ def rewrite_scalar_group(argv: list[str], key: str, field: str) -> list[str]:
         else:
             out.append(arg)
     return out
+
+
+def entry_point(
+    tool: str,
+    config_name: str,
+    body: Callable[[Any], int | None],
+    argv_rewrite: Callable[[list[str]], list[str]] | None = None,
+) -> Callable[[], None]:
+    """A console-script `main` for a Hydra tool: compose conf/<config_name>.yaml with the command
+    line, run body(cfg), turn user errors into one line and exit code 2."""
+    import hydra
+
+    @hydra.main(config_path=str(conf_dir()), config_name=config_name, version_base="1.3")
+    def _hydra_main(cfg) -> None:
+        code = run_cli(tool, lambda: body(cfg))
+        if code:
+            sys.exit(code)
+
+    def main() -> None:
+        if argv_rewrite is not None:
+            sys.argv = [sys.argv[0], *argv_rewrite(sys.argv[1:])]
+        _hydra_main()
+
+    return main

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
-from parkzero.cli.config import ConfigError, conf_dir, run_cli
+from parkzero.cli.config import ConfigError, entry_point
 from parkzero.cli.factory import generator_config
 from parkzero.scenario import Level, ParkingKind, save
 from parkzero.scenario.generator import generate
@@ -63,15 +61,7 @@ def generate_files(cfg: DictConfig) -> int:
     return 0
 
 
-@hydra.main(config_path=str(conf_dir()), config_name="generate", version_base="1.3")
-def _hydra_main(cfg: DictConfig) -> None:
-    code = run_cli("parkzero-generate", lambda: generate_files(cfg))
-    if code:
-        sys.exit(code)
-
-
-def main() -> None:
-    _hydra_main()
+main = entry_point("parkzero-generate", "generate", generate_files)
 
 
 if __name__ == "__main__":

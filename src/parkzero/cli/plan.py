@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
-from parkzero.cli.config import conf_dir, rewrite_scalar_group, run_cli
+from parkzero.cli.config import entry_point, rewrite_scalar_group
 from parkzero.cli.factory import (
     collision_config,
     generator_config,
@@ -57,16 +55,12 @@ def plan_once(cfg: DictConfig) -> int:
     return 0
 
 
-@hydra.main(config_path=str(conf_dir()), config_name="plan", version_base="1.3")
-def _hydra_main(cfg: DictConfig) -> None:
-    code = run_cli("parkzero-plan", lambda: plan_once(cfg))
-    if code:
-        sys.exit(code)
-
-
-def main() -> None:
-    sys.argv = [sys.argv[0], *rewrite_scalar_group(sys.argv[1:], "scenario", "file")]
-    _hydra_main()
+main = entry_point(
+    "parkzero-plan",
+    "plan",
+    plan_once,
+    argv_rewrite=lambda argv: rewrite_scalar_group(argv, "scenario", "file"),
+)
 
 
 if __name__ == "__main__":

@@ -7,10 +7,9 @@ import sys
 import time
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from parkzero.cli.config import ConfigError, build, conf_dir, run_cli, without
+from parkzero.cli.config import ConfigError, build, entry_point, without
 from parkzero.cli.factory import collision_config, generator_config, planner_config
 
 
@@ -123,15 +122,7 @@ def train_main(cfg: DictConfig) -> int:
     return 0
 
 
-@hydra.main(config_path=str(conf_dir()), config_name="train", version_base="1.3")
-def _hydra_main(cfg: DictConfig) -> None:
-    code = run_cli("parkzero-train", lambda: train_main(cfg))
-    if code:
-        sys.exit(code)
-
-
-def main() -> None:
-    _hydra_main()
+main = entry_point("parkzero-train", "train", train_main)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,20 @@ from parkzero.planning.paths import check_path
 from parkzero.scenario.generator import GeneratorConfig, generate
 
 
+def _valid(result, scenario, world) -> bool:
+    """Found, and passes the independent path check (a path that fails it counts as not found)."""
+    return (
+        bool(result.found)
+        and check_path(
+            result.path,
+            world,
+            scenario.vehicle,
+            scenario.start.as_array(),
+            scenario.goal.as_array(),
+        ).ok
+    )
+
+
 @dataclass(frozen=True, slots=True)
 class ScenarioSpec:
     kind: str
@@ -41,9 +55,12 @@ def selfplay_specs(
 
 
 def eval_specs(kinds, levels, split: str, n: int, start_index: int = 0) -> list[ScenarioSpec]:
-    cells = [(k, lv) for lv in levels for k in kinds]
+    """The fixed evaluation subset: the benchmark's round-robin over kinds x levels."""
+    from parkzero.bench.runner import cases
+
     return [
-        ScenarioSpec(*cells[i % len(cells)], split, start_index + i // len(cells)) for i in range(n)
+        ScenarioSpec(c.kind, c.level, c.split, c.index)
+        for c in cases(kinds, levels, split, n, start_index)
     ]
 
 
@@ -126,16 +143,7 @@ def reference(
 
     scenario, world = worlds.get(spec)
     result = hybrid_astar.plan(scenario, world, replace(ctx.hybrid, time_limit_s=time_limit_s))
-    ok = (
-        result.found
-        and check_path(
-            result.path,
-            world,
-            scenario.vehicle,
-            scenario.start.as_array(),
-            scenario.goal.as_array(),
-        ).ok
-    )
+    ok = _valid(result, scenario, world)
     return {
         "key": spec.key,
         "scenario": scenario.name,
@@ -168,16 +176,7 @@ def evaluate(
         target = reference_row["cost"] * (1 + epsilon)
         cfg = replace(cfg, target_cost=target, num_paths=10**6)
     result = mcts_plan(scenario, world, cfg, evaluator, np.random.default_rng(cfg.seed))
-    ok = (
-        result.found
-        and check_path(
-            result.path,
-            world,
-            scenario.vehicle,
-            scenario.start.as_array(),
-            scenario.goal.as_array(),
-        ).ok
-    )
+    ok = _valid(result, scenario, world)
     row = {
         "key": spec.key,
         "found": bool(ok),
