@@ -72,6 +72,7 @@ def make_evaluator(checkpoint: str | None, num_actions: int):
     from parkzero.learning.learner import load_evaluator
 
     evaluator = load_evaluator(path)
+    evaluator.warmup()
     if evaluator.num_actions != num_actions:
         raise ConfigError(
             f"checkpoint {path} predicts {evaluator.num_actions} actions but the action set has "

@@ -149,6 +149,16 @@ class NetworkEvaluator:
         self.batches = 0
         self.nodes = 0
 
+    def warmup(self, calls: int = 3) -> None:
+        """Run the model a few times on zeros: TorchScript optimises on its first calls, which is
+        start-up cost, not planning time."""
+        c = self.renderer.num_channels
+        n = self.feature_config.grid_size
+        x = torch.zeros((1, c, n, n), device=self.device)
+        with torch.inference_mode():
+            for _ in range(calls):
+                self.model(x)
+
     def evaluate(self, batch: NodeBatch) -> Evaluation:
         b = len(batch)
         priors = np.empty((b, self.num_actions))
