@@ -6,7 +6,6 @@ MCTS is timed until its path first meets Hybrid A*'s quality on the same scenari
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
@@ -170,4 +169,4 @@ def run(
             yield i, rows, None
 
 
-__all__ = ["BenchCase", "BenchSetup", "cases", "dataclasses", "run", "run_case"]
+__all__ = ["BenchCase", "BenchSetup", "cases", "run", "run_case"]

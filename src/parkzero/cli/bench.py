@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import platform
 import sys
 import time
@@ -98,7 +99,7 @@ def bench(cfg: DictConfig) -> int:
         "machine": {
             "platform": platform.platform(),
             "processor": platform.processor(),
-            "cpus": __import__("os").cpu_count(),
+            "cpus": os.cpu_count(),
         },
         "wall_time_s": time.perf_counter() - t0,
         "config": OmegaConf.to_container(cfg, resolve=True),

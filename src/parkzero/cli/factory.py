@@ -91,8 +91,8 @@ def make_planner(name: str, planner_cfg, evaluator=None) -> Planner:
         return lambda scenario, world: hybrid_astar.plan(scenario, world, planner_cfg)
     from parkzero.planning.mcts import plan as mcts_plan
 
-    def run(scenario: Scenario, world: CollisionWorld, config=None) -> PlanResult:
-        cfg = config or planner_cfg
+    def run(scenario: Scenario, world: CollisionWorld) -> PlanResult:
+        cfg = planner_cfg
         return mcts_plan(scenario, world, cfg, evaluator, np.random.default_rng(cfg.seed))
 
     return run

@@ -184,6 +184,8 @@ class Driver:
         self.t_start = time.monotonic() - float(self.counters.elapsed_s)
         self.last_eval: dict = {}
         self.rate_window: list[tuple[float, int]] = []
+        self._inflight: dict = {}  # self-play task ref -> the worker running it
+        self._phase = "training"
 
     # ------------------------------------------------------------------ files
     def _write_run_json(self, run_id: str) -> None:
@@ -229,11 +231,7 @@ class Driver:
 
     def _submit_play(self, worker):
         gen = self.setup.ctx.generator
-        n = (
-            self.counters.tasks_done
-            + self.counters.tasks_failed
-            + len(getattr(self, "_inflight", {}))
-        )
+        n = self.counters.tasks_done + self.counters.tasks_failed + len(self._inflight)
         rng = np.random.default_rng([self.cfg.seed, self.learner.step, n, 17])
         specs = tasks.selfplay_specs(
             self.cfg.kinds, self.cfg.levels, self.cfg.episodes_per_task, rng, gen
@@ -361,7 +359,7 @@ class Driver:
             self.display.update(self.snapshot(text))
 
     def _refresh(self) -> None:
-        self._status(getattr(self, "_phase", "training"))
+        self._status(self._phase)
 
     def samples_per_s(self) -> float:
         now = time.monotonic()
@@ -423,8 +421,7 @@ class Driver:
         if self.counters.evaluations == 0:
             self._evaluate(workers)  # step 0: the untrained network, the left end of Fig. 5a
         self._publish()
-        inflight: dict = {}
-        self._inflight = inflight
+        inflight = self._inflight
         next_ckpt = (
             self.learner.step // self.cfg.checkpoint_every_steps + 1
         ) * self.cfg.checkpoint_every_steps
@@ -436,7 +433,7 @@ class Driver:
             done, _ = ray.wait(list(inflight), num_returns=1, timeout=1.0)
             metrics: dict = {}
             for ref in done:
-                worker = inflight.pop(ref)
+                inflight.pop(ref)
                 try:
                     stats = ray.get(ref)
                 except ray.exceptions.RayActorError:
@@ -448,7 +445,6 @@ class Driver:
                     self.counters.tasks_failed += 1
                     log.warning("self-play task failed: %s", err)
                     continue
-                del worker
                 c = self.counters
                 c.tasks_done += 1
                 if stats.get("node_id") and stats["node_id"] not in c.nodes:

@@ -11,7 +11,6 @@ from parkzero.planning.mcts import (
     EXPLORED,
     ROOT,
     TRIMMED,
-    UNEXPLORED,
     MCTSConfig,
     NodeBatch,
     Search,
@@ -267,4 +266,3 @@ def test_lockstep_batches_leaves_of_many_searches(bay):
     assert all(s.done() for s in searches)
     assert all(s.tree.status[ROOT] in (EXPLORED, TRIMMED) for s in searches)
     assert sum(ev.batch_sizes) == sum(s.simulations for s in searches)
-    _ = UNEXPLORED
