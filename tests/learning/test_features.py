@@ -213,3 +213,54 @@ def test_rasteriser_keeps_thin_obstacles_and_non_convex_shapes():
     assert not cell(2.5, 2.5) & wall  # the L's notch stays free
     assert all(cell(x, -2.97) & curb for x in np.arange(0.1, 6.0, 0.25))
     assert not cell(3.0, -3.6) & curb
+
+
+def _reference_raster(scenario, r):
+    """Cell by cell: centre inside a polygon (even-odd) or an edge point (half-cell steps) in it."""
+    b = scenario.bounds
+    nx, ny = math.ceil(b.width_m / r), math.ceil(b.height_m / r)
+    mask = np.zeros((ny, nx), dtype=np.uint8)
+    for ob in scenario.obstacles:
+        bit = 1 << list(ObstacleKind).index(ob.kind)
+        v = np.asarray(ob.vertices, float)
+        for i in range(ny):
+            for j in range(nx):
+                px, py = b.x_min_m + (j + 0.5) * r, b.y_min_m + (i + 0.5) * r
+                inside = False
+                for (ax, ay), (bx, by) in zip(v, np.roll(v, -1, axis=0), strict=True):
+                    if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
+                        inside = not inside
+                if inside:
+                    mask[i, j] |= bit
+        for a, e in zip(v, np.roll(v, -1, axis=0), strict=True):
+            n = max(2, math.ceil(np.linalg.norm(e - a) / (0.5 * r)) + 1)
+            for t in np.linspace(0.0, 1.0, n):
+                x, y = a + t * (e - a)
+                j, i = math.floor((x - b.x_min_m) / r), math.floor((y - b.y_min_m) / r)
+                if 0 <= j < nx and 0 <= i < ny:
+                    mask[i, j] |= bit
+    return mask
+
+
+def test_rasteriser_equals_the_cell_by_cell_reference_with_overlaps_and_many_polygons():
+    rng = np.random.default_rng(3)
+    obstacles = [
+        # Same-kind overlaps must OR, not cancel (the even-odd rule runs per polygon).
+        Obstacle(ObstacleKind.VEHICLE, square(2.0, 2.0, 1.0)),
+        Obstacle(ObstacleKind.VEHICLE, square(2.5, 2.5, 1.0)),
+        Obstacle(ObstacleKind.WALL, ((-8.0, -4.0), (-2.0, -4.0), (-2.0, -3.0), (-7.0, -3.0),
+                                     (-7.0, 1.0), (-8.0, 1.0))),
+    ]  # fmt: skip
+    # More than 64 polygons: the scanline words hold 64 polygons each.
+    for _ in range(70):
+        cx, cy = rng.uniform(-9, 13), rng.uniform(-6, 6)
+        kind = list(ObstacleKind)[int(rng.integers(len(ObstacleKind)))]
+        k = int(rng.integers(3, 7))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        rad = rng.uniform(0.1, 0.8, k)
+        obstacles.append(
+            Obstacle(kind, tuple(zip(cx + rad * np.cos(ang), cy + rad * np.sin(ang), strict=True)))
+        )
+    sc = make_scenario("many", obstacles=obstacles)
+    for r in (0.25, 0.5):
+        assert np.array_equal(rasterise_scenario(sc, r).mask_yx, _reference_raster(sc, r))

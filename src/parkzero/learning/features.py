@@ -135,18 +135,49 @@ class StaticRaster:
         return self.padded_yx[1:-1, 1:-1]
 
 
-def _points_in_polygon(px: np.ndarray, py: np.ndarray, vertices: np.ndarray) -> np.ndarray:
-    """bool [N]: even-odd crossing test of points against a simple polygon [V, 2] (any winding)."""
-    inside = np.zeros(px.shape, dtype=bool)
-    x1, y1 = vertices[:, 0], vertices[:, 1]
-    x2, y2 = np.roll(x1, -1), np.roll(y1, -1)
-    for ax, ay, bx, by in zip(x1, y1, x2, y2, strict=True):
-        if ay == by:
-            continue
-        crosses = (ay > py) != (by > py)
-        x_at = ax + (py - ay) * (bx - ax) / (by - ay)
-        inside ^= crosses & (px < x_at)
-    return inside
+def _edges(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every edge of every polygon: start points [E, 2], end points [E, 2], polygon index [E]."""
+    a = np.concatenate(polygons)
+    sizes = np.array([len(v) for v in polygons])
+    first = np.cumsum(sizes) - sizes
+    following = np.arange(1, len(a) + 1)
+    following[first + sizes - 1] = first  # each polygon's last vertex closes onto its first
+    return a, a[following], np.repeat(np.arange(len(polygons)), sizes)
+
+
+def _inside_words(cx: np.ndarray, cy: np.ndarray, a, b, owner) -> np.ndarray:
+    """uint64 [ny, nx]: bit p set where cell centre (cx[j], cy[i]) lies inside polygon p, for the
+    edges a -> b of polygons owner (0 .. 63; the even-odd rule, any winding).
+
+    A scanline fill, vectorised over every edge of every polygon at once: an edge of polygon p
+    crossing row i at x toggles bit p of the cells whose centre lies strictly left of x, i.e. of
+    the first searchsorted(cx, x) cells of the row; a suffix XOR over columns applies the toggles.
+    """
+    toggles = np.zeros((len(cy), len(cx) + 1), dtype=np.uint64)
+    crosses = (a[:, 1:2] > cy) != (b[:, 1:2] > cy)  # [E, ny]; a horizontal edge crosses no row
+    edge, row = np.nonzero(crosses)
+    ax, ay, bx, by = a[edge, 0], a[edge, 1], b[edge, 0], b[edge, 1]
+    x_at = ax + (cy[row] - ay) * (bx - ax) / (by - ay)
+    col = np.searchsorted(cx, x_at, side="left")
+    np.bitwise_xor.at(
+        toggles, (row, col), np.left_shift(np.uint64(1), owner[edge].astype(np.uint64))
+    )
+    # Cell j is toggled by every crossing whose column index is > j.
+    return np.bitwise_xor.accumulate(toggles[:, :0:-1], axis=1)[:, ::-1]
+
+
+def _edge_points(a, b, owner, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points [N, 2] along the edges a -> b, <= spacing_m apart, ends included, and the polygon
+    index (owner) of each [N]."""
+    lengths = np.linalg.norm(b - a, axis=1)
+    steps = np.maximum(2, np.ceil(lengths / spacing_m).astype(np.int64) + 1)
+    rep = np.repeat(np.arange(len(a)), steps)
+    # t = i / (n - 1) as np.linspace(0, 1, n) computes it, the last point exactly 1.
+    first = np.cumsum(steps) - steps
+    i = np.arange(len(rep)) - first[rep]
+    t = i * (1.0 / (steps[rep] - 1))
+    t[first + steps - 1] = 1.0
+    return a[rep] + t[:, None] * (b - a)[rep], owner[rep]
 
 
 def rasterise_scenario(
@@ -154,37 +185,37 @@ def rasterise_scenario(
 ) -> StaticRaster:
     """The scene's obstacle bitmask: a cell is set if its centre is inside a polygon or a polygon
     edge passes through it (so obstacles thinner than a cell still show), then grown by
-    dilate_cells."""
+    dilate_cells.
+
+    Vectorised over all polygons (a few dozen per scene, a few thousand cells): this runs on the
+    evaluator's first call for a scene, inside MCTS's planning time.
+    """
     b = scenario.bounds
     nx = max(1, math.ceil(b.width_m / resolution_m))
     ny = max(1, math.ceil(b.height_m / resolution_m))
     mask = np.zeros((ny, nx), dtype=np.uint8)
-    for obstacle in scenario.obstacles:
-        bit = np.uint8(1 << OBSTACLE_KINDS.index(obstacle.kind))
-        v = obstacle.vertices
-        # Only cells of the polygon's bounding box are tested.
-        j0 = max(0, int(math.floor((v[:, 0].min() - b.x_min_m) / resolution_m)))
-        j1 = min(nx, int(math.ceil((v[:, 0].max() - b.x_min_m) / resolution_m)) + 1)
-        i0 = max(0, int(math.floor((v[:, 1].min() - b.y_min_m) / resolution_m)))
-        i1 = min(ny, int(math.ceil((v[:, 1].max() - b.y_min_m) / resolution_m)) + 1)
-        if j0 >= j1 or i0 >= i1:
-            continue
-        cx = b.x_min_m + (np.arange(j0, j1) + 0.5) * resolution_m
-        cy = b.y_min_m + (np.arange(i0, i1) + 0.5) * resolution_m
-        gx, gy = np.meshgrid(cx, cy)
-        inside = _points_in_polygon(gx.ravel(), gy.ravel(), v).reshape(gx.shape)
-        mask[i0:i1, j0:j1] |= np.where(inside, bit, np.uint8(0))
+    if scenario.obstacles:
+        polygons = [np.asarray(o.vertices, dtype=float) for o in scenario.obstacles]
+        bits = np.array(
+            [1 << OBSTACLE_KINDS.index(o.kind) for o in scenario.obstacles], dtype=np.uint8
+        )
+        cx = b.x_min_m + (np.arange(nx) + 0.5) * resolution_m
+        cy = b.y_min_m + (np.arange(ny) + 0.5) * resolution_m
+        a, e, owner = _edges(polygons)
+        for lo in range(0, len(polygons), 64):
+            sel = (owner >= lo) & (owner < lo + 64)
+            words = _inside_words(cx, cy, a[sel], e[sel], owner[sel] - lo)
+            chunk = bits[lo : lo + 64]
+            for bit in np.unique(chunk):
+                members = np.flatnonzero(chunk == bit).astype(np.uint64)
+                of_kind = np.bitwise_or.reduce(np.left_shift(np.uint64(1), members))
+                mask[(words & of_kind) != 0] |= bit
         # Edges, sampled at half a cell, mark the cells they pass through.
-        a, e = v, np.roll(v, -1, axis=0)
-        lengths = np.linalg.norm(e - a, axis=1)
-        steps = np.maximum(2, np.ceil(lengths / (0.5 * resolution_m)).astype(int) + 1)
-        t = np.concatenate([np.linspace(0.0, 1.0, n) for n in steps])
-        rep = np.repeat(np.arange(len(v)), steps)
-        pts = a[rep] + t[:, None] * (e - a)[rep]
+        pts, owner = _edge_points(a, e, owner, 0.5 * resolution_m)
         jj = np.floor((pts[:, 0] - b.x_min_m) / resolution_m).astype(np.int64)
         ii = np.floor((pts[:, 1] - b.y_min_m) / resolution_m).astype(np.int64)
         ok = (jj >= 0) & (jj < nx) & (ii >= 0) & (ii < ny)
-        mask[ii[ok], jj[ok]] |= bit
+        np.bitwise_or.at(mask, (ii[ok], jj[ok]), bits[owner[ok]])
     padded = np.pad(mask, dilate_cells + 1)
     if dilate_cells:
         # Square max filter, per bit: OR of the shifted masks.
