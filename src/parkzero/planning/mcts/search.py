@@ -10,6 +10,7 @@ evaluator call serves them all (`run_lockstep`).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -81,6 +82,8 @@ class Search:
         self.tree.add_nodes(root_pose[None], 0, 0.0, 0.0, -1, -1)
         self.cells: set[int] = {int(cfg.discretisation.cell_keys(root_pose[None])[0])}
         self.candidates: list[Candidate] = []
+        self._best: Candidate | None = None  # kept up to date: done() asks every iteration
+        self._connected_cost: dict[int, float] = {}  # node -> cost of the path it closes
         self.improvements: list[tuple[float, float]] = []
         self.expansions = 0
         self.simulations = 0
@@ -92,7 +95,8 @@ class Search:
     # ------------------------------------------------------------------ stop rule
     @property
     def best(self) -> Candidate | None:
-        return min(self.candidates, key=lambda c: c.cost) if self.candidates else None
+        """The cheapest candidate so far (the first of equal ones)."""
+        return self._best
 
     def elapsed_s(self) -> float:
         return time.perf_counter() - self.t0
@@ -216,17 +220,17 @@ class Search:
     def tree_poses_to(self, node: int) -> np.ndarray:
         """Poses [K, 3] along the tree's motions from the root to `node` (0.1 m apart)."""
         tree = self.tree
-        chain = tree.path_to(node)
-        pieces = [tree.pose[ROOT][None]]
-        for child in chain[1:]:
-            a = int(tree.action[child])
-            parent = int(tree.parent[child])
-            pieces.append(
-                arc_samples(
-                    tree.pose[parent][None], self.action_curvature[a], self.action_distance[a]
-                )[0]
-            )
-        return np.concatenate(pieces)
+        chain = np.asarray(tree.path_to(node), dtype=np.int64)
+        if len(chain) == 1:
+            return tree.pose[ROOT][None].copy()
+        # One call for every motion of the chain: all actions share |d|, so all have K samples.
+        actions = tree.action[chain[1:]]
+        motions = arc_samples(
+            tree.pose[tree.parent[chain[1:]]],
+            self.action_curvature[actions],
+            self.action_distance[actions],
+        )
+        return np.concatenate([tree.pose[ROOT][None], motions.reshape(-1, 3)])
 
     # ------------------------------------------------------------------ trimming
     def trim(self, node: int) -> None:
@@ -289,8 +293,11 @@ class Search:
         if candidate is not None:
             tree.connected[leaf] = True
             self.candidates.append(candidate)
-            best = self.best
-            if best is candidate:
+            self._connected_cost[leaf] = min(
+                candidate.cost, self._connected_cost.get(leaf, math.inf)
+            )
+            if self._best is None or candidate.cost < self._best.cost:
+                self._best = candidate
                 self.improvements.append((candidate.time_s, candidate.cost))
         if not self._expand(leaf):
             # A connected leaf with no room to move is still a solution; value it, then trim it.
@@ -306,7 +313,7 @@ class Search:
         """eq. (5), with a connected node valued as the complete path it closes (r_t = 1)."""
         tree, cfg = self.tree, self.config
         if tree.connected[node]:
-            cost = min(c.cost for c in self.candidates if c.node == node)
+            cost = self._connected_cost[node]
             value = cfg.value_weight * 1.0 - cost * self._cost_scale
         else:
             value = cfg.value_weight * v - tree.cost[node] * self._cost_scale
