@@ -43,6 +43,15 @@ def test_ratios_use_only_scenarios_hybrid_astar_solved():
     # median MCTS time-to-quality (0.1, 0.4) over median Hybrid A* time (1, 2, 4)
     assert r["ratio_of_medians"] == pytest.approx(0.25 / 2.0)
     assert r["mean_cost_ratio"] == pytest.approx((1.03 + 1.5 + 1.0) / 3)
+    # Censored: (0.1, never, 0.4) -> median 0.4, over the same Hybrid A* median.
+    assert r["ratio_of_medians_censored"] == pytest.approx(0.4 / 2.0)
+
+
+def test_censored_ratio_is_undefined_once_the_median_scenario_misses_quality():
+    rows = [r for r in ROWS if r["scenario"] != "d"]
+    r = ratios(rows, 0.05)
+    assert r["ratio_of_medians"] == pytest.approx(0.1 / 1.5)
+    assert r["ratio_of_medians_censored"] is None
 
 
 def test_groups_by_planner_kind_level():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 
 import numpy as np
@@ -24,6 +25,10 @@ def _stats(rows: list[dict], time_key: str = "planning_time_s") -> dict:
     }
 
 
+def _finite_or_none(value: float | None) -> float | None:
+    return value if value is not None and math.isfinite(value) else None
+
+
 def ratios(rows: list[dict], epsilon: float) -> dict:
     """Per scenario: MCTS time-to-quality / Hybrid A* planning time, where both are defined."""
     by = defaultdict(dict)
@@ -31,6 +36,7 @@ def ratios(rows: list[dict], epsilon: float) -> dict:
         by[(r["scenario"], r["discretisation"])][r["planner"]] = r
     per, cost_ratio, quality_met = [], [], 0
     both = 0
+    censored = []  # time-to-quality on every scenario Hybrid A* solved; a miss never gets there
     for pair in by.values():
         h, m = pair.get("hybrid_astar"), pair.get("mcts")
         if not (h and m and h["found"]):
@@ -38,7 +44,9 @@ def ratios(rows: list[dict], epsilon: float) -> dict:
         both += 1
         if m["found"] and m["cost"] is not None:
             cost_ratio.append(m["cost"] / h["cost"])
-        if m.get("time_to_quality_s") is not None:
+        ttq = m.get("time_to_quality_s")
+        censored.append(math.inf if ttq is None else ttq)
+        if ttq is not None:
             quality_met += 1
             per.append(m["time_to_quality_s"] / h["planning_time_s"])
     ha_times = [
@@ -61,6 +69,12 @@ def ratios(rows: list[dict], epsilon: float) -> dict:
             None
             if not (ha_times and mq_times)
             else float(np.median(mq_times) / np.median(ha_times))
+        ),
+        # The same over every scenario Hybrid A* solved, an MCTS miss counted as never: a worse
+        # quality rate cannot look faster. None (strict JSON has no infinity) once the median
+        # scenario is a miss.
+        "ratio_of_medians_censored": _finite_or_none(
+            float(np.median(censored) / np.median(ha_times)) if ha_times and censored else None
         ),
         "mean_cost_ratio": None if not cost_ratio else float(np.mean(cost_ratio)),
     }
@@ -135,7 +149,8 @@ def markdown(summary: dict, header: str = "") -> str:
         f"MCTS vs Hybrid A* (quality: cost <= (1 + {r['epsilon']}) x Hybrid A*'s): "
         f"met on {r['mcts_met_quality']} of {r['scenarios_hybrid_astar_found']} scenarios Hybrid A* "
         f"solved; median per-scenario time ratio {_fmt(r['median_ratio_per_scenario'])}; "
-        f"ratio of medians {_fmt(r['ratio_of_medians'])}; mean cost ratio "
+        f"ratio of medians {_fmt(r['ratio_of_medians'])} "
+        f"({_fmt(r.get('ratio_of_medians_censored'))} with misses counted as never); mean cost ratio "
         f"{_fmt(r['mean_cost_ratio'])}.",
         f"Paths failing the independent check: {summary['invalid_paths']}.",
         "",
