@@ -343,6 +343,7 @@ def test_motion_collides_equals_any_of_its_poses(rng):
     assert 0.05 < got.mean() < 0.95
     st = world.stats
     assert st.poses_checked == motions.shape[0] * motions.shape[1]
+    assert st.skipped > 0  # poses of a motion another pose already condemns are never looked at
     assert (
         st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_fcl
         + st.skipped

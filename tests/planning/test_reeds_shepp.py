@@ -14,6 +14,7 @@ from parkzero.planning.reeds_shepp import (
     dubins_all_paths,
     dubins_shortest_length,
     sample_path,
+    sample_paths,
     shortest_length,
     shortest_lengths,
     shortest_path,
@@ -286,3 +287,29 @@ def test_gear_changes_counts_switches():
     assert path.length_m == pytest.approx(4.5)
     noisy = RSPath("LmSpLp", (Segment("L", -0.0), Segment("S", 3.0), Segment("L", 1e-15)), 1.0)
     assert noisy.gear_changes == 0
+
+
+def test_sample_paths_equals_sample_path_word_by_word():
+    rng = np.random.default_rng(11)
+    degenerate = [
+        RSPath("L", (Segment("L", 1e-12),), 4.0),  # formula noise only: one pose, moved to the end
+        RSPath("LS", (Segment("L", 2.0), Segment("S", 1e-12)), 4.0),
+    ]
+    checked = 0
+    for trial in range(300):
+        a, b = rng.uniform(-10, 10, 3), rng.uniform(-10, 10, 3)
+        words = all_paths(a, b, 4.0) if trial % 2 else dubins_all_paths(a, b, 4.0)
+        words = [*words[: int(rng.integers(1, 8))], *degenerate]
+        spacing = float(rng.choice([0.1, 0.37, 1.0]))
+        for ref, got in zip(
+            [sample_path(a, w, spacing) for w in words],
+            sample_paths(a, words, spacing),
+            strict=True,
+        ):
+            np.testing.assert_array_equal(got.poses, ref.poses)
+            np.testing.assert_array_equal(got.gears, ref.gears)
+            np.testing.assert_array_equal(got.steer_curvature, ref.steer_curvature)
+            assert got.length_m == ref.length_m
+            checked += 1
+    assert checked > 1000
+    assert sample_paths((0.0, 0.0, 0.0), []) == []

@@ -47,8 +47,8 @@ _LOWER_BOUND_SLACK_M = 1e-9
 _EDGE_POINT_SPACING_M = 0.5
 
 # Verdicts of stages 1-2: certainly free (2), outside the bounds (1), certainly colliding (2),
-# or left for fcl (3).
-FREE, OUTSIDE, HIT, UNDECIDED = 0, 1, 2, 3
+# left for fcl (3), or not looked at because another pose of its motion already collides.
+FREE, OUTSIDE, HIT, UNDECIDED, SKIPPED = 0, 1, 2, 3, 4
 
 
 @dataclass(slots=True)
@@ -227,8 +227,14 @@ class CollisionWorld:
         return np.stack([x, y], axis=-1)
 
     # ----------------------------------------------------------------- stages 1 and 2
-    def _prefilter(self, poses: np.ndarray) -> np.ndarray:
-        """Verdict int8 [N] (FREE / OUTSIDE / HIT / UNDECIDED) of stages 1-2 for poses [N, 3]."""
+    def _prefilter(self, poses: np.ndarray, motion: np.ndarray | None = None) -> np.ndarray:
+        """Verdict int8 [N] (FREE / OUTSIDE / HIT / UNDECIDED / SKIPPED) of stages 1-2 for poses
+        [N, 3].
+
+        With motion ids [N] (0 .. M - 1), a pose whose motion already has an outside or hitting
+        pose is dropped from the later stages (SKIPPED): the motion collides whatever it says.
+        Most connection shots collide, and usually an early stage sees it.
+        """
         verdict = np.full(len(poses), OUTSIDE, dtype=np.int8)
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
         # 1) bounds, from the footprint's axis-aligned box: the footprint and the bounds are convex,
@@ -245,6 +251,10 @@ class CollisionWorld:
             & (mid_y + half_y <= b.y_max_m)
         )
         idx = np.flatnonzero(inside)
+        if motion is not None:
+            hit_motion = np.zeros(int(motion[-1]) + 1 if len(motion) else 0, dtype=bool)
+            hit_motion[motion[~inside]] = True
+            idx = self._skip_hit_motions(idx, verdict, motion, hit_motion)
         field, tol = self.field, _DECISION_TOL_M
         # 2) distance field, cheapest test first; each step looks only at what is still open.
         # 2.1) one circle about the footprint centre holding the whole footprint, or its centre
@@ -252,8 +262,13 @@ class CollisionWorld:
         value, gap = field.nearest_node_xy(mid_x[idx], mid_y[idx])
         free = value - gap > self.bounding_radius_m + tol
         verdict[idx[free]] = FREE
-        verdict[idx[value + gap < -tol]] = HIT
-        idx = idx[~free & (value + gap >= -tol)]
+        hit = value + gap < -tol
+        verdict[idx[hit]] = HIT
+        if motion is not None:
+            hit_motion[motion[idx[hit]]] = True
+        idx = idx[~free & ~hit]
+        if motion is not None:
+            idx = self._skip_hit_motions(idx, verdict, motion, hit_motion)
         if idx.size == 0:
             return verdict
         # 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
@@ -267,6 +282,10 @@ class CollisionWorld:
         verdict[idx[free]] = FREE
         verdict[idx[hit]] = HIT
         open_ = ~free & ~hit
+        if motion is not None:
+            hit_motion[motion[idx[hit]]] = True
+            open_ &= ~hit_motion[motion[idx]]
+            verdict[idx[~free & ~hit & ~open_]] = SKIPPED
         idx, x, y, c, s = idx[open_], x[open_], y[open_], c[open_], s[open_]
         # 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly
         #      inside means the areas overlap): the corners, then points along the edges, which
@@ -279,9 +298,20 @@ class CollisionWorld:
             hit = np.any(value + gap < -tol, axis=1)
             verdict[idx[hit]] = HIT
             keep = ~hit
+            if motion is not None:
+                hit_motion[motion[idx[hit]]] = True
+                keep &= ~hit_motion[motion[idx]]
+                verdict[idx[~hit & ~keep]] = SKIPPED
             idx, x, y, c, s = idx[keep], x[keep], y[keep], c[keep], s[keep]
         verdict[idx] = UNDECIDED
         return verdict
+
+    @staticmethod
+    def _skip_hit_motions(idx, verdict, motion, hit_motion) -> np.ndarray:
+        """The open poses idx whose motion is not yet known to collide; the others are SKIPPED."""
+        keep = ~hit_motion[motion[idx]]
+        verdict[idx[~keep]] = SKIPPED
+        return idx[keep]
 
     # ----------------------------------------------------------------- stage 3: fcl
     def _transforms(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -394,7 +424,7 @@ class CollisionWorld:
             raise ValueError(f"poses_nk3 must have shape [N, K, 3], got {p.shape}")
         n, k = p.shape[:2]
         flat = p.reshape(-1, 3)
-        verdict = self._prefilter(flat).reshape(n, k)
+        verdict = self._prefilter(flat, np.repeat(np.arange(n), k)).reshape(n, k)
         out = np.any((verdict == OUTSIDE) | (verdict == HIT), axis=1)
         # 3) fcl, only for the motions no pose has decided yet.
         todo = np.flatnonzero(~out & np.any(verdict == UNDECIDED, axis=1))
@@ -402,7 +432,8 @@ class CollisionWorld:
         hit, sent = self._fcl_any_per_motion(p[todo[rows], cols], rows, len(todo))
         out[todo] = hit
         undecided_total = int(np.count_nonzero(verdict == UNDECIDED))
-        self._count(verdict.ravel(), sent, undecided_total - sent)
+        skipped = int(np.count_nonzero(verdict == SKIPPED))
+        self._count(verdict.ravel(), sent, undecided_total - sent + skipped)
         return out
 
     def clearance(self, poses) -> np.ndarray:

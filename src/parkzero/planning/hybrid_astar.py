@@ -321,7 +321,7 @@ class _Connector:
 
     def _check(self, start: np.ndarray, words, ranked) -> _Shot | None:
         """Sample the words, check all of them in one call; the cheapest free one (or None)."""
-        sampled = [reeds_shepp.sample_path(start, words[i], self.spacing) for _, i in ranked]
+        sampled = reeds_shepp.sample_paths(start, [words[i] for _, i in ranked], self.spacing)
         k_max = max(len(sp.poses) for sp in sampled)
         padded = np.empty((len(sampled), k_max, 3))
         for j, sp in enumerate(sampled):

@@ -33,6 +33,7 @@ __all__ = [
     "dubins_all_paths",
     "dubins_shortest_length",
     "sample_path",
+    "sample_paths",
     "shortest_length",
     "shortest_lengths",
     "shortest_path",
@@ -554,6 +555,93 @@ def sample_path(start: Pose, path: RSPath, max_spacing_m: float = 0.1) -> Sample
         steer_curvature=np.concatenate(kappas),
         length_m=path.length_m,
     )
+
+
+def sample_paths(
+    start: Pose, paths: Sequence[RSPath], max_spacing_m: float = 0.1
+) -> list[SampledPath]:
+    """``sample_path`` for several words from one start, vectorised over all their samples.
+
+    Connection tests sample a few words per node; per word and segment the scalar version pays a
+    handful of small numpy calls. Here a scalar pass walks the segment ends (a few dozen floats),
+    then one batch of array operations fills every sample of every word. Equal to ``sample_path``
+    word by word up to rounding (the tests check it).
+    """
+    if max_spacing_m <= 0:
+        raise ValueError("max_spacing_m must be positive")
+    if not paths:
+        return []
+    x_start, y_start, th_start = (float(v) for v in start)
+    # Per emitted segment: start pose, its sin/cos, curvature, signed length, sample count, gear.
+    seg_x, seg_y, seg_th, seg_k, seg_len, seg_n, seg_gear = [], [], [], [], [], [], []
+    ends, first_gear, first_kappa, seg_count = [], [], [], []
+    for path in paths:
+        x0, y0, th0 = x_start, y_start, th_start
+        live = [g for g in path.segments if abs(g.length_m) > _GEAR_EPS_M]
+        first = live[0] if live else (path.segments[0] if path.segments else Segment("S", 0.0))
+        first_gear.append(first.gear)
+        first_kappa.append(_curvature(first.kind, path.radius_m))
+        emitted = 0
+        for seg in path.segments:
+            length_m = seg.length_m
+            kappa = _curvature(seg.kind, path.radius_m)
+            if abs(length_m) > _GEAR_EPS_M:
+                seg_x.append(x0)
+                seg_y.append(y0)
+                seg_th.append(th0)
+                seg_k.append(kappa)
+                seg_len.append(length_m)
+                seg_n.append(max(1, math.ceil(abs(length_m) / max_spacing_m)))
+                seg_gear.append(seg.gear)
+                emitted += 1
+            # The segment end, exactly as _advance computes it (noise segments still move it).
+            if kappa == 0.0:
+                x0, y0 = x0 + length_m * math.cos(th0), y0 + length_m * math.sin(th0)
+            else:
+                th1 = th0 + kappa * length_m
+                x0 = x0 + (math.sin(th1) - math.sin(th0)) / kappa
+                y0 = y0 - (math.cos(th1) - math.cos(th0)) / kappa
+                th0 = th1
+        ends.append((x0, y0, th0))
+        seg_count.append(emitted)
+    n = np.asarray(seg_n, dtype=np.int64)
+    total = int(n.sum())
+    seg = np.repeat(np.arange(len(n)), n)  # owning segment of every sample
+    k = np.arange(1, total + 1) - np.repeat(np.cumsum(n) - n, n)  # 1 .. n within its segment
+    kappa = np.asarray(seg_k)[seg]
+    sl = np.asarray(seg_len)[seg] * (k / n[seg])
+    th0 = np.asarray(seg_th)[seg]
+    x0, y0 = np.asarray(seg_x)[seg], np.asarray(seg_y)[seg]
+    straight = kappa == 0.0
+    th = th0 + kappa * sl
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = np.where(straight, x0 + sl * np.cos(th0), x0 + (np.sin(th) - np.sin(th0)) / kappa)
+        y = np.where(straight, y0 + sl * np.sin(th0), y0 - (np.cos(th) - np.cos(th0)) / kappa)
+    # Every word's rows in one array: its start pose, then its samples, the last row its end.
+    word_of_segment = np.repeat(np.arange(len(paths)), seg_count)
+    rows = 1 + np.bincount(word_of_segment, weights=n, minlength=len(paths)).astype(np.int64)
+    first_row = np.cumsum(rows) - rows
+    is_sample = np.ones(int(rows.sum()), dtype=bool)
+    is_sample[first_row] = False
+    poses = np.empty((len(is_sample), 3))
+    poses[is_sample, 0], poses[is_sample, 1], poses[is_sample, 2] = x, y, th
+    poses[first_row] = (x_start, y_start, th_start)
+    poses[first_row + rows - 1] = ends  # trailing noise segments move only the end pose
+    poses[:, 2] = wrap_angle(poses[:, 2])
+    gears = np.empty(len(is_sample), dtype=np.int8)
+    gears[is_sample] = np.asarray(seg_gear, dtype=np.int8)[seg]
+    gears[first_row] = first_gear
+    curvature = np.empty(len(is_sample))
+    curvature[is_sample] = kappa
+    curvature[first_row] = first_kappa
+    bounds = np.append(first_row, len(is_sample)).tolist()
+    return [
+        SampledPath(
+            poses=poses[lo:hi], gears=gears[lo:hi], steer_curvature=curvature[lo:hi],
+            length_m=path.length_m,
+        )
+        for lo, hi, path in zip(bounds[:-1], bounds[1:], paths, strict=True)
+    ]  # fmt: skip
 
 
 # --------------------------------------------------------------------------------------------

@@ -199,14 +199,14 @@ class Search:
         ]
         if not words:
             return None
-        # Most shots collide: a coarse pass over every 5th pose rejects them at a fifth of the cost,
-        # and words are sampled lazily, shortest first, so a free first word ends the test.
-        for word in words:
-            poses = rs.sample_path(pose, word, 0.1).poses
-            if self.world.motion_collides(poses[None, ::5])[0]:
-                continue
-            if not self.world.motion_collides(poses[None])[0]:
-                return self._candidate(leaf, poses)
+        # Most shots collide: one coarse pass over every 5th pose of every word rejects them
+        # together (a word stops being looked at once one of its poses hits), then the fine pass
+        # runs on the coarse survivors, shortest first; the first free one is the shot.
+        sampled = [sp.poses for sp in rs.sample_paths(pose, words, 0.1)]
+        free = np.flatnonzero(~self.world.motion_collides(_padded([p[::5] for p in sampled])))
+        for j in free.tolist():
+            if not self.world.motion_collides(sampled[j][None])[0]:
+                return self._candidate(leaf, sampled[j])
         return None
 
     def _candidate(self, leaf: int, shot_poses: np.ndarray) -> Candidate:
@@ -371,6 +371,17 @@ class Search:
         for c in self.candidates:
             good.update(self.tree.path_to(c.node))
         return np.array(sorted(good), dtype=np.int64)
+
+
+def _padded(motions: list[np.ndarray]) -> np.ndarray:
+    """Pose sequences [K_i, 3] as one array [N, max K_i, 3], each padded with its own last pose
+    (a repeated pose changes no collision verdict)."""
+    k_max = max(len(m) for m in motions)
+    out = np.empty((len(motions), k_max, 3))
+    for i, m in enumerate(motions):
+        out[i, : len(m)] = m
+        out[i, len(m) :] = m[-1]
+    return out
 
 
 def batch_of(items: list[tuple[Search, int]]) -> NodeBatch:
