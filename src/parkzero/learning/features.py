@@ -282,6 +282,7 @@ class FeatureRenderer:
         self._cell_x32 = self.cell_x_m.astype(np.float32)
         self._cell_y32 = self.cell_y_m.astype(np.float32)
         self._cache: OrderedDict[str, tuple[Scenario, StaticRaster]] = OrderedDict()
+        self._own_footprints: dict[VehicleParams, np.ndarray] = {}
         self.cache_misses = 0
 
     @property
@@ -314,6 +315,14 @@ class FeatureRenderer:
             self._cache.popitem(last=False)
         return raster
 
+    def _own_footprint(self, vehicle: VehicleParams) -> np.ndarray:
+        """footprint_current: the car at the crop's centre, the same image at every node."""
+        mask = self._own_footprints.get(vehicle)
+        if mask is None:
+            mask = _rect_mask(self._cell_x32, self._cell_y32, np.zeros((1, 3)), vehicle)
+            self._own_footprints[vehicle] = mask
+        return mask
+
     # ------------------------------------------------------------------ render
     def render(self, batch: NodeBatch) -> np.ndarray:
         """features_nchw [B, C, H, W] float32 of the batch's nodes."""
@@ -335,7 +344,7 @@ class FeatureRenderer:
             max_steer[rows] = vehicle.max_steer_rad
             self._static_layers(scene, pose[rows], out, rows)
             gx, gy = self._cell_x32, self._cell_y32
-            out[rows, _CH["footprint_current"]] = _rect_mask(gx, gy, np.zeros((1, 3)), vehicle)
+            out[rows, _CH["footprint_current"]] = self._own_footprint(vehicle)
             out[rows, _CH["footprint_parent"]] = _rect_mask(gx, gy, rel_parent[rows], vehicle)
             out[rows, _CH["footprint_target"]] = _rect_mask(gx, gy, rel_target[rows], vehicle)
         scale = cfg.target_scale_m
