@@ -2,6 +2,7 @@
 
     PYTHONPATH=src python scripts/bench_net.py [--threads 2] [--repeats 20] [--net small]
     PYTHONPATH=src python scripts/bench_net.py --replay-bytes   # replay row size, both layouts
+    PYTHONPATH=src python scripts/bench_net.py --shipped --threads 1   # the shipped TorchScript
 
 Times the model alone (features pre-rendered) and the whole NetworkEvaluator (render + model), in
 eval mode under torch.inference_mode, median of --repeats runs after two warm-up runs.
@@ -193,16 +194,39 @@ def bench_replay_bytes(args) -> None:
             )
 
 
+def bench_shipped(args) -> None:
+    """The shipped TorchScript model as the planners load it (frozen) against the raw script,
+    batch 1, the size one MCTS iteration evaluates."""
+    from parkzero.cli.factory import DEFAULT_MODEL
+    from parkzero.learning.learner import load_evaluator
+
+    frozen = load_evaluator(DEFAULT_MODEL).model
+    raw = torch.jit.load(str(DEFAULT_MODEL)).eval()
+    x = torch.zeros((1, 17, 32, 32))
+    for name, model in (("raw TorchScript", raw), ("frozen (load_evaluator)", frozen)):
+
+        def call(model=model):
+            with torch.inference_mode():
+                model(x)
+
+        for _ in range(50):  # the profiling executor settles on its first calls
+            call()
+        print(f"{name:>24}: {_median_ms(call, args.repeats):.3f} ms at batch 1")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--replay-bytes", action="store_true")
     parser.add_argument("--net", choices=["default", "small"], default="default")
+    parser.add_argument("--shipped", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     if args.replay_bytes:
         bench_replay_bytes(args)
+    elif args.shipped:
+        bench_shipped(args)
     else:
         bench_net(args)
 

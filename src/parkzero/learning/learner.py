@@ -383,6 +383,9 @@ def load_evaluator(path: str | os.PathLike, device: str | torch.device = "cpu") 
             meta = json.loads(extra[TORCHSCRIPT_META])
         except (RuntimeError, ValueError) as err:
             raise CheckpointError(path, f"not a parkzero TorchScript model ({err})") from None
+        # For inference only: freezing folds batch norm into the convolutions and inlines the
+        # weights, a sixth off a batch-1 forward pass of the shipped net (scripts/bench_net.py --shipped).
+        model = torch.jit.freeze(model.eval())
         return NetworkEvaluator(
             model, FeatureConfig(**meta["features"]), device, num_actions=int(meta["num_actions"])
         )
