@@ -6,8 +6,8 @@ step length), integrated as exact arcs. g accumulates the shared C_path incremen
 (`costs.motion_cost`: efficiency, gear and steering changes, safety from
 `world.clearance_lower_bound`), so the path's reported cost (`paths.cost_of`) is the quantity MCTS
 reports too. h = max(obstacle-aware 2-D grid distance, obstacle-free Reeds–Shepp length) times the
-cheapest cost per metre. Goal shots (Reeds–Shepp or Dubins, the cheapest collision-free word) are
-tried periodically, at every expansion near the goal. By default the first collision-free shot ends
+cheapest cost per metre. Goal shots (`connection.GoalConnector`, shared with MCTS: the cheapest
+collision-free Reeds–Shepp or Dubins word) are tried periodically, at every expansion near the goal. By default the first collision-free shot ends
 the search (classic Hybrid A*); with `stop_at_first_connection=False` a shot becomes a goal entry
 of the open list at its full cost and the search ends when that entry is popped.
 
@@ -25,8 +25,8 @@ from typing import NoReturn
 
 import numpy as np
 
-from parkzero.planning import reeds_shepp
 from parkzero.planning.common import ActionSet, Connector, Direction, Discretisation, PlanResult
+from parkzero.planning.connection import ROOT_ACTION, GoalConnector, Shot
 from parkzero.planning.costs import CostWeights, motion_cost, safety_rate
 from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic, rs_lengths
 from parkzero.planning.paths import cost_of, join, reverse_path
@@ -36,10 +36,7 @@ from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
 __all__ = ["HybridAStarConfig", "Primitives", "admit_children", "plan"]
 
 PLANNER = "hybrid_astar"
-ROOT_ACTION = -1  # action id of the root (no arriving motion)
 GOAL_ENTRY = -1  # node id of an open-list entry that is a complete start..goal path
-_GEAR_EPS_M = 1e-9  # Reeds–Shepp segments shorter than this are formula noise
-_STEER_CHANGE_EPS_RAD = 1e-3  # as in costs.py: smaller steering differences are not changes
 
 
 @dataclass(frozen=True, slots=True)
@@ -233,122 +230,6 @@ class _Tree:
         return np.asarray(ids[::-1], dtype=np.int64)
 
 
-@dataclass(frozen=True, slots=True)
-class _Shot:
-    """A collision-free goal connection in driving order: poses [K, 4] and its cost increment."""
-
-    path: np.ndarray
-    cost: float
-
-
-class _Connector:
-    """Goal shots: candidate words sorted by a clearance-free cost, sampled and checked lazily."""
-
-    def __init__(self, config: HybridAStarConfig, vehicle: VehicleParams, world, prims: Primitives):
-        self.radius_m = vehicle.min_turning_radius_m
-        self.max_steer = vehicle.max_steer_rad
-        self.weights = config.cost
-        self.spacing = config.sample_spacing_m
-        self.max_words = config.max_analytic_words
-        self.world = world
-        self.prims = prims
-        self.forward = config.direction == Direction.FORWARD
-        self.words = (
-            reeds_shepp.all_paths
-            if config.connector == Connector.REEDS_SHEPP
-            else reeds_shepp.dubins_all_paths
-        )
-
-    def _steer(self, kind: str) -> float:
-        return {"L": self.max_steer, "R": -self.max_steer, "S": 0.0}[kind]
-
-    def _base_cost(self, path: reeds_shepp.RSPath, node_action: int) -> float:
-        """Cost of a word without its safety term, junction with the tree included."""
-        w = self.weights
-        segs = [s for s in path.segments if abs(s.length_m) > _GEAR_EPS_M]
-        if not segs:
-            return math.inf
-        eff = sum(
-            (w.forward_per_m if s.length_m > 0 else w.reverse_per_m) * abs(s.length_m) for s in segs
-        )
-        gears = [1 if s.length_m > 0 else -1 for s in segs]
-        steers = [self._steer(s.kind) for s in segs]
-        if self.forward:
-            # node (its arriving motion) -> word -> goal
-            if node_action == ROOT_ACTION:
-                gears, steers = [0, *gears], [0.0, *steers]
-            else:
-                gears = [int(self.prims.drive_gear[node_action]), *gears]
-                steers = [float(self.prims.steer_rad[node_action]), *steers]
-        else:
-            # start (straight wheels) -> word -> node -> the motion the car drives out of it
-            steers = [0.0, *steers]
-            if node_action != ROOT_ACTION:
-                gears = [*gears, int(self.prims.drive_gear[node_action])]
-                steers = [*steers, float(self.prims.steer_rad[node_action])]
-        changes = sum(1 for a, b in zip(gears, gears[1:], strict=False) if a and b and a != b)
-        steer = sum(
-            d
-            for d in (abs(b - a) for a, b in zip(steers, steers[1:], strict=False))
-            if d > _STEER_CHANGE_EPS_RAD
-        )
-        return eff + w.gear_change * changes + w.steer_change_per_rad * steer
-
-    def connect(
-        self, pose: np.ndarray, node_action: int, target: np.ndarray, budget: float
-    ) -> _Shot | None:
-        """Cheapest collision-free word between pose and target (driving order) under budget."""
-        start, goal = (pose, target) if self.forward else (target, pose)
-        words = self.words(start, goal, self.radius_m)
-        # 2.1) rank the words by their cost without safety, a lower bound of their full cost
-        ranked = sorted((self._base_cost(p, node_action), i) for i, p in enumerate(words))
-        ranked = [(c, i) for c, i in ranked[: self.max_words] if c < budget]
-        if not ranked:
-            return None
-        # 2.2) the cheapest word alone first: it is the answer whenever it is free and no other
-        # word's lower bound beats its full cost (the common case away from obstacles)
-        best = self._check(start, words, ranked[:1])
-        if best is not None and (len(ranked) == 1 or best.cost <= ranked[1][0]):
-            return best
-        rest = [(c, i) for c, i in ranked[1:] if c < (budget if best is None else best.cost)]
-        if not rest:
-            return best
-        # 2.3) the others in one vectorised check
-        other = self._check(start, words, rest)
-        if other is not None and (best is None or other.cost < best.cost):
-            best = other
-        return best
-
-    def _check(self, start: np.ndarray, words, ranked) -> _Shot | None:
-        """Sample the words, check all of them in one call; the cheapest free one (or None)."""
-        sampled = reeds_shepp.sample_paths(start, [words[i] for _, i in ranked], self.spacing)
-        k_max = max(len(sp.poses) for sp in sampled)
-        padded = np.empty((len(sampled), k_max, 3))
-        for j, sp in enumerate(sampled):
-            n = len(sp.poses)
-            padded[j, :n] = sp.poses
-            padded[j, n:] = sp.poses[-1]  # the end pose again: changes no verdict
-        # Checked as motions: fcl stops at a word's first colliding pose, and never runs for a
-        # word the prefilter already sees hit.
-        free = np.flatnonzero(~self.world.motion_collides(padded))
-        if free.size == 0:
-            return None
-        clear = self.world.clearance_lower_bound(padded[free, 1:]).reshape(len(free), k_max - 1)
-        best: _Shot | None = None
-        for row, j in enumerate(free.tolist()):
-            poses = sampled[j].poses
-            step = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
-            rate = safety_rate(clear[row, : len(step)], self.weights) * step
-            if not self.forward:
-                # The word ends at the node, whose pose the tree's g already charged (see plan).
-                rate = rate[:-1]
-            safety = float(rate.sum())
-            cost = ranked[j][0] + safety
-            if best is None or cost < best.cost:
-                best = _Shot(np.column_stack([poses, sampled[j].gears.astype(float)]), cost)
-        return best
-
-
 def _not_found(start_t: float, expansions: int, reason: str, visited=None) -> PlanResult:
     return PlanResult(
         found=False,
@@ -378,7 +259,17 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
     grid: GridHeuristic = build_grid_heuristic(
         scenario, target[:2], config.heuristic_grid_m, config.heuristic_inflation_m
     )
-    connector = _Connector(config, vehicle, world, prims)
+    connector = GoalConnector(
+        world=world,
+        vehicle=vehicle,
+        cost=config.cost,
+        direction=config.direction,
+        connector=config.connector,
+        drive_gear=prims.drive_gear,
+        steer_rad=prims.steer_rad,
+        max_words=config.max_analytic_words,
+        spacing_m=config.sample_spacing_m,
+    )
     disc = config.discretisation
     radius = vehicle.min_turning_radius_m
     min_w = min(config.cost.forward_per_m, config.cost.reverse_per_m)
@@ -416,7 +307,7 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
     heap: list[tuple[float, int, int]] = [(h0 * h_scale, 0, 0)]
     seq = 1
     best_cost = math.inf
-    best: tuple[int, _Shot] | None = None
+    best: tuple[int, Shot] | None = None
     time_to_first: float | None = None
     improvements: list[tuple[float, float]] = []  # (time_s, C_path as the search costs it)
     expanded: list[int] = []
@@ -589,7 +480,7 @@ def admit_children(
     return accept
 
 
-def _assemble(tree: _Tree, prims: Primitives, node: int, shot: _Shot, forward: bool) -> np.ndarray:
+def _assemble(tree: _Tree, prims: Primitives, node: int, shot: Shot, forward: bool) -> np.ndarray:
     """The driving-order path [K, 4]: tree motions root..node and the goal shot."""
     ids = tree.lineage(node)
     rows = [np.array([[*tree.pose[ids[0]], 1.0]])]

@@ -44,7 +44,7 @@ class MCTSConfig:
     max_expansions: int = 50_000
     num_paths: int = 1  # stop after this many distinct connected nodes (K)
     target_cost: float | None = None  # stop as soon as the best path costs at most this
-    max_connect_words: int = 3  # Reeds-Shepp words tried (shortest first) per connection test
+    max_connect_words: int = 3  # Reeds-Shepp words checked (cheapest by cost bound first) per test
     max_connect_length_m: float = 40.0
     dirichlet_alpha: float = 0.3
     dirichlet_fraction: float = 0.25

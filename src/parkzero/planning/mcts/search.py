@@ -2,7 +2,7 @@
 
 Each iteration: 1) selection by eq. (4) PUCT down to an UNEXPLORED node; 2) expansion: every action
 advanced by the bicycle model at once, children trimmed on collision / bounds / repeated cell;
-2.1) connection: collision-free Reeds-Shepp (or Dubins) shots to the destination; 3) simulation:
+2.1) connection: the cheapest collision-free Reeds-Shepp (or Dubins) shot to the destination; 3) simulation:
 V = alpha0 * v - C_path / scale, eq. (5), with v from the evaluator; 4) backpropagation, Alg. 1.
 Steps 1, 2 and 2.1 need no network, so many searches prepare their leaves first and one batched
 evaluator call serves them all (`run_lockstep`).
@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from parkzero.collision import CollisionWorld
-from parkzero.planning import reeds_shepp as rs
-from parkzero.planning.common import Connector, Direction, PlanResult
+from parkzero.planning.common import Direction, PlanResult
+from parkzero.planning.connection import ROOT_ACTION, GoalConnector
 from parkzero.planning.costs import motion_cost
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
 from parkzero.planning.mcts.evaluators import Evaluator, NodeBatch
@@ -77,7 +77,17 @@ class Search:
             root_pose, self.target = self.scenario.start.as_array(), self.scenario.goal.as_array()
         else:
             root_pose, self.target = self.scenario.goal.as_array(), self.scenario.start.as_array()
-        self.radius_m = vehicle.min_turning_radius_m
+        self.connector = GoalConnector(
+            world=self.world,
+            vehicle=vehicle,
+            cost=cfg.cost,
+            direction=cfg.direction,
+            connector=cfg.connector,
+            drive_gear=self.action_gear * int(self.drive_sign),
+            steer_rad=self.action_steer,
+            max_words=cfg.max_connect_words,
+            max_length_m=cfg.max_connect_length_m,
+        )
         self.tree = Tree(self.num_actions)
         self.tree.add_nodes(root_pose[None], 0, 0.0, 0.0, -1, -1)
         self.cells: set[int] = {int(cfg.discretisation.cell_keys(root_pose[None])[0])}
@@ -187,27 +197,16 @@ class Search:
 
     # ------------------------------------------------------------------ 2.1) connection
     def _connect(self, leaf: int) -> Candidate | None:
-        """Shortest collision-free Reeds-Shepp (or Dubins) shot from the leaf to the target."""
-        cfg, tree = self.config, self.tree
-        pose = tree.pose[leaf]
-        if cfg.connector == Connector.REEDS_SHEPP:
-            words = rs.all_paths(pose, self.target, self.radius_m)
-        else:
-            words = rs.dubins_all_paths(pose, self.target, self.radius_m)
-        words = [
-            w for w in words[: cfg.max_connect_words] if w.length_m <= cfg.max_connect_length_m
-        ]
-        if not words:
+        """The cheapest collision-free goal shot from the leaf (`connection.GoalConnector`, the
+        one Hybrid A* uses), as a complete path."""
+        tree = self.tree
+        action = ROOT_ACTION if leaf == ROOT else int(tree.action[leaf])
+        shot = self.connector.connect(tree.pose[leaf], action, self.target)
+        if shot is None:
             return None
-        # Most shots collide: one coarse pass over every 5th pose of every word rejects them
-        # together (a word stops being looked at once one of its poses hits), then the fine pass
-        # runs on the coarse survivors, shortest first; the first free one is the shot.
-        sampled = [sp.poses for sp in rs.sample_paths(pose, words, 0.1)]
-        free = np.flatnonzero(~self.world.motion_collides(_padded([p[::5] for p in sampled])))
-        for j in free.tolist():
-            if not self.world.motion_collides(sampled[j][None])[0]:
-                return self._candidate(leaf, sampled[j])
-        return None
+        # The shot is in driving order; the candidate wants it in search order, from the leaf.
+        forward = self.config.direction == Direction.FORWARD
+        return self._candidate(leaf, shot.path[:, :3] if forward else shot.path[::-1, :3])
 
     def _candidate(self, leaf: int, shot_poses: np.ndarray) -> Candidate:
         path = np.concatenate([self.tree_poses_to(leaf), shot_poses[1:]])
@@ -371,17 +370,6 @@ class Search:
         for c in self.candidates:
             good.update(self.tree.path_to(c.node))
         return np.array(sorted(good), dtype=np.int64)
-
-
-def _padded(motions: list[np.ndarray]) -> np.ndarray:
-    """Pose sequences [K_i, 3] as one array [N, max K_i, 3], each padded with its own last pose
-    (a repeated pose changes no collision verdict)."""
-    k_max = max(len(m) for m in motions)
-    out = np.empty((len(motions), k_max, 3))
-    for i, m in enumerate(motions):
-        out[i, : len(m)] = m
-        out[i, len(m) :] = m[-1]
-    return out
 
 
 def batch_of(items: list[tuple[Search, int]]) -> NodeBatch:

@@ -1,0 +1,173 @@
+"""Goal connection ("analytic expansion"), shared by both planners: a collision-free Reeds–Shepp
+(or Dubins) shot between a search node and the search's target.
+
+The candidate words are ranked by their C_path without the safety term, the junction with the tree
+included; that is a lower bound of their full cost, so the cheapest word alone is checked first and
+is the answer whenever it is free and no other word's bound beats its full cost (the common case
+away from obstacles). Otherwise the other candidates are checked together. Checking is coarse
+first (every 5th pose, 0.5 m apart at the default spacing: most shots collide, and a fifth of the
+poses shows it), then every pose of the coarse survivors. The result equals checking every pose of
+every candidate.
+
+Both planners use one connector so that their goal shots, and so their path qualities, compare like
+with like.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from parkzero.planning import reeds_shepp
+from parkzero.planning.common import Connector, Direction
+from parkzero.planning.costs import CostWeights, safety_rate
+from parkzero.vehicle import VehicleParams
+
+ROOT_ACTION = -1  # action id of a root (no arriving motion)
+
+_GEAR_EPS_M = 1e-9  # Reeds–Shepp segments shorter than this are formula noise
+_STEER_CHANGE_EPS_RAD = 1e-3  # as in costs.py: smaller steering differences are not changes
+_COARSE_STRIDE = 5  # the coarse pass checks every this-many-th pose
+
+
+@dataclass(frozen=True, slots=True)
+class Shot:
+    """A collision-free connection in driving order: poses with gear [K, 4], and its cost (C_path
+    of the shot, the junction with the tree included)."""
+
+    path: np.ndarray
+    cost: float
+
+
+class GoalConnector:
+    """Cheapest collision-free shot from a node to the target among the best-ranked words.
+
+    `drive_gear` [A] and `steer_rad` [A] are the gear the car drives each action in and its
+    front-wheel angle: the junction between the word and the node's arriving motion costs a gear
+    or steering change like any other.
+    """
+
+    def __init__(
+        self,
+        *,
+        world,
+        vehicle: VehicleParams,
+        cost: CostWeights,
+        direction: Direction,
+        connector: Connector,
+        drive_gear: np.ndarray,
+        steer_rad: np.ndarray,
+        max_words: int,
+        spacing_m: float = 0.1,
+        max_length_m: float = math.inf,
+    ) -> None:
+        self.world = world
+        self.radius_m = vehicle.min_turning_radius_m
+        self.max_steer = vehicle.max_steer_rad
+        self.weights = cost
+        self.forward = direction == Direction.FORWARD
+        self.drive_gear = np.asarray(drive_gear)
+        self.steer_rad = np.asarray(steer_rad, dtype=float)
+        self.max_words = max_words
+        self.spacing_m = spacing_m
+        self.max_length_m = max_length_m
+        self.words = (
+            reeds_shepp.all_paths
+            if connector == Connector.REEDS_SHEPP
+            else reeds_shepp.dubins_all_paths
+        )
+
+    def _steer(self, kind: str) -> float:
+        return {"L": self.max_steer, "R": -self.max_steer, "S": 0.0}[kind]
+
+    def base_cost(self, path: reeds_shepp.RSPath, node_action: int) -> float:
+        """C_path of a word without its safety term, the junction with the tree included."""
+        w = self.weights
+        segs = [s for s in path.segments if abs(s.length_m) > _GEAR_EPS_M]
+        if not segs:
+            return math.inf
+        eff = sum(
+            (w.forward_per_m if s.length_m > 0 else w.reverse_per_m) * abs(s.length_m) for s in segs
+        )
+        gears = [1 if s.length_m > 0 else -1 for s in segs]
+        steers = [self._steer(s.kind) for s in segs]
+        if self.forward:
+            # node (its arriving motion) -> word -> goal
+            if node_action == ROOT_ACTION:
+                gears, steers = [0, *gears], [0.0, *steers]
+            else:
+                gears = [int(self.drive_gear[node_action]), *gears]
+                steers = [float(self.steer_rad[node_action]), *steers]
+        else:
+            # start (straight wheels) -> word -> node -> the motion the car drives out of it
+            steers = [0.0, *steers]
+            if node_action != ROOT_ACTION:
+                gears = [*gears, int(self.drive_gear[node_action])]
+                steers = [*steers, float(self.steer_rad[node_action])]
+        changes = sum(1 for a, b in zip(gears, gears[1:], strict=False) if a and b and a != b)
+        steer = sum(
+            d
+            for d in (abs(b - a) for a, b in zip(steers, steers[1:], strict=False))
+            if d > _STEER_CHANGE_EPS_RAD
+        )
+        return eff + w.gear_change * changes + w.steer_change_per_rad * steer
+
+    def connect(
+        self, pose: np.ndarray, node_action: int, target: np.ndarray, budget: float = math.inf
+    ) -> Shot | None:
+        """Cheapest collision-free word between pose and target (driving order) under budget."""
+        start, goal = (pose, target) if self.forward else (target, pose)
+        words = [
+            w for w in self.words(start, goal, self.radius_m) if w.length_m <= self.max_length_m
+        ]
+        # 1) rank the words by their cost without safety, a lower bound of their full cost
+        ranked = sorted((self.base_cost(p, node_action), i) for i, p in enumerate(words))
+        ranked = [(c, i) for c, i in ranked[: self.max_words] if c < budget]
+        if not ranked:
+            return None
+        # 2) the cheapest word alone first
+        best = self._check(start, words, ranked[:1])
+        if best is not None and (len(ranked) == 1 or best.cost <= ranked[1][0]):
+            return best
+        rest = [(c, i) for c, i in ranked[1:] if c < (budget if best is None else best.cost)]
+        if not rest:
+            return best
+        # 3) the others in one vectorised check
+        other = self._check(start, words, rest)
+        if other is not None and (best is None or other.cost < best.cost):
+            best = other
+        return best
+
+    def _check(self, start: np.ndarray, words, ranked) -> Shot | None:
+        """Sample the words, check all of them together; the cheapest free one (or None)."""
+        sampled = reeds_shepp.sample_paths(start, [words[i] for _, i in ranked], self.spacing_m)
+        k_max = max(len(sp.poses) for sp in sampled)
+        padded = np.empty((len(sampled), k_max, 3))
+        for j, sp in enumerate(sampled):
+            n = len(sp.poses)
+            padded[j, :n] = sp.poses
+            padded[j, n:] = sp.poses[-1]  # the end pose again: changes no verdict
+        # Checked as motions: a word stops being looked at once one of its poses hits.
+        free = np.flatnonzero(~self.world.motion_collides(padded[:, ::_COARSE_STRIDE]))
+        if free.size:
+            free = free[~self.world.motion_collides(padded[free])]
+        if free.size == 0:
+            return None
+        clear = self.world.clearance_lower_bound(padded[free, 1:]).reshape(len(free), k_max - 1)
+        best: Shot | None = None
+        for row, j in enumerate(free.tolist()):
+            poses = sampled[j].poses
+            step = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
+            rate = safety_rate(clear[row, : len(step)], self.weights) * step
+            if not self.forward:
+                # The word ends at the node, whose pose the tree already charged.
+                rate = rate[:-1]
+            cost = ranked[j][0] + float(rate.sum())
+            if best is None or cost < best.cost:
+                best = Shot(np.column_stack([poses, sampled[j].gears.astype(float)]), cost)
+        return best
+
+
+__all__ = ["ROOT_ACTION", "GoalConnector", "Shot"]

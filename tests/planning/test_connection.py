@@ -1,0 +1,82 @@
+"""The shared goal connector: its shortcuts return what checking every candidate word would."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from parkzero.collision import CollisionWorld
+from parkzero.planning.common import ActionSet, Connector, Direction
+from parkzero.planning.connection import ROOT_ACTION, GoalConnector
+from parkzero.planning.costs import CostWeights
+from parkzero.scenario.generator import generate
+
+
+def _connector(world, direction, max_words=6, max_length_m=math.inf):
+    vehicle = world.scenario.vehicle
+    actions = ActionSet()
+    gear = np.sign(actions.distance_m()).astype(int)
+    return GoalConnector(
+        world=world,
+        vehicle=vehicle,
+        cost=CostWeights(),
+        direction=direction,
+        connector=Connector.REEDS_SHEPP,
+        drive_gear=gear if direction == Direction.FORWARD else -gear,
+        steer_rad=actions.steer_rad(vehicle.max_steer_rad),
+        max_words=max_words,
+        max_length_m=max_length_m,
+    )
+
+
+def _free_poses(world, rng, n):
+    b = world.scenario.bounds
+    out = []
+    while len(out) < n:
+        p = np.array([rng.uniform(b.x_min_m, b.x_max_m), rng.uniform(b.y_min_m, b.y_max_m),
+                      rng.uniform(-math.pi, math.pi)])  # fmt: skip
+        if not world.collides(p[None])[0]:
+            out.append(p)
+    return out
+
+
+@pytest.mark.parametrize("direction", [Direction.FORWARD, Direction.FROM_GOAL])
+def test_connect_equals_the_cheapest_of_every_candidate_checked_alone(direction):
+    scenario = generate("perpendicular", "complex", "val", 3)
+    world = CollisionWorld(scenario)
+    conn = _connector(world, direction)
+    rng = np.random.default_rng(5)
+    found = 0
+    poses = _free_poses(world, rng, 120)
+    for pose, target in zip(poses[::2], poses[1::2], strict=True):
+        action = int(rng.integers(-1, 14))  # ROOT_ACTION or an arriving action
+        shot = conn.connect(pose, action, target)
+        start, goal = (pose, target) if direction == Direction.FORWARD else (target, pose)
+        words = conn.words(start, goal, conn.radius_m)
+        ranked = sorted((conn.base_cost(w, action), i) for i, w in enumerate(words))[:6]
+        alone = [conn._check(start, words, [r]) for r in ranked]
+        costs = [s.cost for s in alone if s is not None]
+        if shot is None:
+            assert not costs
+            continue
+        found += 1
+        assert shot.cost == pytest.approx(min(costs))
+        # Driving order from the start to the goal of the shot; collision-free by fcl itself.
+        np.testing.assert_allclose(shot.path[0, :3], start, atol=1e-9)
+        np.testing.assert_allclose(shot.path[-1, :2], goal[:2], atol=1e-6)
+        assert not world.collides_fcl(shot.path[:, :3]).any()
+        assert set(np.unique(shot.path[:, 3])) <= {-1.0, 1.0}
+    assert found >= 10  # the property was exercised on real shots, not only on misses
+
+
+def test_budget_and_length_limit_exclude_words():
+    scenario = generate("diagonal", "normal", "val", 0)
+    world = CollisionWorld(scenario)
+    pose, target = scenario.goal.as_array(), scenario.start.as_array()
+    free = _connector(world, Direction.FROM_GOAL).connect(pose, ROOT_ACTION, target)
+    assert free is not None
+    assert _connector(world, Direction.FROM_GOAL).connect(pose, ROOT_ACTION, target, 1e-3) is None
+    short = _connector(world, Direction.FROM_GOAL, max_length_m=0.5)
+    assert short.connect(pose, ROOT_ACTION, target) is None
