@@ -2,12 +2,10 @@
 (or Dubins) shot between a search node and the search's target.
 
 The candidate words are ranked by their C_path without the safety term, the junction with the tree
-included; that is a lower bound of their full cost, so the cheapest word alone is checked first and
-is the answer whenever it is free and no other word's bound beats its full cost (the common case
-away from obstacles). Otherwise the other candidates are checked together. Checking is coarse
-first (every 5th pose, 0.5 m apart at the default spacing: most shots collide, and a fifth of the
-poses shows it), then every pose of the coarse survivors. The result equals checking every pose of
-every candidate.
+included (a lower bound of their full cost), and the best few are sampled and checked together.
+Checking is coarse first (every 5th pose, 0.5 m apart at the default spacing: most shots collide,
+and a fifth of the poses shows it), then every pose of the coarse survivors; the cheapest free word
+by full cost is the shot. The result equals checking every pose of every candidate.
 
 Both planners use one connector so that their goal shots, and so their path qualities, compare like
 with like.
@@ -122,23 +120,14 @@ class GoalConnector:
         words = [
             w for w in self.words(start, goal, self.radius_m) if w.length_m <= self.max_length_m
         ]
-        # 1) rank the words by their cost without safety, a lower bound of their full cost
+        # Rank the words by their cost without safety, a lower bound of their full cost, and
+        # check the best few together: most shots collide, and one round of sampling and checking
+        # costs less than trying the cheapest word alone first.
         ranked = sorted((self.base_cost(p, node_action), i) for i, p in enumerate(words))
         ranked = [(c, i) for c, i in ranked[: self.max_words] if c < budget]
         if not ranked:
             return None
-        # 2) the cheapest word alone first
-        best = self._check(start, words, ranked[:1])
-        if best is not None and (len(ranked) == 1 or best.cost <= ranked[1][0]):
-            return best
-        rest = [(c, i) for c, i in ranked[1:] if c < (budget if best is None else best.cost)]
-        if not rest:
-            return best
-        # 3) the others in one vectorised check
-        other = self._check(start, words, rest)
-        if other is not None and (best is None or other.cost < best.cost):
-            best = other
-        return best
+        return self._check(start, words, ranked)
 
     def _check(self, start: np.ndarray, words, ranked) -> Shot | None:
         """Sample the words, check all of them together; the cheapest free one (or None)."""
