@@ -19,6 +19,7 @@ $bin/python scripts/bench_collision.py --n 100000 --repeats 3 | tee "$out/collis
 # Network: parameters and CPU inference time per batch size; replay bytes per row (issue 5)
 $bin/python scripts/bench_net.py --threads 1 | tee "$out/net.md"
 $bin/python scripts/bench_net.py --threads 1 --net small | tee "$out/net-small.md"
+$bin/python scripts/bench_net.py --threads 1 --shipped --repeats 500 | tee "$out/net-shipped.md"
 $bin/python scripts/bench_net.py --replay-bytes | tee "$out/replay-bytes.md"
 
 # Hybrid A* at three discretisations, 60 val scenarios per level (issue 3)
