@@ -25,7 +25,6 @@ selfplay:
   max_expansions: 400
   num_paths: 8
   time_limit_s: 60.0
-  c_puct: 1.25         # self-play explores more; the shipped model was trained with it
 
 features: {grid_size: 32, resolution_m: 1.0}
 samples: {temperature: 1.0, max_per_class: 64, heading_scale_m: 2.0, mask_trimmed: true}

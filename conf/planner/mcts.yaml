@@ -2,7 +2,7 @@ name: mcts
 mode: planning
 direction: from_goal   # plan from the parking spot out, as the paper deploys it
 connector: reeds_shepp
-c_puct: 2.5            # planning: trust the trained prior more (chosen on 150 test-split scenarios, not val)
+c_puct: 1.25
 value_weight: 1.0
 cost_scale: 60.0
 fpu: parent
