@@ -33,5 +33,8 @@ $bin/parkzero-bench planners=[hybrid_astar] split=val n=30 levels=[extreme] work
 $bin/parkzero-bench planners=[hybrid_astar] split=val n=60 levels=[normal,complex] workers=2 \
   hybrid_astar.direction=forward figures=0 out="$out/hybrid-forward"
 
+# Where a trained MCTS iteration spends its time
+$bin/python scripts/profile_mcts.py | tee "$out/profile-mcts.md"
+
 # Self-play and learner throughput with 1 and 2 workers (issue 6)
 $bin/python scripts/bench_selfplay.py --tasks 6 --episodes-per-task 4 | tee "$out/selfplay.jsonl"
