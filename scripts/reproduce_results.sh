@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every measured figure in the README (the headline comparison first). 13 minutes on 2 cores.
+# Every measured figure in the README (the headline comparison first). About 11 minutes on 2 cores.
 #   bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
