@@ -48,7 +48,7 @@ def ratios(rows: list[dict], epsilon: float) -> dict:
         censored.append(math.inf if ttq is None else ttq)
         if ttq is not None:
             quality_met += 1
-            per.append(m["time_to_quality_s"] / h["planning_time_s"])
+            per.append(ttq / h["planning_time_s"])
     ha_times = [
         p["hybrid_astar"]["planning_time_s"]
         for p in by.values()

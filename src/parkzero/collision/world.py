@@ -250,11 +250,21 @@ class CollisionWorld:
             & (mid_y - half_y >= b.y_min_m)
             & (mid_y + half_y <= b.y_max_m)
         )
-        idx = np.flatnonzero(inside)
-        if motion is not None:
-            hit_motion = np.zeros(int(motion[-1]) + 1 if len(motion) else 0, dtype=bool)
-            hit_motion[motion[~inside]] = True
-            idx = self._skip_hit_motions(idx, verdict, motion, hit_motion)
+        hit_motion = (
+            None if motion is None else np.zeros(int(motion[-1]) + 1 if len(motion) else 0, bool)
+        )
+
+        def survivors(idx, hit, keep):
+            """keep, less the open poses whose motion now has a colliding pose (SKIPPED)."""
+            if hit_motion is None:
+                return keep
+            hit_motion[motion[idx[hit]]] = True
+            alive = keep & ~hit_motion[motion[idx]]
+            verdict[idx[keep & ~alive]] = SKIPPED
+            return alive
+
+        every = np.arange(len(poses))
+        idx = every[survivors(every, ~inside, inside)]
         field, tol = self.field, _DECISION_TOL_M
         # 2) distance field, cheapest test first; each step looks only at what is still open.
         # 2.1) one circle about the footprint centre holding the whole footprint, or its centre
@@ -264,11 +274,7 @@ class CollisionWorld:
         verdict[idx[free]] = FREE
         hit = value + gap < -tol
         verdict[idx[hit]] = HIT
-        if motion is not None:
-            hit_motion[motion[idx[hit]]] = True
-        idx = idx[~free & ~hit]
-        if motion is not None:
-            idx = self._skip_hit_motions(idx, verdict, motion, hit_motion)
+        idx = idx[survivors(idx, hit, ~free & ~hit)]
         if idx.size == 0:
             return verdict
         # 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
@@ -281,11 +287,7 @@ class CollisionWorld:
         hit = np.any(value + gap < -tol, axis=1)
         verdict[idx[free]] = FREE
         verdict[idx[hit]] = HIT
-        open_ = ~free & ~hit
-        if motion is not None:
-            hit_motion[motion[idx[hit]]] = True
-            open_ &= ~hit_motion[motion[idx]]
-            verdict[idx[~free & ~hit & ~open_]] = SKIPPED
+        open_ = survivors(idx, hit, ~free & ~hit)
         idx, x, y, c, s = idx[open_], x[open_], y[open_], c[open_], s[open_]
         # 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly
         #      inside means the areas overlap): the corners, then points along the edges, which
@@ -297,21 +299,10 @@ class CollisionWorld:
             value, gap = field.nearest_node_xy(x + c * lx - s * ly, y + s * lx + c * ly)
             hit = np.any(value + gap < -tol, axis=1)
             verdict[idx[hit]] = HIT
-            keep = ~hit
-            if motion is not None:
-                hit_motion[motion[idx[hit]]] = True
-                keep &= ~hit_motion[motion[idx]]
-                verdict[idx[~hit & ~keep]] = SKIPPED
+            keep = survivors(idx, hit, ~hit)
             idx, x, y, c, s = idx[keep], x[keep], y[keep], c[keep], s[keep]
         verdict[idx] = UNDECIDED
         return verdict
-
-    @staticmethod
-    def _skip_hit_motions(idx, verdict, motion, hit_motion) -> np.ndarray:
-        """The open poses idx whose motion is not yet known to collide; the others are SKIPPED."""
-        keep = ~hit_motion[motion[idx]]
-        verdict[idx[~keep]] = SKIPPED
-        return idx[keep]
 
     # ----------------------------------------------------------------- stage 3: fcl
     def _transforms(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

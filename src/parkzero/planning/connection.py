@@ -20,13 +20,12 @@ import numpy as np
 
 from parkzero.planning import reeds_shepp
 from parkzero.planning.common import Connector, Direction
-from parkzero.planning.costs import CostWeights, safety_rate
+from parkzero.planning.costs import _STEER_CHANGE_EPS_RAD, CostWeights, safety_rate
+from parkzero.planning.reeds_shepp import _GEAR_EPS_M
 from parkzero.vehicle import VehicleParams
 
 ROOT_ACTION = -1  # action id of a root (no arriving motion)
 
-_GEAR_EPS_M = 1e-9  # Reeds–Shepp segments shorter than this are formula noise
-_STEER_CHANGE_EPS_RAD = 1e-3  # as in costs.py: smaller steering differences are not changes
 _COARSE_STRIDE = 5  # the coarse pass checks every this-many-th pose
 
 

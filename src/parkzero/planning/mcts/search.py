@@ -10,7 +10,6 @@ evaluator call serves them all (`run_lockstep`).
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -292,9 +291,7 @@ class Search:
         if candidate is not None:
             tree.connected[leaf] = True
             self.candidates.append(candidate)
-            self._connected_cost[leaf] = min(
-                candidate.cost, self._connected_cost.get(leaf, math.inf)
-            )
+            self._connected_cost[leaf] = candidate.cost  # a leaf is prepared, so connects, once
             if self._best is None or candidate.cost < self._best.cost:
                 self._best = candidate
                 self.improvements.append((candidate.time_s, candidate.cost))
