@@ -33,6 +33,9 @@ $bin/parkzero-bench planners=[hybrid_astar] split=val n=30 levels=[extreme] work
 $bin/parkzero-bench planners=[hybrid_astar] split=val n=60 levels=[normal,complex] workers=2 \
   hybrid_astar.direction=forward figures=0 out="$out/hybrid-forward"
 
+# Scene raster and Reeds-Shepp sampling kernels
+$bin/python scripts/bench_kernels.py | tee "$out/kernels.md"
+
 # Where a trained MCTS iteration spends its time
 $bin/python scripts/profile_mcts.py | tee "$out/profile-mcts.md"
 

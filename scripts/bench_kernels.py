@@ -1,0 +1,60 @@
+"""Time two per-scene / per-shot kernels of the planners.
+
+    .venv/bin/python scripts/bench_kernels.py [--scenes 5] [--repeats 2000]
+
+- the feature raster of a scene (rasterise_scenario at the features' 0.25 m, dilated by one cell),
+  built on the network's first call for a scene, inside MCTS's planning time; over --scenes val
+  scenarios per kind x level (normal, complex, extreme);
+- sampling the three shortest Reeds-Shepp words of one goal shot at 0.1 m, word by word
+  (sample_path) and in one pass (sample_paths, when this checkout has it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from parkzero.learning.features import rasterise_scenario
+from parkzero.planning import reeds_shepp as rs
+from parkzero.scenario.generator import generate
+
+
+def _per_call_ms(fn, calls: int) -> float:
+    fn()
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        fn()
+    return 1e3 * (time.perf_counter() - t0) / calls
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=2000)
+    args = parser.parse_args()
+    scenes = [
+        generate(kind, level, "val", i)
+        for kind in ("parallel", "perpendicular", "diagonal")
+        for level in ("normal", "complex", "extreme")
+        for i in range(args.scenes)
+    ]
+
+    def raster_all() -> None:
+        for scene in scenes:
+            rasterise_scenario(scene, 0.25, 1)
+
+    ms = _per_call_ms(raster_all, 5) / len(scenes)
+    print(f"scene raster: {ms:.3f} ms per scene ({len(scenes)} scenes)")
+    start, goal = np.array([0.0, 0.0, 0.0]), np.array([8.0, 3.0, 1.0])
+    words = rs.all_paths(start, goal, 4.0)[:3]
+    one_by_one = _per_call_ms(lambda: [rs.sample_path(start, w, 0.1) for w in words], args.repeats)
+    print(f"3 Reeds-Shepp words, sample_path each: {1e3 * one_by_one:.0f} us")
+    if hasattr(rs, "sample_paths"):
+        together = _per_call_ms(lambda: rs.sample_paths(start, words, 0.1), args.repeats)
+        print(f"3 Reeds-Shepp words, sample_paths:     {1e3 * together:.0f} us")
+
+
+if __name__ == "__main__":
+    main()
