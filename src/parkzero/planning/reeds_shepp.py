@@ -606,17 +606,21 @@ def sample_paths(
         seg_count.append(emitted)
     n = np.asarray(seg_n, dtype=np.int64)
     total = int(n.sum())
-    seg = np.repeat(np.arange(len(n)), n)  # owning segment of every sample
+    owner = np.repeat(np.arange(len(n)), n)  # owning segment of every sample
     k = np.arange(1, total + 1) - np.repeat(np.cumsum(n) - n, n)  # 1 .. n within its segment
-    kappa = np.asarray(seg_k)[seg]
-    sl = np.asarray(seg_len)[seg] * (k / n[seg])
-    th0 = np.asarray(seg_th)[seg]
-    x0, y0 = np.asarray(seg_x)[seg], np.asarray(seg_y)[seg]
-    straight = kappa == 0.0
-    th = th0 + kappa * sl
+    s_kappa = np.asarray(seg_k)[owner]
+    sl = np.asarray(seg_len)[owner] * (k / n[owner])
+    s_th0 = np.asarray(seg_th)[owner]
+    s_x0, s_y0 = np.asarray(seg_x)[owner], np.asarray(seg_y)[owner]
+    straight = s_kappa == 0.0
+    th = s_th0 + s_kappa * sl
     with np.errstate(divide="ignore", invalid="ignore"):
-        x = np.where(straight, x0 + sl * np.cos(th0), x0 + (np.sin(th) - np.sin(th0)) / kappa)
-        y = np.where(straight, y0 + sl * np.sin(th0), y0 - (np.cos(th) - np.cos(th0)) / kappa)
+        x = np.where(
+            straight, s_x0 + sl * np.cos(s_th0), s_x0 + (np.sin(th) - np.sin(s_th0)) / s_kappa
+        )
+        y = np.where(
+            straight, s_y0 + sl * np.sin(s_th0), s_y0 - (np.cos(th) - np.cos(s_th0)) / s_kappa
+        )
     # Every word's rows in one array: its start pose, then its samples, the last row its end.
     word_of_segment = np.repeat(np.arange(len(paths)), seg_count)
     rows = 1 + np.bincount(word_of_segment, weights=n, minlength=len(paths)).astype(np.int64)
@@ -629,10 +633,10 @@ def sample_paths(
     poses[first_row + rows - 1] = ends  # trailing noise segments move only the end pose
     poses[:, 2] = wrap_angle(poses[:, 2])
     gears = np.empty(len(is_sample), dtype=np.int8)
-    gears[is_sample] = np.asarray(seg_gear, dtype=np.int8)[seg]
+    gears[is_sample] = np.asarray(seg_gear, dtype=np.int8)[owner]
     gears[first_row] = first_gear
     curvature = np.empty(len(is_sample))
-    curvature[is_sample] = kappa
+    curvature[is_sample] = s_kappa
     curvature[first_row] = first_kappa
     bounds = np.append(first_row, len(is_sample)).tolist()
     return [
