@@ -25,6 +25,7 @@ selfplay:
   max_expansions: 400
   num_paths: 8
   time_limit_s: 60.0
+  connect_children: 0  # self-play tests only the selected leaf, as the shipped model was trained
 
 features: {grid_size: 32, resolution_m: 1.0}
 samples: {temperature: 1.0, max_per_class: 64, heading_scale_m: 2.0, mask_trimmed: true}

@@ -11,6 +11,7 @@ from parkzero.planning.mcts import (
     EXPLORED,
     ROOT,
     TRIMMED,
+    UNEXPLORED,
     MCTSConfig,
     NodeBatch,
     Search,
@@ -266,3 +267,94 @@ def test_lockstep_batches_leaves_of_many_searches(bay):
     assert all(s.done() for s in searches)
     assert all(s.tree.status[ROOT] in (EXPLORED, TRIMMED) for s in searches)
     assert sum(ev.batch_sizes) == sum(s.simulations for s in searches)
+
+
+class _PreferringEvaluator(UniformEvaluator):
+    """Priors that rank the actions in a fixed order (action a gets weight num_actions - a)."""
+
+    def evaluate(self, batch: NodeBatch):
+        ev = super().evaluate(batch)
+        w = np.arange(self.num_actions, 0, -1, dtype=float)
+        ev.priors[:] = w / w.sum()
+        return ev
+
+
+def _counting_shots(search):
+    """Wrap the search's connector: returns the list of (pose, action) each shot was asked for."""
+    calls = []
+    inner = search.connector.connect
+
+    def connect(pose, action, target, *args):
+        calls.append((tuple(np.round(pose, 9)), action))
+        return inner(pose, action, target, *args)
+
+    search.connector.connect = connect
+    return calls
+
+
+def test_child_connections_test_the_most_probable_children_once(bay):
+    search = _search(
+        bay,
+        direction=Direction.FROM_GOAL,
+        connect_children=2,
+        num_paths=10**6,
+        max_expansions=30,
+    )
+    calls = _counting_shots(search)
+    evaluator = _PreferringEvaluator(search.num_actions)
+    search.step(evaluator)  # the root: its own shot, then its two most probable living children
+    tree = search.tree
+    living = tree.living_actions(ROOT)
+    assert len(calls) == 1 + min(2, len(living))
+    assert [a for _, a in calls[1:]] == sorted(living.tolist())[:2]  # low action = probable here
+    while not search.done():
+        search.step(evaluator)
+    # No node's connection is tested twice, whether as a child or when selected.
+    assert len(calls) == len(set(calls))
+    scenario, world = bay
+    for c in search.candidates:
+        assert tree.connected[c.node]
+        check = check_path(
+            c.path, world, scenario.vehicle, scenario.start.as_array(), scenario.goal.as_array()
+        )
+        assert check.ok, check.problems
+
+
+def _selections(k, max_expansions):
+    """The leaves a search selects, and its first path's expansion count, with connect_children=k."""
+    scenario = _scenario(BAY, start=(-9.0, 6.0, math.pi), name="bay-far")
+    world = CollisionWorld(scenario)
+    cfg = MCTSConfig(
+        actions=ActionSet(num_steer=3, step_m=1.0),
+        direction=Direction.FROM_GOAL,
+        connect_children=k,
+        max_expansions=max_expansions,
+        num_paths=10**6,
+    )
+    search = Search(scenario, world, cfg, np.random.default_rng(0))
+    evaluator = _PreferringEvaluator(search.num_actions)
+    leaves, first = [], None
+    while not search.done():
+        leaves.append(search.select())
+        search.step(evaluator)
+        if first is None and search.best is not None:
+            first = search.expansions
+    return leaves, first, search
+
+
+def test_child_connections_change_no_selection_and_only_find_paths_sooner():
+    # Testing a child does not touch the tree's statistics (it is backed up only once selected),
+    # so the search makes the same selections and a path can only turn up earlier.
+    plain, first_plain, _ = _selections(0, 200)
+    eager, first_eager, search = _selections(3, 200)
+    assert eager == plain
+    assert first_plain is not None and first_eager <= first_plain
+    # Some paths were found through children that were never expanded.
+    assert any(search.tree.status[c.node] == UNEXPLORED for c in search.candidates)
+
+
+def test_connect_children_must_be_a_non_negative_integer():
+    with pytest.raises(ValueError, match="connect_children"):
+        MCTSConfig(connect_children=-1)
+    with pytest.raises(ValueError, match="connect_children"):
+        MCTSConfig(connect_children=1.5)

@@ -46,6 +46,10 @@ class MCTSConfig:
     target_cost: float | None = None  # stop as soon as the best path costs at most this
     max_connect_words: int = 3  # Reeds-Shepp words checked (cheapest by cost bound first) per test
     max_connect_length_m: float = 40.0
+    # After a leaf is evaluated, also test the connection of its this-many most probable children
+    # (by the new priors), so a path through a child is found one or more iterations before the
+    # search would select that child. 0 = test only the selected leaf, as the paper does.
+    connect_children: int = 0
     dirichlet_alpha: float = 0.3
     dirichlet_fraction: float = 0.25
     seed: int = 0
@@ -64,6 +68,10 @@ class MCTSConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"mcts.{name} must be an integer >= 1, got {value!r}")
+        if not (isinstance(self.connect_children, int) and self.connect_children >= 0):
+            raise ValueError(
+                f"mcts.connect_children must be an integer >= 0, got {self.connect_children!r}"
+            )
         check("dirichlet_alpha", self.dirichlet_alpha > 0)
         check("dirichlet_fraction", 0 <= self.dirichlet_fraction <= 1)
         if self.target_cost is not None and not (

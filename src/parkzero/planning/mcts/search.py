@@ -4,6 +4,10 @@ Each iteration: 1) selection by eq. (4) PUCT down to an UNEXPLORED node; 2) expa
 advanced by the bicycle model at once, children trimmed on collision / bounds / repeated cell;
 2.1) connection: the cheapest collision-free Reeds-Shepp (or Dubins) shot to the destination; 3) simulation:
 V = alpha0 * v - C_path / scale, eq. (5), with v from the evaluator; 4) backpropagation, Alg. 1.
+With `connect_children` > 0 the connection of the leaf's most probable children is tested too, once
+the evaluation gives their priors. That touches no statistic (a child is backed up only once it is
+selected), so the search makes the same selections and needs no more iterations for any path; the
+price is the extra shots.
 Steps 1, 2 and 2.1 need no network, so many searches prepare their leaves first and one batched
 evaluator call serves them all (`run_lockstep`).
 """
@@ -93,6 +97,7 @@ class Search:
         self.candidates: list[Candidate] = []
         self._best: Candidate | None = None  # kept up to date: done() asks every iteration
         self._connected_cost: dict[int, float] = {}  # node -> cost of the path it closes
+        self._tested: set[int] = set()  # nodes whose connection has been tested
         self.improvements: list[tuple[float, float]] = []
         self.expansions = 0
         self.simulations = 0
@@ -195,6 +200,38 @@ class Search:
         return True
 
     # ------------------------------------------------------------------ 2.1) connection
+    def _test_connection(self, node: int) -> None:
+        """Test the node's connection once (a shot depends only on its pose and arriving action);
+        a success marks it connected and becomes a candidate."""
+        if node in self._tested:
+            return
+        self._tested.add(node)
+        candidate = self._connect(node)
+        if candidate is None:
+            return
+        self.tree.connected[node] = True
+        self.candidates.append(candidate)
+        self._connected_cost[node] = candidate.cost
+        if self._best is None or candidate.cost < self._best.cost:
+            self._best = candidate
+            self.improvements.append((candidate.time_s, candidate.cost))
+
+    def _test_likely_children(self, leaf: int) -> None:
+        """The connection of the leaf's `connect_children` most probable living children."""
+        k = self.config.connect_children
+        if k == 0:
+            return
+        tree = self.tree
+        living = tree.living_actions(leaf)
+        if len(living) == 0:
+            return
+        # Most probable first; ties keep action order, so the choice is deterministic.
+        order = living[np.argsort(-tree.prior[leaf, living], kind="stable")][:k]
+        for action in order.tolist():
+            if self.done():  # e.g. the target cost is already met: no more shots
+                return
+            self._test_connection(int(tree.children[leaf, action]))
+
     def _connect(self, leaf: int) -> Candidate | None:
         """The cheapest collision-free goal shot from the leaf (`connection.GoalConnector`, the
         one Hybrid A* uses), as a complete path."""
@@ -287,17 +324,10 @@ class Search:
         tree = self.tree
         if tree.status[leaf] != UNEXPLORED:  # the root itself was trimmed on the way
             return None
-        candidate = self._connect(leaf)
-        if candidate is not None:
-            tree.connected[leaf] = True
-            self.candidates.append(candidate)
-            self._connected_cost[leaf] = candidate.cost  # a leaf is prepared, so connects, once
-            if self._best is None or candidate.cost < self._best.cost:
-                self._best = candidate
-                self.improvements.append((candidate.time_s, candidate.cost))
+        self._test_connection(leaf)
         if not self._expand(leaf):
             # A connected leaf with no room to move is still a solution; value it, then trim it.
-            if candidate is not None:
+            if tree.connected[leaf]:
                 self.backpropagate(leaf, self._value(leaf, 0.0))
             self.trim(leaf)
             return None
@@ -321,6 +351,7 @@ class Search:
         self.backpropagate(pending.leaf, self._value(pending.leaf, value))
         self.simulations += 1
         self._pending = None
+        self._test_likely_children(pending.leaf)
 
     def node_batch(self, leaves: list[int]) -> NodeBatch:
         return batch_of([(self, leaf) for leaf in leaves])
