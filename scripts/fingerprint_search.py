@@ -4,7 +4,8 @@
 
 Plans the first --n val scenarios (the benchmark's round-robin order over kinds, normal and complex)
 with Hybrid A* and with MCTS in planning mode (from the spot out, the shipped model, a budget of
-expansions instead of time) and in training mode (Dirichlet noise at the root, several paths), and
+expansions instead of time; testing the selected leaf only, and also its 3 most probable children
+as `parkzero-plan` does) and in training mode (Dirichlet noise at the root, several paths), and
 records per scenario and planner: found, expansions, stop reason, the path's cost and pose count.
 Time plays no part, so two versions of the code that make the same decisions give the same file,
 whatever the machine's load. Search terms that end on the 10 s time limit are marked and skipped
@@ -51,6 +52,9 @@ def fingerprint(n: int, expansions: int) -> dict[str, dict]:
     planning = MCTSConfig(
         direction=Direction.FROM_GOAL, max_expansions=expansions, time_limit_s=_TIME_LIMIT_S
     )
+    children = replace(
+        planning, connect_children=3
+    )  # the planning default (conf/planner/mcts.yaml)
     training = replace(planning, mode=SearchMode.TRAINING, num_paths=8)
     ha_cfg = hybrid_astar.HybridAStarConfig(
         direction=Direction.FROM_GOAL, time_limit_s=_TIME_LIMIT_S
@@ -63,6 +67,9 @@ def fingerprint(n: int, expansions: int) -> dict[str, dict]:
             "hybrid_astar": _record(hybrid_astar.plan(scenario, world, ha_cfg)),
             "mcts_planning": _record(
                 plan(scenario, world, planning, evaluator, np.random.default_rng(0))
+            ),
+            "mcts_planning_children": _record(
+                plan(scenario, world, children, evaluator, np.random.default_rng(0))
             ),
             "mcts_training": _record(
                 plan(scenario, world, training, evaluator, np.random.default_rng(0))

@@ -1,6 +1,7 @@
 """Where one MCTS planning iteration spends its time, phase by phase.
 
     .venv/bin/python scripts/profile_mcts.py [--n 210] [--iterations 10] [--checkpoint default]
+                                             [--connect-children 3]
 
 Runs the first --iterations iterations of planning-mode MCTS (from the spot out, the shipped model
 by default) on the first --n val scenarios of the benchmark's round-robin order, with a timer around
@@ -49,22 +50,30 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=210)
     parser.add_argument("--iterations", type=int, default=10)
     parser.add_argument("--checkpoint", default="default")
+    parser.add_argument(
+        "--connect-children", type=int, default=3, help="mcts.connect_children (planning default 3)"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     evaluator, source = make_evaluator(args.checkpoint, 14)
     phases = [
         (Search, "select", "1) selection"),
-        (Search, "_connect", "2.1) connection (goal shot, whole)"),
+        (Search, "_test_connections", "2.1) connection tests (leaf + children)"),
         (GoalConnector, "_check", "    sampling + collision + safety"),
         (Search, "_expand", "2) expansion (14 arcs, whole)"),
         (_World, "motion_collides", "    any motion_collides call"),
         (type(evaluator), "evaluate", "3) evaluation (whole)"),
         (FeatureRenderer, "render", "    feature render"),
-        (Search, "finish", "4) priors + backpropagation"),
+        (Search, "set_priors", "4) priors"),
+        (Search, "backpropagate", "   backpropagation"),
     ]
     for owner, name, label in phases:
         _timed(owner, name, label)
-    config = MCTSConfig(direction=Direction.FROM_GOAL, max_expansions=args.iterations)
+    config = MCTSConfig(
+        direction=Direction.FROM_GOAL,
+        max_expansions=args.iterations,
+        connect_children=args.connect_children,
+    )
     total_s, iterations = 0.0, 0
     for case in cases(
         ["parallel", "perpendicular", "diagonal"], ["normal", "complex"], "val", args.n

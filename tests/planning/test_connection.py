@@ -56,7 +56,8 @@ def test_connect_equals_the_cheapest_of_every_candidate_checked_alone(direction)
         start, goal = (pose, target) if direction == Direction.FORWARD else (target, pose)
         words = conn.words(start, goal, conn.radius_m)
         ranked = sorted((conn.base_cost(w, action), i) for i, w in enumerate(words))[:6]
-        alone = [conn._check(start, words, [r]) for r in ranked]
+        alone = [conn._check([(0, start, words[i], c)]) for c, i in ranked]
+        alone = [a[0][1] if a else None for a in alone]
         costs = [s.cost for s in alone if s is not None]
         if shot is None:
             assert not costs
@@ -80,3 +81,21 @@ def test_budget_and_length_limit_exclude_words():
     assert _connector(world, Direction.FROM_GOAL).connect(pose, ROOT_ACTION, target, 1e-3) is None
     short = _connector(world, Direction.FROM_GOAL, max_length_m=0.5)
     assert short.connect(pose, ROOT_ACTION, target) is None
+
+
+@pytest.mark.parametrize("direction", [Direction.FORWARD, Direction.FROM_GOAL])
+def test_connect_many_equals_connect_node_by_node(direction):
+    scenario = generate("perpendicular", "complex", "val", 3)
+    world = CollisionWorld(scenario)
+    conn = _connector(world, direction, max_words=3)
+    rng = np.random.default_rng(11)
+    poses = np.array(_free_poses(world, rng, 61))
+    target, poses = poses[0], poses[1:]
+    actions = rng.integers(-1, 14, size=len(poses)).tolist()
+    together = conn.connect_many(poses, actions, target)
+    alone = [conn.connect(p, a, target) for p, a in zip(poses, actions, strict=True)]
+    assert sum(s is not None for s in alone) >= 3  # real shots, not only misses
+    for a, b in zip(alone, together, strict=True):
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert a.cost == b.cost and np.array_equal(a.path, b.path)

@@ -42,6 +42,7 @@ def test_time_limited_searches_and_missing_scenarios(fp):
 def test_fingerprint_is_deterministic(fp):
     first = fp.fingerprint(2, expansions=20)
     assert set(first) and all(
-        set(v) == {"hybrid_astar", "mcts_planning", "mcts_training"} for v in first.values()
+        set(v) == {"hybrid_astar", "mcts_planning", "mcts_planning_children", "mcts_training"}
+        for v in first.values()
     )
     assert fp.fingerprint(2, expansions=20) == first

@@ -115,22 +115,41 @@ class GoalConnector:
         self, pose: np.ndarray, node_action: int, target: np.ndarray, budget: float = math.inf
     ) -> Shot | None:
         """Cheapest collision-free word between pose and target (driving order) under budget."""
-        start, goal = (pose, target) if self.forward else (target, pose)
-        words = [
-            w for w in self.words(start, goal, self.radius_m) if w.length_m <= self.max_length_m
-        ]
-        # Rank the words by their cost without safety, a lower bound of their full cost, and
-        # check the best few together: most shots collide, and one round of sampling and checking
-        # costs less than trying the cheapest word alone first.
-        ranked = sorted((self.base_cost(p, node_action), i) for i, p in enumerate(words))
-        ranked = [(c, i) for c, i in ranked[: self.max_words] if c < budget]
-        if not ranked:
-            return None
-        return self._check(start, words, ranked)
+        return self.connect_many(np.asarray(pose)[None], [node_action], target, budget)[0]
 
-    def _check(self, start: np.ndarray, words, ranked) -> Shot | None:
-        """Sample the words, check all of them together; the cheapest free one (or None)."""
-        sampled = reeds_shepp.sample_paths(start, [words[i] for _, i in ranked], self.spacing_m)
+    def connect_many(
+        self, poses: np.ndarray, node_actions, target: np.ndarray, budget: float = math.inf
+    ) -> list[Shot | None]:
+        """`connect` for several nodes [N, 3] at once: every node's candidate words are sampled and
+        checked in one round, which costs less than a round per node. Each node's result is the
+        one `connect` returns for it alone (a word's verdict depends only on its own poses)."""
+        # Per candidate word: its node, the word's start pose, the word, its cost lower bound.
+        entries: list[tuple[int, np.ndarray, reeds_shepp.RSPath, float]] = []
+        for node, (pose, action) in enumerate(zip(poses, node_actions, strict=True)):
+            start, goal = (pose, target) if self.forward else (target, pose)
+            words = [
+                w for w in self.words(start, goal, self.radius_m) if w.length_m <= self.max_length_m
+            ]
+            # Rank the words by their cost without safety, a lower bound of their full cost, and
+            # check the best few together: most shots collide, and one round of sampling and
+            # checking costs less than trying the cheapest word alone first.
+            ranked = sorted((self.base_cost(p, action), i) for i, p in enumerate(words))
+            entries += [
+                (node, start, words[i], c) for c, i in ranked[: self.max_words] if c < budget
+            ]
+        shots: list[Shot | None] = [None] * len(poses)
+        if entries:
+            for node, shot in self._check(entries):
+                best = shots[node]
+                if best is None or shot.cost < best.cost:  # ties: the better-ranked word
+                    shots[node] = shot
+        return shots
+
+    def _check(self, entries) -> list[tuple[int, Shot]]:
+        """Sample the entries' words, check all of them together; (node, shot) of the free ones,
+        in entry order."""
+        starts = np.array([e[1] for e in entries], dtype=float)
+        sampled = reeds_shepp.sample_paths(starts, [e[2] for e in entries], self.spacing_m)
         k_max = max(len(sp.poses) for sp in sampled)
         padded = np.empty((len(sampled), k_max, 3))
         for j, sp in enumerate(sampled):
@@ -142,9 +161,9 @@ class GoalConnector:
         if free.size:
             free = free[~self.world.motion_collides(padded[free])]
         if free.size == 0:
-            return None
+            return []
         clear = self.world.clearance_lower_bound(padded[free, 1:]).reshape(len(free), k_max - 1)
-        best: Shot | None = None
+        out = []
         for row, j in enumerate(free.tolist()):
             poses = sampled[j].poses
             step = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
@@ -152,10 +171,10 @@ class GoalConnector:
             if not self.forward:
                 # The word ends at the node, whose pose the tree already charged.
                 rate = rate[:-1]
-            cost = ranked[j][0] + float(rate.sum())
-            if best is None or cost < best.cost:
-                best = Shot(np.column_stack([poses, sampled[j].gears.astype(float)]), cost)
-        return best
+            cost = entries[j][3] + float(rate.sum())
+            path = np.column_stack([poses, sampled[j].gears.astype(float)])
+            out.append((entries[j][0], Shot(path, cost)))
+        return out
 
 
 __all__ = ["ROOT_ACTION", "GoalConnector", "Shot"]

@@ -558,9 +558,12 @@ def sample_path(start: Pose, path: RSPath, max_spacing_m: float = 0.1) -> Sample
 
 
 def sample_paths(
-    start: Pose, paths: Sequence[RSPath], max_spacing_m: float = 0.1
+    start: Pose | np.ndarray, paths: Sequence[RSPath], max_spacing_m: float = 0.1
 ) -> list[SampledPath]:
-    """``sample_path`` for several words from one start, vectorised over all their samples.
+    """``sample_path`` for several words, vectorised over all their samples.
+
+    `start` is one pose for every word, or one per word [len(paths), 3] (goal shots of several
+    nodes searching forward start at the nodes).
 
     Connection tests sample a few words per node; per word and segment the scalar version pays a
     handful of small numpy calls. Here a scalar pass walks the segment ends (a few dozen floats),
@@ -571,12 +574,11 @@ def sample_paths(
         raise ValueError("max_spacing_m must be positive")
     if not paths:
         return []
-    x_start, y_start, th_start = (float(v) for v in start)
+    starts = np.broadcast_to(np.asarray(start, dtype=float), (len(paths), 3))
     # Per emitted segment: start pose, its sin/cos, curvature, signed length, sample count, gear.
     seg_x, seg_y, seg_th, seg_k, seg_len, seg_n, seg_gear = [], [], [], [], [], [], []
     ends, first_gear, first_kappa, seg_count = [], [], [], []
-    for path in paths:
-        x0, y0, th0 = x_start, y_start, th_start
+    for path, (x0, y0, th0) in zip(paths, starts.tolist(), strict=True):
         live = [g for g in path.segments if abs(g.length_m) > _GEAR_EPS_M]
         first = live[0] if live else (path.segments[0] if path.segments else Segment("S", 0.0))
         first_gear.append(first.gear)
@@ -629,7 +631,7 @@ def sample_paths(
     is_sample[first_row] = False
     poses = np.empty((len(is_sample), 3))
     poses[is_sample, 0], poses[is_sample, 1], poses[is_sample, 2] = x, y, th
-    poses[first_row] = (x_start, y_start, th_start)
+    poses[first_row] = starts
     poses[first_row + rows - 1] = ends  # trailing noise segments move only the end pose
     poses[:, 2] = wrap_angle(poses[:, 2])
     gears = np.empty(len(is_sample), dtype=np.int8)

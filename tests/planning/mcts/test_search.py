@@ -282,13 +282,13 @@ class _PreferringEvaluator(UniformEvaluator):
 def _counting_shots(search):
     """Wrap the search's connector: returns the list of (pose, action) each shot was asked for."""
     calls = []
-    inner = search.connector.connect
+    inner = search.connector.connect_many
 
-    def connect(pose, action, target, *args):
-        calls.append((tuple(np.round(pose, 9)), action))
-        return inner(pose, action, target, *args)
+    def connect_many(poses, actions, target, *args):
+        calls.extend((tuple(np.round(p, 9)), a) for p, a in zip(poses, actions, strict=True))
+        return inner(poses, actions, target, *args)
 
-    search.connector.connect = connect
+    search.connector.connect_many = connect_many
     return calls
 
 

@@ -200,49 +200,40 @@ class Search:
         return True
 
     # ------------------------------------------------------------------ 2.1) connection
-    def _test_connection(self, node: int) -> None:
-        """Test the node's connection once (a shot depends only on its pose and arriving action);
-        a success marks it connected and becomes a candidate."""
-        if node in self._tested:
+    def _test_connections(self, nodes: list[int]) -> None:
+        """Test the connection of those nodes not tested yet (a shot depends only on the node's pose
+        and arriving action), in one round of the connector. A success marks the node connected
+        and becomes a candidate."""
+        nodes = [n for n in nodes if n not in self._tested]
+        if not nodes:
             return
-        self._tested.add(node)
-        candidate = self._connect(node)
-        if candidate is None:
-            return
-        self.tree.connected[node] = True
-        self.candidates.append(candidate)
-        self._connected_cost[node] = candidate.cost
-        if self._best is None or candidate.cost < self._best.cost:
-            self._best = candidate
-            self.improvements.append((candidate.time_s, candidate.cost))
+        self._tested.update(nodes)
+        tree = self.tree
+        actions = [ROOT_ACTION if n == ROOT else int(tree.action[n]) for n in nodes]
+        shots = self.connector.connect_many(tree.pose[nodes], actions, self.target)
+        forward = self.config.direction == Direction.FORWARD
+        for node, shot in zip(nodes, shots, strict=True):
+            if shot is None:
+                continue
+            # The shot is in driving order; the candidate wants it in search order, from the node.
+            candidate = self._candidate(node, shot.path[:, :3] if forward else shot.path[::-1, :3])
+            tree.connected[node] = True
+            self.candidates.append(candidate)
+            self._connected_cost[node] = candidate.cost
+            if self._best is None or candidate.cost < self._best.cost:
+                self._best = candidate
+                self.improvements.append((candidate.time_s, candidate.cost))
 
     def _test_likely_children(self, leaf: int) -> None:
         """The connection of the leaf's `connect_children` most probable living children."""
         k = self.config.connect_children
-        if k == 0:
+        if k == 0 or self.done():  # e.g. the leaf's own path already met the target cost
             return
         tree = self.tree
         living = tree.living_actions(leaf)
-        if len(living) == 0:
-            return
         # Most probable first; ties keep action order, so the choice is deterministic.
         order = living[np.argsort(-tree.prior[leaf, living], kind="stable")][:k]
-        for action in order.tolist():
-            if self.done():  # e.g. the target cost is already met: no more shots
-                return
-            self._test_connection(int(tree.children[leaf, action]))
-
-    def _connect(self, leaf: int) -> Candidate | None:
-        """The cheapest collision-free goal shot from the leaf (`connection.GoalConnector`, the
-        one Hybrid A* uses), as a complete path."""
-        tree = self.tree
-        action = ROOT_ACTION if leaf == ROOT else int(tree.action[leaf])
-        shot = self.connector.connect(tree.pose[leaf], action, self.target)
-        if shot is None:
-            return None
-        # The shot is in driving order; the candidate wants it in search order, from the leaf.
-        forward = self.config.direction == Direction.FORWARD
-        return self._candidate(leaf, shot.path[:, :3] if forward else shot.path[::-1, :3])
+        self._test_connections([int(c) for c in tree.children[leaf, order]])
 
     def _candidate(self, leaf: int, shot_poses: np.ndarray) -> Candidate:
         path = np.concatenate([self.tree_poses_to(leaf), shot_poses[1:]])
@@ -324,7 +315,7 @@ class Search:
         tree = self.tree
         if tree.status[leaf] != UNEXPLORED:  # the root itself was trimmed on the way
             return None
-        self._test_connection(leaf)
+        self._test_connections([leaf])
         if not self._expand(leaf):
             # A connected leaf with no room to move is still a solution; value it, then trim it.
             if tree.connected[leaf]:
