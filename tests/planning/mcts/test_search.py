@@ -358,3 +358,12 @@ def test_connect_children_must_be_a_non_negative_integer():
         MCTSConfig(connect_children=-1)
     with pytest.raises(ValueError, match="connect_children"):
         MCTSConfig(connect_children=1.5)
+
+
+def test_the_last_iteration_of_the_budget_still_tests_the_children(bay):
+    search = _search(bay, direction=Direction.FROM_GOAL, connect_children=2, max_expansions=1)
+    calls = _counting_shots(search)
+    search.step(_PreferringEvaluator(search.num_actions))
+    # The root's own shot finds nothing here, so the budget is what stops the search.
+    assert search.done() and search.stop_reason == "max_expansions"
+    assert len(calls) == 1 + min(2, len(search.tree.living_actions(ROOT)))

@@ -115,6 +115,14 @@ class Search:
     def elapsed_s(self) -> float:
         return time.perf_counter() - self.t0
 
+    def _paths_suffice(self) -> bool:
+        """The paths found so far satisfy the stop rule (target cost met, or K paths found)."""
+        cfg = self.config
+        if cfg.target_cost is not None and self.best is not None:
+            if self.best.cost <= cfg.target_cost:
+                return True
+        return len(self.candidates) >= cfg.num_paths
+
     def done(self) -> bool:
         if self.stop_reason:
             return True
@@ -227,7 +235,9 @@ class Search:
     def _test_likely_children(self, leaf: int) -> None:
         """The connection of the leaf's `connect_children` most probable living children."""
         k = self.config.connect_children
-        if k == 0 or self.done():  # e.g. the leaf's own path already met the target cost
+        # They belong to this iteration even when it used the last of the budget; only a path
+        # that already satisfies the stop rule makes them pointless.
+        if k == 0 or self._paths_suffice():
             return
         tree = self.tree
         living = tree.living_actions(leaf)
