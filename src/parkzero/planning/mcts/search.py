@@ -118,9 +118,9 @@ class Search:
     def _paths_suffice(self) -> bool:
         """The paths found so far satisfy the stop rule (target cost met, or K paths found)."""
         cfg = self.config
-        if cfg.target_cost is not None and self.best is not None:
-            if self.best.cost <= cfg.target_cost:
-                return True
+        best = self.best
+        if cfg.target_cost is not None and best is not None and best.cost <= cfg.target_cost:
+            return True
         return len(self.candidates) >= cfg.num_paths
 
     def done(self) -> bool:
