@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Every measured figure in the README (the headline comparison first). About 11 minutes on 2 cores.
-#   bash scripts/reproduce_results.sh [OUT_DIR]
+# Every measured figure in the README (the headline comparison first). About 12 minutes on 2 cores,
+# plus 12 with WITH_TEST_SPLIT=1 (the test-split table).
+#   [WITH_TEST_SPLIT=1] bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-bench-out}
@@ -38,6 +39,18 @@ $bin/python scripts/bench_kernels.py | tee "$out/kernels.md"
 
 # Where a trained MCTS iteration spends its time
 $bin/python scripts/profile_mcts.py | tee "$out/profile-mcts.md"
+$bin/python scripts/profile_mcts.py --iterations 1 | tee "$out/profile-mcts-first.md"
+
+# The test-split comparisons that chose the MCTS defaults (README table; 2.5 min each):
+# children tested per iteration, words per shot
+if [[ "${WITH_TEST_SPLIT:-0}" == 1 ]]; then
+  for k in 0 3 6 14; do
+    $bin/parkzero-bench planners=[hybrid_astar,mcts] split=test n=150 levels=[normal,complex] \
+      workers=2 figures=0 mcts.connect_children=$k out="$out/test-children-$k"
+  done
+  $bin/parkzero-bench planners=[hybrid_astar,mcts] split=test n=150 levels=[normal,complex] \
+    workers=2 figures=0 mcts.max_connect_words=6 out="$out/test-words-6"
+fi
 
 # Self-play and learner throughput with 1 and 2 workers (issue 6)
 $bin/python scripts/bench_selfplay.py --tasks 6 --episodes-per-task 4 | tee "$out/selfplay.jsonl"
