@@ -115,13 +115,12 @@ class Search:
     def elapsed_s(self) -> float:
         return time.perf_counter() - self.t0
 
-    def _paths_suffice(self) -> bool:
-        """The paths found so far satisfy the stop rule (target cost met, or K paths found)."""
-        cfg = self.config
-        best = self.best
+    def _path_stop_reason(self) -> str:
+        """Which stop rule the paths found so far satisfy ("target_cost", "num_paths") or ""."""
+        cfg, best = self.config, self.best
         if cfg.target_cost is not None and best is not None and best.cost <= cfg.target_cost:
-            return True
-        return len(self.candidates) >= cfg.num_paths
+            return "target_cost"
+        return "num_paths" if len(self.candidates) >= cfg.num_paths else ""
 
     def done(self) -> bool:
         if self.stop_reason:
@@ -129,14 +128,8 @@ class Search:
         cfg = self.config
         if self.tree.status[ROOT] == TRIMMED:
             self.stop_reason = "exhausted"
-        elif (
-            cfg.target_cost is not None
-            and self.best is not None
-            and self.best.cost <= cfg.target_cost
-        ):
-            self.stop_reason = "target_cost"
-        elif len(self.candidates) >= cfg.num_paths:
-            self.stop_reason = "num_paths"
+        elif reason := self._path_stop_reason():
+            self.stop_reason = reason
         elif self.expansions >= cfg.max_expansions:
             self.stop_reason = "max_expansions"
         elif self.elapsed_s() >= cfg.time_limit_s:
@@ -237,7 +230,7 @@ class Search:
         k = self.config.connect_children
         # They belong to this iteration even when it used the last of the budget; only a path
         # that already satisfies the stop rule makes them pointless.
-        if k == 0 or self._paths_suffice():
+        if k == 0 or self._path_stop_reason():
             return
         tree = self.tree
         living = tree.living_actions(leaf)
