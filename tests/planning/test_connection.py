@@ -11,6 +11,7 @@ from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Connector, Direction
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector
 from parkzero.planning.costs import CostWeights
+from parkzero.planning.reeds_shepp import word_path
 from parkzero.scenario.generator import generate
 
 
@@ -56,7 +57,9 @@ def test_connect_equals_the_cheapest_of_every_candidate_checked_alone(direction)
         start, goal = (pose, target) if direction == Direction.FORWARD else (target, pose)
         words = conn.words(start, goal, conn.radius_m)
         ranked = sorted((conn.base_cost(w, action), i) for i, w in enumerate(words))[:6]
-        alone = [conn._check([(0, start, words[i], c)]) for c, i in ranked]
+        alone = [
+            conn._check([(0, start, word_path(words[i], conn.radius_m), c)]) for c, i in ranked
+        ]
         alone = [a[0][1] if a else None for a in alone]
         costs = [s.cost for s in alone if s is not None]
         if shot is None:
@@ -99,3 +102,29 @@ def test_connect_many_equals_connect_node_by_node(direction):
         assert (a is None) == (b is None)
         if a is not None:
             assert a.cost == b.cost and np.array_equal(a.path, b.path)
+
+
+def test_base_cost_is_the_cost_of_the_sampled_word_at_full_clearance():
+    """The ranking key, computed from a word's segment tuple, equals C_path of the word's driven
+    poses (no safety term), including the start's straight wheels and every gear/steer change."""
+    from parkzero.planning.costs import path_cost
+    from parkzero.planning.reeds_shepp import all_words, sample_path
+
+    scenario = generate("perpendicular", "normal", "val", 0)
+    conn = _connector(CollisionWorld(scenario), Direction.FROM_GOAL)
+    vehicle, weights = scenario.vehicle, CostWeights()
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(25):
+        start = np.array([0.0, 0.0, rng.uniform(-math.pi, math.pi)])
+        goal = np.array([rng.uniform(-8, 8), rng.uniform(-8, 8), rng.uniform(-math.pi, math.pi)])
+        for word in all_words(start, goal, conn.radius_m):
+            sampled = sample_path(start, word_path(word, conn.radius_m), 0.05)
+            path = np.column_stack([sampled.poses, sampled.gears.astype(float)])
+            ref = path_cost(path, lambda p: np.full(len(p), 10.0), vehicle.wheelbase_m, weights)
+            # Chords of the 5 cm samples make the reference a hair short on arcs.
+            assert conn.base_cost(word, ROOT_ACTION) == pytest.approx(
+                ref.efficiency + ref.comfort, rel=1e-4
+            )
+            checked += 1
+    assert checked > 100

@@ -70,26 +70,34 @@ class GoalConnector:
         self.max_words = max_words
         self.spacing_m = spacing_m
         self.max_length_m = max_length_m
+        self._steer_of = {"L": self.max_steer, "R": -self.max_steer, "S": 0.0}
         self.words = (
-            reeds_shepp.all_paths
+            reeds_shepp.all_words
             if connector == Connector.REEDS_SHEPP
-            else reeds_shepp.dubins_all_paths
+            else reeds_shepp.dubins_all_words
         )
 
-    def _steer(self, kind: str) -> float:
-        return {"L": self.max_steer, "R": -self.max_steer, "S": 0.0}[kind]
-
-    def base_cost(self, path: reeds_shepp.RSPath, node_action: int) -> float:
-        """C_path of a word without its safety term, the junction with the tree included."""
+    def base_cost(self, word: reeds_shepp.Word, node_action: int) -> float:
+        """C_path of a candidate word without its safety term, the junction with the tree
+        included. Runs for every candidate of every tested node, so it walks the word's plain
+        tuple rather than an RSPath."""
         w = self.weights
-        segs = [s for s in path.segments if abs(s.length_m) > _GEAR_EPS_M]
-        if not segs:
+        kinds, lengths, _ = word
+        eff = 0.0
+        gears: list[int] = []
+        steers: list[float] = []
+        for kind, ln in zip(kinds, lengths, strict=True):
+            if ln > _GEAR_EPS_M:
+                eff += w.forward_per_m * ln
+                gears.append(1)
+            elif ln < -_GEAR_EPS_M:
+                eff += w.reverse_per_m * -ln
+                gears.append(-1)
+            else:
+                continue  # formula noise: no segment
+            steers.append(self._steer_of[kind])
+        if not gears:
             return math.inf
-        eff = sum(
-            (w.forward_per_m if s.length_m > 0 else w.reverse_per_m) * abs(s.length_m) for s in segs
-        )
-        gears = [1 if s.length_m > 0 else -1 for s in segs]
-        steers = [self._steer(s.kind) for s in segs]
         if self.forward:
             # node (its arriving motion) -> word -> goal
             if node_action == ROOT_ACTION:
@@ -103,12 +111,14 @@ class GoalConnector:
             if node_action != ROOT_ACTION:
                 gears = [*gears, int(self.drive_gear[node_action])]
                 steers = [*steers, float(self.steer_rad[node_action])]
-        changes = sum(1 for a, b in zip(gears, gears[1:], strict=False) if a and b and a != b)
-        steer = sum(
-            d
-            for d in (abs(b - a) for a, b in zip(steers, steers[1:], strict=False))
-            if d > _STEER_CHANGE_EPS_RAD
-        )
+        changes = 0
+        for g0, g1 in zip(gears, gears[1:], strict=False):
+            if g0 and g1 and g0 != g1:
+                changes += 1
+        steer = 0.0
+        for s0, s1 in zip(steers, steers[1:], strict=False):
+            if abs(s1 - s0) > _STEER_CHANGE_EPS_RAD:
+                steer += abs(s1 - s0)
         return eff + w.gear_change * changes + w.steer_change_per_rad * steer
 
     def connect(
@@ -127,15 +137,15 @@ class GoalConnector:
         entries: list[tuple[int, np.ndarray, reeds_shepp.RSPath, float]] = []
         for node, (pose, action) in enumerate(zip(poses, node_actions, strict=True)):
             start, goal = (pose, target) if self.forward else (target, pose)
-            words = [
-                w for w in self.words(start, goal, self.radius_m) if w.length_m <= self.max_length_m
-            ]
+            words = [w for w in self.words(start, goal, self.radius_m) if w[2] <= self.max_length_m]
             # Rank the words by their cost without safety, a lower bound of their full cost, and
             # check the best few together: most shots collide, and one round of sampling and
             # checking costs less than trying the cheapest word alone first.
             ranked = sorted((self.base_cost(p, action), i) for i, p in enumerate(words))
             entries += [
-                (node, start, words[i], c) for c, i in ranked[: self.max_words] if c < budget
+                (node, start, reeds_shepp.word_path(words[i], self.radius_m), c)
+                for c, i in ranked[: self.max_words]
+                if c < budget
             ]
         shots: list[Shot | None] = [None] * len(poses)
         if entries:

@@ -29,14 +29,18 @@ __all__ = [
     "RSPath",
     "SampledPath",
     "Segment",
+    "Word",
     "all_paths",
+    "all_words",
     "dubins_all_paths",
+    "dubins_all_words",
     "dubins_shortest_length",
     "sample_path",
     "sample_paths",
     "shortest_length",
     "shortest_lengths",
     "shortest_path",
+    "word_path",
     "wrap_angle",
 ]
 
@@ -294,16 +298,30 @@ def _word(kinds: str, lengths: Sequence[float]) -> str:
     )
 
 
-def _make_path(kinds: str, lengths_norm: Sequence[float], radius_m: float) -> RSPath:
-    lengths_m = [ln * radius_m for ln in lengths_norm]
+# A candidate word before it becomes an RSPath: (segment kinds, signed lengths in metres, total
+# driven length). Goal connection ranks a few dozen of these per node and builds paths for the
+# best few only: building Segment/RSPath objects cost more than solving the formulas.
+Word = tuple[str, tuple[float, ...], float]
+
+
+def word_path(word: Word, radius_m: float) -> RSPath:
+    """The RSPath of a candidate from `all_words` / `dubins_all_words`."""
+    kinds, lengths_m, _ = word
     segments = tuple(Segment(k, ln) for k, ln in zip(kinds, lengths_m, strict=True))
     return RSPath(_word(kinds, lengths_m), segments, float(radius_m))
 
 
-def all_paths(start: Pose, goal: Pose, radius_m: float) -> list[RSPath]:
-    """Every feasible Reeds–Shepp candidate (44 evaluations) from start to goal, by length."""
+def _candidate(kinds: str, lengths_norm: Sequence[float], radius_m: float) -> Word:
+    lengths_m = tuple(ln * radius_m for ln in lengths_norm)
+    # Summed in segment order like RSPath.length_m, so sorting by either gives one order.
+    return kinds, lengths_m, float(sum(abs(ln) for ln in lengths_m))
+
+
+def all_words(start: Pose, goal: Pose, radius_m: float) -> list[Word]:
+    """Every feasible Reeds–Shepp candidate (44 evaluations) from start to goal, by length, as
+    plain tuples; `all_paths` is the same list as RSPath objects."""
     x, y, phi = _normalise(start, goal, radius_m)
-    paths: list[RSPath] = []
+    words: list[Word] = []
     for fam in _FAMILIES:
         for tx, ty, tphi, timeflip, reflect, back in _transformed_inputs(x, y, phi, fam.backwards):
             sol = fam.solve(tx, ty, tphi)
@@ -317,9 +335,14 @@ def all_paths(start: Pose, goal: Pose, radius_m: float) -> list[RSPath]:
                 kinds = kinds.translate(_SWAP_LR)
             if timeflip:
                 lengths = tuple(-ln for ln in lengths)
-            paths.append(_make_path(kinds, lengths, radius_m))
-    paths.sort(key=lambda p: p.length_m)
-    return paths
+            words.append(_candidate(kinds, lengths, radius_m))
+    words.sort(key=lambda w: w[2])
+    return words
+
+
+def all_paths(start: Pose, goal: Pose, radius_m: float) -> list[RSPath]:
+    """Every feasible Reeds–Shepp candidate (44 evaluations) from start to goal, by length."""
+    return [word_path(w, radius_m) for w in all_words(start, goal, radius_m)]
 
 
 def shortest_path(start: Pose, goal: Pose, radius_m: float) -> RSPath | None:
@@ -701,17 +724,23 @@ _DUBINS_WORDS = (
 )
 
 
-def dubins_all_paths(start: Pose, goal: Pose, radius_m: float) -> list[RSPath]:
-    """The feasible forward-only Dubins words (of LSL, RSR, LSR, RSL, LRL, RLR), by length."""
+def dubins_all_words(start: Pose, goal: Pose, radius_m: float) -> list[Word]:
+    """The feasible forward-only Dubins words (of LSL, RSR, LSR, RSL, LRL, RLR), by length, as
+    plain tuples (see `all_words`)."""
     x, y, phi = _normalise(start, goal, radius_m)
-    paths = []
+    words = []
     for kinds, solve, reflect in _DUBINS_WORDS:
         # Reflected words solve the mirrored problem with the L-based formula.
         sol = solve(x, -y, -phi) if reflect else solve(x, y, phi)
         if sol is not None:
-            paths.append(_make_path(kinds, sol, radius_m))
-    paths.sort(key=lambda p: p.length_m)
-    return paths
+            words.append(_candidate(kinds, sol, radius_m))
+    words.sort(key=lambda w: w[2])
+    return words
+
+
+def dubins_all_paths(start: Pose, goal: Pose, radius_m: float) -> list[RSPath]:
+    """The feasible forward-only Dubins words (of LSL, RSR, LSR, RSL, LRL, RLR), by length."""
+    return [word_path(w, radius_m) for w in dubins_all_words(start, goal, radius_m)]
 
 
 def dubins_shortest_length(start: Pose, goal: Pose, radius_m: float) -> float:
