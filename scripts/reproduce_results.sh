@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every measured figure in the README (the headline comparison first). About 12 minutes on 2 cores,
+# Every measured figure in the README (the headline comparison first). About 25 minutes on 2 cores,
 # plus 12 with WITH_TEST_SPLIT=1 (the test-split table).
 #   [WITH_TEST_SPLIT=1] bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
@@ -40,6 +40,8 @@ $bin/python scripts/bench_kernels.py | tee "$out/kernels.md"
 # Where a trained MCTS iteration spends its time
 $bin/python scripts/profile_mcts.py | tee "$out/profile-mcts.md"
 $bin/python scripts/profile_mcts.py --iterations 1 | tee "$out/profile-mcts-first.md"
+# ... and how much of each planner's time is in the code both share (11 min, one process)
+$bin/python scripts/profile_shared.py | tee "$out/profile-shared.md"
 
 # The test-split comparisons that chose the MCTS defaults (README table; 2.5 min each):
 # children tested per iteration, words per shot
