@@ -77,15 +77,16 @@ def plot_bench(rows: list[dict], out_png) -> None:
             alpha=0.7,
             label=f"{planner} median time",
         )
+        # At the bars' offsets, so equal success rates of two planners stay two markers.
         ax3.plot(
-            np.arange(len(discs)),
+            x,
             succ,
             marker="o",
             color=PLANNER_COLOURS.get(planner, "grey"),
             label=f"{planner} success",
         )
     ax2.set_xticks(np.arange(len(discs)), discs)
-    ax2.set_ylabel("median planning time s")
+    ax2.set_ylabel("median planning time s (MCTS: to Hybrid A*'s quality)")
     ax3.set_ylabel("success rate")
     ax3.set_ylim(0, 1.05)
     ax2.set_title("by discretisation (Fig. 5b)")
