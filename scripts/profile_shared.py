@@ -36,6 +36,7 @@ from parkzero.planning import hybrid_astar
 from parkzero.planning.common import Direction
 from parkzero.planning.connection import GoalConnector
 from parkzero.planning.mcts import MCTSConfig, plan
+from parkzero.scenario.generator import generate
 
 SHARED = [
     (CollisionWorld, "motion_collides"),
@@ -107,8 +108,6 @@ def main() -> None:
 def _measure(args, evaluator, timer: SharedTimer, network: SharedTimer) -> list[tuple]:
     """Per scenario where MCTS met the target: (HA* s, HA* shared s, MCTS s, MCTS shared s,
     MCTS network s)."""
-    from parkzero.scenario.generator import generate
-
     # The benchmark's settings (conf/planner/*.yaml): both from the spot out, child tests on.
     ha_cfg = hybrid_astar.HybridAStarConfig(direction=Direction.FROM_GOAL)
     mcts_cfg = MCTSConfig(direction=Direction.FROM_GOAL, connect_children=3)

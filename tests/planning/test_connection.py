@@ -10,8 +10,8 @@ import pytest
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Connector, Direction
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector
-from parkzero.planning.costs import CostWeights
-from parkzero.planning.reeds_shepp import word_path
+from parkzero.planning.costs import CostWeights, path_cost
+from parkzero.planning.reeds_shepp import all_words, sample_path, word_path
 from parkzero.scenario.generator import generate
 
 
@@ -107,9 +107,6 @@ def test_connect_many_equals_connect_node_by_node(direction):
 def test_base_cost_is_the_cost_of_the_sampled_word_at_full_clearance():
     """The ranking key, computed from a word's segment tuple, equals C_path of the word's driven
     poses (no safety term), including the start's straight wheels and every gear/steer change."""
-    from parkzero.planning.costs import path_cost
-    from parkzero.planning.reeds_shepp import all_words, sample_path
-
     scenario = generate("perpendicular", "normal", "val", 0)
     conn = _connector(CollisionWorld(scenario), Direction.FROM_GOAL)
     vehicle, weights = scenario.vehicle, CostWeights()

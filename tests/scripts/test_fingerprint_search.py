@@ -1,20 +1,5 @@
 """scripts/fingerprint_search.py: the comparison that backs "no search decision changed" claims."""
 
-import importlib.util
-from pathlib import Path
-
-import pytest
-
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "fingerprint_search.py"
-
-
-@pytest.fixture(scope="module")
-def fp():
-    spec = importlib.util.spec_from_file_location("fingerprint_search", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
 
 def _run(expansions=7, cost=12.5, stop="found"):
     return {"found": True, "expansions": expansions, "stop_reason": stop, "cost": cost, "poses": 80}

@@ -1,20 +1,6 @@
 """scripts/profile_shared.py: the split of each planner's time into shared and own code."""
 
-import importlib.util
-from pathlib import Path
-
 import pytest
-
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "profile_shared.py"
-
-
-@pytest.fixture(scope="module")
-def ps():
-    spec = importlib.util.spec_from_file_location("profile_shared", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
 
 _NOW = [0.0]  # a fake clock: the kernels below advance it, so the test needs no real timing
 

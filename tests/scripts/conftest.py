@@ -1,0 +1,26 @@
+"""The scripts under scripts/ are not a package: tests load them by path."""
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
+
+
+def load_script(name: str):
+    """scripts/<name>.py as a module."""
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def fp():
+    return load_script("fingerprint_search")
+
+
+@pytest.fixture(scope="module")
+def ps():
+    return load_script("profile_shared")
