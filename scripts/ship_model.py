@@ -12,7 +12,7 @@ import shutil
 from pathlib import Path
 
 from parkzero.cli.factory import DEFAULT_MODEL
-from parkzero.learning.learner import load_evaluator
+from parkzero.learning.checkpoint import load_evaluator
 from parkzero.tracking import Tracker
 
 

@@ -191,7 +191,8 @@ def test_a_learner_error_leaves_a_usable_checkpoint_and_a_failed_run(
     tmp_path, monkeypatch, ray_cluster
 ):
     from parkzero.distributed.driver import train
-    from parkzero.learning.learner import Learner, latest_checkpoint
+    from parkzero.learning.checkpoint import latest_checkpoint
+    from parkzero.learning.learner import Learner
 
     monkeypatch.chdir(tmp_path)
     setup = _setup(tmp_path)

@@ -5,16 +5,14 @@ import pytest
 import torch
 from learning_helpers import random_samples
 
-from parkzero.learning.features import FeatureConfig
-from parkzero.learning.learner import (
+from parkzero.learning.checkpoint import (
     CheckpointError,
-    Learner,
-    LearnerConfig,
     list_checkpoints,
     load_evaluator,
-    policy_value_loss,
     read_checkpoint,
 )
+from parkzero.learning.features import FeatureConfig
+from parkzero.learning.learner import Learner, LearnerConfig, policy_value_loss
 from parkzero.learning.net import NetConfig, NetworkEvaluator, PolicyValueNet
 from parkzero.learning.replay import ReplayCursor
 

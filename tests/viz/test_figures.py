@@ -13,7 +13,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from parkzero.scenario.generator import GeneratorConfig, generate
-from parkzero.viz import _write_figure_atomic, draw_scenario, plot_overview, plot_plan
+from parkzero.viz import draw_scenario, plot_overview, plot_plan, write_figure
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 CONFIG = GeneratorConfig(size_per_cell=20, seed=3)
@@ -136,7 +136,7 @@ def test_failed_render_leaves_no_file(tmp_path: Path) -> None:
     fig = Broken()
     FigureCanvasAgg(fig)
     with pytest.raises(RuntimeError):
-        _write_figure_atomic(fig, tmp_path / "f.png", 50)
+        write_figure(fig, tmp_path / "f.png", 50)
     assert list(tmp_path.iterdir()) == []
 
 

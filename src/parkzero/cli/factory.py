@@ -69,7 +69,7 @@ def make_evaluator(checkpoint: str | None, num_actions: int):
     path = resolve_checkpoint(checkpoint)
     if path is None:
         return UniformEvaluator(num_actions), "uniform"
-    from parkzero.learning.learner import load_evaluator
+    from parkzero.learning.checkpoint import load_evaluator
 
     evaluator = load_evaluator(path)
     evaluator.warmup()

@@ -4,25 +4,14 @@ Loss, eq. (7): -pi^T log p (cross-entropy of the policy logits against the soft 
 value_loss_weight * (v - r)^2, averaged over the minibatch. Weight decay is AdamW's decoupled decay
 (not an L2 term in the loss), so the reported losses are the paper's terms alone.
 
-A checkpoint holds only tensors and plain containers (``torch.load(path, weights_only=True)``
-reads it): model and optimiser state, the learner step, the RNG states (torch, the learner's numpy
-generator as its plain state dict, python's ``random``), the replay cursor, the configs and a small
-``meta`` dict of the driver's (rounds done). It is written to a hidden temp name and renamed; the
-newest keep_checkpoints are kept.
+Checkpoints (``state_dict`` / ``load_checkpoint``) are in the format of ``checkpoint.py``.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import os
-import pickle
 import random
-import re
-import uuid
-import warnings
-import zipfile
-from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -32,24 +21,18 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from parkzero.errors import ParkzeroError
+from parkzero.learning.checkpoint import (
+    CHECKPOINT_FORMAT,
+    CheckpointError,
+    model_from_config,
+    read_checkpoint,
+    write_checkpoint,
+    write_torchscript,
+)
 from parkzero.learning.features import FeatureConfig, FeatureRenderer
-from parkzero.learning.net import NetConfig, NetworkEvaluator, PolicyValueNet
+from parkzero.learning.net import PolicyValueNet
 from parkzero.learning.replay import ReplayCursor
 from parkzero.learning.samples import SampleSet
-
-CHECKPOINT_FORMAT = "parkzero.checkpoint/1"
-TORCHSCRIPT_META = "parkzero.json"
-_CKPT_RE = re.compile(r"^ckpt-(\d{9,})\.pt$")
-
-
-class CheckpointError(ParkzeroError, RuntimeError):
-    """A checkpoint that cannot be loaded (corrupt, truncated, not a parkzero checkpoint)."""
-
-    def __init__(self, path: str | os.PathLike, problem: str) -> None:
-        self.path = str(path)
-        self.problem = problem
-        super().__init__(f"{self.path}: {problem}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -117,89 +100,6 @@ def _python_state() -> list:
 def _set_python_state(state: list) -> None:
     version, internal, gauss = state
     random.setstate((int(version), tuple(int(v) for v in internal), gauss))
-
-
-@contextmanager
-def _quiet_torchscript():
-    """torch 2.10+ marks torch.jit deprecated (in favour of torch.export); the brief asks for a
-    TorchScript file, so its DeprecationWarnings are silenced here, and only here."""
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=DeprecationWarning, module=r"torch\.jit")
-        yield
-
-
-def _atomic_save(
-    obj: Any, path: Path, *, torchscript: nn.Module | None = None, extra_files: dict | None = None
-) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.parent / f".tmp-{path.stem}-{os.getpid()}-{uuid.uuid4().hex[:8]}{path.suffix}"
-    try:
-        if torchscript is not None:
-            with _quiet_torchscript():
-                torch.jit.save(torchscript, str(tmp), _extra_files=extra_files or {})
-        else:
-            torch.save(obj, tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    try:
-        fd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-    except OSError:
-        pass
-    return path
-
-
-def read_checkpoint(path: str | os.PathLike) -> dict:
-    """The checkpoint's contents (weights_only load on CPU); CheckpointError if unusable."""
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise
-    except (
-        RuntimeError,
-        EOFError,
-        OSError,
-        ValueError,
-        pickle.UnpicklingError,
-        zipfile.BadZipFile,
-    ) as err:
-        raise CheckpointError(path, f"cannot be read ({type(err).__name__}: {err})") from None
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(path, f"not a {CHECKPOINT_FORMAT} checkpoint")
-    for key in ("model", "optimizer", "step", "rng", "cursor", "config"):
-        if key not in state:
-            raise CheckpointError(path, f"has no {key!r}")
-    return state
-
-
-def list_checkpoints(directory: str | os.PathLike) -> list[Path]:
-    """Checkpoints in directory, oldest (lowest step) first; temp files are not listed."""
-    d = Path(directory)
-    if not d.is_dir():
-        return []
-    found = sorted((int(m[1]), name) for name in os.listdir(d) if (m := _CKPT_RE.match(name)))
-    return [d / name for _, name in found]
-
-
-def latest_checkpoint(directory: str | os.PathLike) -> Path | None:
-    found = list_checkpoints(directory)
-    return found[-1] if found else None
-
-
-def model_from_config(config: dict) -> tuple[PolicyValueNet, FeatureConfig]:
-    """An (untrained) model and the feature config described by a checkpoint's "config"."""
-    features = FeatureConfig(**config["features"])
-    model = PolicyValueNet(
-        int(config["in_channels"]), int(config["num_actions"]), NetConfig(**config["net"])
-    )
-    return model, features
 
 
 class Learner:
@@ -298,15 +198,10 @@ class Learner:
 
     def export_torchscript(self, path: str | os.PathLike) -> Path:
         """A TorchScript file of the model in eval mode, with the feature config as an extra file,
-        so a planner runs it with torch alone (``load_evaluator``)."""
+        so a planner runs it with torch alone (``checkpoint.load_evaluator``)."""
         model, _ = model_from_config(self.config_dict())
         model.load_state_dict(self.export_weights())
-        with _quiet_torchscript():
-            scripted = torch.jit.script(model.eval())
-        meta = {"format": "parkzero.torchscript/1", "step": self.step, **self.config_dict()}
-        return _atomic_save(
-            None, Path(path), torchscript=scripted, extra_files={TORCHSCRIPT_META: json.dumps(meta)}
-        )
+        return write_torchscript(model, path, {"step": self.step, **self.config_dict()})
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict:
@@ -327,10 +222,7 @@ class Learner:
 
     def save_checkpoint(self, directory: str | os.PathLike) -> Path:
         """Write ckpt-{step}.pt atomically; prune all but the newest keep_checkpoints."""
-        path = _atomic_save(self.state_dict(), Path(directory) / f"ckpt-{self.step:09d}.pt")
-        for old in list_checkpoints(directory)[: -self.cfg.keep_checkpoints]:
-            old.unlink(missing_ok=True)
-        return path
+        return write_checkpoint(self.state_dict(), directory, self.cfg.keep_checkpoints)
 
     def load_checkpoint(self, path: str | os.PathLike) -> ReplayCursor:
         """Restore model, optimiser, step, RNG states and cursor; returns the cursor."""
@@ -365,45 +257,4 @@ class Learner:
         return learner
 
 
-def _is_torchscript(path: str | os.PathLike) -> bool:
-    try:
-        with zipfile.ZipFile(path) as zf:
-            return any(name.split("/", 1)[-1].startswith("code/") for name in zf.namelist())
-    except (zipfile.BadZipFile, OSError):
-        return False
-
-
-def load_evaluator(path: str | os.PathLike, device: str | torch.device = "cpu") -> NetworkEvaluator:
-    """A NetworkEvaluator from a checkpoint (ckpt-*.pt) or a file of export_torchscript."""
-    if _is_torchscript(path):
-        extra = {TORCHSCRIPT_META: ""}
-        try:
-            with _quiet_torchscript():
-                model = torch.jit.load(str(path), map_location=device, _extra_files=extra)
-            meta = json.loads(extra[TORCHSCRIPT_META])
-        except (RuntimeError, ValueError) as err:
-            raise CheckpointError(path, f"not a parkzero TorchScript model ({err})") from None
-        # For inference only: freezing folds batch norm into the convolutions and inlines the
-        # weights, a sixth off a batch-1 forward pass of the shipped net (scripts/bench_net.py --shipped).
-        model = torch.jit.freeze(model.eval())
-        return NetworkEvaluator(
-            model, FeatureConfig(**meta["features"]), device, num_actions=int(meta["num_actions"])
-        )
-    state = read_checkpoint(path)
-    model, features = model_from_config(state["config"])
-    model.load_state_dict(state["model"])
-    return NetworkEvaluator(model, features, device)
-
-
-__all__ = [
-    "CHECKPOINT_FORMAT",
-    "CheckpointError",
-    "Learner",
-    "LearnerConfig",
-    "latest_checkpoint",
-    "list_checkpoints",
-    "load_evaluator",
-    "model_from_config",
-    "policy_value_loss",
-    "read_checkpoint",
-]
+__all__ = ["Learner", "LearnerConfig", "policy_value_loss"]

@@ -21,8 +21,6 @@ import base64
 import json
 import os
 import re
-import time
-import uuid
 import warnings
 import zlib
 from collections.abc import Sequence
@@ -33,7 +31,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from parkzero.errors import ParkzeroError
+from parkzero.atomic import atomic_write
+from parkzero.errors import UnusableFileError
 from parkzero.learning.samples import SampleSet
 from parkzero.scenario import ScenarioError, loads
 
@@ -48,13 +47,8 @@ _SHARD_RE = re.compile(r"^shard-(?P<worker>[A-Za-z0-9][A-Za-z0-9_.-]*)-(?P<seq>\
 _WORKER_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
-class ReplayError(ParkzeroError, RuntimeError):
+class ReplayError(UnusableFileError):
     """A shard that cannot be used: wrong schema version, not parquet, truncated; names the file."""
-
-    def __init__(self, path: str | os.PathLike, problem: str) -> None:
-        self.path = str(path)
-        self.problem = problem
-        super().__init__(f"{self.path}: {problem}")
 
 
 def schema(num_actions: int) -> pa.Schema:
@@ -197,19 +191,6 @@ def read_shard(path: str | os.PathLike) -> SampleSet:
     return from_table(table, path)
 
 
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 class ReplayWriter:
     """Writes one worker's shards; sequence numbers continue after the worker's existing shards."""
 
@@ -247,17 +228,7 @@ class ReplayWriter:
             samples = SampleSet.concat(samples)
         table = to_table(samples, extra)
         final = self.root / self.shard_name(self.next_seq)
-        tmp = self.root / f".tmp-{final.stem}-{os.getpid()}-{uuid.uuid4().hex[:8]}.parquet"
-        try:
-            with open(tmp, "wb") as fh:
-                pq.write_table(table, fh, compression=COMPRESSION)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, final)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
-        _fsync_dir(self.root)
+        atomic_write(final, lambda fh: pq.write_table(table, fh, compression=COMPRESSION))
         self.next_seq += 1
         return final
 
@@ -397,16 +368,6 @@ class ReplayReader:
         return window
 
 
-def wait_for_rows(reader: ReplayReader, rows: int, timeout_s: float, poll_s: float = 0.5) -> bool:
-    """Poll until the store holds at least `rows` new rows past the reader's cursor."""
-    deadline = time.monotonic() + timeout_s
-    while reader.new_rows() < rows:
-        if time.monotonic() >= deadline:
-            return False
-        time.sleep(poll_s)
-    return True
-
-
 __all__ = [
     "SCHEMA_VERSION",
     "ReplayCursor",
@@ -418,5 +379,4 @@ __all__ = [
     "read_shard",
     "schema",
     "to_table",
-    "wait_for_rows",
 ]

@@ -9,12 +9,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from parkzero.atomic import atomic_write_text
 from parkzero.errors import ParkzeroError
 from parkzero.scenario.model import (
     Bounds,
@@ -249,20 +249,6 @@ def load(path: str | os.PathLike) -> Scenario:
     except UnicodeDecodeError:
         raise ScenarioError("document", "not UTF-8 text", str(path)) from None
     return loads(text, str(path))
-
-
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    """Write to a temporary name beside the target and rename: readers never see half a file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".tmp-{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def save(scenario: Scenario, path: str | os.PathLike) -> None:

@@ -2,15 +2,15 @@
 
 from parkzero.viz.figures import (
     OBSTACLE_COLOURS,
-    _write_figure_atomic,
     draw_scenario,
     plot_overview,
     plot_plan,
+    write_figure,
 )
 
 __all__ = [
     "OBSTACLE_COLOURS",
-    "_write_figure_atomic",
+    "write_figure",
     "draw_scenario",
     "plot_overview",
     "plot_plan",

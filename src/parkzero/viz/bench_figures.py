@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from parkzero.viz.figures import _write_figure_atomic, draw_scenario
+from parkzero.viz.figures import draw_scenario, write_figure
 
 PLANNER_COLOURS = {"hybrid_astar": "#1f77b4", "mcts": "#d62728"}
 
@@ -92,7 +92,7 @@ def plot_bench(rows: list[dict], out_png) -> None:
     ax2.set_title("by discretisation (Fig. 5b)")
     ax2.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
-    _write_figure_atomic(fig, out_png, 110)
+    write_figure(fig, out_png, 110)
 
 
 def plot_kept(item: dict, out_dir) -> None:
@@ -115,7 +115,7 @@ def plot_kept(item: dict, out_dir) -> None:
             title=title,
         )
     fig.tight_layout()
-    _write_figure_atomic(fig, Path(out_dir) / f"plan-{scenario.name}.png", 90)
+    write_figure(fig, Path(out_dir) / f"plan-{scenario.name}.png", 90)
 
 
 __all__ = ["plot_bench", "plot_kept"]

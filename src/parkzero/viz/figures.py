@@ -8,9 +8,7 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -20,6 +18,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 from matplotlib.patches import Polygon as PolygonPatch
 
+from parkzero.atomic import atomic_write
 from parkzero.scenario.model import ObstacleKind, Scenario
 from parkzero.vehicle import footprint_corners
 
@@ -178,19 +177,9 @@ def _new_figure(width_in: float, height_in: float) -> Figure:
     return fig
 
 
-def _write_figure_atomic(fig: Figure, out_png: str | os.PathLike, dpi: int) -> None:
-    """Render to a temporary name beside out_png and rename: readers never see half a PNG."""
-    out = Path(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".tmp-{out.name}.", suffix=".png", dir=out.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=dpi)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a figure is for everyone to read
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def write_figure(fig: Figure, out_png: str | os.PathLike, dpi: int) -> None:
+    """Render fig as a PNG at out_png, atomically: readers never see half a PNG."""
+    atomic_write(out_png, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
 
 
 def _panel_size_in(scenario: Scenario, width_in: float) -> tuple[float, float]:
@@ -213,7 +202,7 @@ def plot_plan(
     ax = fig.add_subplot(1, 1, 1)
     draw_scenario(ax, scenario, path_poses=path_poses, visited_poses=visited_poses, title=title)
     fig.tight_layout()
-    _write_figure_atomic(fig, out_png, dpi)
+    write_figure(fig, out_png, dpi)
 
 
 def plot_overview(
@@ -237,4 +226,4 @@ def plot_overview(
         ax.xaxis.label.set_size(7)
         ax.yaxis.label.set_size(7)
     fig.tight_layout()
-    _write_figure_atomic(fig, out_png, dpi)
+    write_figure(fig, out_png, dpi)

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from parkzero.viz.figures import _write_figure_atomic
+from parkzero.viz.figures import write_figure
 
 KEYS = (
     "eval/mcts_time_median_s",
@@ -67,7 +67,7 @@ def plot_fig5a_from_history(history: dict[str, list[tuple[int, float]]], out_png
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title("Fig. 5a: planning time vs training")
     fig.tight_layout()
-    _write_figure_atomic(fig, out_png, 110)
+    write_figure(fig, out_png, 110)
     return Path(out_png)
 
 
