@@ -64,15 +64,16 @@ def test_policy_label_follows_eq6_and_sums_to_one():
     np.testing.assert_allclose(p0, [[0, 0, 0, 1], [0.5, 0.5, 0, 0]])
     for p in (p1, p_half, p0, policy_from_counts(counts, 1e-4)):
         np.testing.assert_allclose(p.sum(axis=1), 1.0)
-    # tau -> 0 approaches the argmax; and the numbers are the tree's own policy_target.
+    # tau -> 0 approaches the argmax.
     np.testing.assert_allclose(policy_from_counts(counts[:1], 0.01), [[0, 0, 0, 1]], atol=1e-12)
+    # The tree's own edge visits, as episode_samples labels them; an unvisited node has no label.
     tree = Tree(4)
-    tree.add_nodes(np.zeros((1, 3)), 0, 0.0, 0.0, -1, -1)
-    tree.edge_visits[0] = counts[0]
-    for tau in (1.0, 0.5, 0.0):
-        np.testing.assert_allclose(
-            tree.policy_target(0, tau), policy_from_counts(counts[:1], tau)[0]
-        )
+    tree.add_nodes(np.zeros((2, 3)), 0, 0.0, 0.0, -1, -1)
+    tree.edge_visits[0] = [1, 3, 0, 4]
+    np.testing.assert_allclose(policy_from_counts(tree.edge_visits[:1], 1.0), np.array([[1, 3, 0, 4]]) / 8)
+    np.testing.assert_allclose(policy_from_counts(tree.edge_visits[:1], 0.5), np.array([[1, 9, 0, 16]]) / 26)
+    with pytest.raises(ValueError, match="no visited action"):
+        policy_from_counts(tree.edge_visits[:2], 1.0)
 
 
 # ---------------------------------------------------------------------------- hand-built tree

@@ -18,8 +18,8 @@ from parkzero.planning.reeds_shepp import (
     shortest_length,
     shortest_lengths,
     shortest_path,
-    wrap_angle,
 )
+from parkzero.vehicle import wrap_angle
 
 BOX_M = 30.0
 RADIUS_M = 4.5
@@ -259,22 +259,6 @@ def test_length_scales_with_radius(rng):
     scaled_s[:, :2] *= 3.0
     scaled_g[:, :2] *= 3.0
     np.testing.assert_allclose(shortest_lengths(scaled_s, scaled_g, 6.0), 3.0 * base, rtol=1e-9)
-
-
-def test_wrap_angle():
-    # nextafter(pi, 4) is where np.mod rounds up to 2*pi and a naive wrap returns -pi.
-    just_above_pi = np.nextafter(math.pi, 4.0)
-    a = np.array(
-        [0.0, math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 7.0, -7.0, -1e-17, just_above_pi]
-    )
-    w = wrap_angle(a)
-    assert np.all(w > -math.pi)
-    assert np.all(w <= math.pi)
-    np.testing.assert_allclose(np.cos(w), np.cos(a), atol=1e-12)
-    np.testing.assert_allclose(np.sin(w), np.sin(a), atol=1e-12)
-    assert w[1] == pytest.approx(math.pi)
-    assert w[2] == pytest.approx(math.pi)
-    assert float(wrap_angle(0.5)) == 0.5
 
 
 def test_gear_changes_counts_switches():

@@ -33,6 +33,13 @@ def test_wrap_angle_range(rng):
     assert np.all(w > -math.pi) and np.all(w <= math.pi)
     assert np.allclose(np.cos(w), np.cos(a)) and np.allclose(np.sin(w), np.sin(a))
     assert wrap_angle(-math.pi) == pytest.approx(math.pi)
+    # nextafter(pi, 4) is where np.mod rounds up to 2*pi and a naive wrap returns -pi.
+    edges = np.array([math.pi, 3 * math.pi, -3 * math.pi, -1e-17, np.nextafter(math.pi, 4.0)])
+    w = wrap_angle(edges)
+    assert np.all(w > -math.pi) and np.all(w <= math.pi)
+    np.testing.assert_allclose(np.cos(w), np.cos(edges), atol=1e-12)
+    np.testing.assert_allclose(np.sin(w), np.sin(edges), atol=1e-12)
+    assert wrap_angle(0.5) == 0.5
 
 
 def test_zero_steering_drives_a_straight_line_of_length_d(rng):

@@ -71,11 +71,6 @@ class CollisionStats:
         for f in fields(self):
             setattr(self, f.name, 0)
 
-    @property
-    def fcl_fraction(self) -> float:
-        """Share of the checked poses that needed fcl."""
-        return self.sent_to_fcl / self.poses_checked if self.poses_checked else 0.0
-
 
 def _outline_points(corners: np.ndarray, spacing_m: float) -> np.ndarray:
     """Points [P, 2] along the edges of a polygon [4, 2], <= spacing_m apart, corners excluded."""

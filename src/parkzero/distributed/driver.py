@@ -130,7 +130,8 @@ class Driver:
     def __init__(self, setup: TrainingSetup, run_dir: Path, resume: bool, display=None) -> None:
         import torch
 
-        from parkzero.learning.learner import Learner, latest_checkpoint
+        from parkzero.learning.checkpoint import latest_checkpoint
+        from parkzero.learning.learner import Learner
         from parkzero.learning.net import PolicyValueNet
         from parkzero.learning.replay import ReplayReader
         from parkzero.tracking import Tracker

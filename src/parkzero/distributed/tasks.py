@@ -105,7 +105,7 @@ def play(
     weights_version: int,
 ):
     """Training-mode MCTS on the specs in lockstep; returns (SampleSet or None, stats dict)."""
-    from parkzero.learning.loop import run_episodes
+    from parkzero.learning.episodes import run_episodes
     from parkzero.learning.samples import SampleSet
 
     pairs = [worlds.get(s) for s in specs]

@@ -10,7 +10,7 @@ The price is that the crop sees only grid_size * resolution_m around the car (32
 than the scenes' aisles and slots), and that the target may lie off the crop: the target's relative
 pose is therefore also given as four constant planes.
 
-Channels (``channel_names``):
+Channels (``CHANNEL_NAMES``):
 
 - ``obstacle_<kind>`` x 5: occupancy of vehicle / curb / wall / pillar / generic obstacles;
 - ``out_of_bounds``: cells outside the scenario bounds (leaving them is a collision);
@@ -400,17 +400,12 @@ class FeatureRenderer:
         out[rows, _CH["out_of_bounds"]] = ~inside
 
 
-def channel_names() -> tuple[str, ...]:
-    return CHANNEL_NAMES
-
-
 __all__ = [
     "CHANNEL_NAMES",
     "OBSTACLE_KINDS",
     "FeatureConfig",
     "FeatureRenderer",
     "StaticRaster",
-    "channel_names",
     "rasterise_scenario",
     "to_ego",
 ]

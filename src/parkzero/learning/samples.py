@@ -215,7 +215,7 @@ class SampleSet:
 
 def policy_from_counts(counts: np.ndarray, temperature: float) -> np.ndarray:
     """eq. (6) row-wise on counts [N, A]: N(n,a)^(1/tau) / sum_b N(n,b)^(1/tau); tau -> 0 = argmax
-    (ties share). Rows must have a positive count. Same numbers as Tree.policy_target."""
+    (ties share). Rows must have a positive count."""
     c = np.asarray(counts, dtype=float)
     top = c.max(axis=1, keepdims=True)
     if np.any(top <= 0):

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from parkzero.vehicle import wrap_angle
+
 __all__ = [
     "RSPath",
     "SampledPath",
@@ -41,7 +43,6 @@ __all__ = [
     "shortest_lengths",
     "shortest_path",
     "word_path",
-    "wrap_angle",
 ]
 
 _PI = math.pi
@@ -98,13 +99,6 @@ class SampledPath:
     gears: np.ndarray
     steer_curvature: np.ndarray
     length_m: float
-
-
-def wrap_angle(a):
-    """Wrap angle(s) in radians to (-pi, pi]; works on scalars and arrays."""
-    r = _PI - np.mod(_PI - np.asarray(a, dtype=float), _TWO_PI)
-    # np.mod can round up to exactly 2*pi for tiny negative inputs, which would give -pi.
-    return np.where(r <= -_PI, r + _TWO_PI, r)
 
 
 # --------------------------------------------------------------------------------------------

@@ -164,24 +164,13 @@ def test_backpropagation_alg1_chain_and_max_rule(bay):
     assert t.q[a, 1] == pytest.approx((0.2 + 0.8 + 0.95) / 3)
 
 
-def test_policy_target_eq6():
-    t = Tree(num_actions=4)
-    t.add_nodes(np.zeros((1, 3)), 0, 0.0, 0.0, -1, -1)
-    assert t.policy_target(0, 1.0) is None
-    t.edge_visits[0] = [1, 3, 0, 4]
-    assert np.allclose(t.policy_target(0, 1.0), [1 / 8, 3 / 8, 0, 4 / 8])
-    p = t.policy_target(0, 0.5)
-    assert np.allclose(p, np.array([1, 9, 0, 16]) / 26)
-    assert np.allclose(t.policy_target(0, 0.0), [0, 0, 0, 1])
-
-
 def test_tree_grows_by_doubling_and_keeps_data():
     t = Tree(num_actions=2, capacity=2)
     t.add_nodes(np.zeros((1, 3)), 0, 0.0, 0.0, -1, -1)
     for i in range(20):
         t.add_nodes(np.full((1, 3), float(i)), 1, 0.1, float(i), i, np.array([0]))
     assert t.size == 21 and t.capacity >= 21
-    assert t.cost[20] == 19.0 and t.parent[20] == 19 and t.depth[20] == 20
+    assert t.cost[20] == 19.0 and t.parent[20] == 19 and t.path_to(20) == list(range(21))
 
 
 @pytest.mark.parametrize("direction", [Direction.FORWARD, Direction.FROM_GOAL])

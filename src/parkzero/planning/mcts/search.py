@@ -51,7 +51,6 @@ class Candidate:
 @dataclass(slots=True)
 class _Pending:
     leaf: int
-    needs_eval: bool
 
 
 @dataclass
@@ -326,7 +325,7 @@ class Search:
             self.trim(leaf)
             return None
         tree.status[leaf] = EXPLORED
-        self._pending = _Pending(leaf, True)
+        self._pending = _Pending(leaf)
         return self._pending
 
     def _value(self, node: int, v: float) -> float:

@@ -32,7 +32,6 @@ class Tree:
         self.cost = np.zeros(capacity)
         self.parent = np.full(capacity, -1, dtype=np.int32)
         self.action = np.full(capacity, -1, dtype=np.int16)
-        self.depth = np.zeros(capacity, dtype=np.int32)
         self.status = np.zeros(capacity, dtype=np.int8)
         self.visits = np.zeros(capacity, dtype=np.int32)
         self.value = np.zeros(capacity)
@@ -59,7 +58,6 @@ class Tree:
                 "cost",
                 "parent",
                 "action",
-                "depth",
                 "status",
                 "visits",
                 "value",
@@ -86,7 +84,6 @@ class Tree:
         self.cost[ids] = cost
         self.parent[ids] = parent
         self.action[ids] = action
-        self.depth[ids] = 0 if parent < 0 else self.depth[parent] + 1
         self.status[ids] = UNEXPLORED
         self.size += n
         return ids
@@ -101,15 +98,3 @@ class Tree:
 
     def living_actions(self, node: int) -> np.ndarray:
         return np.flatnonzero(self.children[node] >= 0)
-
-    def policy_target(self, node: int, temperature: float) -> np.ndarray | None:
-        """eq. (6): pi(a|n) = N(n,a)^(1/tau) / sum_b N(n,b)^(1/tau); None if no child was visited."""
-        counts = self.edge_visits[node].astype(float)
-        if counts.sum() <= 0:
-            return None
-        if temperature <= 1e-6:
-            out = (counts == counts.max()).astype(float)
-        else:
-            # Normalise before the power so large counts and small tau do not overflow.
-            out = (counts / counts.max()) ** (1.0 / temperature)
-        return out / out.sum()
