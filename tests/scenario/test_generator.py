@@ -20,6 +20,7 @@ from parkzero.scenario.generator import (
     iter_split,
     level_ranges,
 )
+from parkzero.scenario.sets import random_round_robin, round_robin
 
 KINDS = [k.value for k in ParkingKind]
 LEVELS = [lv.value for lv in Level]
@@ -254,14 +255,39 @@ def test_iter_split_round_robin() -> None:
     kinds, levels = ["parallel", "diagonal"], ["normal", "extreme"]
     got = list(iter_split("val", SMALL, kinds=kinds, levels=levels))
     assert len(got) == 4 * SMALL.split_size("val")
+    # The one round-robin: every kind of a level, then the next level, index 0 of each cell first.
     assert [s.name for s in got[:5]] == [
         "parallel-normal-val-000000",
-        "parallel-extreme-val-000000",
         "diagonal-normal-val-000000",
+        "parallel-extreme-val-000000",
         "diagonal-extreme-val-000000",
         "parallel-normal-val-000001",
     ]
-    assert dumps(got[1]) == dumps(generate("parallel", "extreme", "val", 0, SMALL))
+    specs = round_robin(kinds, levels, "val", len(got))
+    assert [s.name for s in got] == [spec.key for spec in specs]
+    assert len({s.name for s in got}) == len(got)
+    assert dumps(got[2]) == dumps(generate("parallel", "extreme", "val", 0, SMALL))
+
+
+def test_round_robin_prefixes_are_balanced_and_random_round_robin_cycles() -> None:
+    kinds, levels = ["parallel", "perpendicular"], ["normal", "complex"]
+    specs = round_robin(kinds, levels, "test", 10, 3)
+    for k in range(1, len(specs) + 1):  # every prefix is balanced across the four cells
+        counts = [
+            sum(s.kind == kd and s.level == lv for s in specs[:k]) for kd in kinds for lv in levels
+        ]
+        assert max(counts) - min(counts) <= 1
+    assert all(s.index == 3 + i // 4 and s.split == "test" for i, s in enumerate(specs))
+    drawn = random_round_robin(
+        ["parallel", "diagonal"], ["normal"], "train", 6, 14, np.random.default_rng(0)
+    )
+    assert [s.kind for s in drawn[::2]] == [drawn[0].kind] * 3  # alternates from a random cell
+    assert {s.kind for s in drawn} == {"parallel", "diagonal"}
+    assert all(s.split == "train" and 0 <= s.index < 14 for s in drawn)
+    with pytest.raises(ValueError, match="unknown parking kind"):
+        round_robin(["angled"], ["normal"], "val", 1)
+    with pytest.raises(ValueError, match="unknown split"):
+        round_robin(["parallel"], ["normal"], "holdout", 1)
 
 
 def test_iter_split_defaults_cover_every_cell() -> None:
