@@ -197,7 +197,7 @@ def bench_replay_bytes(args) -> None:
 def bench_shipped(args) -> None:
     """The shipped TorchScript model as the planners load it (frozen) against the raw script,
     batch 1, the size one MCTS iteration evaluates."""
-    from parkzero.cli.factory import DEFAULT_MODEL
+    from parkzero.composition.evaluator import DEFAULT_MODEL
     from parkzero.learning.checkpoint import load_evaluator
 
     frozen = load_evaluator(DEFAULT_MODEL).model

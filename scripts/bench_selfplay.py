@@ -12,18 +12,18 @@ import time
 
 import numpy as np
 import ray
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
+import torch
 
-from parkzero.cli.config import conf_dir
-from parkzero.cli.train import _setup
+from parkzero.cli.config import compose_plain
 from parkzero.distributed import tasks
 from parkzero.distributed.actors import SelfPlayWorker
+from parkzero.distributed.setup import training_setup
+from parkzero.learning.learner import Learner
+from parkzero.learning.net import PolicyValueNet
+from parkzero.learning.replay import ReplayReader
 
 
 def selfplay(setup, workers: int, n_tasks: int, per_task: int, replay_dir: str) -> dict:
-    from parkzero.learning.net import PolicyValueNet
-
     ctx = setup.ctx
     model = PolicyValueNet(
         ctx.features.num_channels, ctx.selfplay_mcts.actions.num_actions, ctx.net
@@ -56,12 +56,6 @@ def selfplay(setup, workers: int, n_tasks: int, per_task: int, replay_dir: str) 
 
 
 def learner_rate(setup, replay_dir: str, steps: int) -> dict:
-    import torch
-
-    from parkzero.learning.learner import Learner
-    from parkzero.learning.net import PolicyValueNet
-    from parkzero.learning.replay import ReplayReader
-
     torch.set_num_threads(1)
     ctx = setup.ctx
     window = ReplayReader(replay_dir).read_window(20_000)
@@ -89,9 +83,7 @@ def main() -> None:
     parser.add_argument("--out", default="/tmp/parkzero-bench-selfplay")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides of the train config")
     args = parser.parse_args()
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        cfg = compose(config_name="train", overrides=args.overrides)
-    setup = _setup(cfg, OmegaConf.to_container(cfg, resolve=True))
+    setup = training_setup(compose_plain("train", args.overrides))
     ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False)
     rows = [
         selfplay(setup, w, args.tasks, args.episodes_per_task, f"{args.out}/replay-{w}")

@@ -1,12 +1,15 @@
 """A fingerprint of the planners' search decisions, to show that a speed-up changed none of them.
 
     .venv/bin/python scripts/fingerprint_search.py [--n 40] [--out fp.json] [--compare old.json]
+                                                   [BENCH_OVERRIDE ...]
 
-Plans the first --n val scenarios (the benchmark's round-robin order over kinds, normal and complex)
-with Hybrid A* and with MCTS in planning mode (from the spot out, the shipped model, a budget of
-expansions instead of time; testing the selected leaf only, and also its 3 most probable children
-as `parkzero-plan` does) and in training mode (Dirichlet noise at the root, several paths), and
-records per scenario and planner: found, expansions, stop reason, the path's cost and pose count.
+Plans the first --n scenarios of the benchmark (conf/bench.yaml: its round-robin over kinds and
+levels, val, normal and complex) with its Hybrid A* and its MCTS in planning mode (the shipped
+model, a budget of expansions instead of time; testing the selected leaf only, and also its most
+probable children as conf/planner/mcts.yaml does), and with self-play's MCTS (conf/train.yaml's
+`selfplay`: Dirichlet noise at the root, several paths), and records per scenario and planner:
+found, expansions, stop reason, the path's cost and pose count. Overrides of the bench config
+(e.g. mcts.c_puct=2) go after the options.
 Time plays no part, so two versions of the code that make the same decisions give the same file,
 whatever the machine's load. Search terms that end on the 10 s time limit are marked and skipped
 in the comparison: where they stop depends on speed.
@@ -20,19 +23,19 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from dataclasses import replace
 
-import numpy as np
 import torch
 
-from parkzero.bench.runner import cases
-from parkzero.cli.factory import make_evaluator
+from parkzero.cli.config import compose_plain
 from parkzero.collision import CollisionWorld
-from parkzero.planning import hybrid_astar
-from parkzero.planning.common import Direction
-from parkzero.planning.mcts import MCTSConfig, SearchMode, plan
-from parkzero.scenario.generator import generate
+from parkzero.composition.evaluator import evaluator_from
+from parkzero.composition.jobs import bench_job
+from parkzero.composition.planners import make_planner, planner_config, shared_settings
+from parkzero.scenario.generator import generate_spec
 
+# A guard only: the budget is the expansion count, and searches that end on it are skipped.
 _TIME_LIMIT_S = 10.0
 
 
@@ -46,34 +49,30 @@ def _record(result) -> dict:
     }
 
 
-def fingerprint(n: int, expansions: int) -> dict[str, dict]:
+def fingerprint(n: int, expansions: int, overrides: Sequence[str] = ()) -> dict[str, dict]:
     torch.set_num_threads(1)
-    evaluator, _ = make_evaluator("default", 14)
-    planning = MCTSConfig(
-        direction=Direction.FROM_GOAL, max_expansions=expansions, time_limit_s=_TIME_LIMIT_S
+    limits = [f"hybrid_astar.time_limit_s={_TIME_LIMIT_S}", f"mcts.time_limit_s={_TIME_LIMIT_S}"]
+    job = bench_job(
+        compose_plain("bench", ["planners=[hybrid_astar,mcts]", f"n={n}", *limits, *overrides])
     )
-    children = replace(
-        planning, connect_children=3
-    )  # the planning default (conf/planner/mcts.yaml)
-    training = replace(planning, mode=SearchMode.TRAINING, num_paths=8)
-    ha_cfg = hybrid_astar.HybridAStarConfig(
-        direction=Direction.FROM_GOAL, time_limit_s=_TIME_LIMIT_S
-    )
+    children = replace(job.mcts_cfg, max_expansions=expansions)
+    planning = replace(children, connect_children=0)
+    train = compose_plain("train")
+    selfplay = planner_config(train["selfplay"], shared_settings(train), "selfplay", "mcts")
+    training = replace(selfplay, max_expansions=expansions, time_limit_s=_TIME_LIMIT_S)
+    evaluator = evaluator_from(job.model, job.mcts_cfg.actions.num_actions)
+    planners = {
+        "hybrid_astar": make_planner(job.hybrid_cfg),
+        "mcts_planning": make_planner(planning, evaluator),
+        "mcts_planning_children": make_planner(children, evaluator),
+        "mcts_training": make_planner(training, evaluator),
+    }
     out: dict[str, dict] = {}
-    for case in cases(["parallel", "perpendicular", "diagonal"], ["normal", "complex"], "val", n):
-        scenario = generate(case.kind, case.level, case.split, case.index)
-        world = CollisionWorld(scenario)
+    for spec in job.specs:
+        scenario = generate_spec(spec, job.generator)
+        world = CollisionWorld(scenario, job.collision)
         out[scenario.name] = {
-            "hybrid_astar": _record(hybrid_astar.plan(scenario, world, ha_cfg)),
-            "mcts_planning": _record(
-                plan(scenario, world, planning, evaluator, np.random.default_rng(0))
-            ),
-            "mcts_planning_children": _record(
-                plan(scenario, world, children, evaluator, np.random.default_rng(0))
-            ),
-            "mcts_training": _record(
-                plan(scenario, world, training, evaluator, np.random.default_rng(0))
-            ),
+            name: _record(plan(scenario, world)) for name, plan in planners.items()
         }
     return out
 
@@ -99,8 +98,9 @@ def main() -> None:
     parser.add_argument("--expansions", type=int, default=300, help="MCTS expansion budget")
     parser.add_argument("--out", default="fingerprint.json")
     parser.add_argument("--compare", help="a fingerprint of the code before the change")
+    parser.add_argument("overrides", nargs="*", help="overrides of conf/bench.yaml")
     args = parser.parse_args()
-    result = fingerprint(args.n, args.expansions)
+    result = fingerprint(args.n, args.expansions, args.overrides)
     with open(args.out, "w") as fh:
         json.dump(result, fh, indent=1, sort_keys=True)
     runs = sum(len(v) for v in result.values())

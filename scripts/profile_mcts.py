@@ -1,11 +1,12 @@
 """Where one MCTS planning iteration spends its time, phase by phase.
 
     .venv/bin/python scripts/profile_mcts.py [--n 210] [--iterations 10] [--checkpoint default]
-                                             [--connect-children 3]
+                                             [--connect-children 3] [BENCH_OVERRIDE ...]
 
-Runs the first --iterations iterations of planning-mode MCTS (from the spot out, the shipped model
-by default) on the first --n val scenarios of the benchmark's round-robin order, with a timer around
-each phase, and prints milliseconds per iteration. The timers add a few microseconds per call.
+Runs the first --iterations iterations of the benchmark's planning-mode MCTS (conf/bench.yaml and
+conf/planner/mcts.yaml: from the spot out; the shipped model by default) on the first --n val
+scenarios of its round-robin order, with a timer around each phase, and prints milliseconds per
+iteration. The timers add a few microseconds per call.
 Early iterations are what a median time-to-quality consists of (about 7 iterations on val).
 """
 
@@ -15,19 +16,17 @@ import argparse
 import time
 from collections import defaultdict
 
-import numpy as np
 import torch
 
-from parkzero.bench.runner import cases
-from parkzero.cli.factory import make_evaluator
+from parkzero.cli.config import compose_plain
 from parkzero.collision import CollisionWorld
-from parkzero.collision.world import CollisionWorld as _World
+from parkzero.composition.evaluator import evaluator_from, model_label
+from parkzero.composition.jobs import bench_job
+from parkzero.composition.planners import make_planner
 from parkzero.learning.features import FeatureRenderer
-from parkzero.planning.common import Direction
 from parkzero.planning.connection import GoalConnector
-from parkzero.planning.mcts import MCTSConfig, plan
 from parkzero.planning.mcts.search import Search
-from parkzero.scenario.generator import generate
+from parkzero.scenario.generator import generate_spec
 
 TOTALS: dict[str, float] = defaultdict(float)
 
@@ -51,17 +50,35 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=10)
     parser.add_argument("--checkpoint", default="default")
     parser.add_argument(
-        "--connect-children", type=int, default=3, help="mcts.connect_children (planning default 3)"
+        "--connect-children", type=int, default=None, help="mcts.connect_children (default: conf's)"
     )
+    parser.add_argument("overrides", nargs="*", help="overrides of conf/bench.yaml")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    evaluator, source = make_evaluator(args.checkpoint, 14)
+    children = (
+        [] if args.connect_children is None else [f"mcts.connect_children={args.connect_children}"]
+    )
+    job = bench_job(
+        compose_plain(
+            "bench",
+            [
+                "planners=[mcts]",
+                f"n={args.n}",
+                f"checkpoint={args.checkpoint}",
+                f"mcts.max_expansions={args.iterations}",
+                *children,
+                *args.overrides,
+            ],
+        )
+    )
+    evaluator = evaluator_from(job.model, job.mcts_cfg.actions.num_actions)
+    source = model_label(job.model)
     phases = [
         (Search, "select", "1) selection"),
         (Search, "_test_connections", "2.1) connection tests (leaf + children)"),
         (GoalConnector, "_check", "    sampling + collision + safety"),
         (Search, "_expand", "2) expansion (14 arcs, whole)"),
-        (_World, "motion_collides", "    any motion_collides call"),
+        (CollisionWorld, "motion_collides", "    any motion_collides call"),
         (type(evaluator), "evaluate", "3) evaluation (whole)"),
         (FeatureRenderer, "render", "    feature render"),
         (Search, "set_priors", "4) priors"),
@@ -69,18 +86,11 @@ def main() -> None:
     ]
     for owner, name, label in phases:
         _timed(owner, name, label)
-    config = MCTSConfig(
-        direction=Direction.FROM_GOAL,
-        max_expansions=args.iterations,
-        connect_children=args.connect_children,
-    )
+    plan = make_planner(job.mcts_cfg, evaluator)
     total_s, iterations = 0.0, 0
-    for case in cases(
-        ["parallel", "perpendicular", "diagonal"], ["normal", "complex"], "val", args.n
-    ):
-        scenario = generate(case.kind, case.level, case.split, case.index)
-        world = CollisionWorld(scenario)
-        result = plan(scenario, world, config, evaluator, np.random.default_rng(0))
+    for spec in job.specs:
+        scenario = generate_spec(spec, job.generator)
+        result = plan(scenario, CollisionWorld(scenario, job.collision))
         total_s += result.planning_time_s
         iterations += result.expansions
     print(f"model: {source}; {args.n} scenarios x <= {args.iterations} iterations = {iterations}")

@@ -1,14 +1,16 @@
 """How much of each planner's time is spent in the code both planners share.
 
     .venv/bin/python scripts/profile_shared.py [--n 210] [--split val] [--checkpoint default]
+                                               [BENCH_OVERRIDE ...]
 
 Both planners call the same collision checker (`CollisionWorld`: prefilter, distance field, fcl)
 and the same goal connector (`GoalConnector`: Reeds–Shepp words, sampling, checking). A speed-up
 of that code speeds up both, so it moves the MCTS / Hybrid A* ratio only as far as the two spend
 different shares of their time there. This script measures those shares per scenario, on the
-benchmark's scenarios and settings: Hybrid A* first, then MCTS with Hybrid A*'s cost x 1.05 as its
-target (it stops when it meets it, so its planning time is its time-to-quality where met, plus
-building the result). One process, so the figures come from a quieter machine than the
+benchmark's scenarios and settings (conf/bench.yaml, overrides after the options) and by its
+protocol (composition.protocol): Hybrid A* first, then MCTS with Hybrid A*'s cost x (1 + epsilon)
+as its target (it stops when it meets it, so its planning time is its time-to-quality where met,
+plus building the result). One process, so the figures come from a quieter machine than the
 benchmark's two workers.
 
 It prints, over the scenarios where MCTS met the target:
@@ -24,19 +26,22 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import replace
 
 import numpy as np
 import torch
 
-from parkzero.bench.runner import cases
-from parkzero.cli.factory import make_evaluator
+from parkzero.cli.config import compose_plain
 from parkzero.collision.world import CollisionWorld
-from parkzero.planning import hybrid_astar
-from parkzero.planning.common import Direction
+from parkzero.composition.evaluator import evaluator_from, model_label
+from parkzero.composition.jobs import BenchJob, bench_job
+from parkzero.composition.protocol import (
+    plan_reference,
+    plan_to_quality,
+    quality_target,
+    result_row,
+)
 from parkzero.planning.connection import GoalConnector
-from parkzero.planning.mcts import MCTSConfig, plan
-from parkzero.scenario.generator import generate
+from parkzero.scenario.generator import generate_spec
 
 SHARED = [
     (CollisionWorld, "motion_collides"),
@@ -94,40 +99,51 @@ def main() -> None:
     parser.add_argument("--split", default="val")
     parser.add_argument("--checkpoint", default="default")
     parser.add_argument("--epsilon", type=float, default=0.05)
+    parser.add_argument("overrides", nargs="*", help="overrides of conf/bench.yaml")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    evaluator, source = make_evaluator(args.checkpoint, 14)
+    job = bench_job(
+        compose_plain(
+            "bench",
+            [
+                "planners=[hybrid_astar,mcts]",
+                f"n={args.n}",
+                f"split={args.split}",
+                f"checkpoint={args.checkpoint}",
+                f"epsilon={args.epsilon}",
+                *args.overrides,
+            ],
+        )
+    )
+    evaluator = evaluator_from(job.model, job.mcts_cfg.actions.num_actions)
     network = SharedTimer([(type(evaluator), "evaluate")])
     with SharedTimer() as timer, network:
-        rows = _measure(args, evaluator, timer, network)
+        rows = _measure(job, evaluator, timer, network)
     if not rows:
         raise SystemExit("MCTS met Hybrid A*'s quality on none of the scenarios")
-    _report(rows, args, source)
+    _report(rows, args, model_label(job.model))
 
 
-def _measure(args, evaluator, timer: SharedTimer, network: SharedTimer) -> list[tuple]:
+def _measure(job: BenchJob, evaluator, timer: SharedTimer, network: SharedTimer) -> list[tuple]:
     """Per scenario where MCTS met the target: (HA* s, HA* shared s, MCTS s, MCTS shared s,
-    MCTS network s)."""
-    # The benchmark's settings (conf/planner/*.yaml): both from the spot out, child tests on.
-    ha_cfg = hybrid_astar.HybridAStarConfig(direction=Direction.FROM_GOAL)
-    mcts_cfg = MCTSConfig(direction=Direction.FROM_GOAL, connect_children=3)
+    MCTS network s). Only planning is timed: the protocol's path check runs between the timers."""
     rows = []
-    for case in cases(
-        ["parallel", "perpendicular", "diagonal"], ["normal", "complex"], args.split, args.n
-    ):
-        scenario = generate(case.kind, case.level, case.split, case.index)
-        world = CollisionWorld(scenario)
+    for spec in job.specs:
+        scenario = generate_spec(spec, job.generator)
+        world = CollisionWorld(scenario, job.collision)
         timer.take()
-        ref = hybrid_astar.plan(scenario, world, ha_cfg)
+        ref = plan_reference(scenario, world, job.hybrid_cfg)
         ha_shared = timer.take()
-        if not ref.found:
+        ref_row = result_row(spec, scenario, world, "hybrid_astar", job.hybrid_cfg, ref)
+        target = quality_target(ref_row, job.epsilon)
+        if target is None:
             continue
-        target = ref.cost.total * (1 + args.epsilon)
-        cfg = replace(mcts_cfg, target_cost=target, num_paths=10**6)
+        timer.take()
         network.take()
-        result = plan(scenario, world, cfg, evaluator, np.random.default_rng(cfg.seed))
+        result = plan_to_quality(scenario, world, job.mcts_cfg, evaluator, target)
         mcts_shared, mcts_network = timer.take(), network.take()
-        if result.found and result.time_to_cost(target) is not None:
+        row = result_row(spec, scenario, world, "mcts", job.mcts_cfg, result, target)
+        if row["time_to_quality_s"] is not None:
             rows.append(
                 (ref.planning_time_s, ha_shared, result.planning_time_s, mcts_shared, mcts_network)
             )

@@ -11,7 +11,7 @@ import json
 import shutil
 from pathlib import Path
 
-from parkzero.cli.factory import DEFAULT_MODEL
+from parkzero.composition.evaluator import DEFAULT_MODEL
 from parkzero.learning.checkpoint import load_evaluator
 from parkzero.tracking import Tracker
 

@@ -1,3 +1,2 @@
-address: null   # null: start a local Ray instance on 127.0.0.1; "auto" or "HOST:PORT" or ray://... to join one
-num_cpus: null  # local instance only; null = all CPUs of this machine
-temp_dir: null  # local instance only; Ray's session/log directory (default /tmp/ray)
+# A local Ray instance on 127.0.0.1 with all CPUs (ClusterConfig's defaults, distributed/settings.py);
+# cluster.address=auto or HOST:PORT or ray://... joins a running cluster instead.

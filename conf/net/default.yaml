@@ -1,3 +1,1 @@
-channels: 32
-blocks: 4
-hidden: 128
+# NetConfig's defaults (learning/net.py): 32 channels, 4 residual blocks, a 128-wide head.

@@ -1,2 +1,2 @@
-uri: null              # null: sqlite:///runs/mlflow.db, shared by every local run; or http://HOST:5000
-experiment: parkzero
+# MLflow in sqlite:///runs/mlflow.db, one store for every local run (TrackingConfig's defaults,
+# tracking/config.py); tracking.uri=http://HOST:5000 logs to a server instead.

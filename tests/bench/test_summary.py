@@ -2,8 +2,8 @@
 
 import pytest
 
-from parkzero.bench.runner import cases
 from parkzero.bench.summary import markdown, ratios, summarise
+from parkzero.scenario.sets import round_robin
 
 
 def _row(scenario, planner, found, t, cost=None, ttq=None, kind="parallel", level="normal"):
@@ -72,8 +72,8 @@ def test_groups_by_planner_kind_level():
     assert "| hybrid_astar |" in markdown(s)
 
 
-def test_cases_round_robin_over_cells():
-    cs = cases(["parallel", "diagonal"], ["normal", "complex"], "val", 6)
+def test_the_benchmark_round_robin_over_cells():
+    cs = round_robin(["parallel", "diagonal"], ["normal", "complex"], "val", 6)
     assert [(c.kind, c.level, c.index) for c in cs[:4]] == [
         ("parallel", "normal", 0),
         ("diagonal", "normal", 0),

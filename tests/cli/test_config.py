@@ -1,20 +1,25 @@
-"""Every YAML under conf/ composes, and builds into validated dataclasses."""
+"""Every YAML under conf/ composes against its schema, and builds into validated dataclasses."""
 
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
+import yaml
+from omegaconf.errors import ValidationError
 
-from parkzero.cli.config import ConfigError, build, conf_dir
-from parkzero.cli.factory import collision_config, generator_config, planner_config, shared
+from parkzero.cli.config import compose, compose_plain, conf_dir
+from parkzero.composition.build import build
+from parkzero.composition.jobs import bench_job, generate_job, plan_job
+from parkzero.composition.planners import planner_config, shared_settings
+from parkzero.distributed.settings import ClusterConfig, TrainConfig
+from parkzero.distributed.setup import training_setup
+from parkzero.errors import ConfigError
+from parkzero.learning.net import NetConfig
+from parkzero.planning.common import Direction
+from parkzero.planning.hybrid_astar import HybridAStarConfig
 from parkzero.planning.mcts import MCTSConfig
+from parkzero.tracking import TrackingConfig
 
 CONF = conf_dir()
-
-
-def _compose(name, overrides=()):
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        return compose(config_name=name, overrides=list(overrides))
 
 
 def test_conf_dir_is_the_repository_tree():
@@ -22,31 +27,45 @@ def test_conf_dir_is_the_repository_tree():
 
 
 @pytest.mark.parametrize("planner", ["hybrid_astar", "mcts"])
-def test_plan_config_builds_each_planner(planner):
-    cfg = _compose("plan", [f"planner={planner}"])
-    built = planner_config(cfg.planner.name, cfg.planner, cfg, "planner")
-    assert built.actions == shared(cfg)["actions"]
-    collision_config(cfg), generator_config(cfg)
+def test_plan_config_builds_each_planner(planner, tmp_path):
+    root = compose_plain("plan", [f"planner={planner}", f"out={tmp_path}"])
+    job = plan_job(root)
+    assert job.planner == planner and job.out == tmp_path
+    assert job.planner_cfg.actions == shared_settings(root).actions
+    assert job.planner_cfg.direction == Direction.FROM_GOAL
 
 
 def test_bench_and_generate_compose():
-    cfg = _compose("bench", ["planners=[hybrid_astar,mcts]"])
-    planner_config("hybrid_astar", cfg.hybrid_astar, cfg, "hybrid_astar")
-    planner_config("mcts", cfg.mcts, cfg, "mcts")
-    assert _compose("generate").n == 10
+    job = bench_job(compose_plain("bench", ["planners=[hybrid_astar,mcts]", "n=4"]))
+    assert isinstance(job.hybrid_cfg, HybridAStarConfig) and isinstance(job.mcts_cfg, MCTSConfig)
+    assert len(job.specs) == 4 and job.mcts_cfg.connect_children == 3
+    assert len(generate_job(compose_plain("generate")).specs) == 10
 
 
 @pytest.mark.parametrize(
-    "overrides", [[], ["train=smoke"], ["net=small"], ["train=smoke", "net=small"]]
+    "overrides", [[], ["train=smoke"], ["net=small"], ["train=smoke", "net=default"]]
 )
 def test_train_configs_build(overrides):
-    from parkzero.cli.train import _setup
-
-    cfg = _compose("train", overrides)
-    setup = _setup(cfg, {})
+    setup = training_setup(compose_plain("train", overrides))
     assert setup.ctx.selfplay_mcts.mode.value == "training"
     assert setup.ctx.eval_mcts.mode.value == "planning"
     assert setup.train.eval.num_scenarios >= 1
+    # The evaluation's planners carry its time limits (nothing replaces them later).
+    assert setup.ctx.eval_mcts.time_limit_s == setup.train.eval.mcts_time_limit_s
+    assert setup.ctx.hybrid.time_limit_s == setup.train.eval.hybrid_time_limit_s
+
+
+def test_an_eval_planner_limit_that_disagrees_with_train_eval_is_refused():
+    root = compose_plain("train", ["mcts.time_limit_s=3.0"])
+    with pytest.raises(ConfigError, match="mcts.time_limit_s is 3.0 but"):
+        training_setup(root)
+    setup = training_setup(compose_plain("train", ["train.eval.mcts_time_limit_s=3.0"]))
+    assert setup.ctx.eval_mcts.time_limit_s == 3.0
+
+
+def test_selfplay_must_be_training_mode():
+    with pytest.raises(ConfigError, match="selfplay.mode must be 'training'"):
+        training_setup(compose_plain("train", ["selfplay.mode=planning"]))
 
 
 def test_every_yaml_file_is_used_by_some_composition():
@@ -56,9 +75,56 @@ def test_every_yaml_file_is_used_by_some_composition():
     for group_option in groups:
         group, option = group_option.split("/")
         main = "plan" if group == "planner" else "train"
-        override = f"{group}={option}" if group != "planner" else f"planner={option}"
-        _compose(main, [override])
+        compose(main, [f"{group}={option}"])
     assert mains <= files
+
+
+def _same_as_default(values: dict, default, where: str) -> list[str]:
+    """The YAML entries whose value equals the dataclass default (nested blocks walked)."""
+    same = []
+    for key, value in values.items():
+        current = getattr(default, key)
+        if isinstance(value, dict):
+            same += _same_as_default(value, current, f"{where}.{key}")
+            continue
+        current = getattr(current, "value", current)
+        if isinstance(current, tuple):
+            current = [getattr(c, "value", c) for c in current]
+        if current == value:
+            same.append(f"{where}.{key}")
+    return same
+
+
+def test_group_yaml_keeps_only_what_differs_from_the_dataclass_defaults():
+    for name, default in [
+        ("planner/hybrid_astar", HybridAStarConfig()),
+        ("planner/mcts", MCTSConfig()),
+        ("net/default", NetConfig()),
+        ("net/small", NetConfig()),
+        ("train/default", TrainConfig()),
+        ("cluster/local", ClusterConfig()),
+        ("tracking/local", TrackingConfig()),
+    ]:
+        doc = yaml.safe_load((CONF / f"{name}.yaml").read_text()) or {}
+        values = {k: v for k, v in doc.items() if k != "defaults"}
+        assert _same_as_default(values, default, name) == []
+
+
+def test_every_field_is_a_key_value_override_and_type_checked():
+    # A field the YAML does not mention is still there, with its dataclass default...
+    cfg = compose("plan", ["planner=hybrid_astar", "planner.heuristic_weight=2.0"])
+    assert cfg.planner.heuristic_weight == 2.0 and cfg.planner.analytic_every == 5
+    assert (
+        plan_job(
+            compose_plain("plan", ["planner.heuristic_weight=2.0"])
+        ).planner_cfg.heuristic_weight
+        == 2.0
+    )
+    # ... and a value of the wrong type is refused while composing.
+    with pytest.raises(Exception) as info:
+        compose("plan", ["planner.heuristic_weight=abc"])
+    assert isinstance(info.value.__cause__, ValidationError)
+    assert info.value.__cause__.full_key == "planner.heuristic_weight"
 
 
 @pytest.mark.parametrize(
@@ -73,9 +139,9 @@ def test_every_yaml_file_is_used_by_some_composition():
     ],
 )
 def test_invalid_values_name_the_setting(override, message):
-    cfg = _compose("plan", ["planner=mcts", override])
+    root = compose_plain("plan", ["planner=mcts", override])
     with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
-        planner_config("mcts", cfg.planner, cfg, "planner")
+        planner_config(root["planner"], shared_settings(root), "planner")
 
 
 def test_unknown_key_is_refused():

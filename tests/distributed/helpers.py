@@ -6,9 +6,9 @@ import json
 from pathlib import Path
 
 import pyarrow.parquet as pq
-from hydra import compose, initialize_config_dir
+from mlflow.tracking import MlflowClient
 
-from parkzero.cli.config import conf_dir
+from parkzero.cli.config import compose_plain
 
 # Smaller than train=smoke: a few learner steps, two evaluations.
 FAST = [
@@ -26,9 +26,9 @@ FAST = [
 ]
 
 
-def compose_train(overrides):
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(config_name="train", overrides=list(overrides))
+def compose_train(overrides) -> dict:
+    """conf/train.yaml with overrides, as plain data (what distributed.setup takes)."""
+    return compose_plain("train", overrides)
 
 
 def shards_read_back(run_dir: Path) -> int:
@@ -42,8 +42,6 @@ def shards_read_back(run_dir: Path) -> int:
 
 
 def mlflow_run(run_dir: Path):
-    from mlflow.tracking import MlflowClient
-
     info = json.loads((Path(run_dir) / "run.json").read_text())
     client = MlflowClient(info["mlflow_tracking_uri"])
     return client, client.get_run(info["mlflow_run_id"])

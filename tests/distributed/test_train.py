@@ -18,6 +18,12 @@ import pytest
 import torch
 from helpers import FAST, compose_train, mlflow_run, shards_read_back
 
+from parkzero.distributed.driver import train
+from parkzero.distributed.setup import training_setup
+from parkzero.learning.checkpoint import latest_checkpoint
+from parkzero.learning.learner import Learner
+from parkzero.learning.net import PolicyValueNet
+
 BIN = Path(sys.executable).parent
 pytestmark = pytest.mark.ray
 
@@ -144,12 +150,9 @@ def ray_cluster():
 
 
 def _setup(tmp_path, overrides=()):
-    from omegaconf import OmegaConf
-
-    from parkzero.cli.train import _setup as build_setup
-
-    cfg = compose_train([*FAST, f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}", *overrides])
-    return build_setup(cfg, OmegaConf.to_container(cfg, resolve=True))
+    return training_setup(
+        compose_train([*FAST, f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}", *overrides])
+    )
 
 
 def _selfplay_pids() -> list[int]:
@@ -157,8 +160,6 @@ def _selfplay_pids() -> list[int]:
 
 
 def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch, ray_cluster):
-    from parkzero.distributed.driver import train
-
     monkeypatch.chdir(tmp_path)
     setup = _setup(tmp_path, ["train.max_learner_steps=25"])
     run_dir = tmp_path / "run"
@@ -190,10 +191,6 @@ def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch,
 def test_a_learner_error_leaves_a_usable_checkpoint_and_a_failed_run(
     tmp_path, monkeypatch, ray_cluster
 ):
-    from parkzero.distributed.driver import train
-    from parkzero.learning.checkpoint import latest_checkpoint
-    from parkzero.learning.learner import Learner
-
     monkeypatch.chdir(tmp_path)
     setup = _setup(tmp_path)
     calls = {"n": 0}
@@ -220,11 +217,8 @@ def test_a_learner_error_leaves_a_usable_checkpoint_and_a_failed_run(
         m.step for m in mlflow_run(run_dir)[0].get_metric_history(run.info.run_id, "learner/loss")
     ]
     assert state["step"] == max(history)
-    from parkzero.learning.learner import Learner as L
-    from parkzero.learning.net import PolicyValueNet
-
     ctx = setup.ctx
-    fresh = L(
+    fresh = Learner(
         PolicyValueNet(ctx.features.num_channels, ctx.selfplay_mcts.actions.num_actions, ctx.net),
         ctx.features,
         setup.learner,

@@ -70,8 +70,12 @@ def test_policy_label_follows_eq6_and_sums_to_one():
     tree = Tree(4)
     tree.add_nodes(np.zeros((2, 3)), 0, 0.0, 0.0, -1, -1)
     tree.edge_visits[0] = [1, 3, 0, 4]
-    np.testing.assert_allclose(policy_from_counts(tree.edge_visits[:1], 1.0), np.array([[1, 3, 0, 4]]) / 8)
-    np.testing.assert_allclose(policy_from_counts(tree.edge_visits[:1], 0.5), np.array([[1, 9, 0, 16]]) / 26)
+    np.testing.assert_allclose(
+        policy_from_counts(tree.edge_visits[:1], 1.0), np.array([[1, 3, 0, 4]]) / 8
+    )
+    np.testing.assert_allclose(
+        policy_from_counts(tree.edge_visits[:1], 0.5), np.array([[1, 9, 0, 16]]) / 26
+    )
     with pytest.raises(ValueError, match="no visited action"):
         policy_from_counts(tree.edge_visits[:2], 1.0)
 

@@ -1,29 +1,31 @@
-"""From a composed Hydra config to the validated dataclasses the code takes.
+"""Hydra plumbing shared by the entry points: where conf/ is, composing it (for the tools and for
+scripts), and a console-script `main` that turns bad input into one line and exit code 2.
 
-YAML under conf/ selects and overrides; the dataclasses next to the code hold the types, defaults and
-validation. `build` walks a node against a dataclass, so a typo'd key or a bad value is refused with a
-message that names the full path (`planner.c_puct must be > 0, got -1.0`).
+The tools get their objects from `parkzero.composition`, which takes the composed config as plain
+data; this module (and cli/ as a whole) is the only place that imports hydra and omegaconf.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import enum
 import os
 import sys
-import types
-import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
+import hydra
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir
+from hydra._internal.utils import get_args_parser
+from hydra.errors import HydraException, MissingConfigException
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
+
+from parkzero.cli.schema import register
 from parkzero.errors import ParkzeroError
 
-T = TypeVar("T")
-
-
-class ConfigError(ParkzeroError, ValueError):
-    """An invalid configuration value; the message names the setting."""
+# Flags after which Hydra does not compose the job's config the usual way: left to Hydra itself.
+_HYDRA_OWN = ("help", "hydra_help", "version", "shell_completion", "info", "experimental_rerun")
 
 
 def conf_dir() -> Path:
@@ -37,72 +39,41 @@ def conf_dir() -> Path:
     return Path(__file__).resolve().parents[1] / "conf"
 
 
-def _plain(node: Any) -> Any:
-    try:
-        from omegaconf import DictConfig, ListConfig, OmegaConf
-
-        if isinstance(node, (DictConfig, ListConfig)):
-            return OmegaConf.to_container(node, resolve=True)
-    except ImportError:  # pragma: no cover
-        pass
-    return node
+def compose(config_name: str, overrides: Sequence[str] = ()) -> DictConfig:
+    """conf/<config_name>.yaml with overrides, as the tool of that name composes it."""
+    register(config_name)
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        return hydra_compose(config_name=config_name, overrides=list(overrides))
 
 
-def build(cls: type[T], node: Mapping | None, path: str, **fixed: Any) -> T:
-    """Instantiate dataclass `cls` from a mapping, recursing into nested dataclasses and enums."""
-    node = _plain(node) or {}
-    if not isinstance(node, Mapping):
-        raise ConfigError(f"{path} must be a mapping, got {type(node).__name__}")
-    hints = typing.get_type_hints(cls)
-    fields = {f.name for f in dataclasses.fields(cls)}
-    values: dict[str, Any] = dict(fixed)
-    for key, value in node.items():
-        if key in fixed:
-            continue
-        if key not in fields:
-            raise ConfigError(f"{path}.{key} is not a setting of {path}; known: {sorted(fields)}")
-        values[key] = _coerce(hints[key], value, f"{path}.{key}")
-    try:
-        return cls(**values)
-    except ValueError as err:
-        message = str(err)
-        # Dataclasses name themselves by domain ("mcts.c_puct"); say where in this config it is.
-        head, _, rest = message.partition(".")
-        raise ConfigError(
-            f"{path}.{rest}" if rest and " " not in head else f"{path}: {message}"
-        ) from None
-    except TypeError as err:
-        raise ConfigError(f"{path}: {err}") from None
+def plain(cfg: Any) -> dict:
+    """A composed config as plain data, interpolations resolved (what composition takes)."""
+    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
 
 
-def _coerce(hint: Any, value: Any, path: str) -> Any:
-    origin = typing.get_origin(hint)
-    if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(hint) if a is not type(None)]
-        if value is None:
-            return None
-        hint = args[0] if len(args) == 1 else hint
-    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
-        return build(hint, value, path)
-    if isinstance(hint, type) and issubclass(hint, enum.Enum):
-        try:
-            return hint(value)
-        except ValueError:
-            raise ConfigError(
-                f"{path} must be one of {[m.value for m in hint]}, got {value!r}"
-            ) from None
-    if hint is float and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    if hint in (int, float) and (isinstance(value, bool) or not isinstance(value, (int, float))):
-        raise ConfigError(f"{path} must be a number, got {value!r}")
-    return value
+def compose_plain(config_name: str, overrides: Sequence[str] = ()) -> dict:
+    """compose, as plain data."""
+    return plain(compose(config_name, overrides))
 
 
-def without(node: Mapping, *keys: str) -> dict:
-    plain = dict(_plain(node))
-    for key in keys:
-        plain.pop(key, None)
-    return plain
+def one_line(err: BaseException) -> str:
+    """A Hydra / OmegaConf composition error as one line that names the setting."""
+    if isinstance(err, MissingConfigException) and err.missing_cfg_file:
+        group, _, option = err.missing_cfg_file.rpartition("/")
+        options = [o for o in err.options or () if not o.endswith("_schema")]
+        if group and options:
+            return f"{group}={option}: no such option; one of {options}"
+        return f"no config {err.missing_cfg_file!r}"
+    cause = err if isinstance(err, OmegaConfBaseException) else err.__cause__
+    if isinstance(cause, OmegaConfBaseException) and getattr(cause, "full_key", None):
+        key = str(cause.full_key)
+        if isinstance(cause, (ConfigKeyError, ConfigAttributeError)):
+            owner = getattr(cause, "object_type", None)
+            where = f" ({owner.__name__})" if isinstance(owner, type) else ""
+            return f"{key} is not a setting of {key.rpartition('.')[0] or 'the config'}{where}"
+        msg = str(getattr(cause, "msg", cause)).strip().splitlines()[0]
+        return f"{key}: {msg}"
+    return " ".join(str(err).split())
 
 
 def run_cli(name: str, body: Callable[[], int | None]) -> int:
@@ -125,25 +96,71 @@ def rewrite_scalar_group(argv: list[str], key: str, field: str) -> list[str]:
     return out
 
 
+def _job_overrides(argv: list[str]) -> list[str] | None:
+    """The overrides of the job's config in a command line, or None where Hydra itself answers
+    (--help, multirun, ...): parsed by Hydra's own parser, less those of hydra's config."""
+    try:
+        args = get_args_parser().parse_args(argv)
+    except SystemExit:
+        return None  # Hydra reports its own usage errors
+    if args.multirun or any(getattr(args, flag, None) for flag in _HYDRA_OWN):
+        return None
+    if args.config_name or args.config_path or args.config_dir:
+        return None
+    return [o for o in args.overrides if not o.lstrip("+~").startswith(("hydra.", "hydra/"))]
+
+
+def check_composes(tool: str, config_name: str, argv: list[str]) -> int:
+    """Compose conf/<config_name>.yaml with argv's overrides first, so that a bad key or value is
+    one line and exit code 2 rather than Hydra's report (several lines and exit code 1)."""
+    overrides = _job_overrides(argv)
+    if overrides is None:
+        return 0
+    try:
+        compose(config_name, overrides)
+    except (HydraException, OmegaConfBaseException) as err:
+        print(f"{tool}: error: {one_line(err)}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def entry_point(
     tool: str,
     config_name: str,
-    body: Callable[[Any], int | None],
+    body: Callable[[DictConfig], int | None],
     argv_rewrite: Callable[[list[str]], list[str]] | None = None,
 ) -> Callable[[], None]:
-    """A console-script `main` for a Hydra tool: compose conf/<config_name>.yaml with the command
-    line, run body(cfg), turn user errors into one line and exit code 2."""
-    import hydra
+    """A console-script `main` for a Hydra tool: compose conf/<config_name>.yaml (with its schemas)
+    and the command line, run body(cfg), turn user errors into one line and exit code 2.
+    `--cfg job` prints the whole composed config, every setting with its value."""
 
     @hydra.main(config_path=str(conf_dir()), config_name=config_name, version_base="1.3")
-    def _hydra_main(cfg) -> None:
+    def _hydra_main(cfg: DictConfig) -> None:
         code = run_cli(tool, lambda: body(cfg))
         if code:
             sys.exit(code)
 
     def main() -> None:
+        argv = sys.argv[1:]
         if argv_rewrite is not None:
-            sys.argv = [sys.argv[0], *argv_rewrite(sys.argv[1:])]
+            argv = argv_rewrite(argv)
+        register(config_name)
+        code = check_composes(tool, config_name, argv)
+        if code:
+            sys.exit(code)
+        sys.argv = [sys.argv[0], *argv]
         _hydra_main()
 
     return main
+
+
+__all__ = [
+    "compose",
+    "compose_plain",
+    "conf_dir",
+    "entry_point",
+    "one_line",
+    "plain",
+    "rewrite_scalar_group",
+    "run_cli",
+]

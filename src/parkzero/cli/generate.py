@@ -3,57 +3,40 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 from omegaconf import DictConfig
 
-from parkzero.cli.config import ConfigError, entry_point
-from parkzero.cli.factory import generator_config
-from parkzero.scenario import Level, ParkingKind, save
-from parkzero.scenario.generator import generate
+from parkzero.cli.config import entry_point, plain
+from parkzero.composition.jobs import generate_job
+from parkzero.errors import ConfigError
+from parkzero.scenario import save
+from parkzero.scenario.generator import generate_spec
+from parkzero.viz import plot_overview
 
-
-def _choices(value, enum_type, name: str) -> list[str]:
-    allowed = [m.value for m in enum_type]
-    values = allowed if value == "all" else ([value] if isinstance(value, str) else list(value))
-    for v in values:
-        if v not in allowed:
-            raise ConfigError(f"{name} must be one of {allowed} or 'all', got {v!r}")
-    return values
+OVERVIEW_MAX = 60  # scenarios drawn in overview.png
 
 
 def generate_files(cfg: DictConfig) -> int:
-    gen = generator_config(cfg)
-    if cfg.seed != gen.seed:
-        gen = type(gen)(size_per_cell=gen.size_per_cell, seed=int(cfg.seed))
-    kinds = _choices(cfg.kind, ParkingKind, "kind")
-    levels = _choices(cfg.level, Level, "level")
-    if not (isinstance(cfg.n, int) and cfg.n >= 1):
-        raise ConfigError(f"n must be an integer >= 1, got {cfg.n!r}")
-    out = Path(cfg.out)
+    job = generate_job(plain(cfg))
     written, scenarios = [], []
-    for kind in kinds:
-        for level in levels:
-            for index in range(cfg.start_index, cfg.start_index + cfg.n):
-                try:
-                    scenario = generate(kind, level, cfg.split, index, gen)
-                except ValueError as err:
-                    raise ConfigError(str(err)) from None
-                path = out / f"{scenario.name}.json"
-                save(scenario, path)
-                written.append(str(path))
-                scenarios.append(scenario)
+    for spec in job.specs:
+        try:
+            scenario = generate_spec(spec, job.generator)
+        except ValueError as err:
+            raise ConfigError(str(err)) from None
+        path = job.out / f"{scenario.name}.json"
+        save(scenario, path)
+        written.append(str(path))
+        scenarios.append(scenario)
     overview = None
-    if cfg.overview:
-        from parkzero.viz import plot_overview
-
-        overview = out / "overview.png"
-        plot_overview(scenarios[:60], overview)
+    if job.overview:
+        overview = job.out / "overview.png"
+        plot_overview(scenarios[:OVERVIEW_MAX], overview)
     print(
         json.dumps(
             {
                 "written": len(written),
-                "out": str(out),
+                "out": str(job.out),
                 "overview": None if overview is None else str(overview),
             }
         )

@@ -3,50 +3,43 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 from omegaconf import DictConfig
 
-from parkzero.cli.config import entry_point, rewrite_scalar_group
-from parkzero.cli.factory import (
-    collision_config,
-    generator_config,
-    make_evaluator,
-    make_planner,
-    planner_config,
-    scenario_from,
-)
+from parkzero.atomic import atomic_write_text
+from parkzero.cli.config import entry_point, plain, rewrite_scalar_group
 from parkzero.collision import CollisionWorld
-from parkzero.scenario.io import atomic_write_text
+from parkzero.composition.evaluator import evaluator_from, model_label
+from parkzero.composition.jobs import plan_job
+from parkzero.composition.planners import make_planner
 
 
 def plan_once(cfg: DictConfig) -> int:
-    scenario = scenario_from(cfg.scenario, cfg.split, generator_config(cfg))
-    name = cfg.planner.name
-    planner_cfg = planner_config(name, cfg.planner, cfg, "planner")
-    evaluator, model = (None, None)
+    job = plan_job(plain(cfg))
+    scenario, name = job.scenario, job.planner
+    evaluator = None
     if name == "mcts":
-        evaluator, model = make_evaluator(cfg.checkpoint, planner_cfg.actions.num_actions)
-    world = CollisionWorld(scenario, collision_config(cfg))
-    result = make_planner(name, planner_cfg, evaluator)(scenario, world)
-    line = result.to_json()
-    line = {"scenario": scenario.name, **line}
-    if model is not None:
-        line["model"] = model
-    if cfg.out:
-        out = Path(cfg.out)
-        atomic_write_text(out / "plan.json", json.dumps(line, indent=1) + "\n")
-        if cfg.figure:
+        evaluator = evaluator_from(job.model, job.planner_cfg.actions.num_actions)
+    world = CollisionWorld(scenario, job.collision)
+    result = make_planner(job.planner_cfg, evaluator)(scenario, world)
+    line = {"scenario": scenario.name, **result.to_json()}
+    if name == "mcts":
+        line["model"] = model_label(job.model)
+    if job.out is not None:
+        atomic_write_text(job.out / "plan.json", json.dumps(line, indent=1) + "\n")
+        if job.figure:
+            # matplotlib takes about 1 s to import (python -X importtime -c 'import parkzero.viz'),
+            # a plan without a figure does without it.
             from parkzero.viz import plot_plan
 
             title = f"{scenario.name} — {name}: " + (
                 f"cost {result.cost.total:.1f}, {result.planning_time_s * 1e3:.0f} ms"
-                if result.found
+                if result.found and result.cost is not None
                 else f"not found ({result.stop_reason})"
             )
             plot_plan(
                 scenario,
-                out / "plan.png",
+                job.out / "plan.png",
                 path_poses=result.path if result.found else None,
                 visited_poses=result.visited_poses,
                 title=title,

@@ -7,60 +7,18 @@ import sys
 import time
 from pathlib import Path
 
+from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from parkzero.cli.config import ConfigError, build, entry_point, without
-from parkzero.cli.factory import collision_config, generator_config, planner_config
-
-
-def _setup(cfg: DictConfig, composed: dict):
-    from parkzero.distributed.driver import TrainingSetup
-    from parkzero.distributed.settings import TrainConfig
-    from parkzero.distributed.tasks import TaskContext
-    from parkzero.learning.features import FeatureConfig
-    from parkzero.learning.learner import LearnerConfig
-    from parkzero.learning.net import NetConfig
-    from parkzero.learning.samples import SampleConfig
-    from parkzero.planning.mcts import SearchMode
-    from parkzero.tracking import local_store
-
-    train = build(TrainConfig, cfg.train, "train")
-    selfplay = planner_config("mcts", cfg.selfplay, cfg, "selfplay")
-    if selfplay.mode != SearchMode.TRAINING:
-        raise ConfigError(f"selfplay.mode must be 'training', got {selfplay.mode.value!r}")
-    ctx = TaskContext(
-        generator=generator_config(cfg),
-        collision=collision_config(cfg),
-        selfplay_mcts=selfplay,
-        eval_mcts=planner_config("mcts", cfg.mcts, cfg, "mcts"),
-        hybrid=planner_config("hybrid_astar", cfg.hybrid_astar, cfg, "hybrid_astar"),
-        samples=build(SampleConfig, cfg.samples, "samples"),
-        features=build(FeatureConfig, cfg.features, "features"),
-        net=build(NetConfig, cfg.net, "net"),
-    )
-    learner = build(LearnerConfig, without(cfg.learner), "learner")
-    uri, artifacts = cfg.tracking.uri, None
-    if not uri:
-        store = local_store("runs")
-        uri, artifacts = store.tracking_uri, store.artifact_uri
-    return TrainingSetup(
-        train=train,
-        ctx=ctx,
-        learner=learner,
-        composed=composed,
-        experiment=cfg.tracking.experiment,
-        tracking_uri=uri,
-        artifact_uri=artifacts,
-        cluster_address=cfg.cluster.address,
-        num_cpus=cfg.cluster.num_cpus,
-        temp_dir=cfg.cluster.temp_dir,
-    )
+from parkzero.cli.config import entry_point, plain
+from parkzero.distributed.driver import train
+from parkzero.distributed.progress import LiveDisplay
+from parkzero.distributed.setup import training_setup
+from parkzero.errors import ConfigError
 
 
 def _resumed_config(cfg: DictConfig) -> tuple[DictConfig, Path]:
     """The run's own stored config, with only what this command line overrode on top."""
-    from hydra.core.hydra_config import HydraConfig
-
     run_dir = Path(str(cfg.resume)).expanduser().resolve()
     stored = run_dir / "config.yaml"
     if not stored.exists():
@@ -78,9 +36,6 @@ def _resumed_config(cfg: DictConfig) -> tuple[DictConfig, Path]:
 
 
 def train_main(cfg: DictConfig) -> int:
-    from parkzero.distributed.driver import train
-    from parkzero.distributed.progress import LiveDisplay
-
     display_on = bool(cfg.display)
     if cfg.resume:
         cfg, run_dir = _resumed_config(cfg)
@@ -93,8 +48,7 @@ def train_main(cfg: DictConfig) -> int:
             )
         cfg.run_dir = str(run_dir)
         resume = False
-    composed = OmegaConf.to_container(cfg, resolve=True)
-    setup = _setup(cfg, composed)
+    setup = training_setup(plain(cfg))
     with LiveDisplay(enabled=display_on) as display:
         summary = train(setup, run_dir, resume, display)
     info = json.loads((run_dir / "run.json").read_text())

@@ -7,8 +7,12 @@ import socket
 
 import numpy as np
 import ray
+import torch
 
 from parkzero.distributed import tasks
+from parkzero.learning.net import NetworkEvaluator, PolicyValueNet
+from parkzero.learning.replay import ReplayWriter
+from parkzero.scenario.sets import ScenarioSpec
 
 
 @ray.remote(num_cpus=1, max_restarts=-1, max_task_retries=0)
@@ -22,11 +26,6 @@ class SelfPlayWorker:
     def __init__(
         self, worker_id: str, replay_dir: str, ctx: tasks.TaskContext, torch_threads: int = 1
     ):
-        import torch
-
-        from parkzero.learning.net import NetworkEvaluator, PolicyValueNet
-        from parkzero.learning.replay import ReplayWriter
-
         torch.set_num_threads(torch_threads)
         self.worker_id = worker_id
         self.ctx = ctx
@@ -53,7 +52,9 @@ class SelfPlayWorker:
             "node_id": ray.get_runtime_context().get_node_id(),
         }
 
-    def play(self, version: int, weights_box: list, specs: list, seed: list[int]) -> dict:
+    def play(
+        self, version: int, weights_box: list, specs: list[ScenarioSpec], seed: list[int]
+    ) -> dict:
         self._sync(version, weights_box)
         rng = np.random.default_rng(seed)
         samples, stats = tasks.play(specs, self.evaluator, self.ctx, self.worlds, rng, version)
@@ -63,20 +64,17 @@ class SelfPlayWorker:
         stats.update(self.identity())
         return stats
 
-    def reference(self, spec, time_limit_s: float) -> dict:
-        return tasks.reference(spec, self.ctx, self.worlds, time_limit_s)
+    def reference(self, spec: ScenarioSpec) -> dict:
+        return tasks.reference(spec, self.ctx, self.worlds)
 
     def evaluate(
         self,
         version: int,
         weights_box: list,
-        spec,
+        spec: ScenarioSpec,
         ref: dict,
         epsilon: float,
-        time_limit_s: float,
         keep_path: bool,
     ) -> dict:
         self._sync(version, weights_box)
-        return tasks.evaluate(
-            spec, ref, self.evaluator, self.ctx, self.worlds, epsilon, time_limit_s, keep_path
-        )
+        return tasks.evaluate(spec, ref, self.evaluator, self.ctx, self.worlds, epsilon, keep_path)

@@ -9,7 +9,6 @@ is on disk in run_dir, so `resume=RUN_DIR` after a crash (even kill -9) loses on
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 import sys
@@ -19,28 +18,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import ray
+import torch
 
 from parkzero.distributed import tasks
-from parkzero.distributed.settings import TrainConfig
-from parkzero.scenario.io import atomic_write_text
+from parkzero.distributed.actors import SelfPlayWorker
+from parkzero.distributed.evaluation import TrainingEvaluation
+from parkzero.distributed.run_dir import RunDir
+from parkzero.distributed.setup import TrainingSetup
+from parkzero.learning.checkpoint import latest_checkpoint
+from parkzero.learning.learner import Learner
+from parkzero.learning.net import PolicyValueNet
+from parkzero.learning.replay import ReplayReader
+from parkzero.tracking import Tracker
 
 log = logging.getLogger("parkzero.train")
-
-
-@dataclass(frozen=True, slots=True)
-class TrainingSetup:
-    """Built, validated configs for one run, plus the composed config as plain data (for logging)."""
-
-    train: TrainConfig
-    ctx: tasks.TaskContext
-    learner: object  # LearnerConfig
-    composed: dict  # the whole Hydra config, resolved
-    experiment: str = "parkzero"
-    tracking_uri: str = ""
-    artifact_uri: str | None = None
-    cluster_address: str | None = None
-    num_cpus: int | None = None
-    temp_dir: str | None = None
 
 
 @dataclass
@@ -71,44 +63,8 @@ class Counters:
         return c
 
 
-@dataclass
-class RunDir:
-    root: Path
-    replay: Path = field(init=False)
-    checkpoints: Path = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.root = Path(self.root).resolve()
-        self.replay = self.root / "replay"
-        self.checkpoints = self.root / "checkpoints"
-
-    @property
-    def run_json(self) -> Path:
-        return self.root / "run.json"
-
-    @property
-    def references(self) -> Path:
-        return self.root / "eval_reference.json"
-
-    @property
-    def config_yaml(self) -> Path:
-        return self.root / "config.yaml"
-
-    def read_run_json(self) -> dict:
-        try:
-            return json.loads(self.run_json.read_text())
-        except FileNotFoundError:
-            from parkzero.cli.config import ConfigError
-
-            raise ConfigError(
-                f"resume: {self.root} has no run.json; is it a parkzero run directory?"
-            ) from None
-
-
 def _ray_init(setup: TrainingSetup) -> bool:
     """Start or join Ray; returns True if we started it (and so must shut it down)."""
-    import ray
-
     if ray.is_initialized():
         return False
     if setup.cluster_address:
@@ -128,14 +84,6 @@ def _ray_init(setup: TrainingSetup) -> bool:
 
 class Driver:
     def __init__(self, setup: TrainingSetup, run_dir: Path, resume: bool, display=None) -> None:
-        import torch
-
-        from parkzero.learning.checkpoint import latest_checkpoint
-        from parkzero.learning.learner import Learner
-        from parkzero.learning.net import PolicyValueNet
-        from parkzero.learning.replay import ReplayReader
-        from parkzero.tracking import Tracker
-
         self.setup = setup
         self.cfg = setup.train
         self.dirs = RunDir(run_dir)
@@ -168,7 +116,7 @@ class Driver:
                 self.dirs.root.name, tags={"parkzero.run_dir": str(self.dirs.root)}
             )
             self.tracker.log_params(setup.composed)
-            self._write_run_json(run_id)
+            self.dirs.write_run_files(setup.composed, setup.tracking_uri, setup.experiment, run_id)
             self.tracker.log_artifact(self.dirs.config_yaml, "config")
         self.run_id = self.tracker.run_id
         uri = setup.tracking_uri
@@ -179,7 +127,7 @@ class Driver:
             file=sys.stderr,
             flush=True,
         )
-        self.references: dict[str, dict] = {}
+        self.evaluation = TrainingEvaluation(self.cfg.eval, ctx, self.dirs, self.tracker)
         self.version = -1
         self.weights_box: list = []
         self.t_start = time.monotonic() - float(self.counters.elapsed_s)
@@ -189,23 +137,6 @@ class Driver:
         self._phase = "training"
 
     # ------------------------------------------------------------------ files
-    def _write_run_json(self, run_id: str) -> None:
-        from omegaconf import OmegaConf
-
-        atomic_write_text(
-            self.dirs.config_yaml, OmegaConf.to_yaml(OmegaConf.create(self.setup.composed))
-        )
-        info = {
-            "format": "parkzero.run/1",
-            "run_dir": str(self.dirs.root),
-            "mlflow_tracking_uri": self.setup.tracking_uri,
-            "mlflow_experiment": self.setup.experiment,
-            "mlflow_run_id": run_id,
-            "hydra_config": str(self.dirs.config_yaml),
-            "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
-        }
-        atomic_write_text(self.dirs.run_json, json.dumps(info, indent=1) + "\n")
-
     def _checkpoint(self) -> Path:
         self.counters.elapsed_s = time.monotonic() - self.t_start
         self.learner.meta["counters"] = self.counters.to_dict()
@@ -213,16 +144,12 @@ class Driver:
 
     # ------------------------------------------------------------------ weights
     def _publish(self) -> None:
-        import ray
-
         if self.learner.step != self.version:
             self.version = self.learner.step
             self.weights_box = [ray.put(self.learner.export_weights())]
 
     # ------------------------------------------------------------------ workers
     def _start_workers(self) -> list:
-        from parkzero.distributed.actors import SelfPlayWorker
-
         return [
             SelfPlayWorker.remote(
                 f"w{i}", str(self.dirs.replay), self.setup.ctx, self.cfg.worker_torch_threads
@@ -241,14 +168,8 @@ class Driver:
         return worker.play.remote(self.version, self.weights_box, specs, seed)
 
     # ------------------------------------------------------------------ evaluation
-    def _eval_specs(self) -> list[tasks.ScenarioSpec]:
-        e = self.cfg.eval
-        return tasks.eval_specs(e.kinds, e.levels, e.split, e.num_scenarios, e.start_index)
-
     def _map(self, workers, calls) -> list:
         """Run (method, args) calls round-robin on the workers; retry a call whose worker died."""
-        import ray
-
         pending = {}
         results: dict[int, object] = {}
         queue = list(enumerate(calls))
@@ -272,46 +193,21 @@ class Driver:
         return [results[i] for i in range(len(calls))]
 
     def _load_references(self, workers) -> None:
-        if self.dirs.references.exists():
-            self.references = json.loads(self.dirs.references.read_text())
-        specs = [s for s in self._eval_specs() if s.key not in self.references]
-        if specs:
-            self._status("computing Hybrid A* references")
-            rows = self._map(
-                workers, [("reference", (s, self.cfg.eval.hybrid_time_limit_s)) for s in specs]
-            )
-            for row in rows:
-                self.references[row["key"]] = row
-            atomic_write_text(self.dirs.references, json.dumps(self.references, indent=1) + "\n")
+        self.evaluation.load_references(
+            lambda calls: self._map(workers, calls),
+            on_compute=lambda: self._status("computing Hybrid A* references"),
+        )
 
     def _evaluate(self, workers) -> dict:
-        e = self.cfg.eval
         self._publish()
         self._status(f"evaluating at step {self.learner.step}")
-        specs = self._eval_specs()
-        calls = [
-            (
-                "evaluate",
-                (
-                    self.version,
-                    self.weights_box,
-                    s,
-                    self.references[s.key],
-                    e.epsilon,
-                    e.mcts_time_limit_s,
-                    i < e.plots,
-                ),
-            )
-            for i, s in enumerate(specs)
-        ]
-        rows = self._map(workers, calls)
-        metrics = tasks.eval_metrics(self.references, rows, e.mcts_time_limit_s)
+        rows = self._map(workers, self.evaluation.calls(self.version, self.weights_box))
+        metrics = self.evaluation.metrics(rows)
         step = self.learner.step
         self.tracker.log_metrics(metrics, step)
         self.counters.evaluations += 1
         self.last_eval = {"step": step, **metrics}
-        self._eval_history_append(step, metrics)
-        self._log_eval_artifacts(specs, rows, step)
+        self.evaluation.record(step, metrics, rows)
         median = metrics["eval/mcts_time_median_s"]
         if self.counters.best_eval_time_s is None or median < self.counters.best_eval_time_s:
             self.counters.best_eval_time_s = median
@@ -319,40 +215,6 @@ class Driver:
             self.learner.export_torchscript(best)
             self.tracker.log_artifact(best, "checkpoints")
         return metrics
-
-    def _eval_history_append(self, step: int, metrics: dict) -> None:
-        path = self.dirs.root / "eval_history.jsonl"
-        with open(path, "a", encoding="utf-8") as fh:
-            fh.write(json.dumps({"step": step, **metrics}) + "\n")
-
-    def _log_eval_artifacts(self, specs, rows, step: int) -> None:
-        from parkzero.scenario.generator import generate
-        from parkzero.viz import plot_plan
-        from parkzero.viz.training_figures import plot_fig5a
-
-        figures = self.dirs.root / "figures"
-        try:
-            fig5a = plot_fig5a(self.tracker, figures / "fig5a.png")
-            if fig5a is not None:
-                self.tracker.log_artifact(fig5a, "figures")
-            for spec, row in zip(specs, rows, strict=True):
-                if "path" not in row:
-                    continue
-                scenario = generate(
-                    spec.kind, spec.level, spec.split, spec.index, self.setup.ctx.generator
-                )
-                out = figures / f"plan-{spec.key}-step{step:07d}.png"
-                plot_plan(
-                    scenario,
-                    out,
-                    path_poses=np.array(row["path"]),
-                    visited_poses=np.array(row["visited"]).reshape(-1, 3),
-                    title=f"{scenario.name} step {step}: cost {row['cost']:.1f}, "
-                    f"{row['planning_time_s'] * 1e3:.0f} ms",
-                )
-                self.tracker.log_artifact(out, f"figures/step{step:07d}")
-        except Exception as err:  # figures are a convenience; never let them stop training
-            log.warning("could not draw evaluation figures: %s", err)
 
     # ------------------------------------------------------------------ display
     def _status(self, text: str) -> None:
@@ -414,8 +276,6 @@ class Driver:
         return losses
 
     def run(self) -> dict:
-        import ray
-
         phase_start = self.learner.step
         workers = self._start_workers()
         self._load_references(workers)
@@ -505,10 +365,7 @@ class Driver:
             "model": str(model),
             "latest_checkpoint": str(latest),
         }
-        atomic_write_text(
-            self.dirs.root / "summary.json", json.dumps(summary, indent=1, default=str) + "\n"
-        )
-        self.tracker.log_artifact(self.dirs.root / "summary.json")
+        self.tracker.log_artifact(self.dirs.write_summary(summary))
         self.tracker.finish("FINISHED")
         return summary
 
@@ -532,6 +389,4 @@ def train(setup: TrainingSetup, run_dir: Path, resume: bool, display=None) -> di
         raise
     finally:
         if started_ray:
-            import ray
-
             ray.shutdown()

@@ -1,14 +1,34 @@
-"""Training-service settings (`train.*`)."""
+"""Training-service settings: the run (``train.*``, with its evaluation ``train.eval.*``) and the Ray
+cluster it runs on (``cluster.*``)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 
+from parkzero.composition.scenarios import ALL_KINDS, ScenarioSet, check_split
+from parkzero.scenario import Level, ParkingKind
+
 
 def _positive_int(owner: str, name: str, value, minimum: int = 1) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise ValueError(f"{owner}.{name} must be an integer >= {minimum}, got {value!r}")
+
+
+def _scenario_cells(owner: str, kinds, levels) -> None:
+    """kinds and levels: values of the scenario generator's (checked here for a direct caller;
+    a config gets them checked as enums on the way in)."""
+    for name, values, enum_type in (("kinds", kinds, ParkingKind), ("levels", levels, Level)):
+        if not values:
+            raise ValueError(f"{owner}.{name} must not be empty")
+        for value in values:
+            try:
+                enum_type(value)
+            except ValueError:
+                allowed = [m.value for m in enum_type]
+                raise ValueError(
+                    f"{owner}.{name}: unknown value {value!r}; one of {allowed}"
+                ) from None
 
 
 def _positive(owner: str, name: str, value, allow_zero: bool = False) -> None:
@@ -19,23 +39,23 @@ def _positive(owner: str, name: str, value, allow_zero: bool = False) -> None:
         )
 
 
-KINDS = ("parallel", "perpendicular", "diagonal")
-
-
 @dataclass(frozen=True, slots=True)
 class EvalConfig:
-    """Fixed validation subset: trained MCTS vs Hybrid A* (computed once, cached) every K steps."""
+    """Fixed validation subset: trained MCTS vs Hybrid A* (computed once, cached) every K steps,
+    by the benchmark's protocol (composition.protocol)."""
 
     every_steps: int = 200
-    num_scenarios: int = 12
-    kinds: tuple[str, ...] = KINDS
-    levels: tuple[str, ...] = ("normal",)
+    num_scenarios: int = 12  # round-robin over kinds x levels, as the benchmark's
+    kinds: tuple[ParkingKind, ...] = ALL_KINDS
+    levels: tuple[Level, ...] = (Level.NORMAL,)
     split: str = "val"
     start_index: int = 0
-    epsilon: float = 0.05
+    epsilon: float = 0.05  # MCTS meets Hybrid A*'s quality when its C_path <= (1 + epsilon) HA*'s
+    # The evaluation's time limits: the `mcts` and `hybrid_astar` blocks of the training config
+    # must plan with these (conf/train.yaml sets them so); a miss counts at mcts_time_limit_s.
     mcts_time_limit_s: float = 5.0
     hybrid_time_limit_s: float = 10.0
-    plots: int = 3
+    plots: int = 3  # plans drawn per evaluation
 
     def __post_init__(self) -> None:
         _positive_int("train.eval", "every_steps", self.every_steps)
@@ -45,8 +65,14 @@ class EvalConfig:
         _positive("train.eval", "epsilon", self.epsilon, allow_zero=True)
         _positive("train.eval", "mcts_time_limit_s", self.mcts_time_limit_s)
         _positive("train.eval", "hybrid_time_limit_s", self.hybrid_time_limit_s)
-        if self.split not in ("train", "test", "val"):
-            raise ValueError(f"train.eval.split must be train, test or val, got {self.split!r}")
+        check_split("train.eval.", self.split)
+        _scenario_cells("train.eval", self.kinds, self.levels)
+
+    @property
+    def scenarios(self) -> ScenarioSet:
+        return ScenarioSet(
+            self.kinds, self.levels, self.split, self.num_scenarios, self.start_index
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,8 +82,8 @@ class TrainConfig:
     num_workers: int = 2
     episodes_per_task: int = 4  # searches one task advances in lockstep (batched evaluation)
     inflight_per_worker: int = 1
-    kinds: tuple[str, ...] = KINDS
-    levels: tuple[str, ...] = ("normal", "complex")
+    kinds: tuple[ParkingKind, ...] = ALL_KINDS  # self-play's train-split scenarios
+    levels: tuple[Level, ...] = (Level.NORMAL, Level.COMPLEX)
     # KataGo's "train bucket": at most this many rows trained per row produced, so the learner
     # cannot overfit stale data while actors are slow.
     train_ratio: float = 4.0
@@ -94,9 +120,18 @@ class TrainConfig:
                 f"train.learner_device must be auto, cpu, cuda or cuda:N, got {self.learner_device!r}"
             )
         _positive("train", "train_ratio", self.train_ratio)
-        for kind in self.kinds:
-            if kind not in KINDS:
-                raise ValueError(f"train.kinds: unknown kind {kind!r}; one of {list(KINDS)}")
-        for level in (*self.levels, *self.eval.levels):
-            if level not in ("normal", "complex", "extreme"):
-                raise ValueError(f"train.levels: unknown level {level!r}")
+        _scenario_cells("train", self.kinds, self.levels)
+
+
+@dataclass(frozen=True, slots=True)
+class ClusterConfig:
+    """The Ray cluster a run starts or joins (``cluster.*``)."""
+
+    # None: start a local Ray instance on 127.0.0.1; "auto", "HOST:PORT" or ray://... to join one
+    address: str | None = None
+    num_cpus: int | None = None  # local instance only; None: all CPUs of this machine
+    temp_dir: str | None = None  # local instance only; Ray's session/log directory (/tmp/ray)
+
+    def __post_init__(self) -> None:
+        if self.num_cpus is not None:
+            _positive_int("cluster", "num_cpus", self.num_cpus)

@@ -41,7 +41,7 @@ GOAL_ENTRY = -1  # node id of an open-list entry that is a complete start..goal 
 
 @dataclass(frozen=True, slots=True)
 class HybridAStarConfig:
-    """Settings of `plan` (``planner.hybrid_astar.*``)."""
+    """Settings of `plan` (``planner.*`` of parkzero-plan, ``hybrid_astar.*`` of bench and train)."""
 
     actions: ActionSet = ActionSet()  # the same action set MCTS uses
     discretisation: Discretisation = Discretisation()  # closed-set cell; paper: 0.1 m / 0.01 rad

@@ -1,0 +1,96 @@
+"""A training run's settings, composed from a config mapping: the typed TrainingSetup the driver
+takes (cli/ and scripts/ both build it here)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from parkzero.composition.build import build
+from parkzero.composition.planners import planner_config, shared_settings
+from parkzero.distributed.settings import ClusterConfig, EvalConfig, TrainConfig
+from parkzero.distributed.tasks import TaskContext
+from parkzero.errors import ConfigError
+from parkzero.learning.features import FeatureConfig
+from parkzero.learning.learner import LearnerConfig
+from parkzero.learning.net import NetConfig
+from parkzero.learning.samples import SampleConfig
+from parkzero.planning.hybrid_astar import HybridAStarConfig
+from parkzero.planning.mcts import MCTSConfig, SearchMode
+from parkzero.tracking import TrackingConfig, local_store
+
+
+@dataclass(frozen=True, slots=True)
+class TrainingSetup:
+    """Built, validated configs for one run, plus the composed config as plain data (for logging)."""
+
+    train: TrainConfig
+    ctx: TaskContext
+    learner: LearnerConfig
+    composed: dict  # the whole config, resolved
+    experiment: str = "parkzero"
+    tracking_uri: str = ""
+    artifact_uri: str | None = None
+    cluster_address: str | None = None
+    num_cpus: int | None = None
+    temp_dir: str | None = None
+
+
+def _check_eval_limit(
+    planner: HybridAStarConfig | MCTSConfig, path: str, limit_s: float, key: str
+) -> None:
+    # The evaluation plans with its own time limits (train.eval.*_time_limit_s, where a miss is
+    # censored); a planner block that says otherwise would be overridden without a word.
+    if planner.time_limit_s != limit_s:
+        raise ConfigError(
+            f"{path}.time_limit_s is {planner.time_limit_s} but the evaluation plans with "
+            f"train.eval.{key} = {limit_s}; set one value (conf/train.yaml makes "
+            f"{path}.time_limit_s follow train.eval.{key})"
+        )
+
+
+def training_setup(root: Mapping, composed: dict | None = None) -> TrainingSetup:
+    """The run a training config describes. composed (default: root) is what gets logged."""
+    shared = shared_settings(root)
+    train = build(TrainConfig, root.get("train"), "train")
+    selfplay = planner_config(root.get("selfplay"), shared, "selfplay", "mcts")
+    if not isinstance(selfplay, MCTSConfig) or selfplay.mode != SearchMode.TRAINING:
+        raise ConfigError(f"selfplay.mode must be 'training', got {selfplay.mode.value!r}")
+    eval_mcts = planner_config(root.get("mcts"), shared, "mcts", "mcts")
+    hybrid = planner_config(root.get("hybrid_astar"), shared, "hybrid_astar", "hybrid_astar")
+    e: EvalConfig = train.eval
+    _check_eval_limit(eval_mcts, "mcts", e.mcts_time_limit_s, "mcts_time_limit_s")
+    _check_eval_limit(hybrid, "hybrid_astar", e.hybrid_time_limit_s, "hybrid_time_limit_s")
+    if eval_mcts.mode != SearchMode.PLANNING:
+        raise ConfigError(f"mcts.mode must be 'planning', got {eval_mcts.mode.value!r}")
+    ctx = TaskContext(
+        generator=shared.generator,
+        collision=shared.collision,
+        selfplay_mcts=selfplay,
+        eval_mcts=eval_mcts,  # type: ignore[arg-type]
+        hybrid=hybrid,  # type: ignore[arg-type]
+        samples=build(SampleConfig, root.get("samples"), "samples"),
+        features=build(FeatureConfig, root.get("features"), "features"),
+        net=build(NetConfig, root.get("net"), "net"),
+    )
+    cluster = build(ClusterConfig, root.get("cluster"), "cluster")
+    tracking = build(TrackingConfig, root.get("tracking"), "tracking")
+    uri, artifacts = tracking.uri, None
+    if not uri:
+        store = local_store("runs")
+        uri, artifacts = store.tracking_uri, store.artifact_uri
+    return TrainingSetup(
+        train=train,
+        ctx=ctx,
+        learner=build(LearnerConfig, root.get("learner"), "learner"),
+        composed=dict(root) if composed is None else composed,
+        experiment=tracking.experiment,
+        tracking_uri=uri,
+        artifact_uri=artifacts,
+        cluster_address=cluster.address,
+        num_cpus=cluster.num_cpus,
+        temp_dir=cluster.temp_dir,
+    )
+
+
+__all__ = ["TrainingSetup", "training_setup"]
