@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 
 # Triangles thinner than this (m^2) carry no area; fcl gains nothing from them.
 _MIN_TRIANGLE_AREA_M2 = 1e-12
@@ -85,8 +86,6 @@ def triangulate_polygon(vertices: np.ndarray, *, use_shapely: bool = True) -> np
     clipping makes), otherwise our ear clipping.
     """
     v = np.asarray(vertices, dtype=float)
-    import shapely
-
     if use_shapely and hasattr(shapely, "constrained_delaunay_triangles"):
         parts = shapely.get_parts(shapely.constrained_delaunay_triangles(shapely.Polygon(v)))
         tris = np.array([np.asarray(p.exterior.coords)[:3] for p in parts], dtype=float)

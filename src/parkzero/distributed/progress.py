@@ -5,6 +5,9 @@ from __future__ import annotations
 import sys
 import time
 
+from rich.live import Live
+from rich.table import Table
+
 
 def _fmt(v, spec=".3f"):
     return "–" if v is None else format(v, spec)
@@ -22,8 +25,6 @@ class LiveDisplay:
 
     def __enter__(self) -> LiveDisplay:
         if self.enabled and self.tty:
-            from rich.live import Live
-
             self._live = Live(
                 self._render({"phase": "starting"}), refresh_per_second=2, transient=False
             )
@@ -35,8 +36,6 @@ class LiveDisplay:
             self._live.__exit__(*exc)
 
     def _render(self, s: dict):
-        from rich.table import Table
-
         table = Table(
             title=f"parkzero-train  [{s.get('phase', '')}]", show_header=False, expand=False
         )

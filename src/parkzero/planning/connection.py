@@ -20,8 +20,8 @@ import numpy as np
 
 from parkzero.planning import reeds_shepp
 from parkzero.planning.common import Connector, Direction
-from parkzero.planning.costs import _STEER_CHANGE_EPS_RAD, CostWeights, safety_rate
-from parkzero.planning.reeds_shepp import _GEAR_EPS_M
+from parkzero.planning.costs import STEER_CHANGE_EPS_RAD, CostWeights, safety_rate
+from parkzero.planning.reeds_shepp import GEAR_EPS_M
 from parkzero.vehicle import VehicleParams
 
 ROOT_ACTION = -1  # action id of a root (no arriving motion)
@@ -87,10 +87,10 @@ class GoalConnector:
         gears: list[int] = []
         steers: list[float] = []
         for kind, ln in zip(kinds, lengths, strict=True):
-            if ln > _GEAR_EPS_M:
+            if ln > GEAR_EPS_M:
                 eff += w.forward_per_m * ln
                 gears.append(1)
-            elif ln < -_GEAR_EPS_M:
+            elif ln < -GEAR_EPS_M:
                 eff += w.reverse_per_m * -ln
                 gears.append(-1)
             else:
@@ -117,7 +117,7 @@ class GoalConnector:
                 changes += 1
         steer = 0.0
         for s0, s1 in zip(steers, steers[1:], strict=False):
-            if abs(s1 - s0) > _STEER_CHANGE_EPS_RAD:
+            if abs(s1 - s0) > STEER_CHANGE_EPS_RAD:
                 steer += abs(s1 - s0)
         return eff + w.gear_change * changes + w.steer_change_per_rad * steer
 

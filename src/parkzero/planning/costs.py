@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 # Curvature differences below this (1/m) are sampling noise along one arc, not a steering change.
-_STEER_CHANGE_EPS_RAD = 1e-3
+STEER_CHANGE_EPS_RAD = 1e-3
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,7 +102,7 @@ def motion_cost(
     steer_change = np.abs(
         np.asarray(steer_rad, dtype=float) - np.asarray(prev_steer_rad, dtype=float)
     )
-    steer_change = np.where(steer_change > _STEER_CHANGE_EPS_RAD, steer_change, 0.0)
+    steer_change = np.where(steer_change > STEER_CHANGE_EPS_RAD, steer_change, 0.0)
     comfort = weights.gear_change * gear_change + weights.steer_change_per_rad * steer_change
     clearance = np.atleast_2d(np.asarray(sample_clearance_m, dtype=float))
     safety = safety_rate(clearance, weights).mean(axis=-1) * length
@@ -149,7 +149,7 @@ def path_cost(
     steer = path_steering(p, wheelbase_m)
     # The car starts with straight wheels, as the planners' roots do.
     steer_steps = np.abs(np.diff(np.concatenate([[0.0], steer])))
-    steer_change = float(steer_steps[steer_steps > _STEER_CHANGE_EPS_RAD].sum())
+    steer_change = float(steer_steps[steer_steps > STEER_CHANGE_EPS_RAD].sum())
     comfort = weights.gear_change * gear_changes + weights.steer_change_per_rad * steer_change
     clearance = np.asarray(clearance_fn(p[1:, :3]), dtype=float)
     safety = float((safety_rate(clearance, weights) * step).sum())

@@ -51,7 +51,7 @@ _HALF_PI = 0.5 * math.pi
 # Feasibility slack on the sign constraints of t/u/v; same value as OMPL so results agree there.
 _ZERO = 10.0 * np.finfo(float).eps
 # Segments shorter than this are treated as absent when counting gear changes (formula noise).
-_GEAR_EPS_M = 1e-9
+GEAR_EPS_M = 1e-9
 # Dubins arcs this close to a full turn are snapped to zero; fp noise would add a 2*pi loop.
 _DUBINS_SNAP_RAD = 1e-10
 
@@ -87,7 +87,7 @@ class RSPath:
     @property
     def gear_changes(self) -> int:
         """Number of forward/reverse switches between consecutive non-degenerate segments."""
-        gears = [s.gear for s in self.segments if abs(s.length_m) > _GEAR_EPS_M]
+        gears = [s.gear for s in self.segments if abs(s.length_m) > GEAR_EPS_M]
         return sum(1 for a, b in zip(gears, gears[1:], strict=False) if a != b)
 
 
@@ -539,14 +539,14 @@ def sample_path(start: Pose, path: RSPath, max_spacing_m: float = 0.1) -> Sample
         raise ValueError("max_spacing_m must be positive")
     x0, y0, th0 = (float(v) for v in start)
     xs, ys, ths = [np.array([x0])], [np.array([y0])], [np.array([th0])]
-    live = [s for s in path.segments if abs(s.length_m) > _GEAR_EPS_M]
+    live = [s for s in path.segments if abs(s.length_m) > GEAR_EPS_M]
     first = live[0] if live else (path.segments[0] if path.segments else Segment("S", 0.0))
     gears = [np.array([first.gear], dtype=np.int8)]
     kappas = [np.array([_curvature(first.kind, path.radius_m)])]
     for seg in path.segments:
         length_m = seg.length_m
         kappa = _curvature(seg.kind, path.radius_m)
-        if abs(length_m) <= _GEAR_EPS_M:
+        if abs(length_m) <= GEAR_EPS_M:
             # Formula-noise segments still move the pose (keeps the end exact) but emit no
             # samples, so they cannot inject a spurious one-pose gear or steering flip.
             x1, y1, th1 = _advance(x0, y0, th0, np.array([length_m]), kappa)
@@ -596,7 +596,7 @@ def sample_paths(
     seg_x, seg_y, seg_th, seg_k, seg_len, seg_n, seg_gear = [], [], [], [], [], [], []
     ends, first_gear, first_kappa, seg_count = [], [], [], []
     for path, (x0, y0, th0) in zip(paths, starts.tolist(), strict=True):
-        live = [g for g in path.segments if abs(g.length_m) > _GEAR_EPS_M]
+        live = [g for g in path.segments if abs(g.length_m) > GEAR_EPS_M]
         first = live[0] if live else (path.segments[0] if path.segments else Segment("S", 0.0))
         first_gear.append(first.gear)
         first_kappa.append(_curvature(first.kind, path.radius_m))
@@ -604,7 +604,7 @@ def sample_paths(
         for seg in path.segments:
             length_m = seg.length_m
             kappa = _curvature(seg.kind, path.radius_m)
-            if abs(length_m) > _GEAR_EPS_M:
+            if abs(length_m) > GEAR_EPS_M:
                 seg_x.append(x0)
                 seg_y.append(y0)
                 seg_th.append(th0)

@@ -13,6 +13,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from shapely.geometry import Polygon
+from shapely.validation import explain_validity
 
 from parkzero.atomic import atomic_write_text
 from parkzero.errors import ParkzeroError
@@ -82,8 +84,6 @@ def _bounds(doc: Any) -> Bounds:
 
 
 def _polygon(doc: Any, path: str) -> tuple[tuple[float, float], ...]:
-    from shapely.geometry import Polygon
-
     if not isinstance(doc, list):
         raise ScenarioError(path, f"must be a list of [x, y] vertices, got {type(doc).__name__}")
     vertices = []
@@ -103,8 +103,6 @@ def _polygon(doc: Any, path: str) -> tuple[tuple[float, float], ...]:
         raise ScenarioError(path, f"needs at least 3 vertices, got {len(vertices)}")
     shape = Polygon(vertices)
     if not shape.is_valid:
-        from shapely.validation import explain_validity
-
         raise ScenarioError(path, f"is not a simple polygon ({explain_validity(shape)})")
     if shape.area <= 1e-9:
         raise ScenarioError(path, "has zero area")
@@ -149,8 +147,6 @@ def pose_problem(
 
     Uses shapely, independently of the planners' fcl checker, so the two cross-check each other.
     """
-    from shapely.geometry import Polygon
-
     corners = footprint_corners(pose.as_array(), vehicle)
     if not bool(np.all(scenario_bounds.contains(corners))):
         return "vehicle footprint leaves the bounds"

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from parkzero.vehicle import VehicleParams
+from parkzero.vehicle import VehicleParams, wrap_angle
 
 
 class ObstacleKind(str, enum.Enum):
@@ -44,8 +44,6 @@ class Pose:
 
     @staticmethod
     def from_array(values) -> Pose:
-        from parkzero.vehicle import wrap_angle
-
         x, y, yaw = (float(v) for v in values)
         # Keep an in-range heading bit-exact: re-wrapping can move it by one ulp, which would make
         # a saved scenario load back different from itself.

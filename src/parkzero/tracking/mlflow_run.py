@@ -52,6 +52,8 @@ class Tracker:
     """Creates or resumes one run; logs params, metrics (with step), artifacts; marks the end."""
 
     def __init__(self, tracking_uri: str, experiment: str, artifact_uri: str | None = None) -> None:
+        # mlflow takes 1-3 s to import (python -X importtime -c 'import mlflow.tracking'): it is
+        # loaded when a tracker starts, not when a training setup is composed.
         from mlflow.tracking import MlflowClient
 
         self.tracking_uri = tracking_uri
@@ -81,7 +83,7 @@ class Tracker:
         return self.run_id
 
     def log_params(self, params: Mapping[str, Any]) -> None:
-        from mlflow.entities import Param
+        from mlflow.entities import Param  # loaded with MlflowClient (see __init__)
 
         flat = flatten(params)
         have = self.client.get_run(self.run_id).data.params
@@ -91,7 +93,7 @@ class Tracker:
             self.client.log_batch(self.run_id, params=items[i : i + _BATCH])
 
     def log_metrics(self, metrics: Mapping[str, float | None], step: int) -> None:
-        from mlflow.entities import Metric
+        from mlflow.entities import Metric  # loaded with MlflowClient (see __init__)
 
         now = int(time.time() * 1000)
         items = [

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from shapely.geometry import Polygon
 
 from parkzero.vehicle.params import VehicleParams
 
@@ -27,6 +28,4 @@ def footprint_corners(poses: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
 
 def footprint_polygon(pose, vehicle: VehicleParams):
     """The footprint at one pose as a shapely Polygon."""
-    from shapely.geometry import Polygon
-
     return Polygon(footprint_corners(np.asarray(pose, dtype=float), vehicle))
