@@ -200,3 +200,50 @@ def test_bench_rows_and_summary(tmp_path):
     assert group["success_rate"] == pytest.approx(sum(r["found"] for r in ha) / len(ha))
     assert "| planner |" in (tmp_path / "summary.md").read_text()
     assert (tmp_path / "planning_times.png").exists()
+
+
+def test_a_field_no_yaml_mentions_is_an_override(tmp_path):
+    proc = _run(
+        "parkzero-plan",
+        "scenario.kind=parallel",
+        "planner=hybrid_astar",
+        "planner.heuristic_weight=2.0",
+        f"out={tmp_path}",
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["planner"] == "hybrid_astar"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["planner=hybrid_astar", "planner.heuristic_weight=abc"], "planner.heuristic_weight:"),
+        (
+            ["planner=mcts", "planner.heuristic_weight=2"],
+            "planner.heuristic_weight is not a setting",
+        ),
+        (["planner=astar"], "planner=astar: no such option"),
+        (["scenario.index=-x"], "scenario.index:"),
+    ],
+)
+def test_a_bad_key_or_value_is_one_line_naming_it(args, message):
+    proc = _run("parkzero-plan", *args)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert len(proc.stderr.strip().splitlines()) == 1 and message in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize(
+    "tool, args, keys",
+    [
+        ("parkzero-generate", [], ["overview:", "size_per_cell:"]),
+        ("parkzero-plan", ["planner=mcts"], ["dirichlet_alpha:", "connect_children: 3"]),
+        ("parkzero-bench", [], ["discretisations:", "heuristic_batch:", "max_connect_words:"]),
+        ("parkzero-train", [], ["steps_per_round:", "cache_size:", "temp_dir:", "mask_trimmed:"]),
+    ],
+)
+def test_cfg_job_prints_the_whole_composed_config(tool, args, keys):
+    proc = _run(tool, "--cfg", "job", *args)
+    assert proc.returncode == 0, proc.stderr
+    for key in keys:  # settings no YAML mentions: their dataclass defaults
+        assert key in proc.stdout, key
