@@ -9,6 +9,7 @@ from shapely.geometry import Polygon, box
 
 from parkzero.scenario.model import ObstacleKind
 
+# Parked cars: length and width drawn uniformly from these ranges.
 CAR_LENGTH_M = (4.6, 5.0)
 CAR_WIDTH_M = (1.8, 2.0)
 
@@ -19,6 +20,10 @@ class Retry(Exception):
 
 @dataclass
 class Draft:
+    """What a layout draws, in the canonical frame (the slot row below y = 0, the aisle from 0 to
+    aisle_m): the bounds, the goal and its slot, the obstacles so far, and the zones the
+    generator's extras may use."""
+
     x_lo: float
     x_hi: float
     y_lo: float
