@@ -155,8 +155,25 @@ def _setup(tmp_path, overrides=()):
     )
 
 
+def _parent(pid: int) -> int:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return 0
+    return int(stat.rpartition(")")[2].split()[1])  # the field after the (command name)
+
+
 def _selfplay_pids() -> list[int]:
-    return [p for p in _leftovers("ray::SelfPlayWorker") if p != os.getpid()]
+    """This test's self-play workers: descendants of this process (its Ray cluster), not those of
+    another Ray session on the same machine."""
+    me, out = os.getpid(), []
+    for pid in _leftovers("ray::SelfPlayWorker"):
+        ancestor = pid
+        while ancestor > 1 and ancestor != me:
+            ancestor = _parent(ancestor)
+        if ancestor == me and pid != me:
+            out.append(pid)
+    return out
 
 
 def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch, ray_cluster):
