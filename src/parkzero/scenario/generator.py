@@ -1,5 +1,8 @@
 """Procedural parking scenarios: parallel, perpendicular and diagonal, at three difficulty levels.
 
+This module's own scenes are the ``aisle`` layout, described below; ``layout="lot"`` in the public
+functions gives the car-park scenes of ``parkzero.scenario.layouts.lot`` instead.
+
 Every scenario is laid out in a canonical frame and then, half of the time, mirrored in x:
 
     y < 0          the slot row: a parallel parking lane with a curb behind it, or a row of bays
@@ -47,7 +50,7 @@ angles to 1e-6 rad, so the JSON text is identical on every machine.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -73,6 +76,7 @@ SPLIT_FRACTIONS = {"train": 0.70, "test": 0.15, "val": 0.15}
 
 KINDS = tuple(ParkingKind)
 LEVELS = tuple(Level)
+LAYOUTS = ("aisle", "lot")
 
 EXTRA_OBSTACLES = {Level.NORMAL: 3, Level.COMPLEX: 5, Level.EXTREME: 8}
 MAX_AISLE_WIDTH_M = 7.0
@@ -136,6 +140,7 @@ class GeneratorConfig:
 class Layout:
     """The sampled numbers behind one scenario (what `describe` returns, as a dict)."""
 
+    layout: str  # "aisle"
     name: str
     parking_kind: str
     level: str
@@ -811,6 +816,7 @@ def _build(
         except _Retry:
             continue
         layout = Layout(
+            layout="aisle",
             name=name,
             parking_kind=kind.value,
             level=level.value,
@@ -874,12 +880,24 @@ def _assemble(
     for pose in (start_pose, goal_pose):
         if pose_problem(bounds, obstacles, v, pose) is not None:
             raise _Retry("start or goal not free")
-    meta = ScenarioMeta(kind.value, level.value, split, index, config.seed)
+    meta = ScenarioMeta(kind.value, level.value, split, index, config.seed, "aisle")
     return Scenario(name, v, start_pose, goal_pose, bounds, tuple(obstacles), meta)
 
 
 # ----------------------------------------------------------------------------------------------
 # public API
+
+
+def _builder(layout: str) -> Callable[..., tuple[Scenario, Any]]:
+    """The layout's build function: (kind, level, split, index, config) -> (scenario, numbers)."""
+    if layout == "aisle":
+        return _build
+    if layout == "lot":
+        # Imported here: the lot layout builds on this module's helpers.
+        from parkzero.scenario.layouts.lot import build_lot
+
+        return build_lot
+    raise ValueError(f"unknown layout {layout!r}; one of {list(LAYOUTS)}")
 
 
 def generate(
@@ -888,9 +906,11 @@ def generate(
     split: str,
     index: int,
     config: GeneratorConfig = GeneratorConfig(),  # noqa: B008 - frozen, so a shared default is safe
+    *,
+    layout: str = "aisle",
 ) -> Scenario:
     """Scenario `index` of the (kind, level) cell of a split; the same on every machine."""
-    return _build(kind, level, split, index, config)[0]
+    return _builder(layout)(kind, level, split, index, config)[0]
 
 
 def describe(
@@ -899,9 +919,11 @@ def describe(
     split: str,
     index: int,
     config: GeneratorConfig = GeneratorConfig(),  # noqa: B008
+    *,
+    layout: str = "aisle",
 ) -> dict[str, Any]:
     """The layout numbers sampled for the scenario `generate` returns with the same arguments."""
-    return _build(kind, level, split, index, config)[1].as_dict()
+    return _builder(layout)(kind, level, split, index, config)[1].as_dict()
 
 
 def generate_many(
@@ -911,11 +933,14 @@ def generate_many(
     n: int,
     config: GeneratorConfig = GeneratorConfig(),  # noqa: B008
     start_index: int = 0,
+    *,
+    layout: str = "aisle",
 ) -> list[Scenario]:
     """Scenarios start_index .. start_index + n - 1 of one cell."""
+    build = _builder(layout)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
         raise ValueError(f"n must be an integer >= 0, got {n!r}")
-    return [generate(kind, level, split, i, config) for i in range(start_index, start_index + n)]
+    return [build(kind, level, split, i, config)[0] for i in range(start_index, start_index + n)]
 
 
 def iter_split(
@@ -923,12 +948,15 @@ def iter_split(
     config: GeneratorConfig = GeneratorConfig(),  # noqa: B008
     kinds: Iterable[str | ParkingKind] | None = None,
     levels: Iterable[str | Level] | None = None,
+    *,
+    layout: str = "aisle",
 ) -> Iterator[Scenario]:
     """Every scenario of a split, round-robin over kinds x levels: index 0 of every cell first."""
+    build = _builder(layout)
     split = _split(split)
     kinds_ = [_kind(k) for k in (KINDS if kinds is None else kinds)]
     levels_ = [_level(lv) for lv in (LEVELS if levels is None else levels)]
     for index in range(config.split_size(split)):
         for kind in kinds_:
             for level in levels_:
-                yield generate(kind, level, split, index, config)
+                yield build(kind, level, split, index, config)[0]

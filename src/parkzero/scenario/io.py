@@ -136,10 +136,17 @@ def _meta(doc: Any) -> ScenarioMeta:
     for key, value in (("index", index), ("seed", seed)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
             raise ScenarioError(f"meta.{key}", "must be an integer")
-    for key in ("parking_kind", "level", "split"):
+    for key in ("parking_kind", "level", "split", "layout"):
         if doc.get(key) is not None and not isinstance(doc[key], str):
             raise ScenarioError(f"meta.{key}", "must be a string")
-    return ScenarioMeta(doc.get("parking_kind"), doc.get("level"), doc.get("split"), index, seed)
+    return ScenarioMeta(
+        doc.get("parking_kind"),
+        doc.get("level"),
+        doc.get("split"),
+        index,
+        seed,
+        doc.get("layout"),  # absent in files written before layouts existed: None
+    )
 
 
 def pose_problem(
@@ -214,7 +221,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         ],
     }
     m = scenario.meta
-    if any(v is not None for v in (m.parking_kind, m.level, m.split, m.index, m.seed)):
+    if any(v is not None for v in (m.parking_kind, m.level, m.split, m.index, m.seed, m.layout)):
         doc["meta"] = {
             "parking_kind": m.parking_kind,
             "level": m.level,
@@ -222,6 +229,8 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
             "index": m.index,
             "seed": m.seed,
         }
+        if m.layout is not None:  # last, so the rest of the text is as before layouts existed
+            doc["meta"]["layout"] = m.layout
     return doc
 
 

@@ -99,6 +99,7 @@ class ScenarioMeta:
     split: str | None = None
     index: int | None = None
     seed: int | None = None
+    layout: str | None = None  # the generator's layout ("aisle", "lot"); None in older files
 
 
 @dataclass(frozen=True, slots=True)
