@@ -227,11 +227,19 @@ def plot_overview(
         raise ValueError(f"columns must be >= 1, got {columns}")
     columns = min(columns, len(scenarios))
     rows = math.ceil(len(scenarios) / columns)
-    panel_w = 4.0
-    panel_h = max(_panel_size_in(s, panel_w)[1] for s in scenarios)
-    fig = _new_figure(columns * panel_w, rows * panel_h)
+    # 4-inch panels up to 40 m across (the aisle layout), wider for car parks of up to 60 m, so
+    # that a parked car stays a few pixels wide.
+    span_m = max(max(s.bounds.width_m, s.bounds.height_m) for s in scenarios)
+    panel_w = 4.0 * min(1.5, max(1.0, span_m / 40.0))
+    # Each grid row as tall as its tallest panel (tall and wide car parks mix), a tall one capped.
+    row_of = [scenarios[r * columns : (r + 1) * columns] for r in range(rows)]
+    heights = [
+        min(1.6 * panel_w, max(_panel_size_in(s, panel_w)[1] for s in row)) for row in row_of
+    ]
+    fig = _new_figure(columns * panel_w, sum(heights))
+    grid = fig.add_gridspec(rows, columns, height_ratios=heights)
     for i, scenario in enumerate(scenarios):
-        ax = fig.add_subplot(rows, columns, i + 1)
+        ax = fig.add_subplot(grid[i // columns, i % columns])
         draw_scenario(ax, scenario, legend=False)
         ax.tick_params(labelsize=6)
         ax.xaxis.label.set_size(7)

@@ -1,0 +1,90 @@
+"""The lot layout's numbers by level: slack, widths, clutter, starts (see `lot` for what
+each means)."""
+
+from __future__ import annotations
+
+from parkzero.scenario.generator import (
+    _band,
+    _kind,
+    _level,
+)
+from parkzero.scenario.model import (
+    Level,
+    ParkingKind,
+)
+from parkzero.vehicle import VehicleParams
+
+MAP_SIZE_M = (25.0, 60.0)
+START_DISTANCE_M = (5.0, 45.0)
+MAX_AISLE_WIDTH_M = 6.5
+MIN_AISLE_WIDTH_M = {ParkingKind.PARALLEL: 3.5, ParkingKind.PERPENDICULAR: 4.1}
+MIN_AISLE_DIAGONAL_45_M, MIN_AISLE_DIAGONAL_60_M = 3.5, 4.0
+DIAGONAL_ANGLE_DEG = (45.0, 60.0)
+# Slack over the vehicle's length (parallel) or width (bays), by level.
+PARALLEL_SLACK_M = {Level.NORMAL: (1.2, 1.6), Level.COMPLEX: (1.05, 1.2), Level.EXTREME: (0.5, 0.7)}
+BAY_SLACK_M = {Level.NORMAL: (0.9, 1.2), Level.COMPLEX: (0.6, 0.9), Level.EXTREME: (0.4, 0.6)}
+CROSS_AISLE_WIDTH_M = {
+    Level.NORMAL: (6.0, 6.5),
+    Level.COMPLEX: (5.5, 6.0),
+    Level.EXTREME: (5.0, 5.5),
+}
+NECK_WIDTH_M = {Level.NORMAL: (4.2, 4.5), Level.COMPLEX: (3.9, 4.2), Level.EXTREME: (3.6, 3.9)}
+NECK_CHANCE = {Level.NORMAL: 0.3, Level.COMPLEX: 0.45, Level.EXTREME: 0.6}
+OCCUPANCY = {Level.NORMAL: 0.55, Level.COMPLEX: 0.75, Level.EXTREME: 0.9}
+BADLY_PARKED = {Level.NORMAL: 0.08, Level.COMPLEX: 0.15, Level.EXTREME: 0.25}
+PROTRUSION_M = {Level.NORMAL: 0.15, Level.COMPLEX: 0.3, Level.EXTREME: 0.4}
+EXTRA_OBSTACLES = {Level.NORMAL: (3, 6), Level.COMPLEX: (6, 10), Level.EXTREME: (10, 15)}
+START_YAW_JITTER_DEG = {Level.NORMAL: 15.0, Level.COMPLEX: 25.0, Level.EXTREME: 35.0}
+# Chance that the start is where the bay's own entry is one free Reeds-Shepp word (bays only;
+# `_entry_start`, where the aisle has room for it), else that it is drawn near the slot in its own
+# aisle (centres 5-12 m apart); otherwise it is anywhere on the drivable space.
+ENTRY_START_CHANCE = {Level.NORMAL: 0.3, Level.COMPLEX: 0.2, Level.EXTREME: 0.1}
+NEAR_START_CHANCE = {Level.NORMAL: 0.3, Level.COMPLEX: 0.2, Level.EXTREME: 0.1}
+NEAR_START_M = 12.0
+# Parallel lanes: chance that the gap to the next parked car is a short one (else an empty stretch).
+TIGHT_GAP_CHANCE = {Level.NORMAL: 0.45, Level.COMPLEX: 0.65, Level.EXTREME: 0.85}
+
+CAR_LENGTH_M = (4.2, 5.2)
+CAR_WIDTH_M = (1.7, 2.0)
+PERPENDICULAR_DEPTH_M = (5.0, 5.5)
+PARALLEL_LANE_M = (2.3, 2.6)
+END_ISLAND_M = (1.5, 3.0)  # length along the aisle of the islands at the row ends
+GARAGE_CHANCE = 0.4
+MAX_OPEN_AREA_M = 12.0  # depth of an open paved area across the lot
+RIGHT_CROSS_AISLE_CHANCE = 0.55
+
+
+# ----------------------------------------------------------------------------------------------
+# level bands
+
+
+def _min_aisle_m(kind: ParkingKind, angle_deg: float) -> float:
+    if kind != ParkingKind.DIAGONAL:
+        return MIN_AISLE_WIDTH_M[kind]
+    t = (angle_deg - DIAGONAL_ANGLE_DEG[0]) / (DIAGONAL_ANGLE_DEG[1] - DIAGONAL_ANGLE_DEG[0])
+    return MIN_AISLE_DIAGONAL_45_M + t * (MIN_AISLE_DIAGONAL_60_M - MIN_AISLE_DIAGONAL_45_M)
+
+
+def lot_level_ranges(
+    kind: str | ParkingKind, level: str | Level, vehicle: VehicleParams | None = None
+) -> dict[str, tuple[float, float]]:
+    """The ranges a level draws the goal's slot, its aisle and the cross aisles from (m, deg)."""
+    kind, level = _kind(kind), _level(level)
+    v = vehicle or VehicleParams()
+    out: dict[str, tuple[float, float]] = {}
+    if kind == ParkingKind.PARALLEL:
+        lo, hi = PARALLEL_SLACK_M[level]
+        out["slot_length_m"] = (v.length_m + lo, v.length_m + hi)
+    else:
+        lo, hi = BAY_SLACK_M[level]
+        out["bay_width_m"] = (v.width_m + lo, v.width_m + hi)
+    if kind == ParkingKind.DIAGONAL:
+        out["bay_angle_deg"] = DIAGONAL_ANGLE_DEG
+        a45 = _band(_min_aisle_m(kind, DIAGONAL_ANGLE_DEG[0]), MAX_AISLE_WIDTH_M, level)
+        a60 = _band(_min_aisle_m(kind, DIAGONAL_ANGLE_DEG[1]), MAX_AISLE_WIDTH_M, level)
+        out["aisle_width_m"] = (a45[0], a60[1])  # the band moves with the angle
+    else:
+        out["aisle_width_m"] = _band(MIN_AISLE_WIDTH_M[kind], MAX_AISLE_WIDTH_M, level)
+    out["cross_aisle_width_m"] = CROSS_AISLE_WIDTH_M[level]
+    out["neck_width_m"] = NECK_WIDTH_M[level]
+    return out
