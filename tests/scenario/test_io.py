@@ -114,3 +114,24 @@ def test_failed_save_leaves_existing_file_intact(tmp_path, monkeypatch):
         save(scenario, target)
     assert target.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["s.json"]  # no temporary left behind
+
+
+def test_meta_layout_is_optional_and_must_be_a_string():
+    doc = copy.deepcopy(GOOD)
+    doc["meta"] = {"parking_kind": "parallel", "level": "normal", "split": "val", "index": 3,
+                   "seed": 0}  # fmt: skip
+    old = scenario_from_dict(doc)  # written before layouts existed
+    assert old.meta.layout is None and old.meta.index == 3
+    assert "layout" not in json.loads(dumps(old))["meta"]
+    doc["meta"]["layout"] = "lot"
+    new = scenario_from_dict(doc)
+    assert new.meta.layout == "lot"
+    assert loads(dumps(new)) == new
+    assert list(json.loads(dumps(new))["meta"])[-1] == "layout"
+    doc["meta"]["layout"] = 7
+    with pytest.raises(ScenarioError, match="meta.layout: must be a string"):
+        scenario_from_dict(doc)
+
+
+def test_hand_written_scenario_has_no_meta():
+    assert "meta" not in json.loads(dumps(scenario_from_dict(GOOD)))

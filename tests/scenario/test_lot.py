@@ -382,3 +382,34 @@ def test_aisle_layout_is_byte_identical_to_before(case) -> None:
     before = json.dumps(doc, indent=2) + "\n"
     assert hashlib.sha256(before.encode()).hexdigest() == AISLE_BEFORE[case]
     assert describe(kind, level, split, index, SMALL)["layout"] == "aisle"
+
+
+def _direct_shot_free(s, world) -> bool:
+    """Whether any Reeds-Shepp word from the start reaches the goal without a collision."""
+    from parkzero.planning import reeds_shepp
+
+    start, goal = s.start.as_array(), s.goal.as_array()
+    for path in reeds_shepp.all_paths(start, goal, s.vehicle.min_turning_radius_m):
+        if not world.collides(reeds_shepp.sample_path(start, path, 0.1).poses).any():
+            return True
+    return False
+
+
+def test_some_starts_have_a_direct_reeds_shepp_shot_and_most_do_not() -> None:
+    """Entry starts are one Reeds-Shepp word from the goal; starts anywhere are mostly behind
+    rows of parked cars."""
+    entry, anywhere = [], []
+    for kind in ("perpendicular", "diagonal"):
+        for index in range(14):
+            d = describe(kind, "normal", "train", index, SMALL, layout="lot")
+            if d["start_draw"] == "entry" and len(entry) < 2:
+                entry.append((kind, index))
+            elif d["start_draw"] == "anywhere" and len(anywhere) < 4:
+                anywhere.append((kind, index))
+    assert len(entry) == 2 and len(anywhere) == 4
+    shots = {}
+    for kind, index in entry + anywhere:
+        s = generate(kind, "normal", "train", index, SMALL, layout="lot")
+        shots[kind, index] = _direct_shot_free(s, CollisionWorld(s, COARSE))
+    assert all(shots[c] for c in entry)
+    assert sum(not shots[c] for c in anywhere) >= 3

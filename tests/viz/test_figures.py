@@ -89,6 +89,32 @@ def test_overview_grid_size(tmp_path: Path) -> None:
     assert _no_temp_files(tmp_path)
 
 
+def test_overview_panels_grow_with_car_parks_and_rows_fit_their_panels(tmp_path: Path) -> None:
+    scenarios = [
+        generate(kind, "normal", "val", i, CONFIG, layout="lot")
+        for kind in ("parallel", "perpendicular", "diagonal")
+        for i in range(2)
+    ]
+    span = max(max(s.bounds.width_m, s.bounds.height_m) for s in scenarios)
+    assert span > 40.0  # car parks are larger than the aisle layout's scenes
+    out = tmp_path / "lots.png"
+    plot_overview(scenarios, out, columns=3, dpi=20)
+    width, height = _png_size(out)
+    panel_in = 4.0 * min(1.5, span / 40.0)
+    assert abs(width - 3 * panel_in * 20) <= 1
+    # each row is as tall as its own tallest panel (capped at 1.6 panel widths), not the tallest
+    # panel of the whole grid
+    rows = [scenarios[:3], scenarios[3:]]
+    expected = sum(
+        min(
+            1.6 * panel_in,
+            max(max(2.0, panel_in * s.bounds.height_m / s.bounds.width_m + 0.8) for s in r),
+        )
+        for r in rows
+    )
+    assert abs(height - expected * 20) <= 2
+
+
 def test_overview_rejects_nothing_to_draw(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="at least one"):
         plot_overview([], tmp_path / "x.png")
