@@ -5,11 +5,17 @@
 
 The planner is `conf/`'s Hybrid A* (composed like `parkzero-plan`: from the spot out, the shared
 action set and costs) with the relaxed settings below as overrides, which the command line can
-override again. Where it finds nothing, a second opinion runs with the paper's finer cells
-(0.1 m / 0.01 rad, same weight and budget): 0.3 m cells merge the short back-and-forth states
-that leave a tight parallel slot, and the search is then exhausted with a path there. A scene is
-solvable when either finds a path; the rest are candidate generator defects, listed with their
-stop reasons. Every path found is re-checked on its own (`paths.check_path`: endpoints, spacing,
+override again. Where it finds nothing, other opinions run in turn, each only if those before
+it found nothing:
+- the paper's finer cells (0.1 m / 0.01 rad, same weight and budget): 0.3 m cells merge the short
+  back-and-forth states that leave a tight parallel slot, and the search is then exhausted with
+  a path there;
+- planning forwards from the start (0.3 m cells): from the spot out, the weighted search can
+  flood a junction on a long route that it crosses at once the other way round.
+None runs after a search exhausted at its first expansion: no motion leaves the goal at all
+(extreme parallel slots with today's 0.5 m motions), so none can reach it either.
+A scene is solvable when any of them finds a path; the rest are candidate generator defects,
+listed with their stop reasons. Every path found is re-checked on its own (`paths.check_path`: endpoints, spacing,
 gear, curvature, fcl collisions).
 
 Besides solvability it reports, per cell, the share of scenes whose start has a collision-free
@@ -45,7 +51,11 @@ RELAXED = [
     "++planner.time_limit_s=30",
     "++planner.direction=from_goal",
 ]
-SECOND_OPINION = ["discretisation.xy_m=0.1", "discretisation.yaw_rad=0.01"]
+OPINIONS = {
+    "relaxed": [],
+    "fine cells": ["discretisation.xy_m=0.1", "discretisation.yaw_rad=0.01"],
+    "forward": ["++planner.direction=forward"],
+}
 
 
 def direct_shot_free(scenario, world: CollisionWorld) -> bool:
@@ -71,24 +81,21 @@ def main() -> None:
     parser.add_argument("--levels", default="all")
     parser.add_argument("--start-index", type=int, default=0)
     parser.add_argument("--jsonl", default=None, help="also write one JSON line per scene here")
-    parser.add_argument(
-        "--no-second-opinion", action="store_true", help="only the relaxed settings"
-    )
+    parser.add_argument("--only-relaxed", action="store_true", help="no other opinions")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides of the plan config")
     args = parser.parse_args()
     kinds = KINDS if args.kinds == "all" else tuple(args.kinds.split(","))
     levels = LEVELS if args.levels == "all" else tuple(args.levels.split(","))
-    settings = [[*RELAXED, *args.overrides]]
-    if not args.no_second_opinion:
-        settings.append([*RELAXED, *SECOND_OPINION, *args.overrides])
-    planners = []
+    names = ["relaxed"] if args.only_relaxed else list(OPINIONS)
+    planners = {}
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        for overrides in settings:
+        for name in names:
+            overrides = [*RELAXED, *OPINIONS[name], *args.overrides]
             cfg = OmegaConf.to_container(compose(config_name="plan", overrides=overrides))
-            planners.append(planner_config("hybrid_astar", cfg["planner"], cfg, "planner"))
+            planners[name] = planner_config("hybrid_astar", cfg["planner"], cfg, "planner")
     collision = collision_config(cfg)
     generator = GeneratorConfig(**cfg["generator"])
-    for name, p in zip(("relaxed", "second opinion"), planners, strict=False):
+    for name, p in planners.items():
         print(
             f"{name}: Hybrid A* {p.discretisation.label}, weight {p.heuristic_weight}, "
             f"{p.direction.value}, {p.time_limit_s} s"
@@ -143,17 +150,27 @@ def _run(kind, level, split, index, generator, planners, collision) -> dict:
     layout = describe(kind, level, split, index, generator, layout="lot")
     world = CollisionWorld(scenario, collision)
     shot = direct_shot_free(scenario, world)
-    first = _attempt(scenario, world, planners[0])
-    second = None
-    if not first["found"] and len(planners) > 1:
-        second = _attempt(scenario, world, planners[1])
+    names = list(planners)
+    first = _attempt(scenario, world, planners[names[0]])
+    others: dict[str, dict] = {}
+    solved_by = names[0] if first["found"] else None
+    last = first
+    for name in names[1:]:
+        if solved_by is not None or (
+            last["stop_reason"] == "exhausted" and last["expansions"] <= 1
+        ):
+            break  # found, or no motion leaves the goal at all: none can reach it either
+        last = others[name] = _attempt(scenario, world, planners[name])
+        if last["found"]:
+            solved_by = name
     return {
         "scenario": scenario.name,
         "kind": kind,
         "level": level,
         **first,
-        "second_opinion": second,
-        "solvable": bool(first["found"] or (second is not None and second["found"])),
+        "other_opinions": others,
+        "solved_by": solved_by,
+        "solvable": solved_by is not None,
         "direct_shot_free": shot,
         "start_distance_m": layout["start_distance_m"],
         "start_facing_away": layout["start_facing_away"],
@@ -190,25 +207,25 @@ def _summary(rows: list[dict], kinds, levels) -> None:
             )
     ok = [r for r in rows if r["found"]]
     invalid = sum(
-        1 for r in rows for a in (r, r["second_opinion"] or {}) if a.get("path_ok") is False
+        1 for r in rows for a in (r, *r["other_opinions"].values()) if a.get("path_ok") is False
     )
+    first_by = ", ".join(f"{name} {sum(r['solved_by'] == name for r in rows)}" for name in OPINIONS)
     print(
-        f"all: relaxed settings solved {len(ok)}/{len(rows)}, either setting "
-        f"{sum(r['solvable'] for r in rows)}/{len(rows)}; no direct Reeds-Shepp shot in "
+        f"all: relaxed settings solved {len(ok)}/{len(rows)}, any setting "
+        f"{sum(r['solvable'] for r in rows)}/{len(rows)} (first solved by: {first_by}); "
+        f"no direct Reeds-Shepp shot in "
         f"{np.mean([not r['direct_shot_free'] for r in rows]):.2f} of the scenes; "
         f"invalid paths {invalid}"
     )
     for r in rows:
         if not r["found"]:
-            second = r["second_opinion"]
-            then = (
-                ""
-                if second is None
-                else f"; second opinion: {second['stop_reason']}, {second['expansions']} exp, "
-                f"{second['planning_time_s']:.1f} s"
+            then = "".join(
+                f"; {name}: {a['stop_reason']}, {a['expansions']} exp, {a['planning_time_s']:.1f} s"
+                for name, a in r["other_opinions"].items()
             )
             print(
-                f"  relaxed missed: {r['scenario']} ({r['stop_reason']}, {r['expansions']} exp{then})"
+                f"  relaxed missed: {r['scenario']} ({r['stop_reason']}, {r['expansions']} exp"
+                f"{then})"
             )
 
 
