@@ -66,10 +66,11 @@ inside it and 0.25 m clear of every obstacle), its centre 5-45 m from the goal's
   backwards, out of the bay and one arc at 1.0-1.3 x the minimum radius onto the aisle's heading,
   checked free every 0.1 m; from there one Reeds-Shepp word (arc, then straight) reaches the goal;
 - "near" (30 / 20 / 10 % of the rest): in the goal's aisle, centres 5-12 m apart;
-- "anywhere": an aisle, cross aisle or the open area, centres up to 45 m apart.
+- "anywhere": an aisle (the goal's a fifth of the time), a cross aisle or the open area, centres
+  10-45 m apart.
 Near and anywhere starts head along their aisle either way within 15 / 25 / 35 degrees, or (one in
-five) at a uniform heading: half of them face away from the slot, and most are behind rows of
-parked cars, where no Reeds-Shepp curve reaches the goal without a collision.
+five) at a uniform heading: half of them face away from the slot. From nine in ten starts no
+Reeds-Shepp curve reaches the goal without a collision (parked cars, rows between them).
 
 Extra obstacles keep 1 m from the start and 0.5 m from the goal, stay out of the goal's slot and
 out of the aisle in front of it, and stand in an aisle only at the closed end of a dead end (within

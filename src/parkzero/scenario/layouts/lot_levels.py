@@ -41,6 +41,7 @@ START_YAW_JITTER_DEG = {Level.NORMAL: 15.0, Level.COMPLEX: 25.0, Level.EXTREME: 
 ENTRY_START_CHANCE = {Level.NORMAL: 0.3, Level.COMPLEX: 0.2, Level.EXTREME: 0.1}
 NEAR_START_CHANCE = {Level.NORMAL: 0.3, Level.COMPLEX: 0.2, Level.EXTREME: 0.1}
 NEAR_START_M = 12.0
+FAR_START_M = 10.0  # the other starts are at least this far from the goal (centres)
 # Parallel lanes: chance that the gap to the next parked car is a short one (else an empty stretch).
 TIGHT_GAP_CHANCE = {Level.NORMAL: 0.45, Level.COMPLEX: 0.65, Level.EXTREME: 0.85}
 

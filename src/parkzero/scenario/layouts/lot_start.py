@@ -21,6 +21,7 @@ from parkzero.scenario.generator import (
 from parkzero.scenario.layouts.lot_levels import (
     ENTRY_START_CHANCE,
     EXTRA_OBSTACLES,
+    FAR_START_M,
     NEAR_START_CHANCE,
     NEAR_START_M,
     START_DISTANCE_M,
@@ -78,8 +79,8 @@ def _drivable(lot: _Lot) -> list[tuple[str, Polygon, float, float]]:
     """(region name, rectangle, axis yaw, weight) of the drivable space, canonical frame."""
     goal_aisle = lot.rows[lot.goal_row].aisle
     others = [a for i, a in enumerate(lot.aisles) if i != goal_aisle]
-    regions = [("goal_aisle", lot.aisles[goal_aisle].rect, 0.0, 0.3)]
-    regions += [("other_aisle", a.rect, 0.0, 0.35 / len(others)) for a in others]
+    regions = [("goal_aisle", lot.aisles[goal_aisle].rect, 0.0, 0.2)]
+    regions += [("other_aisle", a.rect, 0.0, 0.45 / len(others)) for a in others]
     y_lo, y_hi = lot.drive_y
     regions += [
         ("cross_aisle", box(cx0, y_lo, cx1, y_hi), math.pi / 2, 0.25 / len(lot.cross))
@@ -180,6 +181,8 @@ def _sample_start(
     weights /= weights.sum()
     jitter = math.radians(START_YAW_JITTER_DEG[level])
     near = bool(rng.random() < NEAR_START_CHANCE[level])
+    # entry and near starts are the close ones; the rest start at least FAR_START_M away
+    min_distance = START_DISTANCE_M[0] if near else FAR_START_M
     max_distance = NEAR_START_M if near else START_DISTANCE_M[1]
     for _ in range(400):
         if near:
@@ -198,7 +201,7 @@ def _sample_start(
             flip = math.pi if rng.random() < 0.5 else 0.0
             yaw = axis + flip + float(rng.uniform(-jitter, jitter))
         pose = _pose_from_centre(cx, cy, float(wrap_angle(yaw)), v)
-        if not START_DISTANCE_M[0] <= centre_distance(pose) <= max_distance:
+        if not min_distance <= centre_distance(pose) <= max_distance:
             continue
         if _start_free(pose, v, space, keep_off, tree):
             return pose, name, "near" if near else "anywhere"
