@@ -83,15 +83,17 @@ def ratios(rows: list[dict], epsilon: float) -> dict:
 def summarise(rows: list[dict], epsilon: float) -> dict:
     groups = defaultdict(list)
     for r in rows:
-        groups[(r["planner"], r["discretisation"], "all", "all")].append(r)
-        groups[(r["planner"], r["discretisation"], r["kind"], "all")].append(r)
-        groups[(r["planner"], r["discretisation"], r["kind"], r["level"])].append(r)
-        groups[(r["planner"], r["discretisation"], "all", r["level"])].append(r)
+        layout = r.get("layout", "aisle")
+        for lay in {"all", layout}:
+            for kind in ("all", r["kind"]):
+                for level in ("all", r["level"]):
+                    groups[(r["planner"], r["discretisation"], lay, kind, level)].append(r)
     table = []
-    for (planner, disc, kind, level), rs in sorted(groups.items()):
+    for (planner, disc, layout, kind, level), rs in sorted(groups.items()):
         entry = {
             "planner": planner,
             "discretisation": disc,
+            "layout": layout,
             "kind": kind,
             "level": level,
             **_stats(rs),
@@ -119,9 +121,9 @@ def markdown(summary: dict, header: str = "") -> str:
     lines = [
         header,
         "",
-        "| planner | discretisation | kind | level | n | success | median s | p10 s | p90 s | "
-        "median time-to-quality s | median cost |",
-        "|" + "---|" * 11,
+        "| planner | discretisation | layout | kind | level | n | success | median s | p10 s | "
+        "p90 s | median time-to-quality s | median cost |",
+        "|" + "---|" * 12,
     ]
     for g in summary["groups"]:
         lines.append(
@@ -130,6 +132,7 @@ def markdown(summary: dict, header: str = "") -> str:
                 [
                     g["planner"],
                     g["discretisation"],
+                    g.get("layout", "all"),
                     g["kind"],
                     g["level"],
                     str(g["n"]),

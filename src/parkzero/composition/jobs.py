@@ -22,7 +22,7 @@ from parkzero.errors import ConfigError
 from parkzero.planning.common import Discretisation
 from parkzero.planning.hybrid_astar import HybridAStarConfig
 from parkzero.planning.mcts import MCTSConfig
-from parkzero.scenario import Level, ParkingKind, Scenario
+from parkzero.scenario import Level, ParkingKind, Scenario, SceneLayout
 from parkzero.scenario.generator import GeneratorConfig
 from parkzero.scenario.sets import ScenarioSpec
 
@@ -41,6 +41,7 @@ class GenerateOptions:
     """parkzero-generate: every index of each kind x level cell asked for."""
 
     split: str = "val"
+    layout: str | tuple[str, ...] = "aisle"  # aisle (the first generator), lot (car parks), or all
     kind: str | tuple[str, ...] = "perpendicular"  # a kind, a list of kinds, or all
     level: str | tuple[str, ...] = "normal"  # a level, a list of levels, or all
     n: int = 10
@@ -51,6 +52,7 @@ class GenerateOptions:
 
     def __post_init__(self) -> None:
         check_split("", self.split)
+        _choices(self.layout, [lay.value for lay in SceneLayout], "layout")
         _choices(self.kind, [k.value for k in ParkingKind], "kind")
         _choices(self.level, [lv.value for lv in Level], "level")
         if self.n < 1:
@@ -73,10 +75,12 @@ def generate_job(root: Mapping) -> GenerateJob:
     generator = shared.generator
     if o.seed is not None and o.seed != generator.seed:
         generator = replace(generator, seed=o.seed)
+    layouts = _choices(o.layout, [lay.value for lay in SceneLayout], "layout")
     kinds = _choices(o.kind, [k.value for k in ParkingKind], "kind")
     levels = _choices(o.level, [lv.value for lv in Level], "level")
     specs = tuple(
-        ScenarioSpec(kind, level, o.split, index)
+        ScenarioSpec(kind, level, o.split, index, layout)
+        for layout in layouts
         for kind in kinds
         for level in levels
         for index in range(o.start_index, o.start_index + o.n)
@@ -128,7 +132,8 @@ class BenchOptions:
 
     planners: tuple[str, ...] = ("hybrid_astar",)
     split: str = "val"
-    n: int = 60  # scenarios, round-robin over kinds x levels
+    n: int = 60  # scenarios, round-robin over layouts x kinds x levels
+    layouts: tuple[SceneLayout, ...] = (SceneLayout.AISLE,)  # aisle, lot (car parks) or both
     kinds: tuple[ParkingKind, ...] = ALL_KINDS
     levels: tuple[Level, ...] = (Level.NORMAL, Level.COMPLEX)
     start_index: int = 0
@@ -146,8 +151,8 @@ class BenchOptions:
             raise ValueError(f"n must be an integer >= 1, got {self.n!r}")
         if self.start_index < 0:
             raise ValueError(f"start_index must be >= 0, got {self.start_index!r}")
-        if not self.kinds or not self.levels:
-            raise ValueError("kinds and levels must each name at least one")
+        if not self.kinds or not self.levels or not self.layouts:
+            raise ValueError("layouts, kinds and levels must each name at least one")
         for p in self.planners:
             if p not in PLANNERS:
                 raise ValueError(f"planners: unknown planner {p!r}; known: {list(PLANNERS)}")
@@ -161,7 +166,9 @@ class BenchOptions:
 
     @property
     def scenarios(self) -> ScenarioSet:
-        return ScenarioSet(self.kinds, self.levels, self.split, self.n, self.start_index)
+        return ScenarioSet(
+            self.kinds, self.levels, self.split, self.n, self.start_index, self.layouts
+        )
 
 
 @dataclass(frozen=True, slots=True)

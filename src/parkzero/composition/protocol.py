@@ -66,6 +66,7 @@ def result_row(
     return {
         "key": spec.key,
         "scenario": scenario.name,
+        "layout": spec.layout,
         "kind": spec.kind,
         "level": spec.level,
         "split": spec.split,

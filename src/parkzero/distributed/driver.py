@@ -162,7 +162,7 @@ class Driver:
         n = self.counters.tasks_done + self.counters.tasks_failed + len(self._inflight)
         rng = np.random.default_rng([self.cfg.seed, self.learner.step, n, 17])
         specs = tasks.selfplay_specs(
-            self.cfg.kinds, self.cfg.levels, self.cfg.episodes_per_task, rng, gen
+            self.cfg.kinds, self.cfg.levels, self.cfg.episodes_per_task, rng, gen, self.cfg.layouts
         )
         seed = [self.cfg.seed, int(self.learner.step), int(n)]
         return worker.play.remote(self.version, self.weights_box, specs, seed)

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 
 from parkzero.composition.scenarios import ALL_KINDS, ScenarioSet, check_split
-from parkzero.scenario import Level, ParkingKind
+from parkzero.scenario import Level, ParkingKind, SceneLayout
 
 
 def _positive_int(owner: str, name: str, value, minimum: int = 1) -> None:
@@ -45,7 +45,8 @@ class EvalConfig:
     by the benchmark's protocol (composition.protocol)."""
 
     every_steps: int = 200
-    num_scenarios: int = 12  # round-robin over kinds x levels, as the benchmark's
+    num_scenarios: int = 12  # round-robin over layouts x kinds x levels, as the benchmark's
+    layouts: tuple[SceneLayout, ...] = (SceneLayout.AISLE,)
     kinds: tuple[ParkingKind, ...] = ALL_KINDS
     levels: tuple[Level, ...] = (Level.NORMAL,)
     split: str = "val"
@@ -71,7 +72,7 @@ class EvalConfig:
     @property
     def scenarios(self) -> ScenarioSet:
         return ScenarioSet(
-            self.kinds, self.levels, self.split, self.num_scenarios, self.start_index
+            self.kinds, self.levels, self.split, self.num_scenarios, self.start_index, self.layouts
         )
 
 
@@ -82,7 +83,9 @@ class TrainConfig:
     num_workers: int = 2
     episodes_per_task: int = 4  # searches one task advances in lockstep (batched evaluation)
     inflight_per_worker: int = 1
-    kinds: tuple[ParkingKind, ...] = ALL_KINDS  # self-play's train-split scenarios
+    # self-play's train-split scenarios: round-robin over layouts x kinds x levels
+    layouts: tuple[SceneLayout, ...] = (SceneLayout.AISLE,)
+    kinds: tuple[ParkingKind, ...] = ALL_KINDS
     levels: tuple[Level, ...] = (Level.NORMAL, Level.COMPLEX)
     # KataGo's "train bucket": at most this many rows trained per row produced, so the learner
     # cannot overfit stale data while actors are slow.

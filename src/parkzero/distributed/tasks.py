@@ -20,7 +20,7 @@ from parkzero.learning.net import NetConfig
 from parkzero.learning.samples import SampleConfig, SampleSet
 from parkzero.planning.hybrid_astar import HybridAStarConfig
 from parkzero.planning.mcts import Evaluator, MCTSConfig
-from parkzero.scenario import Level, ParkingKind, Scenario
+from parkzero.scenario import Level, ParkingKind, Scenario, SceneLayout
 from parkzero.scenario.generator import GeneratorConfig, generate_spec
 from parkzero.scenario.sets import ScenarioSpec, random_round_robin
 
@@ -31,9 +31,10 @@ def selfplay_specs(
     count: int,
     rng: np.random.Generator,
     gen: GeneratorConfig,
+    layouts: Iterable[str | SceneLayout] = ("aisle",),
 ) -> list[ScenarioSpec]:
-    """count random train-split scenarios, cycling kinds x levels."""
-    return random_round_robin(kinds, levels, "train", count, gen.split_size("train"), rng)
+    """count random train-split scenarios, cycling layouts x kinds x levels."""
+    return random_round_robin(kinds, levels, "train", count, gen.split_size("train"), rng, layouts)
 
 
 @dataclass(frozen=True, slots=True)

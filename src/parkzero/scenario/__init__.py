@@ -20,6 +20,7 @@ from parkzero.scenario.model import (
     Pose,
     Scenario,
     ScenarioMeta,
+    SceneLayout,
 )
 
 __all__ = [
@@ -33,6 +34,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "ScenarioMeta",
+    "SceneLayout",
     "dumps",
     "load",
     "loads",

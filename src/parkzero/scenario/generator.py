@@ -1,5 +1,8 @@
 """Procedural parking scenarios: parallel, perpendicular and diagonal, at three difficulty levels.
 
+This module's own scenes are the ``aisle`` layout, described below; ``layout="lot"`` in the public
+functions gives the car-park scenes of ``parkzero.scenario.layouts.lot`` instead.
+
 Every scenario is laid out in a canonical frame and then, half of the time, mirrored in x:
 
     y < 0          the slot row: a parallel parking lane with a curb behind it, or a row of bays
@@ -47,7 +50,7 @@ angles to 1e-6 rad, so the JSON text is identical on every machine.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,6 +71,8 @@ from parkzero.scenario.layouts.shapes import (
     octagon,
     pose_from_centre,
     rect,
+    round_pose,
+    round_xy,
 )
 from parkzero.scenario.model import (
     Bounds,
@@ -80,6 +85,7 @@ from parkzero.scenario.model import (
     ScenarioMeta,
 )
 from parkzero.scenario.sets import (
+    LAYOUTS,
     SPLITS,
     ScenarioSpec,
     as_kind,
@@ -144,6 +150,7 @@ class GeneratorConfig:
 class Layout:
     """The sampled numbers behind one scenario (what `describe` returns, as a dict)."""
 
+    layout: str  # "aisle"
     name: str
     parking_kind: str
     level: str
@@ -324,23 +331,6 @@ def _fallback_pillar(rng: np.random.Generator, d: Draft) -> tuple[ObstacleKind, 
 # assembling, mirroring, rounding
 
 
-def _round_xy(vertices: np.ndarray) -> tuple[tuple[float, float], ...]:
-    return tuple((round(float(x), 4) + 0.0, round(float(y), 4) + 0.0) for x, y in vertices)
-
-
-def _round_pose(pose: np.ndarray) -> Pose:
-    """Pose rounded to 1e-4 m / 1e-6 rad, yaw snapped to the value `wrap_angle` maps to itself.
-
-    Loading re-wraps the yaw, which moves about half of all rounded angles by one ulp; storing the
-    wrapped value makes load(dump(s)) == s exactly.
-    """
-    yaw = round(float(wrap_angle(float(pose[2]))), 6)
-    if abs(yaw) > math.pi:  # rounding pushed it past +-pi
-        yaw = math.floor(math.pi * 1e6) / 1e6
-    yaw = float(wrap_angle(yaw)) + 0.0
-    return Pose(round(float(pose[0]), 4) + 0.0, round(float(pose[1]), 4) + 0.0, yaw)
-
-
 def _mirror_pose(pose: np.ndarray) -> np.ndarray:
     return np.array([-pose[0], pose[1], float(wrap_angle(math.pi - pose[2]))])
 
@@ -391,6 +381,7 @@ def _build(
         except Retry:
             continue
         layout = Layout(
+            layout="aisle",
             name=name,
             parking_kind=kind.value,
             level=level.value,
@@ -443,23 +434,35 @@ def _assemble(
     )
     obstacles = []
     for k, p in polys:
-        verts = _round_xy(ccw(p))
+        verts = round_xy(ccw(p))
         shape = Polygon(verts)
         if not shape.is_valid or shape.area <= 1e-6:
             raise Retry("degenerate polygon")
         if not bool(np.all(bounds.contains(np.asarray(verts)))):
             raise Retry("obstacle outside the bounds")
         obstacles.append(Obstacle(k, verts))
-    start_pose, goal_pose = _round_pose(start), _round_pose(goal)
+    start_pose, goal_pose = round_pose(start), round_pose(goal)
     for pose in (start_pose, goal_pose):
         if pose_problem(bounds, obstacles, v, pose) is not None:
             raise Retry("start or goal not free")
-    meta = ScenarioMeta(kind.value, level.value, split, index, config.seed)
+    meta = ScenarioMeta(kind.value, level.value, split, index, config.seed, "aisle")
     return Scenario(name, v, start_pose, goal_pose, bounds, tuple(obstacles), meta)
 
 
 # ----------------------------------------------------------------------------------------------
 # public API
+
+
+def _builder(layout: str) -> Callable[..., tuple[Scenario, Any]]:
+    """The layout's build function: (kind, level, split, index, config) -> (scenario, numbers)."""
+    if layout == "aisle":
+        return _build
+    if layout == "lot":
+        # Imported here: the lot layout builds on this module's rounding and config.
+        from parkzero.scenario.layouts.lot import build_lot
+
+        return build_lot
+    raise ValueError(f"unknown layout {layout!r}; one of {list(LAYOUTS)}")
 
 
 def generate(
@@ -468,9 +471,11 @@ def generate(
     split: str,
     index: int,
     config: GeneratorConfig = GeneratorConfig(),  # noqa: B008 - frozen, so a shared default is safe
+    *,
+    layout: str = "aisle",
 ) -> Scenario:
     """Scenario `index` of the (kind, level) cell of a split; the same on every machine."""
-    return _build(kind, level, split, index, config)[0]
+    return _builder(layout)(kind, level, split, index, config)[0]
 
 
 def describe(
@@ -479,9 +484,11 @@ def describe(
     split: str,
     index: int,
     config: GeneratorConfig = GeneratorConfig(),  # noqa: B008
+    *,
+    layout: str = "aisle",
 ) -> dict[str, Any]:
     """The layout numbers sampled for the scenario `generate` returns with the same arguments."""
-    return _build(kind, level, split, index, config)[1].as_dict()
+    return _builder(layout)(kind, level, split, index, config)[1].as_dict()
 
 
 def generate_many(
@@ -491,11 +498,14 @@ def generate_many(
     n: int,
     config: GeneratorConfig = GeneratorConfig(),  # noqa: B008
     start_index: int = 0,
+    *,
+    layout: str = "aisle",
 ) -> list[Scenario]:
     """Scenarios start_index .. start_index + n - 1 of one cell."""
+    build = _builder(layout)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
         raise ValueError(f"n must be an integer >= 0, got {n!r}")
-    return [generate(kind, level, split, i, config) for i in range(start_index, start_index + n)]
+    return [build(kind, level, split, i, config)[0] for i in range(start_index, start_index + n)]
 
 
 def generate_spec(
@@ -503,7 +513,7 @@ def generate_spec(
     config: GeneratorConfig = GeneratorConfig(),  # noqa: B008
 ) -> Scenario:
     """The scenario a ScenarioSpec names."""
-    return generate(spec.kind, spec.level, spec.split, spec.index, config)
+    return generate(spec.kind, spec.level, spec.split, spec.index, config, layout=spec.layout)
 
 
 def iter_split(
@@ -511,19 +521,23 @@ def iter_split(
     config: GeneratorConfig = GeneratorConfig(),  # noqa: B008
     kinds: Iterable[str | ParkingKind] | None = None,
     levels: Iterable[str | Level] | None = None,
+    *,
+    layout: str = "aisle",
 ) -> Iterator[Scenario]:
     """Every scenario of a split in the one round-robin order (`sets.round_robin`): index 0 of
     every kind x level cell first."""
+    _builder(layout)  # an unknown layout fails here, not at the first scenario
     kinds_ = KINDS if kinds is None else tuple(kinds)
     levels_ = LEVELS if levels is None else tuple(levels)
     total = len(cells(kinds_, levels_)) * config.split_size(as_split(split))
-    for spec in round_robin(kinds_, levels_, split, total):
+    for spec in round_robin(kinds_, levels_, split, total, layouts=(layout,)):
         yield generate_spec(spec, config)
 
 
 __all__ = [
     "EXTRA_OBSTACLES",
     "KINDS",
+    "LAYOUTS",
     "LEVELS",
     "SPLITS",
     "SPLIT_FRACTIONS",

@@ -25,6 +25,14 @@ class ParkingKind(str, enum.Enum):
     DIAGONAL = "diagonal"
 
 
+class SceneLayout(str, enum.Enum):
+    """How a generated scene is laid out: `aisle`, the car waiting in a clear aisle a few metres
+    from the slot; `lot`, a car park of aisles, rows, islands and dead ends, the start far away."""
+
+    AISLE = "aisle"
+    LOT = "lot"
+
+
 class Level(str, enum.Enum):
     NORMAL = "normal"
     COMPLEX = "complex"
@@ -97,6 +105,7 @@ class ScenarioMeta:
     split: str | None = None
     index: int | None = None
     seed: int | None = None
+    layout: str | None = None  # the generator's layout ("aisle", "lot"); None in older files
 
 
 @dataclass(frozen=True, slots=True)

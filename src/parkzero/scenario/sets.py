@@ -8,9 +8,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parkzero.scenario.model import Level, ParkingKind
+from parkzero.scenario.model import Level, ParkingKind, SceneLayout
 
 SPLITS = ("train", "test", "val")
+LAYOUTS = tuple(layout.value for layout in SceneLayout)
 
 
 def as_kind(kind: str | ParkingKind) -> ParkingKind:
@@ -29,6 +30,13 @@ def as_level(level: str | Level) -> Level:
         raise ValueError(f"unknown level {level!r}; one of {names}") from None
 
 
+def as_layout(layout: str | SceneLayout) -> str:
+    try:
+        return SceneLayout(layout).value
+    except ValueError:
+        raise ValueError(f"unknown layout {layout!r}; one of {list(LAYOUTS)}") from None
+
+
 def as_split(split: str) -> str:
     if split not in SPLITS:
         raise ValueError(f"unknown split {split!r}; one of {list(SPLITS)}")
@@ -37,17 +45,21 @@ def as_split(split: str) -> str:
 
 @dataclass(frozen=True, slots=True)
 class ScenarioSpec:
-    """One generated scenario: scenario `index` of the (kind, level) cell of a split."""
+    """One generated scenario: scenario `index` of the (kind, level) cell of a split, in a layout
+    (`aisle`, the first generator, or `lot`, car parks)."""
 
     kind: str
     level: str
     split: str
     index: int
+    layout: str = "aisle"
 
     @property
     def key(self) -> str:
-        """The generated scenario's name, e.g. ``parallel-normal-val-000003``."""
-        return f"{self.kind}-{self.level}-{self.split}-{self.index:06d}"
+        """The generated scenario's name, e.g. ``parallel-normal-val-000003`` (aisle) or
+        ``lot-parallel-normal-val-000003``."""
+        name = f"{self.kind}-{self.level}-{self.split}-{self.index:06d}"
+        return name if self.layout == "aisle" else f"{self.layout}-{name}"
 
 
 def cells(
@@ -61,17 +73,35 @@ def cells(
     return [(k, lv) for lv in levels_ for k in kinds_]
 
 
+def layout_cells(
+    kinds: Iterable[str | ParkingKind],
+    levels: Iterable[str | Level],
+    layouts: Iterable[str | SceneLayout] = ("aisle",),
+) -> list[tuple[str, str, str]]:
+    """(layout, kind, level) cells in round-robin order: the kind x level cells of the first
+    layout, then the next."""
+    layouts_ = [as_layout(layout) for layout in layouts]
+    if not layouts_:
+        raise ValueError("a scenario set needs at least one layout")
+    cs = cells(kinds, levels)
+    return [(layout, k, lv) for layout in layouts_ for k, lv in cs]
+
+
 def round_robin(
     kinds: Iterable[str | ParkingKind],
     levels: Iterable[str | Level],
     split: str,
     n: int,
     start_index: int = 0,
+    layouts: Iterable[str | SceneLayout] = ("aisle",),
 ) -> list[ScenarioSpec]:
-    """n scenarios round-robin over the cells, so any prefix is balanced across them: index
-    start_index of every cell first, then start_index + 1, ..."""
-    cs, split = cells(kinds, levels), as_split(split)
-    return [ScenarioSpec(*cs[i % len(cs)], split, start_index + i // len(cs)) for i in range(n)]
+    """n scenarios round-robin over the (layout, kind, level) cells, so any prefix is balanced
+    across them: index start_index of every cell first, then start_index + 1, ..."""
+    cs, split = layout_cells(kinds, levels, layouts), as_split(split)
+    return [
+        ScenarioSpec(k, lv, split, start_index + i // len(cs), layout)
+        for i, (layout, k, lv) in ((i, cs[i % len(cs)]) for i in range(n))
+    ]
 
 
 def random_round_robin(
@@ -81,24 +111,29 @@ def random_round_robin(
     n: int,
     split_size: int,
     rng: np.random.Generator,
+    layouts: Iterable[str | SceneLayout] = ("aisle",),
 ) -> list[ScenarioSpec]:
-    """n scenarios cycling through the cells from a random one, each at a random index of the
-    split (split_size scenarios per cell), as self-play draws them."""
-    cs, split = cells(kinds, levels), as_split(split)
+    """n scenarios cycling through the (layout, kind, level) cells from a random one, each at a
+    random index of the split (split_size scenarios per cell), as self-play draws them."""
+    cs, split = layout_cells(kinds, levels, layouts), as_split(split)
     start = int(rng.integers(len(cs)))
-    return [
-        ScenarioSpec(*cs[(start + i) % len(cs)], split, int(rng.integers(split_size)))
-        for i in range(n)
-    ]
+    out = []
+    for i in range(n):
+        layout, kind, level = cs[(start + i) % len(cs)]
+        out.append(ScenarioSpec(kind, level, split, int(rng.integers(split_size)), layout))
+    return out
 
 
 __all__ = [
+    "LAYOUTS",
     "SPLITS",
     "ScenarioSpec",
     "as_kind",
+    "as_layout",
     "as_level",
     "as_split",
     "cells",
+    "layout_cells",
     "random_round_robin",
     "round_robin",
 ]

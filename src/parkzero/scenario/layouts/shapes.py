@@ -1,4 +1,5 @@
-"""Geometry helpers of the layouts: canonical frame, numpy [N, 2] vertex arrays."""
+"""Geometry helpers of the layouts: canonical frame, numpy [N, 2] vertex arrays, and the rounding
+every generated scene gets (1e-4 m, 1e-6 rad) so its JSON text is the same on every machine."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import math
 import numpy as np
 from shapely.geometry import Polygon
 
-from parkzero.vehicle import VehicleParams, footprint_corners
+from parkzero.scenario.model import Pose
+from parkzero.vehicle import VehicleParams, footprint_corners, wrap_angle
 
 
 def rect(cx: float, cy: float, length: float, width: float, yaw: float) -> np.ndarray:
@@ -55,4 +57,31 @@ def footprint(pose: np.ndarray, v: VehicleParams) -> Polygon:
     return Polygon(footprint_corners(pose, v))
 
 
-__all__ = ["ccw", "footprint", "half_extent_y", "l_shape", "octagon", "pose_from_centre", "rect"]
+def round_xy(vertices: np.ndarray) -> tuple[tuple[float, float], ...]:
+    return tuple((round(float(x), 4) + 0.0, round(float(y), 4) + 0.0) for x, y in vertices)
+
+
+def round_pose(pose: np.ndarray) -> Pose:
+    """Pose rounded to 1e-4 m / 1e-6 rad, yaw snapped to the value `wrap_angle` maps to itself.
+
+    Loading re-wraps the yaw, which moves about half of all rounded angles by one ulp; storing the
+    wrapped value makes load(dump(s)) == s exactly.
+    """
+    yaw = round(float(wrap_angle(float(pose[2]))), 6)
+    if abs(yaw) > math.pi:  # rounding pushed it past +-pi
+        yaw = math.floor(math.pi * 1e6) / 1e6
+    yaw = float(wrap_angle(yaw)) + 0.0
+    return Pose(round(float(pose[0]), 4) + 0.0, round(float(pose[1]), 4) + 0.0, yaw)
+
+
+__all__ = [
+    "ccw",
+    "footprint",
+    "half_extent_y",
+    "l_shape",
+    "octagon",
+    "pose_from_centre",
+    "rect",
+    "round_pose",
+    "round_xy",
+]
