@@ -1,5 +1,5 @@
 # Settings both planners share, so their timings compare like with like.
-actions: {num_steer: 7, step_m: 0.5}   # 1 m cannot leave a parallel slot with ~1 m slack
+actions: {num_steer: 7, step_m: 0.5, min_step_m: 0.1}   # 1 m cannot leave a parallel slot with ~1 m slack; colliding steps are cut back to >= 0.1 m
 discretisation: {xy_m: 0.1, yaw_rad: 0.01}
 cost:
   forward_per_m: 1.0

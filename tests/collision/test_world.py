@@ -351,6 +351,33 @@ def test_motion_collides_equals_any_of_its_poses(rng):
     )  # fmt: skip
 
 
+def test_free_prefix_is_the_first_colliding_pose_of_each_motion(rng):
+    """The shortened primitive's length: for every motion, the index of its first pose that fcl
+    says collides (K when none does); poses after it are never sent to fcl."""
+    for make in (_bays, _corridor):
+        world = CollisionWorld(make())
+        n = 3000
+        starts = _random_poses(rng, world.scenario.bounds, n, beyond_m=0.0)
+        kappa = rng.uniform(-1, 1, n) * world.scenario.vehicle.max_curvature_per_m
+        dist = rng.choice([-1.0, 1.0], n) * rng.uniform(0.3, 3.0, n)
+        motions = arc_samples(starts, kappa, dist, max_spacing_m=0.1)  # [N, K, 3]
+        k = motions.shape[1]
+        world.stats.reset()
+        got = world.free_prefix(motions)
+        hits = world.collides_fcl(motions)
+        expected = np.where(hits.any(axis=1), hits.argmax(axis=1), k)
+        assert np.array_equal(got, expected), make.__name__
+        # every kind of answer occurs: free, colliding at once, cut part-way
+        assert np.any(got == k) and np.any(got == 0) and np.any((got > 0) & (got < k))
+        assert np.array_equal(got < k, world.motion_collides(motions))
+        st = world.stats
+        assert (
+            st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter
+            + st.sent_to_fcl + st.skipped
+            == st.poses_checked
+        )  # fmt: skip
+
+
 def test_batch_shapes(rng):
     world = CollisionWorld(_lot())
     poses = _random_poses(rng, world.scenario.bounds, 24).reshape(2, 3, 4, 3)

@@ -227,13 +227,17 @@ class CollisionWorld:
         return np.stack([x, y], axis=-1)
 
     # ----------------------------------------------------------------- stages 1 and 2
-    def _prefilter(self, poses: np.ndarray, motion: np.ndarray | None = None) -> np.ndarray:
+    def _prefilter(
+        self, poses: np.ndarray, motion: np.ndarray | None = None, prefix: bool = False
+    ) -> np.ndarray:
         """Verdict int8 [N] (FREE / OUTSIDE / HIT / UNDECIDED / SKIPPED) of stages 1-2 for poses
         [N, 3].
 
-        With motion ids [N] (0 .. M - 1), a pose whose motion already has an outside or hitting
-        pose is dropped from the later stages (SKIPPED): the motion collides whatever it says.
-        Most connection shots collide, and usually an early stage sees it.
+        With motion ids [N] (0 .. M - 1, each motion's poses consecutive and in driving order), a
+        pose whose motion already has an outside or hitting pose is dropped from the later stages
+        (SKIPPED): the motion collides whatever it says. Most connection shots collide, and usually
+        an early stage sees it. With prefix=True only the poses after a motion's first known hit
+        are dropped: the free prefix before it still matters (`free_prefix`).
         """
         verdict = np.full(len(poses), OUTSIDE, dtype=np.int8)
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
@@ -250,16 +254,21 @@ class CollisionWorld:
             & (mid_y - half_y >= b.y_min_m)
             & (mid_y + half_y <= b.y_max_m)
         )
-        hit_motion = (
-            None if motion is None else np.zeros(int(motion[-1]) + 1 if len(motion) else 0, bool)
-        )
+        num_motions = int(motion[-1]) + 1 if motion is not None and len(motion) else 0
+        # Per motion, the position (pose index) of its first known colliding pose; with
+        # prefix=False any hit drops the whole motion, so a hit sets it to -1.
+        cut = np.full(num_motions, len(poses), dtype=np.int64)
 
         def survivors(idx, hit, keep):
-            """keep, less the open poses whose motion now has a colliding pose (SKIPPED)."""
-            if hit_motion is None:
+            """keep, less the open poses their motion's known hits make irrelevant (SKIPPED)."""
+            if motion is None:
                 return keep
-            hit_motion[motion[idx[hit]]] = True
-            alive = keep & ~hit_motion[motion[idx]]
+            if prefix:
+                np.minimum.at(cut, motion[idx[hit]], idx[hit])
+                alive = keep & (idx < cut[motion[idx]])
+            else:
+                cut[motion[idx[hit]]] = -1
+                alive = keep & (cut[motion[idx]] >= 0)
             verdict[idx[keep & ~alive]] = SKIPPED
             return alive
 
@@ -334,15 +343,16 @@ class CollisionWorld:
             result.contacts.clear()  # the result object is reused; it would keep every contact
         return out
 
-    def _fcl_any_per_motion(
+    def _fcl_first_hit_per_motion(
         self, poses: np.ndarray, motion: np.ndarray, num_motions: int
     ) -> tuple[np.ndarray, int]:
-        """Which motions have a pose colliding in fcl, and how many fcl calls that took.
+        """Index (into poses) of each motion's first pose colliding in fcl, -1 for none, and how
+        many fcl calls that took.
 
         poses [U, 3] grouped by motion (motion [U], non-decreasing, in 0 .. num_motions - 1); the
         placements are computed once for all, and each motion stops at its first colliding pose.
         """
-        hit = np.zeros(num_motions, dtype=bool)
+        hit = np.full(num_motions, -1, dtype=np.int64)
         target = self._obstacles_obj
         if target is None or len(poses) == 0:
             return hit, 0
@@ -358,7 +368,7 @@ class CollisionWorld:
             car.setTranslation(centre[i])
             sent += 1
             if fcl.collide(car, target, request, result) > 0:
-                hit[m] = True
+                hit[m] = i
                 skip = m
                 result.contacts.clear()
         return hit, sent
@@ -420,12 +430,39 @@ class CollisionWorld:
         # 3) fcl, only for the motions no pose has decided yet.
         todo = np.flatnonzero(~out & np.any(verdict == UNDECIDED, axis=1))
         rows, cols = np.nonzero(verdict[todo] == UNDECIDED)  # row-major: grouped by motion
-        hit, sent = self._fcl_any_per_motion(p[todo[rows], cols], rows, len(todo))
-        out[todo] = hit
+        first, sent = self._fcl_first_hit_per_motion(p[todo[rows], cols], rows, len(todo))
+        out[todo] = first >= 0
         undecided_total = int(np.count_nonzero(verdict == UNDECIDED))
         skipped = int(np.count_nonzero(verdict == SKIPPED))
         self._count(verdict.ravel(), sent, undecided_total - sent + skipped)
         return out
+
+    def free_prefix(self, poses_nk3) -> np.ndarray:
+        """int [N]: how many leading poses of each of N motions [N, K, 3] are collision-free (K
+        for a free motion), i.e. the index of each motion's first colliding pose.
+
+        Equal to the first True of ``collides(poses)`` along each motion; fcl runs only for
+        undecided poses before a motion's first known hit, in order, and stops at the first that
+        collides. A motion cut short there is the planners' shortened primitive.
+        """
+        p = np.asarray(poses_nk3, dtype=float)
+        if p.ndim != 3 or p.shape[-1] != 3:
+            raise ValueError(f"poses_nk3 must have shape [N, K, 3], got {p.shape}")
+        n, k = p.shape[:2]
+        flat = p.reshape(-1, 3)
+        verdict = self._prefilter(flat, np.repeat(np.arange(n), k), prefix=True).reshape(n, k)
+        blocked = (verdict == OUTSIDE) | (verdict == HIT)
+        prefix = np.where(blocked.any(axis=1), blocked.argmax(axis=1), k)
+        # 3) fcl for the undecided poses before each motion's first known hit.
+        rows, cols = np.nonzero((verdict == UNDECIDED) & (np.arange(k) < prefix[:, None]))
+        motions, local = np.unique(rows, return_inverse=True)
+        first, sent = self._fcl_first_hit_per_motion(p[rows, cols], local, len(motions))
+        hit = first >= 0
+        prefix[motions[hit]] = cols[first[hit]]
+        undecided_total = int(np.count_nonzero(verdict == UNDECIDED))
+        skipped = int(np.count_nonzero(verdict == SKIPPED))
+        self._count(verdict.ravel(), sent, undecided_total - sent + skipped)
+        return prefix
 
     def clearance(self, poses) -> np.ndarray:
         """float [...]: exact distance (m, fcl) from the footprint to the nearest obstacle or bound

@@ -31,6 +31,15 @@ class ActionSet:
     num_steer: int = 7
     # 0.5 m: with 1 m, no move out of a parallel slot with ~1 m slack is collision-free.
     step_m: float = 0.5
+    # A motion whose full step collides is cut back to its longest collision-free prefix (whole
+    # sample spacings), when that is at least this long: no 0.5 m move leaves a parallel slot of
+    # L + 0.5 m, but 0.1-0.4 m moves up to the neighbours' bumpers do. Equal to step_m: every
+    # motion is the full step (the paper's fixed set). The action ids, and so the network's
+    # action head, stay steer x direction either way; a shortened motion is the same action.
+    min_step_m: float = 0.1
+    # A cut motion's length is found to this resolution (bisection below the sample spacing):
+    # 0.1 m steps do not leave a slot of L + 0.5 m, 0.05 m steps do.
+    cut_resolution_m: float = 0.05
 
     def __post_init__(self) -> None:
         if not (
@@ -42,6 +51,46 @@ class ActionSet:
             )
         if not (math.isfinite(self.step_m) and 0.05 <= self.step_m <= 10.0):
             raise ValueError(f"actions.step_m must be in [0.05, 10], got {self.step_m!r}")
+        if not (
+            isinstance(self.min_step_m, (int, float))
+            and math.isfinite(self.min_step_m)
+            and 0 < self.min_step_m <= self.step_m
+        ):
+            raise ValueError(
+                f"actions.min_step_m must be in (0, step_m = {self.step_m!r}], "
+                f"got {self.min_step_m!r}"
+            )
+        if not (
+            isinstance(self.cut_resolution_m, (int, float))
+            and math.isfinite(self.cut_resolution_m)
+            and 0.005 <= self.cut_resolution_m <= self.step_m
+        ):
+            raise ValueError(
+                f"actions.cut_resolution_m must be in [0.005, step_m = {self.step_m!r}], "
+                f"got {self.cut_resolution_m!r}"
+            )
+
+    @property
+    def shortens(self) -> bool:
+        """Whether a colliding motion may be cut back to a free prefix (min_step_m < step_m)."""
+        return self.min_step_m < self.step_m
+
+    def cut_levels(self, num_samples: int) -> int:
+        """Bisection levels that refine a cut motion's length from the sample piece
+        (step_m / num_samples) to cut_resolution_m or finer."""
+        piece_m = self.step_m / num_samples
+        if self.cut_resolution_m >= piece_m:
+            return 0
+        return math.ceil(math.log2(piece_m / self.cut_resolution_m) - 1e-9)
+
+    def to_dict(self) -> dict:
+        """What identifies the action set: a network trained on one predicts for exactly it."""
+        return {
+            "num_steer": self.num_steer,
+            "step_m": self.step_m,
+            "min_step_m": self.min_step_m,
+            "cut_resolution_m": self.cut_resolution_m,
+        }
 
     @property
     def num_actions(self) -> int:

@@ -87,11 +87,14 @@ def motion_cost(
     prev_steer_rad: np.ndarray,
     sample_clearance_m: np.ndarray,
     weights: CostWeights,
+    driven: np.ndarray | None = None,
 ) -> np.ndarray:
     """Cost [N] of N motions of signed distance (reverse < 0) and steering after a previous state.
 
     prev_gear 0 means "no previous motion" (the root), which changes no gear.
-    sample_clearance_m [N, K]: clearance at the K evenly spaced poses along each motion.
+    sample_clearance_m [N, K]: clearance at the K evenly spaced poses along each motion; with
+    driven [N] (sample pieces, `motions.Motions.driven`), motion i is a cut motion of that many
+    pieces, its poses the first ones of the row (distance_m is then the cut motion's own).
     """
     d = np.asarray(distance_m, dtype=float)
     gear = np.sign(d)
@@ -105,8 +108,24 @@ def motion_cost(
     steer_change = np.where(steer_change > _STEER_CHANGE_EPS_RAD, steer_change, 0.0)
     comfort = weights.gear_change * gear_change + weights.steer_change_per_rad * steer_change
     clearance = np.atleast_2d(np.asarray(sample_clearance_m, dtype=float))
-    safety = safety_rate(clearance, weights).mean(axis=-1) * length
+    rate = safety_rate(clearance, weights)
+    mean_rate = rate.mean(axis=-1) if driven is None else driven_mean(rate, driven)
+    safety = mean_rate * length
     return efficiency + comfort + safety
+
+
+def driven_mean(values_nk: np.ndarray, driven: np.ndarray) -> np.ndarray:
+    """Mean [N] of per-pose values [N, K] over the driven part of each motion, each pose weighted
+    by the piece of motion it ends: whole pieces for the first floor(driven) poses, the remaining
+    fraction for the cut end after them. A whole step (driven = K) gets exactly `mean`, so whole
+    motions cost what they always have, and a cut motion's safety is what `path_cost` charges."""
+    v = np.asarray(values_nk, dtype=float)
+    d = np.asarray(driven, dtype=float)
+    k = v.shape[-1]
+    pos = np.arange(k)
+    weight = np.clip(d[:, None] - pos, 0.0, 1.0)  # 1, .., 1, fraction, 0, ..
+    partial = (weight * v).sum(axis=-1) / np.maximum(d, 1e-12)
+    return np.where(d >= k, v.mean(axis=-1), partial)
 
 
 def path_steering(path: np.ndarray, wheelbase_m: float) -> np.ndarray:

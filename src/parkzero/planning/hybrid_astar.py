@@ -27,7 +27,8 @@ import numpy as np
 
 from parkzero.planning.common import ActionSet, Connector, Direction, Discretisation, PlanResult
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector, Shot
-from parkzero.planning.costs import CostWeights, motion_cost, safety_rate
+from parkzero.planning.costs import CostWeights, driven_mean, motion_cost, safety_rate
+from parkzero.planning.motions import Motions, expand, motion_poses
 from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic, rs_lengths
 from parkzero.planning.paths import cost_of, join, reverse_path
 from parkzero.scenario.model import Scenario
@@ -130,6 +131,7 @@ class Primitives:
     local_samples: np.ndarray  # [A, K, 3] arc samples from the origin (end included)
     base_cost: np.ndarray  # [A + 1, A]: C_path increment at infinite clearance; row 0 = root
     length_m: np.ndarray  # |dist_m|
+    per_m: np.ndarray  # efficiency weight per metre of each action (its driving gear's)
 
     @staticmethod
     def build(config: HybridAStarConfig, vehicle: VehicleParams) -> Primitives:
@@ -160,9 +162,13 @@ class Primitives:
             far,
             config.cost,
         ).reshape(a + 1, a)
-        for arr in (steer, dist, kappa, search_gear, drive_gear, local, base):
+        w = config.cost
+        per_m = np.where(drive_gear < 0, w.reverse_per_m, w.forward_per_m)
+        for arr in (steer, dist, kappa, search_gear, drive_gear, local, base, per_m):
             arr.setflags(write=False)
-        return Primitives(steer, dist, kappa, search_gear, drive_gear, local, base, np.abs(dist))
+        return Primitives(
+            steer, dist, kappa, search_gear, drive_gear, local, base, np.abs(dist), per_m
+        )
 
     def child_samples(self, pose: np.ndarray) -> np.ndarray:
         """Arc samples [A, K, 3] of every action from one pose (body-frame samples moved there)."""
@@ -172,6 +178,11 @@ class Primitives:
         """Arc samples [N, K, 3] of action actions[i] from poses[i] ([N, 3])."""
         p = np.asarray(poses, dtype=float)
         return _move(self.local_samples[actions], p[:, 0:1], p[:, 1:2], p[:, 2:3])
+
+    def children(self, world, pose: np.ndarray, actions: ActionSet) -> Motions:
+        """The living motions from one pose, a colliding one cut back (`motions.expand`)."""
+        samples = self.child_samples(pose)  # [A, K, 3]
+        return expand(world, pose, samples, self.curvature_per_m, self.dist_m, actions)
 
 
 def _move(local: np.ndarray, x, y, yaw) -> np.ndarray:
@@ -195,10 +206,11 @@ class _Tree:
         self.parent = np.empty(capacity, dtype=np.int64)
         self.action = np.empty(capacity, dtype=np.int64)
         self.key = np.empty(capacity, dtype=np.int64)
+        self.driven = np.empty(capacity)  # sample pieces of the arriving motion driven
         self.closed = np.zeros(capacity, dtype=bool)
         self.h_done = np.zeros(capacity, dtype=bool)  # h includes the Reeds–Shepp term
 
-    def add(self, pose, g, h_m, parent, action, key) -> np.ndarray:
+    def add(self, pose, g, h_m, parent, action, key, driven) -> np.ndarray:
         """Append n nodes (array arguments of length n); returns their ids."""
         n = len(g)
         if self.size + n > len(self.g):
@@ -211,11 +223,12 @@ class _Tree:
         self.parent[sl] = parent
         self.action[sl] = action
         self.key[sl] = key
+        self.driven[sl] = driven
         self.size += n
         return ids
 
     def _grow(self, capacity: int) -> None:
-        for name in ("pose", "g", "h_m", "parent", "action", "key", "closed", "h_done"):
+        for name in ("pose", "g", "h_m", "parent", "action", "key", "driven", "closed", "h_done"):
             old = getattr(self, name)
             new = np.zeros((capacity,) + old.shape[1:], dtype=old.dtype)
             new[: self.size] = old[: self.size]
@@ -301,6 +314,7 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         np.array([-1]),
         np.array([ROOT_ACTION]),
         root_key,
+        np.zeros(1),
     )
     tree.h_done[0] = True
     cell: dict[int, int] = {int(root_key[0]): 0}
@@ -316,6 +330,8 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
     max_exp = config.max_expansions
     deadline = t0 + config.time_limit_s
     base_cost = prims.base_cost
+    per_m = prims.per_m
+    actions_set = config.actions
     length = prims.length_m
     search_gear = prims.search_gear.astype(float)
     k_samples = prims.local_samples.shape[1]
@@ -391,19 +407,22 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
                 heapq.heappush(heap, (best_cost, seq, GOAL_ENTRY))
                 seq += 1
 
-        # 3) expansion: every primitive at once
-        samples = prims.child_samples(pose)  # [A, K, 3]
-        free = np.flatnonzero(~world.motion_collides(samples))
+        # 3) expansion: every primitive at once, a colliding one cut back to its free prefix
+        motions = prims.children(world, pose, actions_set)
+        free, driven = motions.actions, motions.driven
         if free.size == 0:
             continue
-        s_free = samples[free]
-        ends = s_free[:, -1, :]
+        ends = motions.ends
         h_m = grid.lookup(ends[:, :2])
-        clear = world.clearance_lower_bound(s_free.reshape(-1, 3)).reshape(len(free), k_samples)
+        clear = world.clearance_lower_bound(motions.poses.reshape(-1, 3))
+        clear = clear.reshape(len(free), k_samples)
+        # A whole step (driven == K) costs exactly base + mean safety x length, as it always has.
+        frac = driven / k_samples
+        length_child = length[free] * frac
         g_child = (
             g
-            + base_cost[action + 1, free]
-            + (safety_rate(clear, weights).mean(axis=1) * length[free])
+            + (base_cost[action + 1, free] - per_m[free] * length[free] * (1.0 - frac))
+            + (driven_mean(safety_rate(clear, weights), driven) * length_child)
         )
         keys = disc.cell_keys(ends, search_gear[free] if key_gear else None)
         f_child = g_child + h_m * h_scale
@@ -414,7 +433,13 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
             continue
         acc = np.asarray(accept)
         ids = tree.add(
-            ends[acc], g_child[acc], h_m[acc], np.full(len(acc), node), free[acc], keys[acc]
+            ends[acc],
+            g_child[acc],
+            h_m[acc],
+            np.full(len(acc), node),
+            free[acc],
+            keys[acc],
+            driven[acc],
         )
         for j, nid in zip(accept, ids.tolist(), strict=True):
             cell[key_list[j]] = nid  # the old holder's heap entry is now stale
@@ -486,9 +511,16 @@ def _assemble(tree: _Tree, prims: Primitives, node: int, shot: Shot, forward: bo
     rows = [np.array([[*tree.pose[ids[0]], 1.0]])]
     if len(ids) > 1:
         actions = tree.action[ids[1:]]
-        samples = prims.motion_samples(tree.pose[ids[:-1]], actions)  # [D, K, 3]
-        gears = np.repeat(prims.search_gear[actions].astype(float), samples.shape[1])
-        motion = np.column_stack([samples.reshape(-1, 3), gears])
+        starts = tree.pose[ids[:-1]]
+        samples = prims.motion_samples(starts, actions)  # [D, K, 3]
+        # The very poses the expansion checked, cut motions included.
+        poses = motion_poses(
+            starts, samples, prims.curvature_per_m[actions], prims.dist_m[actions],
+            tree.driven[ids[1:]],
+        )  # fmt: skip
+        per_motion = np.ceil(tree.driven[ids[1:]] - 1e-9).astype(np.int64)
+        gears = np.repeat(prims.search_gear[actions].astype(float), per_motion)
+        motion = np.column_stack([poses, gears])
         rows.append(motion)
     tree_path = np.concatenate(rows, axis=0)
     if len(tree_path) >= 2:

@@ -25,6 +25,7 @@ from parkzero.planning.connection import ROOT_ACTION, GoalConnector
 from parkzero.planning.costs import motion_cost
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
 from parkzero.planning.mcts.evaluators import Evaluator, NodeBatch
+from parkzero.planning.motions import expand, motion_poses
 from parkzero.planning.mcts.tree import (
     EXPLORED,
     ROOT,
@@ -164,38 +165,42 @@ class Search:
         samples = arc_samples(
             np.broadcast_to(pose, (a, 3)), self.action_curvature, self.action_distance
         )
-        alive = ~self.world.motion_collides(samples)
-        ends = samples[:, -1]
-        keys = cfg.discretisation.cell_keys(ends)
-        for i in np.flatnonzero(alive):
-            key = int(keys[i])
-            if key in self.cells:
-                alive[i] = False  # the tree already holds this cell
-            else:
+        k = samples.shape[1]
+        # A colliding motion is cut back to its free prefix, when that is long enough.
+        motions = expand(
+            self.world, pose, samples, self.action_curvature, self.action_distance, cfg.actions
+        )
+        keys = cfg.discretisation.cell_keys(motions.ends)
+        alive = np.zeros(len(motions.actions), dtype=bool)
+        for i, key in enumerate(keys.tolist()):
+            if key not in self.cells:  # else the tree already holds this cell
+                alive[i] = True
                 self.cells.add(key)
-        living = np.flatnonzero(alive)
+        living = motions.actions[alive]
+        driven = motions.driven[alive]
         tree.children[leaf] = TRIMMED_CHILD
         if len(living) == 0:
             return False
-        clearance = self.world.clearance_lower_bound(samples[living].reshape(-1, 3)).reshape(
-            len(living), -1
-        )
+        clearance = self.world.clearance_lower_bound(motions.poses[alive].reshape(-1, 3))
+        clearance = clearance.reshape(len(living), -1)
         prev_gear = np.full(len(living), tree.gear[leaf] * self.drive_sign)
         step_cost = motion_cost(
-            self.action_distance[living] * self.drive_sign,
+            self.action_distance[living] * self.drive_sign * (driven / k),
             self.action_steer[living],
             prev_gear,
             np.full(len(living), tree.steer_rad[leaf]),
             clearance,
             cfg.cost,
+            driven=driven,
         )
         ids = tree.add_nodes(
-            ends[living],
+            motions.ends[alive],
             self.action_gear[living],
             self.action_steer[living],
             tree.cost[leaf] + step_cost,
             leaf,
             living,
+            driven,
         )
         tree.children[leaf, living] = ids
         return True
@@ -252,14 +257,14 @@ class Search:
         chain = np.asarray(tree.path_to(node), dtype=np.int64)
         if len(chain) == 1:
             return tree.pose[ROOT][None].copy()
-        # One call for every motion of the chain: all actions share |d|, so all have K samples.
+        # One call for every motion of the chain: all actions share |d|, so all have K samples;
+        # each motion keeps the first `driven` of them, the very poses its expansion checked.
         actions = tree.action[chain[1:]]
-        motions = arc_samples(
-            tree.pose[tree.parent[chain[1:]]],
-            self.action_curvature[actions],
-            self.action_distance[actions],
-        )
-        return np.concatenate([tree.pose[ROOT][None], motions.reshape(-1, 3)])
+        starts = tree.pose[tree.parent[chain[1:]]]
+        kappa, dist = self.action_curvature[actions], self.action_distance[actions]
+        samples = arc_samples(starts, kappa, dist)
+        poses = motion_poses(starts, samples, kappa, dist, tree.driven[chain[1:]])
+        return np.concatenate([tree.pose[ROOT][None], poses])
 
     # ------------------------------------------------------------------ trimming
     def trim(self, node: int) -> None:

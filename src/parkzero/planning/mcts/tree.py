@@ -32,6 +32,7 @@ class Tree:
         self.cost = np.zeros(capacity)
         self.parent = np.full(capacity, -1, dtype=np.int32)
         self.action = np.full(capacity, -1, dtype=np.int16)
+        self.driven = np.zeros(capacity)  # sample pieces of the arriving motion driven
         self.depth = np.zeros(capacity, dtype=np.int32)
         self.status = np.zeros(capacity, dtype=np.int8)
         self.visits = np.zeros(capacity, dtype=np.int32)
@@ -59,6 +60,7 @@ class Tree:
                 "cost",
                 "parent",
                 "action",
+                "driven",
                 "depth",
                 "status",
                 "visits",
@@ -74,8 +76,9 @@ class Tree:
         for name, array in old.items():
             getattr(self, name)[: len(array)] = array
 
-    def add_nodes(self, pose, gear, steer_rad, cost, parent: int, action) -> np.ndarray:
-        """Append len(pose) children of `parent`; returns their ids."""
+    def add_nodes(self, pose, gear, steer_rad, cost, parent: int, action, driven=0) -> np.ndarray:
+        """Append len(pose) children of `parent`; returns their ids. driven: how many samples of
+        each arriving motion the car drives (fewer than all for a shortened motion)."""
         n = len(pose)
         if self.size + n > self.capacity:
             self._grow(self.size + n)
@@ -86,6 +89,7 @@ class Tree:
         self.cost[ids] = cost
         self.parent[ids] = parent
         self.action[ids] = action
+        self.driven[ids] = driven
         self.depth[ids] = 0 if parent < 0 else self.depth[parent] + 1
         self.status[ids] = UNEXPLORED
         self.size += n
