@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from parkzero.collision import CollisionWorld
-from parkzero.planning.common import ActionSet, Direction
+from parkzero.planning.common import ActionSet, Direction, Discretisation
 from parkzero.planning.costs import CostWeights, driven_mean, motion_cost, safety_rate
 from parkzero.planning.hybrid_astar import HybridAStarConfig
 from parkzero.planning.hybrid_astar import plan as hybrid_plan
@@ -24,17 +24,23 @@ def _rect(x0, y0, x1, y1, kind=ObstacleKind.VEHICLE) -> Obstacle:
     return Obstacle(kind, ((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
 
 
-def tight_parallel_slot(slack_m: float = 0.5) -> Scenario:
-    """A parallel slot of L + slack between two parked cars along a curb, the car centred in it
-    (0.25 m to each bumper at the default slack): no 0.5 m move of any steer gets out."""
+def tight_parallel_slot(
+    slack_m: float = 0.5, curb_gap_m: float = 0.3, rear_gap_m: float | None = None
+) -> Scenario:
+    """A parallel slot of L + slack between two parked cars along a curb, the car curb_gap_m from
+    the curb and rear_gap_m from the car behind (centred by default: 0.25 m to each bumper at the
+    default slack): no 0.5 m move of any steer gets out."""
     slot_m = V.length_m + slack_m
-    half = slot_m / 2
+    rear = slack_m / 2 if rear_gap_m is None else rear_gap_m
+    behind, ahead = -rear, V.length_m + slack_m - rear  # bumper lines, footprint from 0 to L
     obstacles = (
         _rect(-20.0, -3.4, 20.0, -3.1, ObstacleKind.CURB),
-        _rect(-half - 4.7, -3.0, -half, -1.1),
-        _rect(half, -3.0, half + 4.7, -1.1),
+        _rect(behind - 4.7, -3.0, behind, -1.1),
+        _rect(ahead, -3.0, ahead + 4.7, -1.1),
     )
-    goal = Pose(-V.centre_offset_m, -1.83, 0.0)  # 0.3 m from the curb, as the generator puts it
+    assert abs(ahead - behind - slot_m) < 1e-9
+    # The footprint spans x in [0, L] and y from the curb gap up; the rear axle is behind its centre.
+    goal = Pose(-V.centre_offset_m + V.length_m / 2, -3.1 + curb_gap_m + V.width_m / 2, 0.0)
     return Scenario(
         "tight-parallel", V, Pose(-9.0, 2.0, 0.0), goal, Bounds(-20, 20, -3.5, 6.0), obstacles
     )
@@ -99,9 +105,7 @@ def test_hybrid_astar_leaves_a_slot_no_whole_step_leaves():
         scenario, world, HybridAStarConfig(direction="from_goal", time_limit_s=120.0)
     )
     assert result.found, result.stop_reason
-    check = check_path(
-        result.path, world, V, scenario.start.as_array(), scenario.goal.as_array()
-    )
+    check = check_path(result.path, world, V, scenario.start.as_array(), scenario.goal.as_array())
     assert check.ok, check.problems
     # Wiggling out takes moves shorter than a whole step, each one a gear change.
     assert min(_segments_m(result.path)) < 0.45
@@ -109,10 +113,45 @@ def test_hybrid_astar_leaves_a_slot_no_whole_step_leaves():
     assert result.cost.total == pytest.approx(cost_of(result.path, world, V, CostWeights()).total)
 
 
+def test_tight_states_are_told_apart_on_a_finer_grid():
+    """L + 0.5 m with the curb 0.17 m away and 0.2 / 0.3 m to the bumpers (a real lot's case):
+    one state per 0.1 m / 0.01 rad cell prunes every way out; cut motions' states on the 4x
+    finer grid leave it."""
+    scenario = tight_parallel_slot(curb_gap_m=0.17, rear_gap_m=0.2)
+    world = CollisionWorld(scenario)
+    coarse = HybridAStarConfig(discretisation=Discretisation(tight_factor=1), direction="from_goal")
+    assert hybrid_plan(scenario, world, coarse).stop_reason == "exhausted"
+    result = hybrid_plan(
+        scenario, world, HybridAStarConfig(direction="from_goal", time_limit_s=120.0)
+    )
+    assert result.found, result.stop_reason
+    check = check_path(result.path, world, V, scenario.start.as_array(), scenario.goal.as_array())
+    assert check.ok, check.problems
+
+
+def test_tight_cell_keys_are_finer_and_never_equal_normal_ones(rng):
+    disc = Discretisation()
+    poses = np.column_stack([rng.uniform(-30, 30, (5000, 2)), rng.uniform(-4, 4, 5000)])
+    normal = disc.cell_keys(poses)
+    tight = disc.cell_keys(poses, tight=np.ones(5000, dtype=bool))
+    assert np.all(normal >= 0) and np.all(tight < 0)
+    assert len(np.unique(tight)) >= len(np.unique(normal))
+    # Two poses 0.05 m apart in one 0.1 m cell: one normal state, two tight ones.
+    a = np.array([[0.01, 0.01, 0.001], [0.06, 0.01, 0.001]])
+    assert disc.cell_keys(a)[0] == disc.cell_keys(a)[1]
+    assert (
+        disc.cell_keys(a, tight=np.ones(2, bool))[0] != disc.cell_keys(a, tight=np.ones(2, bool))[1]
+    )
+    mixed = disc.cell_keys(poses, tight=np.arange(5000) % 2 == 0)
+    assert np.array_equal(mixed[1::2], normal[1::2]) and np.array_equal(mixed[::2], tight[::2])
+    with pytest.raises(ValueError, match="discretisation.tight_factor"):
+        Discretisation(tight_factor=0)
+
+
 def test_mcts_nodes_of_shortened_motions_cost_their_poses():
-    """Searching forward out of the tight slot: every node's accumulated cost is the C_path of
-    the poses from the root to it, whole steps and shortened ones alike."""
-    scenario = tight_parallel_slot()
+    """Searching forward out of a slot of L + 1 m: every node's accumulated cost is the C_path
+    of the poses from the root to it, whole steps and shortened ones alike."""
+    scenario = tight_parallel_slot(slack_m=1.0)
     swapped = Scenario(
         scenario.name, V, scenario.goal, scenario.start, scenario.bounds, scenario.obstacles
     )

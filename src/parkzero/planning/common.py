@@ -117,12 +117,21 @@ class Discretisation:
 
     xy_m: float = 0.1
     yaw_rad: float = 0.01
+    # States reached by a cut (shortened) motion are told apart on a grid this many times finer:
+    # boxed in a tight slot, a few centimetres decide whether the next move fits, and one state
+    # per 0.1 m cell prunes the wiggles that leave it (TPCAP Case 7, L + 0.5 m). 1 = no refinement.
+    tight_factor: int = 4
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.xy_m) and self.xy_m > 0):
             raise ValueError(f"discretisation.xy_m must be > 0, got {self.xy_m!r}")
         if not (math.isfinite(self.yaw_rad) and 0 < self.yaw_rad <= math.pi):
             raise ValueError(f"discretisation.yaw_rad must be in (0, pi], got {self.yaw_rad!r}")
+        f = self.tight_factor
+        if isinstance(f, bool) or not isinstance(f, int) or not 1 <= f <= 64:
+            raise ValueError(
+                f"discretisation.tight_factor must be an integer in [1, 64], got {f!r}"
+            )
 
     @property
     def label(self) -> str:
@@ -132,12 +141,26 @@ class Discretisation:
     def num_yaw_bins(self) -> int:
         return max(1, round(2 * math.pi / self.yaw_rad))
 
-    def cell_keys(self, poses: np.ndarray, gear: np.ndarray | None = None) -> np.ndarray:
-        """int64 [N] key of each pose's cell (and gear, when given): equal keys = repeated state."""
+    def cell_keys(
+        self, poses: np.ndarray, gear: np.ndarray | None = None, tight: np.ndarray | None = None
+    ) -> np.ndarray:
+        """int64 [N] key of each pose's cell (and gear, when given): equal keys = repeated state.
+
+        tight [N] bool marks states reached by a cut motion: they get keys of the tight_factor
+        times finer grid, negative, so they never equal a normal cell's key."""
+        key = self._keys(poses, self.xy_m, self.num_yaw_bins, gear)
+        if tight is None or self.tight_factor == 1 or not np.any(tight):
+            return key
+        f = self.tight_factor
+        fine = -1 - self._keys(poses, self.xy_m / f, self.num_yaw_bins * f, gear)
+        return np.where(np.asarray(tight, dtype=bool), fine, key)
+
+    @staticmethod
+    def _keys(poses, xy_m: float, nyaw: int, gear) -> np.ndarray:
         p = np.asarray(poses, dtype=float)
-        ix = np.floor(p[..., 0] / self.xy_m).astype(np.int64) + (1 << 20)
-        iy = np.floor(p[..., 1] / self.xy_m).astype(np.int64) + (1 << 20)
-        nyaw = self.num_yaw_bins
+        # 21 bits a coordinate: +-1e6 cells, +-25 km on the finest grid.
+        ix = np.floor(p[..., 0] / xy_m).astype(np.int64) + (1 << 20)
+        iy = np.floor(p[..., 1] / xy_m).astype(np.int64) + (1 << 20)
         iyaw = (
             np.floor(np.mod(p[..., 2], 2 * math.pi) / (2 * math.pi) * nyaw).astype(np.int64) % nyaw
         )

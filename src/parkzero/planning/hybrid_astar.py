@@ -424,7 +424,9 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
             + (base_cost[action + 1, free] - per_m[free] * length[free] * (1.0 - frac))
             + (driven_mean(safety_rate(clear, weights), driven) * length_child)
         )
-        keys = disc.cell_keys(ends, search_gear[free] if key_gear else None)
+        keys = disc.cell_keys(
+            ends, search_gear[free] if key_gear else None, tight=driven < k_samples
+        )
         f_child = g_child + h_m * h_scale
         # 3.1) open-list update: one state per cell; a cheaper arrival replaces the holder
         key_list = keys.tolist()

@@ -170,7 +170,7 @@ class Search:
         motions = expand(
             self.world, pose, samples, self.action_curvature, self.action_distance, cfg.actions
         )
-        keys = cfg.discretisation.cell_keys(motions.ends)
+        keys = cfg.discretisation.cell_keys(motions.ends, tight=motions.driven < k)
         alive = np.zeros(len(motions.actions), dtype=bool)
         for i, key in enumerate(keys.tolist()):
             if key not in self.cells:  # else the tree already holds this cell
