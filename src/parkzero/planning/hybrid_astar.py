@@ -28,8 +28,8 @@ import numpy as np
 from parkzero.planning.common import ActionSet, Connector, Direction, Discretisation, PlanResult
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector, Shot
 from parkzero.planning.costs import CostWeights, driven_mean, motion_cost, safety_rate
-from parkzero.planning.motions import Motions, expand, motion_poses
 from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic, rs_lengths
+from parkzero.planning.motions import Motions, expand, motion_poses
 from parkzero.planning.paths import cost_of, join, reverse_path
 from parkzero.scenario.model import Scenario
 from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle

@@ -25,7 +25,6 @@ from parkzero.planning.connection import ROOT_ACTION, GoalConnector
 from parkzero.planning.costs import motion_cost
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
 from parkzero.planning.mcts.evaluators import Evaluator, NodeBatch
-from parkzero.planning.motions import expand, motion_poses
 from parkzero.planning.mcts.tree import (
     EXPLORED,
     ROOT,
@@ -34,6 +33,7 @@ from parkzero.planning.mcts.tree import (
     UNEXPLORED,
     Tree,
 )
+from parkzero.planning.motions import expand, motion_poses
 from parkzero.planning.paths import cost_of, gears_from_geometry, reverse_path
 from parkzero.scenario import Scenario
 from parkzero.vehicle import arc_samples
