@@ -31,6 +31,15 @@ class ActionSet:
     num_steer: int = 7
     # 0.5 m: with 1 m, no move out of a parallel slot with ~1 m slack is collision-free.
     step_m: float = 0.5
+    # A motion whose full step collides is cut back to its longest collision-free prefix (whole
+    # sample spacings), when that is at least this long: no 0.5 m move leaves a parallel slot of
+    # L + 0.5 m, but 0.1-0.4 m moves up to the neighbours' bumpers do. Equal to step_m: every
+    # motion is the full step (the paper's fixed set). The action ids, and so the network's
+    # action head, stay steer x direction either way; a shortened motion is the same action.
+    min_step_m: float = 0.1
+    # A cut motion's length is found to this resolution (bisection below the sample spacing):
+    # 0.1 m steps do not leave a slot of L + 0.5 m, 0.05 m steps do.
+    cut_resolution_m: float = 0.05
 
     def __post_init__(self) -> None:
         if not (
@@ -42,6 +51,46 @@ class ActionSet:
             )
         if not (math.isfinite(self.step_m) and 0.05 <= self.step_m <= 10.0):
             raise ValueError(f"actions.step_m must be in [0.05, 10], got {self.step_m!r}")
+        if not (
+            isinstance(self.min_step_m, (int, float))
+            and math.isfinite(self.min_step_m)
+            and 0 < self.min_step_m <= self.step_m
+        ):
+            raise ValueError(
+                f"actions.min_step_m must be in (0, step_m = {self.step_m!r}], "
+                f"got {self.min_step_m!r}"
+            )
+        if not (
+            isinstance(self.cut_resolution_m, (int, float))
+            and math.isfinite(self.cut_resolution_m)
+            and 0.005 <= self.cut_resolution_m <= self.step_m
+        ):
+            raise ValueError(
+                f"actions.cut_resolution_m must be in [0.005, step_m = {self.step_m!r}], "
+                f"got {self.cut_resolution_m!r}"
+            )
+
+    @property
+    def shortens(self) -> bool:
+        """Whether a colliding motion may be cut back to a free prefix (min_step_m < step_m)."""
+        return self.min_step_m < self.step_m
+
+    def cut_levels(self, num_samples: int) -> int:
+        """Bisection levels that refine a cut motion's length from the sample piece
+        (step_m / num_samples) to cut_resolution_m or finer."""
+        piece_m = self.step_m / num_samples
+        if self.cut_resolution_m >= piece_m:
+            return 0
+        return math.ceil(math.log2(piece_m / self.cut_resolution_m) - 1e-9)
+
+    def to_dict(self) -> dict:
+        """What identifies the action set: a network trained on one predicts for exactly it."""
+        return {
+            "num_steer": self.num_steer,
+            "step_m": self.step_m,
+            "min_step_m": self.min_step_m,
+            "cut_resolution_m": self.cut_resolution_m,
+        }
 
     @property
     def num_actions(self) -> int:
@@ -68,12 +117,21 @@ class Discretisation:
 
     xy_m: float = 0.1
     yaw_rad: float = 0.01
+    # States reached by a cut (shortened) motion are told apart on a grid this many times finer:
+    # boxed in a tight slot, a few centimetres decide whether the next move fits, and one state
+    # per 0.1 m cell prunes the wiggles that leave it (TPCAP Case 7, L + 0.5 m). 1 = no refinement.
+    tight_factor: int = 4
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.xy_m) and self.xy_m > 0):
             raise ValueError(f"discretisation.xy_m must be > 0, got {self.xy_m!r}")
         if not (math.isfinite(self.yaw_rad) and 0 < self.yaw_rad <= math.pi):
             raise ValueError(f"discretisation.yaw_rad must be in (0, pi], got {self.yaw_rad!r}")
+        f = self.tight_factor
+        if isinstance(f, bool) or not isinstance(f, int) or not 1 <= f <= 64:
+            raise ValueError(
+                f"discretisation.tight_factor must be an integer in [1, 64], got {f!r}"
+            )
 
     @property
     def label(self) -> str:
@@ -83,12 +141,26 @@ class Discretisation:
     def num_yaw_bins(self) -> int:
         return max(1, round(2 * math.pi / self.yaw_rad))
 
-    def cell_keys(self, poses: np.ndarray, gear: np.ndarray | None = None) -> np.ndarray:
-        """int64 [N] key of each pose's cell (and gear, when given): equal keys = repeated state."""
+    def cell_keys(
+        self, poses: np.ndarray, gear: np.ndarray | None = None, tight: np.ndarray | None = None
+    ) -> np.ndarray:
+        """int64 [N] key of each pose's cell (and gear, when given): equal keys = repeated state.
+
+        tight [N] bool marks states reached by a cut motion: they get keys of the tight_factor
+        times finer grid, negative, so they never equal a normal cell's key."""
+        key = self._keys(poses, self.xy_m, self.num_yaw_bins, gear)
+        if tight is None or self.tight_factor == 1 or not np.any(tight):
+            return key
+        f = self.tight_factor
+        fine = -1 - self._keys(poses, self.xy_m / f, self.num_yaw_bins * f, gear)
+        return np.where(np.asarray(tight, dtype=bool), fine, key)
+
+    @staticmethod
+    def _keys(poses, xy_m: float, nyaw: int, gear) -> np.ndarray:
         p = np.asarray(poses, dtype=float)
-        ix = np.floor(p[..., 0] / self.xy_m).astype(np.int64) + (1 << 20)
-        iy = np.floor(p[..., 1] / self.xy_m).astype(np.int64) + (1 << 20)
-        nyaw = self.num_yaw_bins
+        # 21 bits a coordinate: +-1e6 cells, +-25 km on the finest grid.
+        ix = np.floor(p[..., 0] / xy_m).astype(np.int64) + (1 << 20)
+        iy = np.floor(p[..., 1] / xy_m).astype(np.int64) + (1 << 20)
         iyaw = (
             np.floor(np.mod(p[..., 2], 2 * math.pi) / (2 * math.pi) * nyaw).astype(np.int64) % nyaw
         )

@@ -32,6 +32,7 @@ class Tree:
         self.cost = np.zeros(capacity)
         self.parent = np.full(capacity, -1, dtype=np.int32)
         self.action = np.full(capacity, -1, dtype=np.int16)
+        self.driven = np.zeros(capacity)  # sample pieces of the arriving motion driven
         self.status = np.zeros(capacity, dtype=np.int8)
         self.visits = np.zeros(capacity, dtype=np.int32)
         self.value = np.zeros(capacity)
@@ -58,6 +59,7 @@ class Tree:
                 "cost",
                 "parent",
                 "action",
+                "driven",
                 "status",
                 "visits",
                 "value",
@@ -72,8 +74,9 @@ class Tree:
         for name, array in old.items():
             getattr(self, name)[: len(array)] = array
 
-    def add_nodes(self, pose, gear, steer_rad, cost, parent: int, action) -> np.ndarray:
-        """Append len(pose) children of `parent`; returns their ids."""
+    def add_nodes(self, pose, gear, steer_rad, cost, parent: int, action, driven=0) -> np.ndarray:
+        """Append len(pose) children of `parent`; returns their ids. driven: how many samples of
+        each arriving motion the car drives (fewer than all for a shortened motion)."""
         n = len(pose)
         if self.size + n > self.capacity:
             self._grow(self.size + n)
@@ -84,6 +87,7 @@ class Tree:
         self.cost[ids] = cost
         self.parent[ids] = parent
         self.action[ids] = action
+        self.driven[ids] = driven
         self.status[ids] = UNEXPLORED
         self.size += n
         return ids
