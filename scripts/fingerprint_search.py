@@ -60,7 +60,7 @@ def fingerprint(n: int, expansions: int, overrides: Sequence[str] = ()) -> dict[
     train = compose_plain("train")
     selfplay = planner_config(train["selfplay"], shared_settings(train), "selfplay", "mcts")
     training = replace(selfplay, max_expansions=expansions, time_limit_s=_TIME_LIMIT_S)
-    evaluator = evaluator_from(job.model, job.mcts_cfg.actions.num_actions)
+    evaluator = evaluator_from(job.model, job.mcts_cfg.actions)
     planners = {
         "hybrid_astar": make_planner(job.hybrid_cfg),
         "mcts_planning": make_planner(planning, evaluator),

@@ -71,7 +71,7 @@ def main() -> None:
             ],
         )
     )
-    evaluator = evaluator_from(job.model, job.mcts_cfg.actions.num_actions)
+    evaluator = evaluator_from(job.model, job.mcts_cfg.actions)
     source = model_label(job.model)
     phases = [
         (Search, "select", "1) selection"),

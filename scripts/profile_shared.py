@@ -115,7 +115,7 @@ def main() -> None:
             ],
         )
     )
-    evaluator = evaluator_from(job.model, job.mcts_cfg.actions.num_actions)
+    evaluator = evaluator_from(job.model, job.mcts_cfg.actions)
     network = SharedTimer([(type(evaluator), "evaluate")])
     with SharedTimer() as timer, network:
         rows = _measure(job, evaluator, timer, network)

@@ -28,7 +28,7 @@ def job_evaluator(job: BenchJob) -> Evaluator | None:
     """The job's MCTS evaluator (None when MCTS does not run)."""
     if job.mcts_cfg is None:
         return None
-    return evaluator_from(job.model, job.mcts_cfg.actions.num_actions)
+    return evaluator_from(job.model, job.mcts_cfg.actions)
 
 
 def run_case(

@@ -19,7 +19,7 @@ def plan_once(cfg: DictConfig) -> int:
     scenario, name = job.scenario, job.planner
     evaluator = None
     if name == "mcts":
-        evaluator = evaluator_from(job.model, job.planner_cfg.actions.num_actions)
+        evaluator = evaluator_from(job.model, job.planner_cfg.actions)
     world = CollisionWorld(scenario, job.collision)
     result = make_planner(job.planner_cfg, evaluator)(scenario, world)
     line = {"scenario": scenario.name, **result.to_json()}

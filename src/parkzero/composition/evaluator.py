@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from parkzero.errors import ConfigError
+from parkzero.planning.common import ActionSet
 from parkzero.planning.mcts import Evaluator, UniformEvaluator
 
 DEFAULT_MODEL = Path(__file__).resolve().parents[1] / "models" / "parkzero-default.pt"
@@ -25,22 +26,31 @@ def resolve_checkpoint(checkpoint: str | None) -> Path | None:
     return path
 
 
-def evaluator_from(model: Path | None, num_actions: int) -> Evaluator:
-    """The evaluator of a resolved model file (None: uniform), warmed up, checked against the
-    action set."""
+def evaluator_from(model: Path | None, actions: ActionSet) -> Evaluator:
+    """The evaluator of a resolved model file (None: uniform), warmed up; refused unless the
+    model was trained with exactly this action set (its head predicts those actions only)."""
     if model is None:
-        return UniformEvaluator(num_actions)
+        return UniformEvaluator(actions.num_actions)
     # Only a model needs torch, whose import takes about 3 s on this machine
     # (python -X importtime -c 'import torch'): Hybrid A* and untrained MCTS do without it.
     from parkzero.learning.checkpoint import load_evaluator
 
     evaluator = load_evaluator(model)
-    evaluator.warmup()
-    if evaluator.num_actions != num_actions:
+    trained = getattr(evaluator, "actions", None)
+    wanted = actions.to_dict()
+    if trained is None:
         raise ConfigError(
-            f"checkpoint {model} predicts {evaluator.num_actions} actions but the action set has "
-            f"{num_actions} (actions.num_steer={num_actions // 2})"
+            f"checkpoint {model} records no action set (a model from before they were recorded); "
+            f"retrain it with actions={wanted}"
         )
+    if trained != wanted:
+        differ = ", ".join(
+            f"actions.{k}={trained.get(k)!r} (planner: {v!r})"
+            for k, v in wanted.items()
+            if trained.get(k) != v
+        )
+        raise ConfigError(f"checkpoint {model} was trained with another action set: {differ}")
+    evaluator.warmup()
     return evaluator
 
 
@@ -49,10 +59,10 @@ def model_label(model: Path | None) -> str:
     return "uniform" if model is None else str(model)
 
 
-def make_evaluator(checkpoint: str | None, num_actions: int) -> tuple[Evaluator, str]:
+def make_evaluator(checkpoint: str | None, actions: ActionSet) -> tuple[Evaluator, str]:
     """resolve_checkpoint, then evaluator_from; also returns the model's label."""
     model = resolve_checkpoint(checkpoint)
-    return evaluator_from(model, num_actions), model_label(model)
+    return evaluator_from(model, actions), model_label(model)
 
 
 __all__ = [

@@ -97,7 +97,12 @@ class Driver:
         if device == "auto":
             device = "cuda" if torch.cuda.is_available() else "cpu"
         self.learner = Learner(
-            model, ctx.features, setup.learner, device, np.random.default_rng(self.cfg.seed)
+            model,
+            ctx.features,
+            setup.learner,
+            device,
+            np.random.default_rng(self.cfg.seed),
+            actions=ctx.selfplay_mcts.actions,
         )
         self.reader = ReplayReader(self.dirs.replay)
         self.tracker = Tracker(setup.tracking_uri, setup.experiment, setup.artifact_uri)

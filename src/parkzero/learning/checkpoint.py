@@ -7,7 +7,9 @@ generator as its plain state dict, python's ``random``), the replay cursor, the 
 the newest few are kept.
 
 A TorchScript export is the model in eval mode with the feature config as an extra file, so a
-planner runs it with torch alone. ``load_evaluator`` reads either kind for inference.
+planner runs it with torch alone. ``load_evaluator`` reads either kind for inference. Both record
+the action set the model was trained with (``config["actions"]``, `ActionSet.to_dict`): the
+network's action head means those actions and no others.
 """
 
 from __future__ import annotations
@@ -145,12 +147,16 @@ def load_evaluator(path: str | os.PathLike, device: str | torch.device = "cpu") 
         # weights, a sixth off a batch-1 forward pass of the shipped net (scripts/bench_net.py --shipped).
         model = torch.jit.freeze(model.eval())
         return NetworkEvaluator(
-            model, FeatureConfig(**meta["features"]), device, num_actions=int(meta["num_actions"])
+            model,
+            FeatureConfig(**meta["features"]),
+            device,
+            num_actions=int(meta["num_actions"]),
+            actions=meta.get("actions"),
         )
     state = read_checkpoint(path)
     model, features = model_from_config(state["config"])
     model.load_state_dict(state["model"])
-    return NetworkEvaluator(model, features, device)
+    return NetworkEvaluator(model, features, device, actions=state["config"].get("actions"))
 
 
 __all__ = [

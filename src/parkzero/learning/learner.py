@@ -33,6 +33,7 @@ from parkzero.learning.features import FeatureConfig, FeatureRenderer
 from parkzero.learning.net import PolicyValueNet
 from parkzero.learning.replay import ReplayCursor
 from parkzero.learning.samples import SampleSet
+from parkzero.planning.common import ActionSet
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,8 +113,17 @@ class Learner:
         cfg: LearnerConfig | None = None,
         device: str | torch.device = "cpu",
         generator: np.random.Generator | None = None,
+        actions: ActionSet | None = None,
     ) -> None:
         self.cfg = cfg if cfg is not None else LearnerConfig()
+        # The action set the model learns to choose among; recorded in every checkpoint and
+        # export, so a planner with another set refuses the model (composition.evaluator).
+        self.actions = actions
+        if actions is not None and actions.num_actions != model.num_actions:
+            raise ValueError(
+                f"model predicts {model.num_actions} actions, the action set has "
+                f"{actions.num_actions}"
+            )
         self.device = torch.device(device)
         self.model = model.to(self.device)
         self.renderer = FeatureRenderer(feature_config)
@@ -190,6 +200,7 @@ class Learner:
             "features": self.feature_config.to_dict(),
             "in_channels": int(self.model.in_channels),
             "num_actions": int(self.model.num_actions),
+            "actions": None if self.actions is None else self.actions.to_dict(),
         }
 
     def export_weights(self) -> dict[str, torch.Tensor]:
@@ -227,6 +238,13 @@ class Learner:
     def load_checkpoint(self, path: str | os.PathLike) -> ReplayCursor:
         """Restore model, optimiser, step, RNG states and cursor; returns the cursor."""
         state = read_checkpoint(path)
+        recorded = state["config"].get("actions")
+        if self.actions is not None and recorded != self.actions.to_dict():
+            raise CheckpointError(
+                path,
+                f"was trained with the action set {recorded}, this run has "
+                f"{self.actions.to_dict()}",
+            )
         try:
             self.model.load_state_dict(state["model"])
             self.optimizer.load_state_dict(state["optimizer"])
@@ -250,8 +268,14 @@ class Learner:
         """A learner built from the configs inside a checkpoint, then restored from it."""
         state = read_checkpoint(path)
         model, features = model_from_config(state["config"])
+        recorded = state["config"].get("actions")
         learner = Learner(
-            model, features, LearnerConfig(**state["config"]["learner"]), device, generator
+            model,
+            features,
+            LearnerConfig(**state["config"]["learner"]),
+            device,
+            generator,
+            None if recorded is None else ActionSet(**recorded),
         )
         learner.load_checkpoint(path)
         return learner

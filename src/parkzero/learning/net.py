@@ -136,6 +136,7 @@ class NetworkEvaluator:
         *,
         num_actions: int | None = None,
         max_batch: int = 256,
+        actions: dict | None = None,
     ) -> None:
         self.device = torch.device(device)
         self.model = model.to(self.device)
@@ -145,6 +146,8 @@ class NetworkEvaluator:
         if num_actions is None:
             num_actions = int(model.num_actions)
         self.num_actions = int(num_actions)
+        # The action set (ActionSet.to_dict) the model was trained with; None if not recorded.
+        self.actions = actions
         self.max_batch = max_batch
         self.batches = 0
         self.nodes = 0
