@@ -4,6 +4,7 @@
 defaults:
   - bench_schema
   - planner@hybrid_astar: hybrid_astar
+  - planner@hybrid_astar_tuned: hybrid_astar_tuned
   - planner@mcts: mcts
   - _quiet
   - override hydra/job_logging: disabled

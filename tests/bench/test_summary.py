@@ -6,11 +6,19 @@ from parkzero.bench.summary import markdown, ratios, summarise
 from parkzero.scenario.sets import round_robin
 
 
-def _row(scenario, planner, found, t, cost=None, ttq=None, kind="parallel", level="normal"):
+def _row(
+    scenario, planner, found, t, cost=None, ttq=None, kind="parallel", level="normal",
+    layout="aisle", limit=10.0, iterations=None,
+):  # fmt: skip
+    done = ttq if planner == "mcts" else (t if found else None)
     return {
         "scenario": scenario,
+        "layout": layout,
         "kind": kind,
         "level": level,
+        "target_cost": None if planner != "mcts" else 1.0,
+        "censored_time_s": limit if done is None else done,
+        "expansions_to_quality": iterations,
         "planner": planner,
         "discretisation": "0.1m/0.01rad",
         "found": found,
@@ -81,3 +89,39 @@ def test_the_benchmark_round_robin_over_cells():
         ("diagonal", "complex", 0),
     ]
     assert cs[4].index == 1
+
+
+def test_comparison_puts_the_hard_tier_first_and_censors_misses():
+    rows = []
+    for i, (ha_t, tuned_t, m_t, level, layout) in enumerate(
+        [
+            (None, 0.4, 0.05, "normal", "lot"),  # the paper's baseline misses: 10 s
+            (2.0, 0.2, None, "complex", "aisle"),  # MCTS never meets the quality: 10 s
+            (1.0, 0.1, 0.02, "extreme", "aisle"),
+            (0.1, 0.05, 0.01, "normal", "aisle"),  # easy: not in the hard tier
+        ]
+    ):
+        s = f"s{i}"
+        rows.append(
+            _row(
+                s, "hybrid_astar", ha_t is not None, ha_t or 10.0, 10.0, level=level, layout=layout
+            )
+        )
+        rows.append(_row(s, "hybrid_astar_tuned", True, tuned_t, 10.0, level=level, layout=layout))
+        rows.append(
+            _row(s, "mcts", True, 1.0, 10.0, ttq=m_t, level=level, layout=layout, iterations=3)
+        )
+    entries = summarise(rows, 0.05)["comparison"]
+    hard = entries[0]
+    assert (hard["layout"], hard["level"], hard["n"]) == ("hard tier", "all", 3)
+    assert hard["hybrid_astar"]["censored_median_s"] == pytest.approx(2.0)  # of 10, 2, 1
+    assert hard["hybrid_astar"]["success_rate"] == pytest.approx(2 / 3)
+    assert hard["hybrid_astar_tuned"]["censored_median_s"] == pytest.approx(0.2)
+    assert hard["mcts"]["censored_median_s"] == pytest.approx(0.05)  # of 0.05, 10, 0.02
+    assert hard["ratio_vs_hybrid_astar"] == pytest.approx(0.05 / 2.0)
+    assert hard["ratio_vs_hybrid_astar_tuned"] == pytest.approx(0.05 / 0.2)
+    assert hard["mcts"]["quality_met"] == 2 and hard["mcts"]["median_iterations_to_quality"] == 3
+    assert [(e["layout"], e["level"]) for e in entries][-1] == ("all", "all")
+    assert entries[-1]["n"] == 4
+    text = markdown(summarise(rows, 0.05))
+    assert text.index("hard tier") < text.index("| aisle | normal")

@@ -4,14 +4,17 @@ import numpy as np
 import pytest
 
 from parkzero.collision import CollisionWorld
+from parkzero.composition.planners import SharedSettings, planner_config
 from parkzero.composition.protocol import (
     NO_PATH_LIMIT,
+    best_reference,
     quality_target,
     result_row,
     run_reference,
     run_to_quality,
     to_quality,
 )
+from parkzero.errors import ConfigError
 from parkzero.planning.common import Direction, PlanResult
 from parkzero.planning.hybrid_astar import HybridAStarConfig
 from parkzero.planning.mcts import MCTSConfig, UniformEvaluator
@@ -58,7 +61,37 @@ def test_mcts_runs_to_the_reference_quality_and_rows_say_when(scene):
 def test_a_path_that_fails_the_independent_check_is_not_found(scene):
     scenario, world = scene
     bad = np.array([[0.0, 0.0, 0.0, 1], [5.0, 0.0, 0.0, 1]])  # 5 m jumps, far from the start
-    result = PlanResult(True, "mcts", 0.1, 3, bad, improvements=((0.05, 1.0),))
+    result = PlanResult(True, "mcts", 0.1, 3, bad, improvements=((0.05, 1.0, 2),))
     row = result_row(SPEC, scenario, world, "mcts", MCTSConfig(), result, target=2.0)
     assert row["found"] is False and row["path_ok"] is False and row["path_problems"]
     assert row["time_to_quality_s"] is None
+
+
+def test_the_target_comes_from_the_best_path_either_baseline_found():
+    paper = {"planner": "hybrid_astar", "found": True, "cost": 30.0}
+    tuned = {"planner": "hybrid_astar_tuned", "found": True, "cost": 25.0}
+    missed = {"planner": "hybrid_astar", "found": False, "cost": None}
+    assert best_reference([paper, tuned]) is tuned
+    assert best_reference([missed, tuned]) is tuned
+    assert best_reference([paper, {**tuned, "cost": 30.0}]) is paper  # ties: the first
+    assert best_reference([missed]) is None and best_reference([]) is None
+
+
+def test_only_the_tuned_baseline_sets_its_own_cells():
+    shared = SharedSettings()
+    tuned = planner_config(
+        {"name": "hybrid_astar_tuned", "discretisation": {"xy_m": 0.5, "yaw_rad": 0.0873}},
+        shared,
+        "hybrid_astar_tuned",
+    )
+    assert tuned.discretisation.xy_m == 0.5 and tuned.actions == shared.actions
+    with pytest.raises(ConfigError, match="hybrid_astar.discretisation"):
+        planner_config(
+            {"name": "hybrid_astar", "discretisation": {"xy_m": 0.5}}, shared, "hybrid_astar"
+        )
+    with pytest.raises(ConfigError, match="hybrid_astar_tuned.actions"):
+        planner_config(
+            {"name": "hybrid_astar_tuned", "actions": {"num_steer": 5}},
+            shared,
+            "hybrid_astar_tuned",
+        )

@@ -1,7 +1,8 @@
 """Run planners over generated scenarios and collect one row per (scenario, planner, discretisation).
 
-Each scenario runs the one evaluation protocol (composition.protocol): Hybrid A* first, then
-MCTS until its path meets Hybrid A*'s quality (C_path at most (1 + epsilon) times Hybrid A*'s).
+Each scenario runs the one evaluation protocol (composition.protocol): the Hybrid A* baselines
+first (the paper's, and the tuned one), then MCTS until its path meets the quality of the best
+path they found (C_path at most (1 + epsilon) times it).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from dataclasses import replace
 from parkzero.collision import CollisionWorld
 from parkzero.composition.evaluator import evaluator_from
 from parkzero.composition.jobs import BenchJob
-from parkzero.composition.protocol import run_reference, run_to_quality
+from parkzero.composition.protocol import best_reference, run_reference, run_to_quality
 from parkzero.planning.mcts import Evaluator
 from parkzero.scenario.generator import generate_spec
 from parkzero.scenario.sets import ScenarioSpec
@@ -38,14 +39,23 @@ def run_case(
     scenario = generate_spec(spec, job.generator)
     world = CollisionWorld(scenario, job.collision)
     rows, kept = [], {"scenario": scenario, "results": {}} if keep else None
+    # The tuned baseline plans at its own cells, once, whatever the discretisations swept.
+    tuned = None
+    if job.tuned_cfg is not None:
+        tuned = run_reference(spec, scenario, world, job.tuned_cfg, "hybrid_astar_tuned")
+        rows.append(tuned.row)
+        if kept is not None:
+            kept["results"][("hybrid_astar_tuned", tuned.row["discretisation"])] = tuned.result
     for disc in job.discretisations:
-        reference = None
+        refs = [] if tuned is None else [tuned.row]
         if job.hybrid_cfg is not None:
-            ha = run_reference(spec, scenario, world, replace(job.hybrid_cfg, discretisation=disc))
+            cfg = replace(job.hybrid_cfg, discretisation=disc)
+            ha = run_reference(spec, scenario, world, cfg)
             rows.append(ha.row)
-            reference = ha.row
+            refs.append(ha.row)
             if kept is not None:
                 kept["results"][("hybrid_astar", disc.label)] = ha.result
+        reference = best_reference(refs)
         if job.mcts_cfg is not None:
             assert evaluator is not None
             cfg = replace(job.mcts_cfg, discretisation=disc)

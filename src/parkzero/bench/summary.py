@@ -80,6 +80,70 @@ def ratios(rows: list[dict], epsilon: float) -> dict:
     }
 
 
+HARD_TIER = "hard tier"  # every lot scene, plus aisle complex and extreme (DESIGN.md)
+BASELINES = ("hybrid_astar", "hybrid_astar_tuned")
+
+
+def in_hard_tier(row: dict) -> bool:
+    """Where search effort, and so learning, decides planning time."""
+    return row.get("layout", "aisle") == "lot" or row["level"] in ("complex", "extreme")
+
+
+def comparison(rows: list[dict]) -> list[dict]:
+    """MCTS against each Hybrid A* baseline, on the hard tier first, then by layout and level:
+    success, the censored median time (a miss at its time limit; MCTS to the quality of the best
+    baseline path), their ratio, and MCTS's iterations to that quality.
+
+    Rows of the paper's baseline and MCTS at the first discretisation only (the shared one)."""
+    first = {}
+    for r in rows:
+        if r["planner"] in ("hybrid_astar", "mcts"):
+            first.setdefault(r["planner"], r["discretisation"])
+    rows = [r for r in rows if r["discretisation"] == first.get(r["planner"], r["discretisation"])]
+    cells: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    for r in rows:
+        layout = r.get("layout", "aisle")
+        keys = [(layout, r["level"]), (layout, "all"), ("all", "all")]
+        if in_hard_tier(r):
+            keys.insert(0, (HARD_TIER, "all"))
+        for key in keys:
+            cells[key].append(r)
+    order = sorted(
+        cells, key=lambda k: (k[0] != HARD_TIER, k[0] == "all", k[0], k[1] == "all", k[1])
+    )
+    out = []
+    for layout, level in order:
+        rs = cells[(layout, level)]
+        by_planner: dict[str, list[dict]] = defaultdict(list)
+        for r in rs:
+            by_planner[r["planner"]].append(r)
+        entry: dict = {"layout": layout, "level": level, "n": len({r["scenario"] for r in rs})}
+        for planner, prs in sorted(by_planner.items()):
+            entry[planner] = {
+                "n": len(prs),
+                "success_rate": sum(r["found"] for r in prs) / len(prs),
+                "censored_median_s": _pct([r["censored_time_s"] for r in prs], 50),
+                "censored_p90_s": _pct([r["censored_time_s"] for r in prs], 90),
+                "median_expansions": _pct([r["expansions"] for r in prs], 50),
+            }
+        m = by_planner.get("mcts")
+        if m:
+            with_target = [r for r in m if r.get("target_cost") is not None]
+            met = [r for r in with_target if r.get("time_to_quality_s") is not None]
+            entry["mcts"]["quality_met"] = len(met)
+            entry["mcts"]["with_target"] = len(with_target)
+            entry["mcts"]["median_iterations_to_quality"] = _pct(
+                [r["expansions_to_quality"] for r in met if r.get("expansions_to_quality")], 50
+            )
+            for base in BASELINES:
+                if base in entry and entry[base]["censored_median_s"]:
+                    entry[f"ratio_vs_{base}"] = (
+                        entry["mcts"]["censored_median_s"] / entry[base]["censored_median_s"]
+                    )
+        out.append(entry)
+    return out
+
+
 def summarise(rows: list[dict], epsilon: float) -> dict:
     groups = defaultdict(list)
     for r in rows:
@@ -104,6 +168,7 @@ def summarise(rows: list[dict], epsilon: float) -> dict:
         table.append(entry)
     return {
         "groups": table,
+        "comparison": comparison(rows),
         "ratio": ratios(rows, epsilon),
         "invalid_paths": sum(1 for r in rows if r["path_ok"] is False),
     }
@@ -117,10 +182,51 @@ def _fmt(v, digits=3):
     return str(v)
 
 
+def comparison_markdown(entries: list[dict]) -> list[str]:
+    """The comparison as a table: per layout and level (the hard tier first), each planner's
+    success and censored median time, MCTS's ratios to the baselines and iterations to quality."""
+    planners = [p for p in (*BASELINES, "mcts") if any(p in e for e in entries)]
+    if not planners:
+        return []
+    head = ["layout", "level", "n"]
+    for p in planners:
+        head += [f"{p} success", f"{p} censored median s"]
+    if "mcts" in planners:
+        head += ["MCTS quality met", "MCTS median iterations to quality"]
+        head += [f"ratio vs {b}" for b in BASELINES if b in planners]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for e in entries:
+        cols = [e["layout"], e["level"], str(e["n"])]
+        for p in planners:
+            s = e.get(p, {})
+            cols += [_fmt(s.get("success_rate"), 2), _fmt(s.get("censored_median_s"))]
+        if "mcts" in planners:
+            m = e.get("mcts", {})
+            cols += [
+                f"{m.get('quality_met', 0)}/{m.get('with_target', 0)}",
+                _fmt(m.get("median_iterations_to_quality"), 0),
+            ]
+            cols += [_fmt(e.get(f"ratio_vs_{b}")) for b in BASELINES if b in planners]
+        lines.append("| " + " | ".join(cols) + " |")
+    return lines
+
+
 def markdown(summary: dict, header: str = "") -> str:
+    compared = comparison_markdown(summary.get("comparison", []))
     lines = [
         header,
         "",
+        *(
+            [
+                "Censored medians: a miss counts at its time limit; MCTS's time is to the quality "
+                "of the best baseline path (C_path within 1 + epsilon of it).",
+                "",
+                *compared,
+                "",
+            ]
+            if compared
+            else []
+        ),
         "| planner | discretisation | layout | kind | level | n | success | median s | p10 s | "
         "p90 s | median time-to-quality s | median cost |",
         "|" + "---|" * 12,

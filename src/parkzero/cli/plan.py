@@ -22,7 +22,8 @@ def plan_once(cfg: DictConfig) -> int:
         evaluator = evaluator_from(job.model, job.planner_cfg.actions)
     world = CollisionWorld(scenario, job.collision)
     result = make_planner(job.planner_cfg, evaluator)(scenario, world)
-    line = {"scenario": scenario.name, **result.to_json()}
+    # The configured planner's name: hybrid_astar_tuned is Hybrid A* with other settings.
+    line = {"scenario": scenario.name, **result.to_json(), "planner": name}
     if name == "mcts":
         line["model"] = model_label(job.model)
     if job.out is not None:

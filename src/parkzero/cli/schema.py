@@ -21,7 +21,12 @@ from typing import Any, Optional
 from hydra.core.config_store import ConfigStore
 
 from parkzero.composition.jobs import BenchOptions, GenerateOptions, PlanOptions, TrainOptions
-from parkzero.composition.planners import SHARED_PLANNER_FIELDS, SharedSettings
+from parkzero.composition.planners import (
+    HYBRID_PLANNERS,
+    OWN_DISCRETISATION,
+    SHARED_PLANNER_FIELDS,
+    SharedSettings,
+)
 from parkzero.planning.hybrid_astar import HybridAStarConfig
 from parkzero.planning.mcts import MCTSConfig
 
@@ -126,7 +131,12 @@ def root_schema(name: str, parts: tuple[type, ...], nodes: dict[str, Any]) -> ty
 
 
 def _planner_schema(cls: type, name: str) -> type:
-    return schema_of(cls, SHARED_PLANNER_FIELDS, (("name", str, name),), cls.__name__)
+    shared = tuple(
+        f
+        for f in SHARED_PLANNER_FIELDS
+        if not (f == "discretisation" and name in OWN_DISCRETISATION)
+    )
+    return schema_of(cls, shared, (("name", str, name),), f"{cls.__name__}_{name}")
 
 
 def _train_nodes() -> dict[str, Any]:
@@ -160,17 +170,21 @@ def register(tool: str) -> None:
         return
     cs = ConfigStore.instance()
     if "planner" not in _REGISTERED:
-        cs.store(
-            group="planner",
-            name="hybrid_astar_schema",
-            node=_planner_schema(HybridAStarConfig, "hybrid_astar"),
-        )
+        for hybrid in HYBRID_PLANNERS:
+            cs.store(
+                group="planner",
+                name=f"{hybrid}_schema",
+                node=_planner_schema(HybridAStarConfig, hybrid),
+            )
         cs.store(group="planner", name="mcts_schema", node=_planner_schema(MCTSConfig, "mcts"))
         _REGISTERED.add("planner")
     parts: dict[str, tuple[tuple[type, ...], dict[str, Any]]] = {
         "generate": ((SharedSettings, GenerateOptions), {}),
         "plan": ((SharedSettings, PlanOptions), {"planner": Any}),
-        "bench": ((SharedSettings, BenchOptions), {"hybrid_astar": Any, "mcts": Any}),
+        "bench": (
+            (SharedSettings, BenchOptions),
+            {"hybrid_astar": Any, "hybrid_astar_tuned": Any, "mcts": Any},
+        ),
     }
     if tool == "train":
         root = root_schema("TrainRoot", (SharedSettings, TrainOptions), _train_nodes())

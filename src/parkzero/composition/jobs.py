@@ -117,8 +117,9 @@ class PlanJob:
 def plan_job(root: Mapping) -> PlanJob:
     shared = shared_settings(root)
     o = build(PlanOptions, pick(root, PlanOptions), "")
-    planner_cfg = planner_config(root.get("planner"), shared, "planner")
-    name = "hybrid_astar" if isinstance(planner_cfg, HybridAStarConfig) else "mcts"
+    node = root.get("planner")
+    planner_cfg = planner_config(node, shared, "planner")
+    name = str((node or {}).get("name"))
     scenario = o.scenario.scenario(o.split, shared.generator)
     model = resolve_checkpoint(o.checkpoint) if name == "mcts" else None
     out = None if o.out is None else Path(o.out)
@@ -128,7 +129,8 @@ def plan_job(root: Mapping) -> PlanJob:
 # ---------------------------------------------------------------------------- parkzero-bench
 @dataclass(frozen=True, slots=True)
 class BenchOptions:
-    """parkzero-bench: the planners on the same generated scenarios, MCTS after Hybrid A*."""
+    """parkzero-bench: the planners on the same generated scenarios, MCTS after the Hybrid A*
+    baselines (the paper's, and the tuned one), to the quality of the best path they found."""
 
     planners: tuple[str, ...] = ("hybrid_astar",)
     split: str = "val"
@@ -138,7 +140,8 @@ class BenchOptions:
     levels: tuple[Level, ...] = (Level.NORMAL, Level.COMPLEX)
     start_index: int = 0
     checkpoint: str = "default"  # MCTS's evaluator, as in parkzero-plan
-    epsilon: float = 0.05  # MCTS meets Hybrid A*'s quality when its C_path <= (1 + epsilon) HA*'s
+    # MCTS meets Hybrid A*'s quality when its C_path <= (1 + epsilon) x the best baseline path's
+    epsilon: float = 0.05
     # e.g. [[0.1,0.01],[0.3,0.05],[0.5,0.1]] for Fig. 5b; None: the shared discretisation
     discretisations: tuple[tuple[float, float], ...] | None = None
     figures: int = 6  # plan figures drawn for the first few scenarios
@@ -176,7 +179,8 @@ class BenchJob:
     """Everything a benchmark process needs (pickled into each worker)."""
 
     options: BenchOptions
-    hybrid_cfg: HybridAStarConfig | None
+    hybrid_cfg: HybridAStarConfig | None  # the paper's baseline
+    tuned_cfg: HybridAStarConfig | None  # the baseline tuned for speed and success
     mcts_cfg: MCTSConfig | None
     collision: CollisionConfig
     generator: GeneratorConfig
@@ -223,19 +227,20 @@ def _discretisations(
 def bench_job(root: Mapping) -> BenchJob:
     shared = shared_settings(root)
     o = build(BenchOptions, pick(root, BenchOptions), "")
-    hybrid = mcts = None
-    if "hybrid_astar" in o.planners:
-        hybrid = planner_config(root.get("hybrid_astar"), shared, "hybrid_astar", "hybrid_astar")
-    if "mcts" in o.planners:
-        mcts = planner_config(root.get("mcts"), shared, "mcts", "mcts")
+    configs = {
+        name: planner_config(root.get(name), shared, name, name)
+        for name in PLANNERS
+        if name in o.planners
+    }
     return BenchJob(
         options=o,
-        hybrid_cfg=hybrid,  # type: ignore[arg-type]
-        mcts_cfg=mcts,  # type: ignore[arg-type]
+        hybrid_cfg=configs.get("hybrid_astar"),  # type: ignore[arg-type]
+        tuned_cfg=configs.get("hybrid_astar_tuned"),  # type: ignore[arg-type]
+        mcts_cfg=configs.get("mcts"),  # type: ignore[arg-type]
         collision=shared.collision,
         generator=shared.generator,
         discretisations=_discretisations(o.discretisations, shared.discretisation),
-        model=resolve_checkpoint(o.checkpoint) if mcts is not None else None,
+        model=resolve_checkpoint(o.checkpoint) if "mcts" in configs else None,
         specs=tuple(o.scenarios.specs()),
     )
 

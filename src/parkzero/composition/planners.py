@@ -19,13 +19,21 @@ from parkzero.planning.mcts import plan as mcts_plan
 from parkzero.scenario import Scenario
 from parkzero.scenario.generator import GeneratorConfig
 
-PLANNERS = ("hybrid_astar", "mcts")
+# hybrid_astar is the paper's baseline (admissible, the shared 0.1 m / 0.01 rad cells);
+# hybrid_astar_tuned the same planner tuned for speed and success (conf/planner/).
+PLANNERS = ("hybrid_astar", "hybrid_astar_tuned", "mcts")
+HYBRID_PLANNERS = ("hybrid_astar", "hybrid_astar_tuned")
 PLANNER_CONFIGS: dict[str, type[HybridAStarConfig] | type[MCTSConfig]] = {
     "hybrid_astar": HybridAStarConfig,
+    "hybrid_astar_tuned": HybridAStarConfig,
     "mcts": MCTSConfig,
 }
 # A planner's own block holds everything but these, which come from the root of the config.
 SHARED_PLANNER_FIELDS = ("actions", "discretisation", "cost")
+# ... except that these planners' blocks may set their own cells: the tuned baseline's coarser
+# cells are part of its tuning. Every planner shares the action set and the C_path weights, so
+# their paths' costs compare.
+OWN_DISCRETISATION = ("hybrid_astar_tuned",)
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,14 +73,15 @@ def planner_config(
         raise ConfigError(f"{path}.name must be one of {list(PLANNERS)}, got {chosen!r}")
     if node.get("name", chosen) != chosen:
         raise ConfigError(f"{path}.name must be {chosen!r} here, got {node['name']!r}")
+    fixed = shared.planner_fields()
     for key in SHARED_PLANNER_FIELDS:
-        if key in node:
-            raise ConfigError(f"{path}.{key}: set the shared `{key}` at the root, not per planner")
-    return build(PLANNER_CONFIGS[chosen], without(node, "name"), path, **shared.planner_fields())
-
-
-def planner_name(cfg: PlannerConfig) -> str:
-    return "hybrid_astar" if isinstance(cfg, HybridAStarConfig) else "mcts"
+        if key not in node:
+            continue
+        if key == "discretisation" and chosen in OWN_DISCRETISATION:
+            del fixed[key]  # the block's own cells
+            continue
+        raise ConfigError(f"{path}.{key}: set the shared `{key}` at the root, not per planner")
+    return build(PLANNER_CONFIGS[chosen], without(node, "name"), path, **fixed)
 
 
 Planner = Callable[[Scenario, CollisionWorld], PlanResult]
@@ -92,11 +101,12 @@ def make_planner(cfg: PlannerConfig, evaluator: Evaluator | None = None) -> Plan
 
 
 __all__ = [
+    "HYBRID_PLANNERS",
+    "OWN_DISCRETISATION",
     "PLANNERS",
     "PlannerConfig",
     "SharedSettings",
     "make_planner",
     "planner_config",
-    "planner_name",
     "shared_settings",
 ]

@@ -1,7 +1,11 @@
-"""The one evaluation protocol: Hybrid A* first, then MCTS until its path meets Hybrid A*'s
-quality, i.e. C_path <= (1 + epsilon) x Hybrid A*'s on the same scenario (DESIGN.md), and the
-fields of the row each run reports. The benchmark, the in-training evaluation and the profiling
-scripts all run it through here.
+"""The one evaluation protocol: the Hybrid A* baselines first (the paper's and/or the tuned one),
+then MCTS until its path meets their quality, i.e. C_path <= (1 + epsilon) x the best path either
+found on the same scenario (DESIGN.md), and the fields of the row each run reports. The benchmark,
+the in-training evaluation and the profiling scripts all run it through here.
+
+Every row carries a censored time, `censored_time_s`: the planner's time where it succeeded
+(MCTS: its time to the quality, or to its first path where no baseline found one), its time limit
+where it did not. Medians of it cannot look better by dropping failures.
 
 Every returned path is re-checked on its own (`paths.check_path`: endpoints, spacing, gear,
 curvature, fcl collisions); one that fails counts as not found.
@@ -35,6 +39,13 @@ def quality_target(reference: Mapping | None, epsilon: float) -> float | None:
     return float(reference["cost"]) * (1 + epsilon)
 
 
+def best_reference(rows: list[Mapping]) -> Mapping | None:
+    """Of the baselines' rows on one scenario, the one with the cheapest valid path (the first of
+    equal ones), None when none found one: MCTS's quality comes from the best path either found."""
+    found = [r for r in rows if r.get("found") and r.get("cost") is not None]
+    return min(found, key=lambda r: float(r["cost"])) if found else None
+
+
 def to_quality(cfg: MCTSConfig, target: float | None) -> MCTSConfig:
     """MCTS that runs until its path costs at most target (or a limit); unchanged without one."""
     return cfg if target is None else replace(cfg, target_cost=target, num_paths=NO_PATH_LIMIT)
@@ -63,6 +74,11 @@ def result_row(
         else None
     )
     found = bool(result.found and check is not None and check.ok)
+    time_to_quality = result.time_to_cost(target) if (found and target is not None) else None
+    if target is not None:
+        done_s = time_to_quality
+    else:
+        done_s = (result.time_to_first_s or result.planning_time_s) if found else None
     return {
         "key": spec.key,
         "scenario": scenario.name,
@@ -79,9 +95,14 @@ def result_row(
         "planning_time_s": result.planning_time_s,
         "time_to_first_s": result.time_to_first_s,
         "target_cost": target,
-        "time_to_quality_s": result.time_to_cost(target)
-        if (found and target is not None)
+        "time_to_quality_s": time_to_quality,
+        # MCTS iterations (Hybrid A* expansions) done when the path met the target
+        "expansions_to_quality": result.expansions_to_cost(target)
+        if time_to_quality is not None
         else None,
+        "time_limit_s": cfg.time_limit_s,
+        "target_from": None,  # MCTS: the baseline whose path set the target
+        "censored_time_s": cfg.time_limit_s if done_s is None else min(done_s, cfg.time_limit_s),
         "cost": None if result.cost is None else result.cost.total,
         "length_m": result.length_m,
         "gear_changes": result.gear_changes,
@@ -117,11 +138,15 @@ def plan_to_quality(
 
 
 def run_reference(
-    spec: ScenarioSpec, scenario: Scenario, world: CollisionWorld, cfg: HybridAStarConfig
+    spec: ScenarioSpec,
+    scenario: Scenario,
+    world: CollisionWorld,
+    cfg: HybridAStarConfig,
+    name: str = "hybrid_astar",
 ) -> Run:
-    """plan_reference and its row."""
+    """plan_reference and its row (planner `name`: hybrid_astar or hybrid_astar_tuned)."""
     result = plan_reference(scenario, world, cfg)
-    return Run(result, result_row(spec, scenario, world, "hybrid_astar", cfg, result))
+    return Run(result, result_row(spec, scenario, world, name, cfg, result))
 
 
 def run_to_quality(
@@ -133,15 +158,19 @@ def run_to_quality(
     reference: Mapping | None,
     epsilon: float,
 ) -> Run:
-    """plan_to_quality with the reference row's target, and its row."""
+    """plan_to_quality with the reference row's target, and its row (which says whose path set
+    the target, `target_from`)."""
     target = quality_target(reference, epsilon)
     result = plan_to_quality(scenario, world, cfg, evaluator, target)
-    return Run(result, result_row(spec, scenario, world, "mcts", cfg, result, target))
+    row = result_row(spec, scenario, world, "mcts", cfg, result, target)
+    row["target_from"] = None if target is None or reference is None else reference["planner"]
+    return Run(result, row)
 
 
 __all__ = [
     "NO_PATH_LIMIT",
     "Run",
+    "best_reference",
     "plan_reference",
     "plan_to_quality",
     "quality_target",

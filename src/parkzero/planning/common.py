@@ -181,7 +181,8 @@ class PlanResult:
     path: np.ndarray  # [K, 4] (x_m, y_m, yaw_rad, gear) in driving order; [0, 4] when not found
     cost: CostBreakdown | None = None
     time_to_first_s: float | None = None
-    improvements: tuple[tuple[float, float], ...] = ()  # (time_s, cost) each time the best improved
+    # (time_s, cost, expansions) each time the best path improved
+    improvements: tuple[tuple[float, float, int], ...] = ()
     stop_reason: str = ""
     visited_poses: np.ndarray | None = field(default=None, repr=False)  # [M, 3], for figures
 
@@ -195,9 +196,17 @@ class PlanResult:
 
     def time_to_cost(self, target_cost: float) -> float | None:
         """First time the best path's cost was <= target_cost (None if never)."""
-        for t, c in self.improvements:
+        for t, c, _ in self.improvements:
             if c <= target_cost + 1e-9:
                 return t
+        return None
+
+    def expansions_to_cost(self, target_cost: float) -> int | None:
+        """Expansions (MCTS: iterations) done when the best path's cost first was <= target_cost
+        (None if never)."""
+        for _, c, e in self.improvements:
+            if c <= target_cost + 1e-9:
+                return int(e)
         return None
 
     def to_json(self, *, include_path: bool = True) -> dict:
@@ -216,7 +225,7 @@ class PlanResult:
         }
         if self.cost is not None:
             doc["cost_breakdown"] = {k: round(float(v), 6) for k, v in self.cost.to_dict().items()}
-        doc["improvements"] = [[round(t, 6), round(c, 6)] for t, c in self.improvements]
+        doc["improvements"] = [[round(t, 6), round(c, 6), int(e)] for t, c, e in self.improvements]
         if include_path:
             doc["path"] = [
                 [round(float(v), 6) for v in row[:3]] + [int(row[3])] for row in self.path

@@ -323,7 +323,7 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
     best_cost = math.inf
     best: tuple[int, Shot] | None = None
     time_to_first: float | None = None
-    improvements: list[tuple[float, float]] = []  # (time_s, C_path as the search costs it)
+    improvements: list[tuple[float, float, int]] = []  # (time_s, C_path as searched, expansions)
     expanded: list[int] = []
     countdown = 0
     stop_reason = "exhausted"
@@ -400,7 +400,7 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
                 found_at = time.perf_counter() - t0
                 if time_to_first is None:
                     time_to_first = found_at
-                improvements.append((found_at, best_cost))
+                improvements.append((found_at, best_cost, len(expanded)))
                 if config.stop_at_first_connection:
                     stop_reason = "found"
                     break
@@ -466,7 +466,7 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         cost=cost,
         time_to_first_s=time_to_first,
         # The search's g + shot cost equals C_path up to sampling; report the exact last value.
-        improvements=(*improvements[:-1], (improvements[-1][0], cost.total)),
+        improvements=(*improvements[:-1], (improvements[-1][0], cost.total, improvements[-1][2])),
         stop_reason=stop_reason,
         visited_poses=visited,
     )

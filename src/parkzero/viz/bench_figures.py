@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 
 from parkzero.viz.figures import draw_scenario, write_figure
 
-PLANNER_COLOURS = {"hybrid_astar": "#1f77b4", "mcts": "#d62728"}
+PLANNER_COLOURS = {"hybrid_astar": "#1f77b4", "hybrid_astar_tuned": "#2ca02c", "mcts": "#d62728"}
 
 
 def plot_bench(rows: list[dict], out_png) -> None:

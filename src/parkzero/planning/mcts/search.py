@@ -98,7 +98,7 @@ class Search:
         self._best: Candidate | None = None  # kept up to date: done() asks every iteration
         self._connected_cost: dict[int, float] = {}  # node -> cost of the path it closes
         self._tested: set[int] = set()  # nodes whose connection has been tested
-        self.improvements: list[tuple[float, float]] = []
+        self.improvements: list[tuple[float, float, int]] = []  # (time_s, cost, iterations)
         self.expansions = 0
         self.simulations = 0
         self.t0 = time.perf_counter()
@@ -227,7 +227,7 @@ class Search:
             self._connected_cost[node] = candidate.cost
             if self._best is None or candidate.cost < self._best.cost:
                 self._best = candidate
-                self.improvements.append((candidate.time_s, candidate.cost))
+                self.improvements.append((candidate.time_s, candidate.cost, self.expansions))
 
     def _test_likely_children(self, leaf: int) -> None:
         """The connection of the leaf's `connect_children` most probable living children."""
