@@ -98,7 +98,7 @@ def result_row(
         "time_to_quality_s": time_to_quality,
         # MCTS iterations (Hybrid A* expansions) done when the path met the target
         "expansions_to_quality": result.expansions_to_cost(target)
-        if time_to_quality is not None
+        if (time_to_quality is not None and target is not None)
         else None,
         "time_limit_s": cfg.time_limit_s,
         "target_from": None,  # MCTS: the baseline whose path set the target
