@@ -37,10 +37,10 @@ parallel, diagonal opposite diagonal or parallel, perpendicular opposite anythin
 
 Slack and widths by level (L = 4.689 m vehicle length, W = 1.942 m width; ``lot_level_ranges``):
 
-    parallel slot length   normal L + 1.2 .. 1.6  complex L + 1.05 .. 1.2  extreme L + 0.5 .. 0.7
-                           (gap between the bumpers of the two neighbours). Complex starts at
-                           L + 1.05 because below about L + 1.0 half the slack is under 0.5 m and no
-                           0.5 m motion leaves the slot: extreme needs shorter motions
+    parallel slot length   normal L + 1.2 .. 1.6   complex L + 0.8 .. 1.1   extreme L + 0.5 .. 0.7
+                           (gap between the bumpers of the two neighbours). Below about L + 1.0
+                           half the slack is under 0.5 m and no whole 0.5 m step leaves the slot:
+                           the planners' cut motions (planning/motions.py) do
     bay width              normal W + 0.9 .. 1.2   complex W + 0.6 .. 0.9   extreme W + 0.4 .. 0.6
                            (across the bay's axis; every bay row of the lot uses the same band)
     aisle width            the top / middle / bottom third of [A_min, 6.5 m] for normal / complex /

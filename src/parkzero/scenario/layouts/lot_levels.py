@@ -18,7 +18,7 @@ MIN_AISLE_WIDTH_M = {ParkingKind.PARALLEL: 3.5, ParkingKind.PERPENDICULAR: 4.1}
 MIN_AISLE_DIAGONAL_45_M, MIN_AISLE_DIAGONAL_60_M = 3.5, 4.0
 DIAGONAL_ANGLE_DEG = (45.0, 60.0)
 # Slack over the vehicle's length (parallel) or width (bays), by level.
-PARALLEL_SLACK_M = {Level.NORMAL: (1.2, 1.6), Level.COMPLEX: (1.05, 1.2), Level.EXTREME: (0.5, 0.7)}
+PARALLEL_SLACK_M = {Level.NORMAL: (1.2, 1.6), Level.COMPLEX: (0.8, 1.1), Level.EXTREME: (0.5, 0.7)}
 BAY_SLACK_M = {Level.NORMAL: (0.9, 1.2), Level.COMPLEX: (0.6, 0.9), Level.EXTREME: (0.4, 0.6)}
 CROSS_AISLE_WIDTH_M = {
     Level.NORMAL: (6.0, 6.5),
