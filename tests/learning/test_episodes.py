@@ -20,7 +20,7 @@ def _mcts(**kw):
 def test_run_episodes_is_deterministic_and_balanced():
     scenes = [make_scenario(), cluttered()]
     torch.manual_seed(0)
-    evaluator = NetworkEvaluator(PolicyValueNet(17, 14, SMALL_NET), SMALL_FEATURES)
+    evaluator = NetworkEvaluator(PolicyValueNet(SMALL_FEATURES.num_channels, 14, SMALL_NET), SMALL_FEATURES)
     runs = [
         run_episodes(
             scenes,

@@ -6,15 +6,16 @@ from learning_helpers import make_scenario, square
 
 from parkzero.learning.features import (
     CHANNEL_NAMES,
+    ROUTE_CHANNELS,
     FeatureConfig,
     FeatureRenderer,
     rasterise_scenario,
 )
 from parkzero.planning.mcts.evaluators import NodeBatch
-from parkzero.scenario import Obstacle, ObstacleKind
+from parkzero.scenario import Bounds, Obstacle, ObstacleKind, Pose, Scenario
 from parkzero.vehicle import VehicleParams, footprint_corners
 
-CH = {name: i for i, name in enumerate(CHANNEL_NAMES)}
+CH = {name: i for i, name in enumerate(CHANNEL_NAMES + ROUTE_CHANNELS)}
 
 
 def _batch(scenes, scene_index, pose, parent=None, target=None, gear=None, steer=None):
@@ -70,9 +71,18 @@ def test_shapes_channels_and_dtype(open_scenario, cluttered_scenario):
         [open_scenario, cluttered_scenario], [0, 1, 1], [[0, 0, 0], [1, 2, 0.5], [3, -1, 2]]
     )
     x = renderer.render(batch)
-    assert x.shape == (3, len(CHANNEL_NAMES), 32, 32) == (3, *renderer.shape)
-    assert x.dtype == np.float32 and renderer.channel_names == CHANNEL_NAMES
-    assert len(CHANNEL_NAMES) == len(set(CHANNEL_NAMES)) == renderer.num_channels == 17
+    names = CHANNEL_NAMES + ROUTE_CHANNELS
+    assert x.shape == (3, len(names), 32, 32) == (3, *renderer.shape)
+    assert x.dtype == np.float32 and renderer.channel_names == names
+    assert len(names) == len(set(names)) == renderer.num_channels == 19
+    # A model from before the route planes: 17 channels, the same ones first.
+    old = FeatureConfig.from_dict(
+        {k: v for k, v in FeatureConfig().to_dict().items() if k != "route"}
+    )
+    assert not old.route and old.num_channels == 17 and old.channel_names == CHANNEL_NAMES
+    assert np.array_equal(
+        FeatureRenderer(FeatureConfig(grid_size=32, route=False)).render(batch), x[:, :17]
+    )
     assert [c for c in CHANNEL_NAMES if c.startswith("obstacle_")] == [
         f"obstacle_{k.value}" for k in ObstacleKind
     ]
@@ -264,3 +274,35 @@ def test_rasteriser_equals_the_cell_by_cell_reference_with_overlaps_and_many_pol
     sc = make_scenario("many", obstacles=obstacles)
     for r in (0.25, 0.5):
         assert np.array_equal(rasterise_scenario(sc, r).mask_yx, _reference_raster(sc, r))
+
+
+def test_route_planes_point_downhill_round_obstacles_to_the_target():
+    """A wall between the car and the target: straight ahead is nearer as the crow flies but
+    farther by the route round the wall's end; route_delta says so, and route_to_go is the node's
+    own obstacle-aware distance."""
+    wall = Obstacle(ObstacleKind.WALL, ((5.7, -8.0), (6.3, -8.0), (6.3, 8.0), (5.7, 8.0)))
+    scene = Scenario(
+        "wall-000", VehicleParams(), Pose(12.0, 0.0, 0.0), Pose(0.0, 0.0, 0.0),
+        Bounds(-10.0, 30.0, -15.0, 15.0), (wall,),
+    )  # fmt: skip
+    cfg = FeatureConfig(grid_size=32, resolution_m=1.0)
+    renderer = FeatureRenderer(cfg)
+    pose, target = np.array([0.0, 0.0, 0.0]), np.array([12.0, 0.0, 0.0])
+    x = renderer.render(_batch([scene], [0], pose, target=target))[0]
+    delta, to_go = x[CH["route_delta"]], x[CH["route_to_go"]]
+    grid = renderer.route_grid(scene, target[:2])
+    d_node = float(grid.lookup(pose[None, :2])[0])
+    assert d_node > 12.0 + 4.0  # round the wall's end, not through it
+    assert np.allclose(to_go, min(1.0, d_node / (2 * cfg.route_scale_m)))
+    world = _cell_centres_world(renderer, pose)
+    expected = np.clip((grid.lookup(world) - d_node) / cfg.route_scale_m, -1, 1)
+    finite = np.isfinite(grid.lookup(world))
+    assert np.allclose(delta[finite], expected[finite], atol=1e-5)
+    assert np.all(delta[~finite] == 1.0)  # inside the wall: no route
+    # Row 0 is straight ahead, column 0 to the left: the cells at the wall's ends (8 m to
+    # either side) are downhill, the cell just before the wall is not.
+    i_ahead, j_mid = 16 - 5 - 1, 16  # about 5 m ahead, on the axis
+    assert delta[i_ahead, j_mid] > -0.1
+    assert delta[16 - 6, 4] < -0.1 and delta[16 - 6, 27] < -0.1  # (5.5, +-11.5) m
+    # Cached: the same scene and target build one grid.
+    assert renderer.route_grid(scene, target[:2]) is grid

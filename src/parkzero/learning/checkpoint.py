@@ -104,7 +104,7 @@ def read_checkpoint(path: str | os.PathLike) -> dict:
 
 def model_from_config(config: dict) -> tuple[PolicyValueNet, FeatureConfig]:
     """An (untrained) model and the feature config described by a checkpoint's "config"."""
-    features = FeatureConfig(**config["features"])
+    features = FeatureConfig.from_dict(config["features"])
     model = PolicyValueNet(
         int(config["in_channels"]), int(config["num_actions"]), NetConfig(**config["net"])
     )
@@ -148,7 +148,7 @@ def load_evaluator(path: str | os.PathLike, device: str | torch.device = "cpu") 
         model = torch.jit.freeze(model.eval())
         return NetworkEvaluator(
             model,
-            FeatureConfig(**meta["features"]),
+            FeatureConfig.from_dict(meta["features"]),
             device,
             num_actions=int(meta["num_actions"]),
             actions=meta.get("actions"),

@@ -20,7 +20,14 @@ Channels (``CHANNEL_NAMES``):
 - ``gear``, ``steer``, ``parent_gear``, ``parent_steer``: constant planes in [-1, 1] (gear +1/-1,
   0 at a root; steering divided by the vehicle's max steering angle);
 - ``target_dx``, ``target_dy``, ``target_cos``, ``target_sin``: the target pose in the car's frame,
-  the offsets divided by target_scale_m and clipped to [-1, 1].
+  the offsets divided by target_scale_m and clipped to [-1, 1];
+- with ``route`` (the default): ``route_delta``, the obstacle-aware 2-D distance to the target
+  (Hybrid A*'s grid heuristic, `planning.heuristics`, at route_resolution_m) at each cell less the
+  node's own, over route_scale_m, clipped to [-1, 1] (1 where the target cannot be reached), and
+  ``route_to_go``, the node's own distance over 2 x route_scale_m (constant). The crop sees 32 m;
+  in a car park the target is often 20-45 m away round rows of cars, and which way leads there
+  is what the route planes show: downhill. The grid is built once per scene and target (a few
+  ms) and cached.
 
 Obstacles are rasterised once per scenario into a scene-aligned bitmask (one bit per kind) at
 static_resolution_m -- a cell is set when a polygon covers its centre or an edge crosses it -- grown
@@ -40,6 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic
 from parkzero.planning.mcts.evaluators import NodeBatch
 from parkzero.scenario import ObstacleKind, Scenario
 from parkzero.vehicle import VehicleParams
@@ -61,7 +69,8 @@ CHANNEL_NAMES: tuple[str, ...] = (
     "target_cos",
     "target_sin",
 )
-_CH = {name: i for i, name in enumerate(CHANNEL_NAMES)}
+ROUTE_CHANNELS: tuple[str, ...] = ("route_delta", "route_to_go")
+_CH = {name: i for i, name in enumerate(CHANNEL_NAMES + ROUTE_CHANNELS)}
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,6 +84,11 @@ class FeatureConfig:
     supersample: int = 1  # static layers: s x s sample points per crop cell, OR-ed
     target_scale_m: float = 20.0  # target_dx / target_dy = offset / this, clipped to [-1, 1]
     cache_size: int = 512  # scenarios whose static raster is kept
+    route: bool = True  # the route planes (route_delta, route_to_go)
+    route_resolution_m: float = 1.0  # node spacing of the route grid (the crop's cell by default)
+    route_scale_m: float = 16.0  # half the default crop: the largest distance change inside it
+    # (scene, target) route grids kept: a learner's replay window holds a few hundred episodes
+    route_cache_size: int = 2048
 
     def __post_init__(self) -> None:
         def positive_int(name: str, minimum: int) -> None:
@@ -94,8 +108,17 @@ class FeatureConfig:
         positive_int("supersample", 1)
         positive_int("dilate_cells", 0)
         positive_int("cache_size", 1)
-        for name in ("resolution_m", "static_resolution_m", "target_scale_m"):
+        positive_int("route_cache_size", 1)
+        for name in (
+            "resolution_m",
+            "static_resolution_m",
+            "target_scale_m",
+            "route_resolution_m",
+            "route_scale_m",
+        ):
             positive_float(name)
+        if not isinstance(self.route, bool):
+            raise ValueError(f"features.route must be true or false, got {self.route!r}")
         if self.static_resolution_m > self.resolution_m:
             raise ValueError(
                 f"features.static_resolution_m must be <= resolution_m ({self.resolution_m!r}), "
@@ -108,11 +131,20 @@ class FeatureConfig:
         return self.grid_size * self.resolution_m
 
     @property
+    def channel_names(self) -> tuple[str, ...]:
+        return CHANNEL_NAMES + (ROUTE_CHANNELS if self.route else ())
+
+    @property
     def num_channels(self) -> int:
-        return len(CHANNEL_NAMES)
+        return len(self.channel_names)
 
     def to_dict(self) -> dict:
         return {name: getattr(self, name) for name in self.__slots__}
+
+    @staticmethod
+    def from_dict(doc: dict) -> FeatureConfig:
+        """The config a model recorded; models from before the route planes have none."""
+        return FeatureConfig(**{"route": False, **doc})
 
 
 # ---------------------------------------------------------------------------- static raster
@@ -282,21 +314,22 @@ class FeatureRenderer:
         self._cell_x32 = self.cell_x_m.astype(np.float32)
         self._cell_y32 = self.cell_y_m.astype(np.float32)
         self._cache: OrderedDict[str, tuple[Scenario, StaticRaster]] = OrderedDict()
+        self._routes: OrderedDict[tuple, tuple[Scenario, GridHeuristic]] = OrderedDict()
         self._own_footprints: dict[VehicleParams, np.ndarray] = {}
         self.cache_misses = 0
 
     @property
     def channel_names(self) -> tuple[str, ...]:
-        return CHANNEL_NAMES
+        return self.config.channel_names
 
     @property
     def num_channels(self) -> int:
-        return len(CHANNEL_NAMES)
+        return self.config.num_channels
 
     @property
     def shape(self) -> tuple[int, int, int]:
         n = self.config.grid_size
-        return (len(CHANNEL_NAMES), n, n)
+        return (self.num_channels, n, n)
 
     # ------------------------------------------------------------------ cache
     def static_raster(self, scenario: Scenario) -> StaticRaster:
@@ -315,6 +348,44 @@ class FeatureRenderer:
             self._cache.popitem(last=False)
         return raster
 
+    def route_grid(self, scenario: Scenario, target_xy: np.ndarray) -> GridHeuristic:
+        """The scene's obstacle-aware distance grid to target_xy, cached per scene and target."""
+        key = (scenario.name, round(float(target_xy[0]), 4), round(float(target_xy[1]), 4))
+        hit = self._routes.get(key)
+        if hit is not None and (hit[0] is scenario or hit[0] == scenario):
+            self._routes.move_to_end(key)
+            return hit[1]
+        grid = build_grid_heuristic(scenario, target_xy, self.config.route_resolution_m)
+        self._routes[key] = (scenario, grid)
+        while len(self._routes) > self.config.route_cache_size:
+            self._routes.popitem(last=False)
+        return grid
+
+    def _route_layers(self, scene: Scenario, pose: np.ndarray, target: np.ndarray, out, rows):
+        """route_delta and route_to_go of nodes `rows` (poses [m, 3], targets [m, 3]) of a scene."""
+        scale = self.config.route_scale_m
+        c, s = np.cos(pose[:, 2:3]), np.sin(pose[:, 2:3])
+        gx, gy = self.cell_x_m, self.cell_y_m
+        cells = np.stack(
+            [pose[:, 0:1] + c * gx - s * gy, pose[:, 1:2] + s * gx + c * gy], axis=-1
+        )  # [m, H * W, 2]
+        # In lockstep batches nodes of one scene share a target; group them by it all the same.
+        keys = np.round(target[:, :2], 4)
+        for key in np.unique(keys, axis=0):
+            sel = np.flatnonzero(np.all(keys == key, axis=1))
+            grid = self.route_grid(scene, key)
+            d_node = grid.lookup(pose[sel, :2])  # [k]
+            d_cell = grid.lookup(cells[sel])  # [k, H * W]
+            with np.errstate(invalid="ignore"):
+                delta = np.where(
+                    np.isfinite(d_cell) & np.isfinite(d_node[:, None]),
+                    (d_cell - d_node[:, None]) / scale,
+                    1.0,
+                )
+            out[rows[sel], _CH["route_delta"]] = np.clip(delta, -1.0, 1.0)
+            to_go = np.where(np.isfinite(d_node), d_node / (2.0 * scale), 1.0)
+            out[rows[sel], _CH["route_to_go"]] = np.clip(to_go, 0.0, 1.0)[:, None]
+
     def _own_footprint(self, vehicle: VehicleParams) -> np.ndarray:
         """footprint_current: the car at the crop's centre, the same image at every node."""
         mask = self._own_footprints.get(vehicle)
@@ -327,10 +398,10 @@ class FeatureRenderer:
     def render(self, batch: NodeBatch) -> np.ndarray:
         """features_nchw [B, C, H, W] float32 of the batch's nodes."""
         cfg = self.config
-        b, n = len(batch), cfg.grid_size
-        out = np.zeros((b, len(CHANNEL_NAMES), n * n), dtype=np.float32)
+        b, n, channels = len(batch), cfg.grid_size, cfg.num_channels
+        out = np.zeros((b, channels, n * n), dtype=np.float32)
         if b == 0:
-            return out.reshape(b, len(CHANNEL_NAMES), n, n)
+            return out.reshape(b, channels, n, n)
         pose = np.asarray(batch.pose, dtype=float)
         scene_index = np.asarray(batch.scene_index)
         rel_parent = to_ego(pose, np.asarray(batch.parent_pose, dtype=float))
@@ -347,6 +418,9 @@ class FeatureRenderer:
             out[rows, _CH["footprint_current"]] = self._own_footprint(vehicle)
             out[rows, _CH["footprint_parent"]] = _rect_mask(gx, gy, rel_parent[rows], vehicle)
             out[rows, _CH["footprint_target"]] = _rect_mask(gx, gy, rel_target[rows], vehicle)
+            if cfg.route:
+                target = np.asarray(batch.target_pose, dtype=float)[rows]
+                self._route_layers(scene, pose[rows], target, out, rows)
         scale = cfg.target_scale_m
         planes = {
             "gear": np.clip(np.asarray(batch.gear, dtype=float), -1, 1),
@@ -362,7 +436,7 @@ class FeatureRenderer:
         }
         for name, value in planes.items():
             out[:, _CH[name]] = value[:, None]
-        return out.reshape(b, len(CHANNEL_NAMES), n, n)
+        return out.reshape(b, channels, n, n)
 
     def _static_layers(self, scene: Scenario, pose: np.ndarray, out: np.ndarray, rows) -> None:
         """Obstacle and out-of-bounds layers of nodes `rows` (poses [m, 3]) of one scene."""
@@ -403,6 +477,7 @@ class FeatureRenderer:
 __all__ = [
     "CHANNEL_NAMES",
     "OBSTACLE_KINDS",
+    "ROUTE_CHANNELS",
     "FeatureConfig",
     "FeatureRenderer",
     "StaticRaster",
