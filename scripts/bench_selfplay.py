@@ -17,7 +17,7 @@ from omegaconf import OmegaConf
 
 from parkzero.cli.config import conf_dir
 from parkzero.cli.train import _setup
-from parkzero.distributed import tasks
+from parkzero.distributed import local_ray, tasks
 from parkzero.distributed.actors import SelfPlayWorker
 
 
@@ -92,12 +92,12 @@ def main() -> None:
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
         cfg = compose(config_name="train", overrides=args.overrides)
     setup = _setup(cfg, OmegaConf.to_container(cfg, resolve=True))
-    ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False)
+    local_ray.start(num_cpus=2)  # loopback only
     rows = [
         selfplay(setup, w, args.tasks, args.episodes_per_task, f"{args.out}/replay-{w}")
         for w in (1, 2)
     ]
-    ray.shutdown()
+    local_ray.stop()
     rows.append(learner_rate(setup, f"{args.out}/replay-2", args.learner_steps))
     for row in rows:
         print(json.dumps(row))

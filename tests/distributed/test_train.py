@@ -128,18 +128,12 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
 
 @pytest.fixture(scope="module")
 def ray_cluster():
-    import ray
+    from parkzero.distributed import local_ray
 
     ray_tmp = _short_tmp()
-    ray.init(
-        num_cpus=2,
-        include_dashboard=False,
-        _node_ip_address="127.0.0.1",
-        log_to_driver=False,
-        _temp_dir=ray_tmp,
-    )
+    local_ray.start(num_cpus=2, temp_dir=ray_tmp)  # as the driver starts it: loopback only
     yield
-    ray.shutdown()
+    local_ray.stop()
     _kill_all(ray_tmp)
 
 

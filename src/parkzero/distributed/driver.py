@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import sys
 import time
 import traceback
@@ -20,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from parkzero.distributed import tasks
+from parkzero.distributed import local_ray, tasks
 from parkzero.distributed.settings import TrainConfig
 from parkzero.scenario.io import atomic_write_text
 
@@ -114,15 +113,9 @@ def _ray_init(setup: TrainingSetup) -> bool:
     if setup.cluster_address:
         ray.init(address=setup.cluster_address, log_to_driver=False)
     else:
-        # A local instance: bound to loopback, no dashboard. Ray has no authentication, so its ports
-        # must never face an untrusted network.
-        ray.init(
-            num_cpus=setup.num_cpus or os.cpu_count(),
-            include_dashboard=False,
-            _node_ip_address="127.0.0.1",
-            log_to_driver=False,
-            _temp_dir=setup.temp_dir,
-        )
+        # A local instance: loopback only (checked), no dashboard. Its ports must never face a
+        # network; local_ray says why _node_ip_address alone does not do it.
+        local_ray.start(num_cpus=setup.num_cpus, temp_dir=setup.temp_dir)
     return True
 
 
@@ -531,6 +524,4 @@ def train(setup: TrainingSetup, run_dir: Path, resume: bool, display=None) -> di
         raise
     finally:
         if started_ray:
-            import ray
-
-            ray.shutdown()
+            local_ray.stop()
