@@ -10,9 +10,12 @@ from hydra import compose, initialize_config_dir
 
 from parkzero.cli.config import conf_dir
 
-# Smaller than train=smoke: a few learner steps, two evaluations.
+# Smaller than train=smoke: a few learner steps, two evaluations. The step count ends these runs,
+# never the wall-clock budget: smoke's 120 s ran out on a loaded machine and cut off the steps and
+# evaluations the tests count (each test bounds its own time with timeouts).
 FAST = [
     "train=smoke",
+    "train.time_budget_s=3600",
     "train.max_learner_steps=20",
     "train.checkpoint_every_steps=5",
     "train.eval.every_steps=10",

@@ -52,6 +52,7 @@ def _wait_nodes(address: str, count: int, timeout_s: float = 90) -> None:
     raise AssertionError(f"cluster at {address} did not reach {count} nodes")
 
 
+@pytest.mark.timeout(1200)  # two node starts and a training, each bounded below
 def test_training_runs_across_a_head_and_a_second_node(tmp_path):
     port = _free_port()
     address = f"127.0.0.1:{port}"

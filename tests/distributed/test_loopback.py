@@ -33,6 +33,7 @@ def _sample(pid: int, marker: str, seen: dict) -> None:
         seen[(listener.pid, listener.ip, listener.port)] = listener
 
 
+@pytest.mark.timeout(600)
 def test_a_local_run_listens_on_loopback_only(tmp_path):
     run_dir = tmp_path / "run"
     ray_tmp = _short_tmp()

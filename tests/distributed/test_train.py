@@ -60,6 +60,7 @@ def _wait_for(predicate, timeout_s: float, what: str) -> None:
         time.sleep(0.5)
 
 
+@pytest.mark.timeout(1200)  # two sessions of a training, each bounded below, on a busy machine
 def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
     run_dir = tmp_path / "run"
     ray_tmp = _short_tmp()
@@ -105,7 +106,7 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
         cwd=tmp_path,
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=600,
     )
     _kill_all(ray_tmp2)
     assert done.returncode == 0, done.stderr[-3000:]
@@ -132,7 +133,7 @@ def ray_cluster():
 
     ray_tmp = _short_tmp()
     local_ray.start(num_cpus=2, temp_dir=ray_tmp)  # as the driver starts it: loopback only
-    yield
+    yield ray_tmp
     local_ray.stop()
     _kill_all(ray_tmp)
 
@@ -146,10 +147,19 @@ def _setup(tmp_path, overrides=()):
     return build_setup(cfg, OmegaConf.to_container(cfg, resolve=True))
 
 
-def _selfplay_pids() -> list[int]:
-    return [p for p in _leftovers("ray::SelfPlayWorker") if p != os.getpid()]
+def _selfplay_pids(ray_tmp: str) -> list[int]:
+    """This test's own self-play workers: the machine may run other trainings beside it."""
+    from parkzero.distributed.processes import run_processes
+
+    pids = []
+    for proc in run_processes(None, ray_tmp):
+        with contextlib.suppress(Exception):
+            if "ray::SelfPlayWorker" in " ".join(proc.cmdline()):
+                pids.append(proc.pid)
+    return pids
 
 
+@pytest.mark.timeout(900)
 def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch, ray_cluster):
     from parkzero.distributed.driver import train
 
@@ -162,7 +172,7 @@ def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch,
         deadline = time.monotonic() + 200
         while time.monotonic() < deadline and not killed:
             if any((run_dir / "replay").glob("shard-*.parquet")):
-                pids = _selfplay_pids()
+                pids = _selfplay_pids(ray_cluster)
                 if pids:
                     os.kill(pids[0], signal.SIGKILL)
                     killed.append(pids[0])
@@ -175,12 +185,13 @@ def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch,
     thread.join(timeout=5)
     assert killed, "no self-play worker was found to kill"
     assert summary["step"] == 25
-    assert summary["worker_restarts"] >= 1 or summary["tasks_failed"] >= 1
+    assert summary["worker_restarts"] >= 1  # seen by the new pid of the restarted worker
     assert shards_read_back(run_dir) > 0
     _, run = mlflow_run(run_dir)
     assert run.info.status == "FINISHED"
 
 
+@pytest.mark.timeout(900)
 def test_a_learner_error_leaves_a_usable_checkpoint_and_a_failed_run(
     tmp_path, monkeypatch, ray_cluster
 ):

@@ -80,6 +80,7 @@ def _resumed_config(cfg: DictConfig) -> tuple[DictConfig, Path]:
 def train_main(cfg: DictConfig) -> int:
     from parkzero.distributed.driver import train
     from parkzero.distributed.progress import LiveDisplay
+    from parkzero.tracking import require_reachable
 
     display_on = bool(cfg.display)
     if cfg.resume:
@@ -93,6 +94,8 @@ def train_main(cfg: DictConfig) -> int:
             )
         cfg.run_dir = str(run_dir)
         resume = False
+    if cfg.tracking.uri:  # before torch and Ray load: a server that is not there fails in seconds
+        require_reachable(cfg.tracking.uri)
     composed = OmegaConf.to_container(cfg, resolve=True)
     setup = _setup(cfg, composed)
     with LiveDisplay(enabled=display_on) as display:

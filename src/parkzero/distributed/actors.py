@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
 
@@ -80,3 +81,16 @@ class SelfPlayWorker:
         return tasks.evaluate(
             spec, ref, self.evaluator, self.ctx, self.worlds, epsilon, time_limit_s, keep_path
         )
+
+
+def stop_workers(workers: list) -> None:
+    """Kill the self-play actors and so the tasks they run: a run's stop path.
+
+    ray.cancel cannot do it: force=True is refused for actor tasks ("not supported for actor
+    tasks"), and without force a running task of a regular actor only gets a flag it would have to
+    poll. Killing loses the episodes in flight, as kill -9 would; a shard being written stays a
+    .tmp- file, which the next writer with that worker id removes.
+    """
+    for worker in workers:
+        with contextlib.suppress(Exception):  # already dead, or Ray already shut down
+            ray.kill(worker, no_restart=True)

@@ -123,9 +123,10 @@ class Driver:
     def __init__(self, setup: TrainingSetup, run_dir: Path, resume: bool, display=None) -> None:
         import torch
 
-        from parkzero.learning.learner import Learner, latest_checkpoint
+        from parkzero.learning.learner import Learner
         from parkzero.learning.net import PolicyValueNet
         from parkzero.learning.replay import ReplayReader
+        from parkzero.learning.resume import load_newest_valid
         from parkzero.tracking import Tracker
 
         self.setup = setup
@@ -144,13 +145,18 @@ class Driver:
             model, ctx.features, setup.learner, device, np.random.default_rng(self.cfg.seed)
         )
         self.reader = ReplayReader(self.dirs.replay)
-        self.tracker = Tracker(setup.tracking_uri, setup.experiment, setup.artifact_uri)
+        self.tracker = Tracker(
+            setup.tracking_uri,
+            setup.experiment,
+            setup.artifact_uri,
+            backlog=self.dirs.root / "tracking_backlog.jsonl",  # what a server outage missed
+        )
         if resume:
             info = self.dirs.read_run_json()
             self.tracker.resume(info["mlflow_run_id"])
-            latest = latest_checkpoint(self.dirs.checkpoints)
-            if latest is not None:
-                self.reader.cursor = self.learner.load_checkpoint(latest)
+            loaded = load_newest_valid(self.learner, self.dirs.checkpoints)  # skips bad ones
+            if loaded is not None:
+                self.reader.cursor = loaded[1]
             self.counters = Counters.from_dict(self.learner.meta.get("counters"))
             self.tracker.set_tag("parkzero.resumed_at_step", str(self.learner.step))
         else:
@@ -178,6 +184,8 @@ class Driver:
         self.last_eval: dict = {}
         self.rate_window: list[tuple[float, int]] = []
         self._inflight: dict = {}  # self-play task ref -> the worker running it
+        self._workers: list = []  # the self-play actors, killed by stop_workers()
+        self._worker_pids: dict[str, int] = {}  # worker id -> the pid that last reported
         self._phase = "training"
 
     # ------------------------------------------------------------------ files
@@ -257,8 +265,7 @@ class Driver:
                 busy.discard(w)
                 try:
                     results[i] = ray.get(ref)
-                except ray.exceptions.RayActorError:
-                    self.counters.worker_restarts += 1
+                except ray.exceptions.RayActorError:  # the restart is counted by its new pid
                     queue.insert(0, (i, (method, args)))
             self._refresh()
         return [results[i] for i in range(len(calls))]
@@ -376,6 +383,13 @@ class Driver:
             "last_eval": self.last_eval,
         }
 
+    def stop_workers(self) -> None:
+        from parkzero.distributed.actors import stop_workers
+
+        stop_workers(self._workers)
+        self._workers = []
+        self._inflight.clear()
+
     # ------------------------------------------------------------------ main loop
     def _budget_left(self) -> bool:
         return (
@@ -409,7 +423,7 @@ class Driver:
         import ray
 
         phase_start = self.learner.step
-        workers = self._start_workers()
+        workers = self._workers = self._start_workers()
         self._load_references(workers)
         if self.counters.evaluations == 0:
             self._evaluate(workers)  # step 0: the untrained network, the left end of Fig. 5a
@@ -432,7 +446,6 @@ class Driver:
                 except ray.exceptions.RayActorError:
                     # The worker died mid-task; Ray restarts it. Its shard, if any, was never renamed.
                     self.counters.tasks_failed += 1
-                    self.counters.worker_restarts += 1
                     continue
                 except ray.exceptions.RayTaskError as err:
                     self.counters.tasks_failed += 1
@@ -440,6 +453,10 @@ class Driver:
                     continue
                 c = self.counters
                 c.tasks_done += 1
+                # A restarted worker reports a new pid: counted whether it died busy or idle.
+                if self._worker_pids.setdefault(stats["worker_id"], stats["pid"]) != stats["pid"]:
+                    self._worker_pids[stats["worker_id"]] = stats["pid"]
+                    c.worker_restarts += 1
                 if stats.get("node_id") and stats["node_id"] not in c.nodes:
                     c.nodes.append(stats["node_id"])
                 c.episodes += stats["episodes"]
@@ -489,13 +506,13 @@ class Driver:
         self.tracker.log_artifact(latest, "checkpoints")
         model = self.learner.export_torchscript(self.dirs.root / "model.pt")
         self.tracker.log_artifact(model, "checkpoints")
-        for ref in inflight:
-            ray.cancel(ref, force=True)
+        self.stop_workers()  # their in-flight episodes are lost, as a kill would lose them
         summary = {
             **self.snapshot("finished"),
             "steps_this_session": self.learner.step - phase_start,
             "model": str(model),
             "latest_checkpoint": str(latest),
+            "tracking": self.tracker.report(),  # what a tracking server outage left unlogged
         }
         atomic_write_text(
             self.dirs.root / "summary.json", json.dumps(summary, indent=1, default=str) + "\n"
@@ -507,6 +524,9 @@ class Driver:
 
 def train(setup: TrainingSetup, run_dir: Path, resume: bool, display=None) -> dict:
     """Run (or resume) a training; on an error, save what we have and mark the MLflow run FAILED."""
+    from parkzero.tracking import require_reachable
+
+    require_reachable(setup.tracking_uri)  # before Ray starts: a wrong URI fails in seconds
     started_ray = _ray_init(setup)
     driver = None
     try:
@@ -523,5 +543,7 @@ def train(setup: TrainingSetup, run_dir: Path, resume: bool, display=None) -> di
             driver.tracker.finish(status)
         raise
     finally:
+        if driver is not None:
+            driver.stop_workers()  # on every way out: no actor keeps working (or holding CPUs)
         if started_ray:
             local_ray.stop()

@@ -1,5 +1,6 @@
 """MLflow tracking (the only package that imports mlflow)."""
 
 from parkzero.tracking.mlflow_run import Tracker, flatten, local_store
+from parkzero.tracking.server import TrackingError, require_reachable
 
-__all__ = ["Tracker", "flatten", "local_store"]
+__all__ = ["Tracker", "TrackingError", "flatten", "local_store", "require_reachable"]
