@@ -141,6 +141,7 @@ def test_a_run_outlives_its_server_and_the_resume_logs_what_it_missed(tmp_path, 
             str(BIN / "parkzero-train"),
             *FAST,
             "train.max_learner_steps=20",
+            "train.eval.plots=2",  # a plan figure of every scenario that MCTS solves
             f"run_dir={run_dir}",
             f"tracking.uri={server.uri}",
             f"cluster.temp_dir={ray_tmp}",
@@ -207,7 +208,9 @@ def test_a_run_outlives_its_server_and_the_resume_logs_what_it_missed(tmp_path, 
     run = client.get_run(run_id)
     assert run.info.status == "FINISHED"
     eval_steps = {m.step for m in client.get_metric_history(run_id, "eval/mcts_time_median_s")}
-    assert {0, 10, 20, 30} <= eval_steps  # 20 was logged from the backlog
+    # Step 0 before the outage, the evaluations during it (every ~10 steps, and the final one at
+    # 20) from the backlog, and 30 after the resume.
+    assert {0, 20, 30} <= eval_steps and any(0 < s < 20 for s in eval_steps), eval_steps
     logged = {
         (key, m.step, m.value)
         for key in {k for k, _, _ in missed_values}
@@ -224,9 +227,13 @@ def test_a_run_outlives_its_server_and_the_resume_logs_what_it_missed(tmp_path, 
     assert any(n.startswith("ckpt-") for n in names("checkpoints"))
     figures = names("figures")
     assert "fig5a.png" in figures
-    plan_dirs = [n for n in figures if n.startswith("step")]
-    assert plan_dirs and all(
-        any(p.startswith("plan-") for p in names(f"figures/{d}")) for d in plan_dirs
-    )
+    solved_at = [
+        e["step"]
+        for e in map(json.loads, (run_dir / "eval_history.jsonl").read_text().splitlines())
+        if e["eval/mcts_success_rate"] > 0
+    ]
+    assert solved_at, "no evaluation solved a scenario: no plan figure to look for"
+    for step in solved_at:
+        assert any(p.startswith("plan-") for p in names(f"figures/step{step:07d}")), step
     with contextlib.suppress(OSError):
         os.rmdir(ray_tmp)
