@@ -237,7 +237,7 @@ def kill_at(session: Session, moment: str, run_dir: Path, rng: random.Random, de
         time.sleep(rng.uniform(1.0, 12.0))
         session.remember_tree()
         session.kill9()
-        return True, None
+        return None, None
     directory, prefix = {
         "shard_write": (run_dir / "replay", ".tmp-shard-"),
         "checkpoint_write": (run_dir / "checkpoints", ".tmp-ckpt-"),
@@ -303,8 +303,9 @@ def run_campaign(out: Path, kills: int, small: bool, seed: int, max_minutes: flo
                     session,
                 )
             hit, seen = kill_at(session, step["moment"], run_dir, rng, deadline)
-            record["hit"] = hit
+            record["hit"] = hit  # None for a random moment
             record["temp_file"] = seen
+            record["session_age_s"] = round(time.monotonic() - session.started, 1)
             now = snapshot(run_dir, damaged)
             record["at_kill"] = {
                 "shards": len(now.shards),
@@ -430,7 +431,7 @@ def totals(records: list[dict], end: Snapshot, run_dir: Path, out: Path) -> dict
 
 def table(report: dict) -> str:
     rows = [
-        "| kill | moment | hit | shards / rows at kill | newest ckpt | lost after resume | new rows | unreadable | damage |",
+        "| kill | moment (session age) | hit | shards / rows at kill | newest ckpt | lost after resume | new rows | unreadable | damage |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in report["kills"]:
@@ -453,7 +454,8 @@ def table(report: dict) -> str:
                 f"a worker killed before (pid {w['pid']}, restarted as {w['restarted_as']})"
             )
         rows.append(
-            f"| {r['kill']} | {r['moment']} | {'yes' if r['hit'] else 'no'} "
+            f"| {r['kill']} | {r['moment']} at {r['session_age_s']:.0f} s "
+            f"| {'–' if r['hit'] is None else 'yes' if r['hit'] else 'no'} "
             f"| {r['at_kill']['shards']} / {r['at_kill']['rows']} "
             f"| {r['at_kill']['newest_checkpoint_step']} "
             f"| {after.get('rows_lost', '–')} rows ({after.get('shards_lost_or_rewritten', '–')} shards) "

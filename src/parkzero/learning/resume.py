@@ -37,10 +37,9 @@ def load_newest_valid(
         try:
             read_checkpoint(path)
         except CheckpointError as err:
-            skipped.append(f"{path.name} ({err.problem})")
+            skipped.append(path.name)
             print(
-                f"parkzero: checkpoint {path} cannot be read ({err.problem}); "
-                "trying the one before it",
+                f"parkzero: checkpoint {path} {err.problem}; trying the one before it",
                 file=sys.stderr,
                 flush=True,
             )
