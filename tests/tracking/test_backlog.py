@@ -7,7 +7,7 @@ import socket
 
 import pytest
 
-from parkzero.tracking import Tracker, TrackingError, require_reachable
+from parkzero.tracking import Tracker, TrackingError, local_store, require_reachable
 from parkzero.tracking.backlog import Backlog
 from parkzero.tracking.server import is_remote, unreachable_reason
 
@@ -71,3 +71,46 @@ def test_a_server_that_is_not_there_is_one_line_naming_the_uri(tmp_path):
     with pytest.raises(TrackingError, match="tracking.uri"):
         Tracker(uri, "parkzero-test")
     require_reachable(f"sqlite:///{tmp_path}/mlflow.db")  # local stores are not probed
+
+
+def test_an_outage_mid_run_goes_to_the_backlog_and_out_when_the_server_answers(
+    tmp_path, monkeypatch, capsys
+):
+    """The server's absence is simulated on a local store: its calls fail and the probe says
+    'down' until it is back; nothing is lost and each value keeps its step."""
+    import parkzero.tracking.mlflow_run as mlflow_run
+
+    store = local_store(tmp_path / "runs")
+    tracker = Tracker(
+        store.tracking_uri, "parkzero-test", store.artifact_uri, backlog=tmp_path / "b.jsonl"
+    )
+    run_id = tracker.start("outage")
+    tracker.remote = True  # behave as against a server
+    down = {"now": False}
+    monkeypatch.setattr(
+        mlflow_run, "unreachable_reason", lambda uri: "Connection refused" if down["now"] else None
+    )
+    real_log_batch = tracker.client.log_batch
+
+    def log_batch(*args, **kwargs):
+        if down["now"]:
+            raise ConnectionError("Connection refused")
+        return real_log_batch(*args, **kwargs)
+
+    monkeypatch.setattr(tracker.client, "log_batch", log_batch)
+    tracker.log_metrics({"loss": 1.0}, step=1)
+    assert tracker.metric_history("loss") == [(1, 1.0)]
+    down["now"] = True
+    tracker.log_metrics({"loss": 0.5}, step=2)  # fails, finds the server gone: backlog
+    tracker.log_metrics({"loss": 0.25}, step=3)  # not tried: the server was asked < retry_s ago
+    assert "is not answering" in capsys.readouterr().err
+    assert tracker.report()["not_logged"]["metric_steps"] == [2, 3]
+    assert tracker.metric_history("loss") == [(1, 1.0), (2, 0.5), (3, 0.25)]  # figures go on
+    down["now"] = False
+    tracker.retry_s = 0.0
+    tracker.log_metrics({"loss": 0.125}, step=4)  # asks again, logs the backlog, then this
+    assert "answers again" in capsys.readouterr().err
+    assert tracker.report()["online"] and tracker.report()["replayed_entries"] == 2
+    history = [(m.step, m.value) for m in tracker.client.get_metric_history(run_id, "loss")]
+    assert sorted(history) == [(1, 1.0), (2, 0.5), (3, 0.25), (4, 0.125)]
+    assert not (tmp_path / "b.jsonl").exists()
