@@ -15,7 +15,7 @@ import ray
 import torch
 
 from parkzero.cli.config import compose_plain
-from parkzero.distributed import tasks
+from parkzero.distributed import local_ray, tasks
 from parkzero.distributed.actors import SelfPlayWorker
 from parkzero.distributed.setup import training_setup
 from parkzero.learning.learner import Learner
@@ -84,12 +84,12 @@ def main() -> None:
     parser.add_argument("overrides", nargs="*", help="Hydra overrides of the train config")
     args = parser.parse_args()
     setup = training_setup(compose_plain("train", args.overrides))
-    ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False)
+    local_ray.start(num_cpus=2)  # loopback only
     rows = [
         selfplay(setup, w, args.tasks, args.episodes_per_task, f"{args.out}/replay-{w}")
         for w in (1, 2)
     ]
-    ray.shutdown()
+    local_ray.stop()
     rows.append(learner_rate(setup, f"{args.out}/replay-2", args.learner_steps))
     for row in rows:
         print(json.dumps(row))

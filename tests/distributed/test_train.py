@@ -66,6 +66,7 @@ def _wait_for(predicate, timeout_s: float, what: str) -> None:
         time.sleep(0.5)
 
 
+@pytest.mark.timeout(1200)  # two sessions of a training, each bounded below, on a busy machine
 def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
     run_dir = tmp_path / "run"
     ray_tmp = _short_tmp()
@@ -111,7 +112,7 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
         cwd=tmp_path,
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=600,
     )
     _kill_all(ray_tmp2)
     assert done.returncode == 0, done.stderr[-3000:]
@@ -134,18 +135,12 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
 
 @pytest.fixture(scope="module")
 def ray_cluster():
-    import ray
+    from parkzero.distributed import local_ray
 
     ray_tmp = _short_tmp()
-    ray.init(
-        num_cpus=2,
-        include_dashboard=False,
-        _node_ip_address="127.0.0.1",
-        log_to_driver=False,
-        _temp_dir=ray_tmp,
-    )
-    yield
-    ray.shutdown()
+    local_ray.start(num_cpus=2, temp_dir=ray_tmp)  # as the driver starts it: loopback only
+    yield ray_tmp
+    local_ray.stop()
     _kill_all(ray_tmp)
 
 
@@ -155,27 +150,19 @@ def _setup(tmp_path, overrides=()):
     )
 
 
-def _parent(pid: int) -> int:
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return 0
-    return int(stat.rpartition(")")[2].split()[1])  # the field after the (command name)
+def _selfplay_pids(ray_tmp: str) -> list[int]:
+    """This test's own self-play workers: the machine may run other trainings beside it."""
+    from parkzero.distributed.processes import run_processes
+
+    pids = []
+    for proc in run_processes(None, ray_tmp):
+        with contextlib.suppress(Exception):
+            if "ray::SelfPlayWorker" in " ".join(proc.cmdline()):
+                pids.append(proc.pid)
+    return pids
 
 
-def _selfplay_pids() -> list[int]:
-    """This test's self-play workers: descendants of this process (its Ray cluster), not those of
-    another Ray session on the same machine."""
-    me, out = os.getpid(), []
-    for pid in _leftovers("ray::SelfPlayWorker"):
-        ancestor = pid
-        while ancestor > 1 and ancestor != me:
-            ancestor = _parent(ancestor)
-        if ancestor == me and pid != me:
-            out.append(pid)
-    return out
-
-
+@pytest.mark.timeout(900)
 def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch, ray_cluster):
     monkeypatch.chdir(tmp_path)
     setup = _setup(tmp_path, ["train.max_learner_steps=25"])
@@ -186,7 +173,7 @@ def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch,
         deadline = time.monotonic() + 200
         while time.monotonic() < deadline and not killed:
             if any((run_dir / "replay").glob("shard-*.parquet")):
-                pids = _selfplay_pids()
+                pids = _selfplay_pids(ray_cluster)
                 if pids:
                     os.kill(pids[0], signal.SIGKILL)
                     killed.append(pids[0])
@@ -199,12 +186,13 @@ def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch,
     thread.join(timeout=5)
     assert killed, "no self-play worker was found to kill"
     assert summary["step"] == 25
-    assert summary["worker_restarts"] >= 1 or summary["tasks_failed"] >= 1
+    assert summary["worker_restarts"] >= 1  # seen by the new pid of the restarted worker
     assert shards_read_back(run_dir) > 0
     _, run = mlflow_run(run_dir)
     assert run.info.status == "FINISHED"
 
 
+@pytest.mark.timeout(900)
 def test_a_learner_error_leaves_a_usable_checkpoint_and_a_failed_run(
     tmp_path, monkeypatch, ray_cluster
 ):

@@ -11,10 +11,9 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from parkzero.cli.config import entry_point, plain
-from parkzero.distributed.driver import train
 from parkzero.distributed.progress import LiveDisplay
-from parkzero.distributed.setup import training_setup
 from parkzero.errors import ConfigError
+from parkzero.tracking import require_reachable
 
 
 def _resumed_config(cfg: DictConfig) -> tuple[DictConfig, Path]:
@@ -48,6 +47,13 @@ def train_main(cfg: DictConfig) -> int:
             )
         cfg.run_dir = str(run_dir)
         resume = False
+    if cfg.tracking.uri:  # before torch and Ray load: a server that is not there fails in seconds
+        require_reachable(cfg.tracking.uri)
+    # The driver and the run's setup import torch and Ray, about 5-15 s on this machine
+    # (python -X importtime -c 'import parkzero.distributed.driver'): loaded after the probe.
+    from parkzero.distributed.driver import train
+    from parkzero.distributed.setup import training_setup
+
     setup = training_setup(plain(cfg))
     with LiveDisplay(enabled=display_on) as display:
         summary = train(setup, run_dir, resume, display)

@@ -2,5 +2,13 @@
 
 from parkzero.tracking.config import TrackingConfig
 from parkzero.tracking.mlflow_run import Tracker, flatten, local_store
+from parkzero.tracking.server import TrackingError, require_reachable
 
-__all__ = ["Tracker", "TrackingConfig", "flatten", "local_store"]
+__all__ = [
+    "Tracker",
+    "TrackingConfig",
+    "TrackingError",
+    "flatten",
+    "local_store",
+    "require_reachable",
+]
