@@ -46,7 +46,7 @@ import psutil
 import pyarrow.parquet as pq
 
 from parkzero.distributed.processes import kill_all, run_processes
-from parkzero.learning.learner import CheckpointError, read_checkpoint
+from parkzero.learning.checkpoint import CheckpointError, read_checkpoint
 
 BIN = Path(sys.executable).parent
 POLL_S = 0.001  # the temp-file poll: a shard or checkpoint write takes milliseconds

@@ -106,7 +106,17 @@ def test_ray_imported_first_still_listens_on_loopback_and_nothing_is_left_set(mo
     local_ray.start(num_cpus=1, temp_dir=ray_tmp)
     try:
         actor_pid = ray.get(Probe.remote().pid.remote(), timeout=120)
-        found = listeners([*run_processes(None, ray_tmp), *run_processes(actor_pid)])
+        # Sampled until the actor's and the GCS's listeners show (bounded): under load a
+        # process may answer a call before every one of its servers is listening.
+        deadline = time.monotonic() + 60
+        while True:
+            found = listeners([*run_processes(None, ray_tmp), *run_processes(actor_pid)])
+            seen = any(x.pid == actor_pid for x in found) and any(
+                "gcs_server" in x.process for x in found
+            )
+            if seen or time.monotonic() > deadline:
+                break
+            time.sleep(0.5)
     finally:
         local_ray.stop()
         kill_all(run_processes(None, ray_tmp))

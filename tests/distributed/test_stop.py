@@ -41,10 +41,9 @@ def _selfplay_workers(ray_tmp: str) -> list[psutil.Process]:
 @pytest.mark.timeout(900)
 def test_a_run_that_ends_with_work_in_flight_stops_it(tmp_path, monkeypatch, ray_tmp):
     import ray
-    from omegaconf import OmegaConf
 
-    from parkzero.cli.train import _setup
     from parkzero.distributed.driver import train
+    from parkzero.distributed.setup import training_setup
 
     monkeypatch.chdir(tmp_path)
     # One evaluation scenario for two workers: the final evaluation waits for one worker only,
@@ -55,10 +54,10 @@ def test_a_run_that_ends_with_work_in_flight_stops_it(tmp_path, monkeypatch, ray
             f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}",
             "train.max_learner_steps=10",
             "train.eval.num_scenarios=1",
-            "++train.inflight_per_worker=2",  # ++: set whether or not the YAML lists it
+            "train.inflight_per_worker=2",
         ]
     )
-    setup = _setup(cfg, OmegaConf.to_container(cfg, resolve=True))
+    setup = training_setup(cfg)
     seen: dict[int, psutil.Process] = {}
     running = threading.Event()
     running.set()

@@ -5,8 +5,9 @@ import pytest
 import torch
 from learning_helpers import random_samples
 
+from parkzero.learning.checkpoint import CheckpointError
 from parkzero.learning.features import FeatureConfig
-from parkzero.learning.learner import CheckpointError, Learner, LearnerConfig
+from parkzero.learning.learner import Learner, LearnerConfig
 from parkzero.learning.net import NetConfig, PolicyValueNet
 from parkzero.learning.resume import load_newest_valid
 

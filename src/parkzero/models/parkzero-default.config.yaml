@@ -1,9 +1,12 @@
 actions:
   num_steer: 7
   step_m: 0.5
+  min_step_m: 0.1
+  cut_resolution_m: 0.05
 discretisation:
   xy_m: 0.1
   yaw_rad: 0.01
+  tight_factor: 4
 cost:
   forward_per_m: 1.0
   reverse_per_m: 1.5
@@ -18,12 +21,25 @@ collision:
 generator:
   size_per_cell: 1000
   seed: 0
+run_dir: /work/notes/runs/ship15
+resume: null
+display: false
 hybrid_astar:
   name: hybrid_astar
   time_limit_s: 10.0
   max_expansions: 1000000
   direction: from_goal
   connector: reeds_shepp
+  heuristic_grid_m: 0.2
+  heuristic_inflation_m: null
+  heuristic_weight: 1.0
+  analytic_every: 5
+  analytic_near_goal_m: 5.0
+  max_analytic_words: 6
+  stop_at_first_connection: true
+  key_by_gear: true
+  sample_spacing_m: 0.1
+  heuristic_batch: 32
 mcts:
   name: mcts
   mode: planning
@@ -33,12 +49,13 @@ mcts:
   value_weight: 1.0
   cost_scale: 60.0
   fpu: parent
-  time_limit_s: 10.0
+  time_limit_s: 5.0
   max_expansions: 50000
   num_paths: 1
   target_cost: null
   max_connect_words: 3
   max_connect_length_m: 40.0
+  connect_children: 3
   dirichlet_alpha: 0.3
   dirichlet_fraction: 0.25
   seed: 0
@@ -57,37 +74,25 @@ selfplay:
   target_cost: null
   max_connect_words: 3
   max_connect_length_m: 40.0
+  connect_children: 0
   dirichlet_alpha: 0.3
   dirichlet_fraction: 0.25
   seed: 0
-run_dir: /work/main/runs/shipped-2026-12-13
-resume: null
-display: false
-features:
-  grid_size: 32
-  resolution_m: 1.0
-samples:
-  temperature: 1.0
-  max_per_class: 64
-  heading_scale_m: 2.0
-  mask_trimmed: true
-learner:
-  lr: 0.001
-  weight_decay: 0.0001
-  batch_size: 64
-  value_loss_weight: 1.0
-  grad_clip_norm: 5.0
-  keep_checkpoints: 3
 net:
   channels: 16
+  stem_stride: 2
   blocks: 2
+  downsample: 2
+  pool_size: 4
   hidden: 64
 train:
   max_learner_steps: 6000
-  time_budget_s: 1800
+  time_budget_s: 1800.0
   num_workers: 2
   episodes_per_task: 4
   inflight_per_worker: 1
+  layouts:
+  - aisle
   kinds:
   - parallel
   - perpendicular
@@ -101,11 +106,23 @@ train:
   steps_per_update: 10
   checkpoint_every_steps: 250
   seed: 0
+  worker_torch_threads: 1
+  learner_torch_threads: 1
+  learner_device: auto
   eval:
     every_steps: 500
     num_scenarios: 12
+    layouts:
+    - aisle
+    kinds:
+    - parallel
+    - perpendicular
+    - diagonal
     levels:
     - normal
+    split: val
+    start_index: 0
+    epsilon: 0.05
     mcts_time_limit_s: 5.0
     hybrid_time_limit_s: 10.0
     plots: 3
@@ -116,3 +133,25 @@ cluster:
 tracking:
   uri: null
   experiment: parkzero
+features:
+  grid_size: 32
+  resolution_m: 1.0
+  static_resolution_m: 0.25
+  dilate_cells: 1
+  supersample: 1
+  target_scale_m: 20.0
+  cache_size: 512
+samples:
+  temperature: 1.0
+  max_per_class: 64
+  heading_scale_m: 2.0
+  mask_trimmed: true
+learner:
+  lr: 0.001
+  weight_decay: 0.0001
+  batch_size: 64
+  steps_per_round: 100
+  value_loss_weight: 1.0
+  policy_temperature: null
+  grad_clip_norm: 5.0
+  keep_checkpoints: 3
