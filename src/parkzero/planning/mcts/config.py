@@ -50,6 +50,14 @@ class MCTSConfig:
     # (by the new priors), so a path through a child is found one or more iterations before the
     # search would select that child. 0 = test only the selected leaf, as the paper does.
     connect_children: int = 0
+    # A node's connection is tested only where a shot can get through: its obstacle-aware route
+    # to the target (Hybrid A*'s 2-D grid distance, on a connect_grid_m grid built per plan) at
+    # most connect_route_ratio times the straight line, or within connect_near_m. In a car park a
+    # shot from behind a row of cars collides; most nodes are such and a test costs as much as an
+    # expansion. None: test every node (the paper's rule).
+    connect_route_ratio: float | None = None
+    connect_near_m: float = 6.0
+    connect_grid_m: float = 1.0
     dirichlet_alpha: float = 0.3
     dirichlet_fraction: float = 0.25
     seed: int = 0
@@ -59,7 +67,13 @@ class MCTSConfig:
             if not ok:
                 raise ValueError(f"mcts.{name} has an invalid value {getattr(self, name)!r}")
 
-        for name in ("c_puct", "cost_scale", "time_limit_s", "max_connect_length_m"):
+        for name in (
+            "c_puct",
+            "cost_scale",
+            "time_limit_s",
+            "max_connect_length_m",
+            "connect_grid_m",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"mcts.{name} must be > 0, got {value!r}")
@@ -72,6 +86,10 @@ class MCTSConfig:
             raise ValueError(
                 f"mcts.connect_children must be an integer >= 0, got {self.connect_children!r}"
             )
+        r = self.connect_route_ratio
+        if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r >= 1):
+            raise ValueError(f"mcts.connect_route_ratio must be >= 1 or null, got {r!r}")
+        check("connect_near_m", math.isfinite(self.connect_near_m) and self.connect_near_m >= 0)
         check("dirichlet_alpha", self.dirichlet_alpha > 0)
         check("dirichlet_fraction", 0 <= self.dirichlet_fraction <= 1)
         if self.target_cost is not None and not (
