@@ -9,6 +9,7 @@ defaults:
   - planner@hybrid_astar: hybrid_astar   # the reference planner of the evaluation
   - planner@mcts: mcts                   # MCTS in planning mode, for the evaluation
   - planner@selfplay: mcts               # MCTS in training mode, for self-play
+  - planner@demonstrator: hybrid_astar_tuned  # completes self-play searches that find no path
   - _self_
   - net: small
   - train: default
@@ -20,6 +21,9 @@ defaults:
 # The evaluation plans with its own time limits (a miss counts at train.eval.mcts_time_limit_s).
 mcts: {time_limit_s: "${train.eval.mcts_time_limit_s}"}
 hybrid_astar: {time_limit_s: "${train.eval.hybrid_time_limit_s}"}
+
+# A demonstration is a teacher, not a timing: a budget long enough for hard car parks.
+demonstrator: {time_limit_s: 5.0}
 
 selfplay:
   mode: training        # root noise on, runs to the paper's termination, keeps the tree

@@ -49,3 +49,69 @@ def test_uniform_evaluator_fits_run_episodes():
         [make_scenario()], UniformEvaluator(14), _mcts(), SampleConfig(), np.random.default_rng(0)
     )
     assert len(out) == 1 and out[0].expansions > 0
+
+
+def test_a_search_that_finds_no_path_is_completed_by_a_demonstration():
+    """A budget too small for MCTS to find a path: the episode's good samples are the tuned
+    Hybrid A*'s states, each labelled with the action Hybrid A* took next, value 1; replaying
+    those actions from each state reaches the next (the labels are moves of the shared set)."""
+    from parkzero.planning import hybrid_astar
+    from parkzero.planning.hybrid_astar import HybridAStarConfig
+    from parkzero.planning.motions import expand
+    from parkzero.vehicle import arc_samples
+
+    from parkzero.scenario import Obstacle, ObstacleKind
+
+    wall = Obstacle(ObstacleKind.WALL, ((5.0, -4.0), (5.4, -4.0), (5.4, 4.0), (5.0, 4.0)))
+    scene = make_scenario("walled-000", [wall], goal=(12.0, 0.0, 0.0))
+    cfg = _mcts(max_expansions=2, direction="from_goal")
+    teacher = HybridAStarConfig(direction="from_goal", heuristic_weight=2.0)
+    shown = []
+
+    def demonstrator(scenario, world):
+        result = hybrid_astar.plan(scenario, world, teacher)
+        shown.append(result)
+        return result
+
+    kwargs = dict(weights_version=2, demonstrator=demonstrator)
+    (episode,) = run_episodes(
+        [scene],
+        UniformEvaluator(14),
+        cfg,
+        SampleConfig(max_per_class=50),
+        np.random.default_rng(0),
+        **kwargs,
+    )
+    assert not episode.found and episode.demonstrated and shown[0].found
+    s = episode.samples
+    good, bad = s.value == 1, s.value == 0
+    assert good.sum() == bad.sum() > 0
+    lineage = shown[0].lineage
+    assert lineage[0, 3] == -1 and np.allclose(lineage[0, :3], [12.0, 0.0, 0.0])  # the goal
+    actions = cfg.actions
+    steer, dist = actions.steer_rad(0.75), actions.distance_m()
+    kappa = np.tan(steer) / scene.vehicle.wheelbase_m
+    from parkzero.collision import CollisionWorld
+
+    world = CollisionWorld(scene)
+    for pose, policy in zip(s.pose[good], s.policy[good], strict=True):
+        i = int(np.argmin(np.abs(lineage[:, :3] - pose).sum(axis=1)))
+        assert policy.sum() == 1 and policy.max() == 1  # one-hot
+        a = int(np.argmax(policy))
+        assert a == int(lineage[i + 1, 3])
+        moves = expand(
+            world,
+            lineage[i, :3],
+            arc_samples(np.broadcast_to(lineage[i, :3], (14, 3)), kappa, dist),
+            kappa,
+            dist,
+            actions,
+        )
+        j = int(np.flatnonzero(moves.actions == a)[0])
+        assert np.allclose(moves.ends[j], lineage[i + 1, :3], atol=1e-6)
+    # Without the option, the same episode gives nothing.
+    (plain,) = run_episodes(
+        [scene], UniformEvaluator(14), cfg, SampleConfig(max_per_class=50, demonstrations=False),
+        np.random.default_rng(0), **kwargs,
+    )  # fmt: skip
+    assert not plain.demonstrated and len(plain.samples) == 0

@@ -153,6 +153,7 @@ def _train_nodes() -> dict[str, Any]:
         "hybrid_astar": Any,
         "mcts": Any,
         "selfplay": Any,
+        "demonstrator": Any,
         "net": NetConfig,
         "train": TrainConfig,
         "cluster": ClusterConfig,

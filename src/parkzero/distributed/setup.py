@@ -63,15 +63,27 @@ def training_setup(root: Mapping, composed: dict | None = None) -> TrainingSetup
     _check_eval_limit(hybrid, "hybrid_astar", e.hybrid_time_limit_s, "hybrid_time_limit_s")
     if eval_mcts.mode != SearchMode.PLANNING:
         raise ConfigError(f"mcts.mode must be 'planning', got {eval_mcts.mode.value!r}")
+    samples = build(SampleConfig, root.get("samples"), "samples")
+    demonstrator = None
+    if samples.demonstrations:
+        demonstrator = planner_config(
+            root.get("demonstrator"), shared, "demonstrator", "hybrid_astar_tuned"
+        )
+        if demonstrator.direction != selfplay.direction:
+            raise ConfigError(
+                f"demonstrator.direction must be self-play's ({selfplay.direction.value}): its "
+                f"path teaches the search's moves in the search's own order"
+            )
     ctx = TaskContext(
         generator=shared.generator,
         collision=shared.collision,
         selfplay_mcts=selfplay,
         eval_mcts=eval_mcts,  # type: ignore[arg-type]
         hybrid=hybrid,  # type: ignore[arg-type]
-        samples=build(SampleConfig, root.get("samples"), "samples"),
+        samples=samples,
         features=build(FeatureConfig, root.get("features"), "features"),
         net=build(NetConfig, root.get("net"), "net"),
+        demonstrator=demonstrator,  # type: ignore[arg-type]
     )
     cluster = build(ClusterConfig, root.get("cluster"), "cluster")
     tracking = build(TrackingConfig, root.get("tracking"), "tracking")

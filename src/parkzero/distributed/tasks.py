@@ -18,6 +18,7 @@ from parkzero.learning.episodes import run_episodes
 from parkzero.learning.features import FeatureConfig
 from parkzero.learning.net import NetConfig
 from parkzero.learning.samples import SampleConfig, SampleSet
+from parkzero.planning import hybrid_astar
 from parkzero.planning.hybrid_astar import HybridAStarConfig
 from parkzero.planning.mcts import Evaluator, MCTSConfig
 from parkzero.scenario import Level, ParkingKind, Scenario, SceneLayout
@@ -49,6 +50,9 @@ class TaskContext:
     samples: SampleConfig
     features: FeatureConfig
     net: NetConfig
+    # The tuned Hybrid A* whose path completes a self-play search that found none
+    # (samples.demonstrations); None: no demonstrations.
+    demonstrator: HybridAStarConfig | None = None
 
 
 class WorldCache:
@@ -89,6 +93,9 @@ def play(
         rng,
         weights_version=weights_version,
         world_factory=lambda sc: by_name[sc.name],
+        demonstrator=None
+        if ctx.demonstrator is None
+        else (lambda sc, w: hybrid_astar.plan(sc, w, ctx.demonstrator)),
     )
     elapsed = time.perf_counter() - t0
     sets = [r.samples for r in results if len(r.samples)]
@@ -97,6 +104,7 @@ def play(
         "episodes": len(results),
         "episodes_with_path": sum(r.found for r in results),
         "paths": sum(r.num_paths for r in results),
+        "demonstrated": sum(r.demonstrated for r in results),
         "expansions": sum(r.expansions for r in results),
         "samples": 0 if samples is None else len(samples),
         "search_s": elapsed,

@@ -13,7 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from parkzero.collision import CollisionWorld
-from parkzero.learning.samples import SampleConfig, SampleSet, episode_samples, split_nodes
+from parkzero.learning.samples import (
+    SampleConfig,
+    SampleSet,
+    demonstrated_episode_samples,
+    episode_samples,
+    split_nodes,
+)
+from parkzero.planning.common import PlanResult
 from parkzero.planning.mcts import Evaluator, MCTSConfig, Search, run_lockstep
 from parkzero.scenario import Scenario
 
@@ -33,6 +40,7 @@ class EpisodeResult:
     num_good: int  # good / bad nodes with a policy target, before FPS
     num_bad: int
     samples: SampleSet
+    demonstrated: bool = False  # no path found: the good samples are a demonstration's
 
 
 def run_episodes(
@@ -45,9 +53,13 @@ def run_episodes(
     lockstep: int | None = None,
     weights_version: int = -1,
     world_factory: Callable[[Scenario], object] | None = None,
+    demonstrator: Callable[[Scenario, object], PlanResult] | None = None,
 ) -> list[EpisodeResult]:
     """Training-mode MCTS on each scenario (lockstep groups of `lockstep`, default all at once),
     then FPS samples from each finished tree. Randomness: one child generator per search / episode.
+
+    demonstrator (with sample_cfg.demonstrations): a planner over the same action set and search
+    direction whose path completes a search that found none (`demonstrated_episode_samples`).
     """
     if world_factory is None:
         world_factory = CollisionWorld
@@ -67,8 +79,18 @@ def run_episodes(
         elapsed = time.perf_counter() - t0
         for i, search in zip(chunk, searches, strict=True):
             split = split_nodes(search, sample_cfg.mask_trimmed)
-            samples = episode_samples(search, sample_cfg, sample_rngs[i], weights_version)
             best = search.best
+            demo = None
+            if best is None and demonstrator is not None and sample_cfg.demonstrations:
+                shown = demonstrator(search.scenario, search.world)
+                demo = shown.lineage if shown.found else None
+            if demo is not None and len(demo) >= 2:
+                samples = demonstrated_episode_samples(
+                    search, demo, sample_cfg, sample_rngs[i], weights_version
+                )
+            else:
+                demo = None
+                samples = episode_samples(search, sample_cfg, sample_rngs[i], weights_version)
             results.append(
                 EpisodeResult(
                     scenario_name=search.scenario.name,
@@ -82,6 +104,7 @@ def run_episodes(
                     num_good=len(split.good),
                     num_bad=len(split.bad),
                     samples=samples,
+                    demonstrated=demo is not None,
                 )
             )
     return results

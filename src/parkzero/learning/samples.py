@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from parkzero.planning.common import ActionSet
 from parkzero.planning.mcts.evaluators import NodeBatch
 from parkzero.planning.mcts.tree import ROOT, TRIMMED, UNEXPLORED
 from parkzero.scenario import Scenario, dumps
@@ -30,6 +31,11 @@ class SampleConfig:
     # Visits of an action whose child was later trimmed (a dead end, not on a found path) are
     # dropped before eq. (6): the label should not point into a subtree the search proved dead.
     mask_trimmed: bool = True
+    # A self-play search that finds no path gives no good nodes, so no samples at all: in car
+    # parks, most of them early on. With this, such an episode is completed by the tuned Hybrid
+    # A*'s path on the same scene (`demonstrator` block): its states are the good samples (policy
+    # one-hot on the action it took), the tree's nodes the bad ones.
+    demonstrations: bool = True
 
     def __post_init__(self) -> None:
         t = self.temperature
@@ -311,6 +317,71 @@ def samples_of_nodes(
     )
 
 
+def demonstration_samples(
+    scenario: Scenario,
+    target: np.ndarray,
+    lineage: np.ndarray,
+    actions: ActionSet,
+    weights_version: int = -1,
+) -> SampleSet:
+    """Good samples from a demonstration: the tree path of another planner over the same action
+    set, in the same search direction (`PlanResult.lineage` of Hybrid A*). State i's policy is
+    one-hot on the action that led to state i + 1, its value 1 (it lies on a found path)."""
+    lin = np.asarray(lineage, dtype=float)
+    n = max(0, len(lin) - 1)  # the last state's next move is the goal shot, not an action
+    num_actions = actions.num_actions
+    steer = actions.steer_rad(scenario.vehicle.max_steer_rad)
+    gear_of = np.sign(actions.distance_m()).astype(np.int8)
+    arriving = lin[:n, 3].astype(np.int64)  # -1 at the root
+    chosen = lin[1 : n + 1, 3].astype(np.int64)
+    parent = np.maximum(np.arange(n) - 1, 0)
+    root = arriving < 0
+    gear = np.where(root, 0, gear_of[np.maximum(arriving, 0)]).astype(np.int8)
+    steer_rad = np.where(root, 0.0, steer[np.maximum(arriving, 0)])
+    counts = np.zeros((n, num_actions), np.int32)
+    counts[np.arange(n), chosen] = 1
+    return SampleSet(
+        scenarios=(scenario,),
+        scene_index=np.zeros(n, np.int32),
+        pose=lin[:n, :3].astype(np.float32),
+        parent_pose=lin[parent, :3].astype(np.float32),
+        target_pose=np.broadcast_to(np.asarray(target, np.float32), (n, 3)).copy(),
+        gear=gear,
+        steer_rad=steer_rad.astype(np.float32),
+        parent_gear=gear[parent],
+        parent_steer_rad=steer_rad[parent].astype(np.float32),
+        visit_counts=counts,
+        policy=counts.astype(np.float32),
+        value=np.ones(n, np.float32),
+        weights_version=np.full(n, weights_version, np.int32),
+    )
+
+
+def demonstrated_episode_samples(
+    search,
+    lineage: np.ndarray,
+    cfg: SampleConfig,
+    rng: np.random.Generator,
+    weights_version: int = -1,
+) -> SampleSet:
+    """A search that found no path, completed by a demonstration: FPS picks as many of the
+    demonstration's states (good) as of the tree's expanded nodes (bad), at most max_per_class."""
+    demo = demonstration_samples(
+        search.scenario, search.target, lineage, search.config.actions, weights_version
+    )
+    bad = split_nodes(search, cfg.mask_trimmed).bad
+    k = min(len(demo), len(bad), cfg.max_per_class)
+    if k == 0:
+        return SampleSet.empty(search.tree.num_actions)
+    pose = search.tree.pose
+    good_pick = np.sort(fps(pose_points(demo.pose.astype(float), cfg.heading_scale_m), k, rng))
+    bad_pick = np.sort(bad[fps(pose_points(pose[bad], cfg.heading_scale_m), k, rng)])
+    tree_bad = samples_of_nodes(
+        search, np.zeros(0, np.int64), bad_pick, cfg.temperature, weights_version, cfg.mask_trimmed
+    )
+    return SampleSet.concat([demo.subset(good_pick), tree_bad])
+
+
 def episode_samples(
     search, cfg: SampleConfig, rng: np.random.Generator, weights_version: int = -1
 ) -> SampleSet:
@@ -325,6 +396,8 @@ __all__ = [
     "NodeSplit",
     "SampleConfig",
     "SampleSet",
+    "demonstrated_episode_samples",
+    "demonstration_samples",
     "episode_samples",
     "fps",
     "label_counts",

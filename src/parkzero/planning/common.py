@@ -185,6 +185,10 @@ class PlanResult:
     improvements: tuple[tuple[float, float, int], ...] = ()
     stop_reason: str = ""
     visited_poses: np.ndarray | None = field(default=None, repr=False)  # [M, 3], for figures
+    # Hybrid A*: the tree nodes root .. connected node in search order, [D + 1, 5] rows of
+    # (x_m, y_m, yaw_rad, arriving action (-1 at the root), sample pieces driven): the path as
+    # actions of the shared set, so it can teach a policy over them (learning/samples.py).
+    lineage: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def length_m(self) -> float | None:

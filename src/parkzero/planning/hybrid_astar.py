@@ -456,6 +456,10 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
     # the search ended before proving nothing cheaper was left).
     node, shot = best
     path = _assemble(tree, prims, node, shot, forward)
+    ids = tree.lineage(node)
+    lineage = np.column_stack(
+        [tree.pose[ids], tree.action[ids].astype(float), tree.driven[ids]]
+    )
     cost = cost_of(path, world, vehicle, config.cost)
     return PlanResult(
         found=True,
@@ -469,6 +473,7 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         improvements=(*improvements[:-1], (improvements[-1][0], cost.total, improvements[-1][2])),
         stop_reason=stop_reason,
         visited_poses=visited,
+        lineage=lineage,
     )
 
 
