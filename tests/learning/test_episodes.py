@@ -58,9 +58,8 @@ def test_a_search_that_finds_no_path_is_completed_by_a_demonstration():
     from parkzero.planning import hybrid_astar
     from parkzero.planning.hybrid_astar import HybridAStarConfig
     from parkzero.planning.motions import expand
-    from parkzero.vehicle import arc_samples
-
     from parkzero.scenario import Obstacle, ObstacleKind
+    from parkzero.vehicle import arc_samples
 
     wall = Obstacle(ObstacleKind.WALL, ((5.0, -4.0), (5.4, -4.0), (5.4, 4.0), (5.0, 4.0)))
     scene = make_scenario("walled-000", [wall], goal=(12.0, 0.0, 0.0))

@@ -457,9 +457,7 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
     node, shot = best
     path = _assemble(tree, prims, node, shot, forward)
     ids = tree.lineage(node)
-    lineage = np.column_stack(
-        [tree.pose[ids], tree.action[ids].astype(float), tree.driven[ids]]
-    )
+    lineage = np.column_stack([tree.pose[ids], tree.action[ids].astype(float), tree.driven[ids]])
     cost = cost_of(path, world, vehicle, config.cost)
     return PlanResult(
         found=True,
