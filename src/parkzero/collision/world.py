@@ -13,6 +13,12 @@ Checking a batch of poses goes in stages, each exact or conservative, so the ans
 "Certainly" is with ``_DECISION_TOL_M`` to spare, so stage 2 never contradicts fcl: ``collides``
 equals ``collides_fcl`` pose for pose, the tests check it on hundreds of thousands of poses.
 
+Stages 1-2 and ``clearance_lower_bound`` run compiled (``_kernels.c``, built by ``make setup``): a few
+dozen numpy calls on tens of poses cost far more than their arithmetic. The numpy code here is their
+reference, kept beside them: the compiled verdicts and bounds equal it bit for bit, the tests check
+it. ``CollisionWorld(..., kernels="numpy")``, or ``PARKZERO_COLLISION_KERNELS=numpy`` in the
+environment, runs the reference instead (benchmarks and decision fingerprints compare the two).
+
 fcl sees the plane as the slab z = 0: obstacles are flat triangles there, the car a box of height
 ``_BOX_HEIGHT_M`` centred on it, the bound walls four thick rectangles just outside the bounds (flat
 triangles too, so that distances to them are mesh-to-mesh; see ``_box_mesh``).
@@ -21,7 +27,9 @@ triangles too, so that distances to them are mesh-to-mesh; see ``_box_mesh``).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import fcl
 import numpy as np
@@ -45,6 +53,21 @@ _LOWER_BOUND_SLACK_M = 1e-9
 # Spacing of the outline points of stage 2.3: on cramped generated scenarios 0.5 m halves the
 # poses left for fcl at a quarter of an fcl call's cost; closer points gain little more.
 _EDGE_POINT_SPACING_M = 0.5
+
+# Which implementation of stages 1-2 and the clearance bound a world uses when not told.
+KERNELS_ENV = "PARKZERO_COLLISION_KERNELS"
+KERNELS = ("compiled", "numpy")
+
+try:
+    from parkzero.collision import _kernels
+except ImportError as err:  # reported when a world asks for it: see _compiled_kernel
+    _kernels = None  # type: ignore[assignment]
+    _KERNELS_IMPORT_ERROR: ImportError | None = err
+else:
+    _KERNELS_IMPORT_ERROR = None
+
+# The calling convention world.py speaks; a build from another version of _kernels.c is refused.
+_KERNEL_VERSION = 1
 
 # Verdicts of stages 1-2: certainly free (2), outside the bounds (1), certainly colliding (2),
 # left for fcl (3), or not looked at because another pose of its motion already collides.
@@ -70,6 +93,45 @@ class CollisionStats:
     def reset(self) -> None:
         for f in fields(self):
             setattr(self, f.name, 0)
+
+
+def _kernels_choice(kernels: str | None) -> str:
+    """The implementation asked for: the argument, else the environment, else compiled."""
+    choice = kernels if kernels is not None else os.environ.get(KERNELS_ENV, "compiled")
+    if choice not in KERNELS:
+        where = "kernels" if kernels is not None else KERNELS_ENV
+        raise ValueError(f"{where} must be one of {list(KERNELS)}, got {choice!r}")
+    return choice
+
+
+def _compiled_kernels():
+    """The compiled module, or an ImportError that says how to build it (no silent fallback)."""
+    how = (
+        "build it with `make setup` (or `pip install -e .`; it needs a C compiler and the Python "
+        f"headers), or set {KERNELS_ENV}=numpy to run the numpy reference"
+    )
+    if _kernels is None:
+        raise ImportError(
+            f"parkzero.collision._kernels (the compiled collision prefilter) does not load "
+            f"({_KERNELS_IMPORT_ERROR}): {how}"
+        ) from _KERNELS_IMPORT_ERROR
+    version = getattr(_kernels, "KERNEL_VERSION", None)
+    if version != _KERNEL_VERSION:
+        raise ImportError(
+            f"parkzero.collision._kernels is a stale build (version {version}, this code needs "
+            f"{_KERNEL_VERSION}): {how}"
+        )
+    return _kernels
+
+
+class _Prefiltered(NamedTuple):
+    """What the compiled stages 1-2 return for N poses."""
+
+    verdict: np.ndarray  # int8 [N]
+    blocked: np.ndarray | None  # bool [N]: outside or hit
+    first: np.ndarray | None  # int64 [M]: each motion's first blocked pose (K: none)
+    undecided: np.ndarray  # int64 [U]: the poses left for fcl, in order
+    counts: tuple[int, int, int, int, int]  # poses per verdict FREE .. SKIPPED
 
 
 def _outline_points(corners: np.ndarray, spacing_m: float) -> np.ndarray:
@@ -140,10 +202,18 @@ class CollisionWorld:
     """Staged collision checks and clearance for one scenario's vehicle, obstacles and bounds.
 
     Build once per scenario (triangulation, fcl BVHs, distance field); every query is batched over
-    poses [..., 3] of the rear-axle centre.
+    poses [..., 3] of the rear-axle centre. ``kernels``: "compiled" (stages 1-2 and the clearance
+    bound in C) or "numpy" (their reference); None: ``PARKZERO_COLLISION_KERNELS``, else compiled.
     """
 
-    def __init__(self, scenario: Scenario, config: CollisionConfig | None = None) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        config: CollisionConfig | None = None,
+        *,
+        kernels: str | None = None,
+    ) -> None:
+        self.kernels = _kernels_choice(kernels)
         self.scenario = scenario
         self.config = config if config is not None else CollisionConfig()
         self.stats = CollisionStats()
@@ -187,6 +257,26 @@ class CollisionWorld:
         self._car_mesh = fcl.CollisionObject(_box_mesh(self.length_m, self.width_m, _BOX_HEIGHT_M))
         self._collision_request = fcl.CollisionRequest()
         self._distance_request = fcl.DistanceRequest()
+
+        self._kernel = None
+        if self.kernels == "compiled":
+            b = scenario.bounds
+            self._kernel = _compiled_kernels().Kernel(
+                self.field.signed_distance_yx_m,
+                self.field.origin_x_m,
+                self.field.origin_y_m,
+                self.field.resolution_m,
+                (b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m),
+                self.length_m,
+                self.width_m,
+                self.centre_offset_m,
+                self.bounding_radius_m,
+                self.circle_radius_m,
+                np.ascontiguousarray(self.circle_offsets_m, dtype=float),
+                np.ascontiguousarray(self._local_corners, dtype=float),
+                np.ascontiguousarray(self._edge_points, dtype=float),
+                _DECISION_TOL_M,
+            )
 
     # ----------------------------------------------------------------- grid for other modules
     @property
@@ -308,6 +398,31 @@ class CollisionWorld:
         verdict[idx] = UNDECIDED
         return verdict
 
+    def _prefilter_compiled(
+        self,
+        poses: np.ndarray,
+        poses_per_motion: int,
+        *,
+        prefix: bool,
+        blocked: bool = False,
+        first: bool = False,
+    ) -> _Prefiltered:
+        """`_prefilter` in C for poses [N, 3]: the same verdicts (motions of poses_per_motion
+        consecutive poses; 0: none), with what the queries need from them in the same pass."""
+        flat = np.ascontiguousarray(poses, dtype=float)
+        n = len(flat)
+        yaw = flat[:, 2]
+        c, s = np.cos(yaw), np.sin(yaw)  # numpy's, as the reference's
+        verdict = np.empty(n, dtype=np.int8)
+        blocked_out = np.empty(n, dtype=bool) if blocked else None
+        first_out = np.empty(n // poses_per_motion, dtype=np.int64) if first else None
+        undecided = np.empty(n, dtype=np.int64)
+        assert self._kernel is not None
+        counts = self._kernel.prefilter(
+            flat, c, s, poses_per_motion, prefix, verdict, blocked_out, first_out, undecided
+        )
+        return _Prefiltered(verdict, blocked_out, first_out, undecided[: counts[UNDECIDED]], counts)
+
     # ----------------------------------------------------------------- stage 3: fcl
     def _transforms(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """fcl placements of the car box for poses [M, 3]: quaternions wxyz [M, 4], centres [M, 3].
@@ -392,13 +507,20 @@ class CollisionWorld:
         Equal to ``collides_fcl``; stages 1-2 decide most poses without fcl.
         """
         flat, shape = self._flatten(poses)
-        verdict = self._prefilter(flat)
-        out = (verdict == OUTSIDE) | (verdict == HIT)
-        undecided = np.flatnonzero(verdict == UNDECIDED)
+        if self._kernel is None:
+            verdict = self._prefilter(flat)
+            out = (verdict == OUTSIDE) | (verdict == HIT)
+            undecided = np.flatnonzero(verdict == UNDECIDED)
+        else:
+            pre = self._prefilter_compiled(flat, 0, prefix=False, blocked=True)
+            out, undecided = pre.blocked, pre.undecided
         if undecided.size:
             # The footprint is inside the bounds here, so the walls cannot be hit: obstacles only.
             out[undecided] = self._fcl_collides(flat[undecided], self._obstacles_obj)
-        self._count(verdict, undecided.size, 0)
+        if self._kernel is None:
+            self._count(verdict, undecided.size, 0)
+        else:
+            self._add_counts(pre.counts, undecided.size, 0)
         return out.reshape(shape)
 
     def collides_fcl(self, poses) -> np.ndarray:
@@ -409,15 +531,37 @@ class CollisionWorld:
         flat, shape = self._flatten(poses)
         return self._fcl_collides(flat, self._world_obj).reshape(shape)
 
+    @staticmethod
+    def _motions(poses_nk3) -> np.ndarray:
+        p = np.asarray(poses_nk3, dtype=float)
+        if p.ndim != 3 or p.shape[-1] != 3:
+            raise ValueError(f"poses_nk3 must have shape [N, K, 3], got {p.shape}")
+        return p
+
     def motion_collides(self, poses_nk3) -> np.ndarray:
         """bool [N]: does any of the K poses of each of N motions [N, K, 3] collide.
 
         Same answer as ``collides(poses).any(-1)``; fcl runs only for motions that no pose decides,
         and stops at a motion's first colliding pose.
         """
-        p = np.asarray(poses_nk3, dtype=float)
-        if p.ndim != 3 or p.shape[-1] != 3:
-            raise ValueError(f"poses_nk3 must have shape [N, K, 3], got {p.shape}")
+        p = self._motions(poses_nk3)
+        n, k = p.shape[:2]
+        if self._kernel is None or k == 0:
+            return self._motion_collides_numpy(p)
+        flat = p.reshape(-1, 3)
+        pre = self._prefilter_compiled(flat, k, prefix=False, first=True)
+        assert pre.first is not None
+        out = pre.first < k
+        # 3) fcl, only for the motions no pose has decided yet: a motion with an undecided pose
+        # has no blocked one (its other poses were skipped once one was found).
+        undecided, sent = pre.undecided, 0
+        if undecided.size:
+            first, sent = self._fcl_first_hit_per_motion(flat[undecided], undecided // k, n)
+            out |= first >= 0
+        self._add_counts(pre.counts, sent, undecided.size - sent + pre.counts[SKIPPED])
+        return out
+
+    def _motion_collides_numpy(self, p: np.ndarray) -> np.ndarray:
         n, k = p.shape[:2]
         flat = p.reshape(-1, 3)
         verdict = self._prefilter(flat, np.repeat(np.arange(n), k)).reshape(n, k)
@@ -440,9 +584,24 @@ class CollisionWorld:
         undecided poses before a motion's first known hit, in order, and stops at the first that
         collides. A motion cut short there is the planners' shortened primitive.
         """
-        p = np.asarray(poses_nk3, dtype=float)
-        if p.ndim != 3 or p.shape[-1] != 3:
-            raise ValueError(f"poses_nk3 must have shape [N, K, 3], got {p.shape}")
+        p = self._motions(poses_nk3)
+        n, k = p.shape[:2]
+        if self._kernel is None or k == 0:
+            return self._free_prefix_numpy(p)
+        flat = p.reshape(-1, 3)
+        pre = self._prefilter_compiled(flat, k, prefix=True, first=True)
+        prefix = pre.first
+        assert prefix is not None
+        # 3) fcl for the undecided poses, all before their motion's first known hit.
+        undecided, sent = pre.undecided, 0
+        if undecided.size:
+            first, sent = self._fcl_first_hit_per_motion(flat[undecided], undecided // k, n)
+            hit = np.flatnonzero(first >= 0)
+            prefix[hit] = undecided[first[hit]] - hit * k
+        self._add_counts(pre.counts, sent, undecided.size - sent + pre.counts[SKIPPED])
+        return prefix
+
+    def _free_prefix_numpy(self, p: np.ndarray) -> np.ndarray:
         n, k = p.shape[:2]
         flat = p.reshape(-1, 3)
         verdict = self._prefilter(flat, np.repeat(np.arange(n), k), prefix=True).reshape(n, k)
@@ -476,6 +635,17 @@ class CollisionWorld:
         the obstacles is at least f(c) - r >= f(g) - |c - g| - r.
         """
         flat, shape = self._flatten(poses)
+        if self._kernel is None:
+            return self._clearance_lower_bound_numpy(flat).reshape(shape)
+        flat = np.ascontiguousarray(flat)
+        yaw = flat[:, 2]
+        with np.errstate(invalid="ignore"):  # a non-finite yaw: the kernel gives its pose 0
+            c, s = np.cos(yaw), np.sin(yaw)
+        out = np.empty(len(flat))
+        self._kernel.clearance_lower_bound(flat, c, s, _LOWER_BOUND_SLACK_M, out)
+        return out.reshape(shape)
+
+    def _clearance_lower_bound_numpy(self, flat: np.ndarray) -> np.ndarray:
         finite = np.isfinite(flat).all(axis=1)
         flat = np.where(finite[:, None], flat, 0.0)  # a NaN would index the grid at random
         lower, _ = self.field.bounds_at(self.circle_centres(flat))
@@ -488,7 +658,7 @@ class CollisionWorld:
         value, gap = self.field.nearest_node_xy(mid_x, mid_y)
         bound = np.maximum(bound, value - gap - self.bounding_radius_m)
         bound = np.where(finite, bound - _LOWER_BOUND_SLACK_M, 0.0)
-        return np.maximum(bound, 0.0).reshape(shape)
+        return np.maximum(bound, 0.0)
 
     def _count(self, verdict: np.ndarray, sent: int, skipped: int) -> None:
         st = self.stats
@@ -498,3 +668,13 @@ class CollisionWorld:
         st.skipped += skipped
         st.outside_bounds += int(np.count_nonzero(verdict == OUTSIDE))
         st.colliding_by_prefilter += int(np.count_nonzero(verdict == HIT))
+
+    def _add_counts(self, counts: tuple[int, int, int, int, int], sent: int, skipped: int) -> None:
+        """`_count` from the compiled prefilter's counts per verdict."""
+        st = self.stats
+        st.poses_checked += sum(counts)
+        st.free_by_prefilter += counts[FREE]
+        st.sent_to_fcl += sent
+        st.skipped += skipped
+        st.outside_bounds += counts[OUTSIDE]
+        st.colliding_by_prefilter += counts[HIT]

@@ -1,0 +1,547 @@
+/* Compiled stages 1-2 of the collision prefilter and the distance-field clearance bound.
+ *
+ * The same arithmetic as the numpy reference in world.py (`CollisionWorld._prefilter`,
+ * `clearance_lower_bound`) and distance_field.py (`nearest_node_xy`), operation for operation and in
+ * the same order, so the verdicts and bounds are bit for bit the reference's: the tests check it.
+ * The caller passes the cosines and sines of the yaws (numpy's), so no libm trigonometry enters;
+ * the build turns floating-point contraction off (no fused multiply-add where numpy rounds twice).
+ *
+ * Plain C on the CPython API and the buffer protocol: no numpy headers at build time. Every array
+ * comes in as a C-contiguous buffer of the stated format; outputs are preallocated by the caller.
+ * One `Kernel` per collision world holds the field's grid (a read-only buffer, kept for its life)
+ * and the footprint's constants.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* Bump when the calling convention changes: world.py refuses a stale build. */
+#define KERNEL_VERSION 1
+
+/* Verdicts, as in world.py. OPEN marks a pose still in play between stages; it ends UNDECIDED. */
+enum { FREE = 0, OUTSIDE = 1, HIT = 2, UNDECIDED = 3, SKIPPED = 4 };
+#define OPEN UNDECIDED
+
+typedef struct {
+    PyObject_HEAD
+    Py_buffer grid; /* float64 [ny, nx]; grid.obj is NULL until set */
+    const double *values;
+    Py_ssize_t nx, ny;
+    double origin_x, origin_y, resolution, inv_resolution;
+    double x_min, x_max, y_min, y_max;
+    double length, width, centre_offset;
+    double bounding_radius, circle_radius, tol;
+    Py_ssize_t num_circles, num_corners, num_edge_points;
+    double *circle_offsets; /* [num_circles] along the heading from the rear axle */
+    double *corners;        /* [num_corners, 2] in the rear-axle frame */
+    double *edge_points;    /* [num_edge_points, 2] in the rear-axle frame */
+} Kernel;
+
+/* ------------------------------------------------------------------------- buffers */
+
+/* A C-contiguous buffer of `items` elements of one format ('d', 'b', '?' or 8-byte integers
+ * 'q'/'l'); `items` < 0: any count. Raises ValueError naming `name` on a mismatch. */
+static int get_buffer(PyObject *obj, Py_buffer *view, char kind, Py_ssize_t items, int writable,
+                      const char *name) {
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, view, flags) < 0) {
+        view->obj = NULL;
+        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous%s buffer", name,
+                     writable ? " writable" : "");
+        return -1;
+    }
+    const char *f = view->format ? view->format : "B";
+    if (f[0] == '<' || f[0] == '=' || f[0] == '@') f++;
+    int ok;
+    switch (kind) {
+        case 'd': ok = f[0] == 'd' && f[1] == 0 && view->itemsize == 8; break;
+        case 'b': ok = f[0] == 'b' && f[1] == 0 && view->itemsize == 1; break;
+        case '?': ok = f[0] == '?' && f[1] == 0 && view->itemsize == 1; break;
+        case 'q': ok = (f[0] == 'q' || f[0] == 'l') && f[1] == 0 && view->itemsize == 8; break;
+        default: ok = 0;
+    }
+    Py_ssize_t n = view->itemsize ? view->len / view->itemsize : 0;
+    if (!ok || (items >= 0 && n != items)) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd items of format '%c', got %zd of '%s'",
+                     name, items, kind, n, view->format ? view->format : "B");
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+/* A copy of a float64 buffer of exactly `items` values, PyMem-allocated (NULL + error on fail). */
+static double *copy_doubles(PyObject *obj, Py_ssize_t items, const char *name) {
+    Py_buffer view;
+    if (get_buffer(obj, &view, 'd', items, 0, name) < 0) return NULL;
+    double *out = PyMem_Malloc(sizeof(double) * (items > 0 ? items : 1));
+    if (out == NULL) {
+        PyBuffer_Release(&view);
+        PyErr_NoMemory();
+        return NULL;
+    }
+    if (items > 0) memcpy(out, view.buf, sizeof(double) * items);
+    PyBuffer_Release(&view);
+    return out;
+}
+
+/* ------------------------------------------------------------------------- the field */
+
+/* f at the nearest (clamped) grid node and the distance to it: `DistanceField.nearest_node_xy`,
+ * step for step (grid units, rint, clip, the squared offsets summed, sqrt, times the spacing). */
+static inline void nearest(const Kernel *k, double x, double y, double *value, double *gap) {
+    double u = (x - k->origin_x) * k->inv_resolution;
+    double v = (y - k->origin_y) * k->inv_resolution;
+    double iu = rint(u), iv = rint(v);
+    const double u_max = (double)(k->nx - 1), v_max = (double)(k->ny - 1);
+    /* np.clip(a, 0, hi) = minimum(maximum(a, 0), hi); the inputs here are never NaN. */
+    if (iu < 0.0) iu = 0.0;
+    if (iu > u_max) iu = u_max;
+    if (iv < 0.0) iv = 0.0;
+    if (iv > v_max) iv = v_max;
+    u -= iu;
+    v -= iv;
+    u *= u;
+    v *= v;
+    u += v;
+    *gap = sqrt(u) * k->resolution;
+    *value = k->values[(Py_ssize_t)(iv * (double)k->nx + iu)];
+}
+
+/* ------------------------------------------------------------------------- the prefilter */
+
+typedef struct {
+    Py_ssize_t per_motion; /* poses per motion; 0: the poses are not motions */
+    int prefix;            /* cut only the poses after a motion's first known hit */
+    Py_ssize_t *cut;       /* [motions]: see world.py `_prefilter` */
+    int8_t *verdict;
+} Skip;
+
+/* A pose found outside or hitting: what its motion's later (or all) open poses must know. */
+static inline void record_hit(Skip *s, Py_ssize_t i) {
+    if (s->per_motion == 0) return;
+    Py_ssize_t m = i / s->per_motion;
+    if (s->prefix) {
+        if (i < s->cut[m]) s->cut[m] = i;
+    } else {
+        s->cut[m] = -1;
+    }
+}
+
+/* The open poses of a stage (idx [n], in order) that stay in play, compacted in place; the others
+ * become SKIPPED: world.py's `survivors`, run after every hit of the stage is recorded. */
+static Py_ssize_t survivors(Skip *s, Py_ssize_t *idx, Py_ssize_t n) {
+    Py_ssize_t out = 0;
+    for (Py_ssize_t j = 0; j < n; j++) {
+        Py_ssize_t i = idx[j];
+        if (s->verdict[i] != OPEN) continue;
+        int alive = 1;
+        if (s->per_motion) {
+            Py_ssize_t c = s->cut[i / s->per_motion];
+            alive = s->prefix ? i < c : c >= 0;
+        }
+        if (alive)
+            idx[out++] = i;
+        else
+            s->verdict[i] = SKIPPED;
+    }
+    return out;
+}
+
+/* Stage 2.3 for one set of outline points: an open pose with a point certainly inside an
+ * obstacle is a hit. */
+static void outline_stage(const Kernel *k, Skip *s, const double *poses, const double *cs,
+                          const double *sn, const Py_ssize_t *idx, Py_ssize_t n,
+                          const double *points, Py_ssize_t num_points) {
+    const double neg_tol = -k->tol;
+    for (Py_ssize_t j = 0; j < n; j++) {
+        Py_ssize_t i = idx[j];
+        double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], sv = sn[i];
+        for (Py_ssize_t p = 0; p < num_points; p++) {
+            double lx = points[2 * p], ly = points[2 * p + 1], value, gap;
+            /* x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy evaluates */
+            double px = x + c * lx;
+            px = px - sv * ly;
+            double py = y + sv * lx;
+            py = py + c * ly;
+            nearest(k, px, py, &value, &gap);
+            if (value + gap < neg_tol) {
+                s->verdict[i] = HIT;
+                record_hit(s, i);
+                break;
+            }
+        }
+    }
+}
+
+static const char prefilter_doc[] =
+    "prefilter(poses, cos, sin, poses_per_motion, prefix, verdict, blocked, first, undecided)\n"
+    "    -> (free, outside, hit, undecided, skipped)\n\n"
+    "Stages 1-2 of CollisionWorld._prefilter for poses [N, 3] (float64) with their yaws' cos and\n"
+    "sin [N]: writes the verdicts (int8 [N]). poses_per_motion K > 0: the poses are N / K motions\n"
+    "of K consecutive poses (the motion skipping, `prefix` as in _prefilter); 0: none.\n"
+    "Optional outputs (None to skip): blocked (bool [N], verdict outside or hit), first (int64\n"
+    "[N / K], each motion's first outside or hit pose, K for none), undecided (int64 [N], the\n"
+    "undecided poses' indices in order; the count is returned). Returns the count per verdict.";
+
+static PyObject *Kernel_prefilter(Kernel *k, PyObject *args) {
+    PyObject *poses_o, *cos_o, *sin_o, *verdict_o, *blocked_o, *first_o, *undecided_o;
+    Py_ssize_t per_motion;
+    int prefix;
+    if (!PyArg_ParseTuple(args, "OOOnpOOOO:prefilter", &poses_o, &cos_o, &sin_o, &per_motion,
+                          &prefix, &verdict_o, &blocked_o, &first_o, &undecided_o))
+        return NULL;
+    if (k->values == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "Kernel is not initialised");
+        return NULL;
+    }
+    /* obj == NULL: not acquired; PyBuffer_Release is a no-op on those */
+    Py_buffer pv = {0}, cv = {0}, sv = {0}, vv = {0}, bv = {0}, fv = {0}, uv = {0};
+    int have_b = blocked_o != Py_None, have_f = first_o != Py_None, have_u = undecided_o != Py_None;
+    PyObject *result = NULL;
+    Py_ssize_t *idx = NULL, *cut = NULL;
+    if (get_buffer(poses_o, &pv, 'd', -1, 0, "poses") < 0) return NULL;
+    Py_ssize_t n = pv.len / 24;
+    if (pv.len != 24 * n) {
+        PyErr_SetString(PyExc_ValueError, "poses: expected [N, 3] float64");
+        goto done;
+    }
+    if (per_motion < 0 || (per_motion > 0 && n % per_motion != 0)) {
+        PyErr_Format(PyExc_ValueError, "poses_per_motion must be >= 0 and divide %zd, got %zd", n,
+                     per_motion);
+        goto done;
+    }
+    if (have_f && per_motion == 0) {
+        PyErr_SetString(PyExc_ValueError, "first needs poses_per_motion > 0");
+        goto done;
+    }
+    Py_ssize_t motions = per_motion ? n / per_motion : 0;
+    if (get_buffer(cos_o, &cv, 'd', n, 0, "cos") < 0 || get_buffer(sin_o, &sv, 'd', n, 0, "sin") < 0 ||
+        get_buffer(verdict_o, &vv, 'b', n, 1, "verdict") < 0 ||
+        (have_b && get_buffer(blocked_o, &bv, '?', n, 1, "blocked") < 0) ||
+        (have_f && get_buffer(first_o, &fv, 'q', motions, 1, "first") < 0) ||
+        (have_u && get_buffer(undecided_o, &uv, 'q', n, 1, "undecided") < 0))
+        goto done;
+    idx = PyMem_Malloc(sizeof(Py_ssize_t) * (n > 0 ? n : 1));
+    cut = PyMem_Malloc(sizeof(Py_ssize_t) * (motions > 0 ? motions : 1));
+    if (idx == NULL || cut == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+
+    const double *poses = pv.buf, *cs = cv.buf, *sn = sv.buf;
+    int8_t *verdict = vv.buf;
+    Skip s = {per_motion, prefix, cut, verdict};
+    for (Py_ssize_t m = 0; m < motions; m++) cut[m] = n;
+
+    /* 1) bounds, from the footprint's axis-aligned box (exact for the convex footprint) */
+    Py_ssize_t open = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double c = cs[i], sv_ = sn[i];
+        double ac = fabs(c), as = fabs(sv_);
+        double half_x = 0.5 * (k->length * ac + k->width * as);
+        double half_y = 0.5 * (k->length * as + k->width * ac);
+        double mid_x = poses[3 * i] + k->centre_offset * c;
+        double mid_y = poses[3 * i + 1] + k->centre_offset * sv_;
+        int inside = (mid_x - half_x >= k->x_min) & (mid_x + half_x <= k->x_max) &
+                     (mid_y - half_y >= k->y_min) & (mid_y + half_y <= k->y_max);
+        if (inside) {
+            verdict[i] = OPEN;
+        } else {
+            verdict[i] = OUTSIDE;
+            record_hit(&s, i);
+        }
+        idx[open++] = i;
+    }
+    open = survivors(&s, idx, open);
+
+    /* 2.1) one circle about the footprint centre holding the whole footprint */
+    const double free_one = k->bounding_radius + k->tol, neg_tol = -k->tol;
+    for (Py_ssize_t j = 0; j < open; j++) {
+        Py_ssize_t i = idx[j];
+        double value, gap;
+        nearest(k, poses[3 * i] + k->centre_offset * cs[i],
+                poses[3 * i + 1] + k->centre_offset * sn[i], &value, &gap);
+        if (value - gap > free_one) {
+            verdict[i] = FREE;
+        } else if (value + gap < neg_tol) {
+            verdict[i] = HIT;
+            record_hit(&s, i);
+        }
+    }
+    open = survivors(&s, idx, open);
+
+    /* 2.2) k circles along the axis: all certainly clear, or a centre certainly inside */
+    const double free_k = k->circle_radius + k->tol;
+    for (Py_ssize_t j = 0; j < open; j++) {
+        Py_ssize_t i = idx[j];
+        double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], sv_ = sn[i];
+        int all_free = 1, any_hit = 0;
+        for (Py_ssize_t q = 0; q < k->num_circles; q++) {
+            double value, gap, off = k->circle_offsets[q];
+            nearest(k, x + c * off, y + sv_ * off, &value, &gap);
+            if (value + gap < neg_tol) {
+                any_hit = 1; /* then not every circle is clear either */
+                break;
+            }
+            if (!(value - gap > free_k)) all_free = 0;
+        }
+        if (any_hit) {
+            verdict[i] = HIT;
+            record_hit(&s, i);
+        } else if (all_free) {
+            verdict[i] = FREE;
+        }
+    }
+    open = survivors(&s, idx, open);
+
+    /* 2.3) a corner, then a point along an edge, certainly inside an obstacle */
+    if (open) {
+        outline_stage(k, &s, poses, cs, sn, idx, open, k->corners, k->num_corners);
+        open = survivors(&s, idx, open);
+    }
+    if (open) {
+        outline_stage(k, &s, poses, cs, sn, idx, open, k->edge_points, k->num_edge_points);
+        open = survivors(&s, idx, open);
+    }
+    /* what is still open is UNDECIDED (OPEN == UNDECIDED) */
+
+    Py_ssize_t counts[5] = {0, 0, 0, 0, 0};
+    int8_t *blocked = have_b ? bv.buf : NULL;
+    int64_t *first = have_f ? fv.buf : NULL;
+    int64_t *undecided = have_u ? uv.buf : NULL;
+    for (Py_ssize_t m = 0; m < motions && first; m++) first[m] = per_motion;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        int8_t v = verdict[i];
+        counts[v]++;
+        int b = v == OUTSIDE || v == HIT;
+        if (blocked) blocked[i] = (int8_t)b;
+        if (first && b) {
+            Py_ssize_t m = i / per_motion, local = i - m * per_motion;
+            if (local < first[m]) first[m] = local;
+        }
+        if (undecided && v == UNDECIDED) undecided[counts[UNDECIDED] - 1] = i;
+    }
+    result = Py_BuildValue("(nnnnn)", counts[FREE], counts[OUTSIDE], counts[HIT],
+                           counts[UNDECIDED], counts[SKIPPED]);
+
+done:
+    PyMem_Free(idx);
+    PyMem_Free(cut);
+    PyBuffer_Release(&uv);
+    PyBuffer_Release(&fv);
+    PyBuffer_Release(&bv);
+    PyBuffer_Release(&vv);
+    PyBuffer_Release(&sv);
+    PyBuffer_Release(&cv);
+    PyBuffer_Release(&pv);
+    return result;
+}
+
+/* ------------------------------------------------------------------------- clearance bound */
+
+static const char clearance_doc[] =
+    "clearance_lower_bound(poses, cos, sin, slack, out)\n\n"
+    "CollisionWorld.clearance_lower_bound for poses [N, 3] (float64) with their yaws' cos and\n"
+    "sin [N] into out (float64 [N]): the better of the k circles' and the one circle's field\n"
+    "bound, less slack, at least 0; 0 for a pose with a non-finite coordinate.";
+
+static PyObject *Kernel_clearance(Kernel *k, PyObject *args) {
+    PyObject *poses_o, *cos_o, *sin_o, *out_o;
+    double slack;
+    if (!PyArg_ParseTuple(args, "OOOdO:clearance_lower_bound", &poses_o, &cos_o, &sin_o, &slack,
+                          &out_o))
+        return NULL;
+    if (k->values == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "Kernel is not initialised");
+        return NULL;
+    }
+    Py_buffer pv = {0}, cv = {0}, sv = {0}, ov = {0};
+    if (get_buffer(poses_o, &pv, 'd', -1, 0, "poses") < 0) return NULL;
+    Py_ssize_t n = pv.len / 24;
+    if (pv.len != 24 * n) {
+        PyErr_SetString(PyExc_ValueError, "poses: expected [N, 3] float64");
+        PyBuffer_Release(&pv);
+        return NULL;
+    }
+    if (get_buffer(cos_o, &cv, 'd', n, 0, "cos") < 0 || get_buffer(sin_o, &sv, 'd', n, 0, "sin") < 0 ||
+        get_buffer(out_o, &ov, 'd', n, 1, "out") < 0) {
+        PyBuffer_Release(&ov);
+        PyBuffer_Release(&sv);
+        PyBuffer_Release(&cv);
+        PyBuffer_Release(&pv);
+        return NULL;
+    }
+    const double *poses = pv.buf, *cs = cv.buf, *sn = sv.buf;
+    double *out = ov.buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double x = poses[3 * i], y = poses[3 * i + 1], yaw = poses[3 * i + 2];
+        if (!(isfinite(x) && isfinite(y) && isfinite(yaw))) {
+            out[i] = 0.0; /* the reference zeroes such a pose (a NaN would index the grid) */
+            continue;
+        }
+        double c = cs[i], sv_ = sn[i], value, gap;
+        /* every footprint point lies in one of the k circles: min over them of f(g) - |c - g| */
+        double lower = INFINITY;
+        for (Py_ssize_t q = 0; q < k->num_circles; q++) {
+            double off = k->circle_offsets[q];
+            nearest(k, x + c * off, y + sv_ * off, &value, &gap);
+            double b = value - gap;
+            if (b < lower) lower = b;
+        }
+        double bound = lower - k->circle_radius;
+        /* the one circle about the footprint centre holding the whole footprint */
+        nearest(k, x + k->centre_offset * c, y + k->centre_offset * sv_, &value, &gap);
+        double one = value - gap - k->bounding_radius;
+        if (one > bound) bound = one;
+        bound = bound - slack;
+        out[i] = bound > 0.0 ? bound : 0.0;
+    }
+    PyBuffer_Release(&ov);
+    PyBuffer_Release(&sv);
+    PyBuffer_Release(&cv);
+    PyBuffer_Release(&pv);
+    Py_RETURN_NONE;
+}
+
+/* ------------------------------------------------------------------------- the type */
+
+static void Kernel_dealloc(Kernel *k) {
+    if (k->grid.obj != NULL) PyBuffer_Release(&k->grid);
+    PyMem_Free(k->circle_offsets);
+    PyMem_Free(k->corners);
+    PyMem_Free(k->edge_points);
+    Py_TYPE(k)->tp_free((PyObject *)k);
+}
+
+static const char kernel_doc[] =
+    "Kernel(grid, origin_x_m, origin_y_m, resolution_m, bounds, length_m, width_m,\n"
+    "       centre_offset_m, bounding_radius_m, circle_radius_m, circle_offsets_m, corners,\n"
+    "       edge_points, tol_m)\n\n"
+    "The compiled prefilter and clearance bound of one collision world. grid: the distance\n"
+    "field's float64 [ny, nx] (held, read-only); bounds: (x_min, x_max, y_min, y_max);\n"
+    "circle_offsets_m float64 [k]; corners and edge_points float64 [P, 2] in the rear-axle frame.";
+
+static int Kernel_init(Kernel *k, PyObject *args, PyObject *kwargs) {
+    static char *names[] = {"grid", "origin_x_m", "origin_y_m", "resolution_m", "bounds",
+                            "length_m", "width_m", "centre_offset_m", "bounding_radius_m",
+                            "circle_radius_m", "circle_offsets_m", "corners", "edge_points",
+                            "tol_m", NULL};
+    PyObject *grid_o, *offsets_o, *corners_o, *edges_o;
+    double x_min, x_max, y_min, y_max;
+    if (k->grid.obj != NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "Kernel is already initialised");
+        return -1;
+    }
+    if (!PyArg_ParseTupleAndKeywords(
+            args, kwargs, "Oddd(dddd)dddddOOOd:Kernel", names, &grid_o, &k->origin_x,
+            &k->origin_y, &k->resolution, &x_min, &x_max, &y_min, &y_max, &k->length, &k->width,
+            &k->centre_offset, &k->bounding_radius, &k->circle_radius, &offsets_o, &corners_o,
+            &edges_o, &k->tol))
+        return -1;
+    if (!(k->resolution > 0.0) || !isfinite(k->resolution)) {
+        PyErr_SetString(PyExc_ValueError, "resolution_m must be a finite number > 0");
+        return -1;
+    }
+    k->x_min = x_min;
+    k->x_max = x_max;
+    k->y_min = y_min;
+    k->y_max = y_max;
+    k->inv_resolution = 1.0 / k->resolution;
+    Py_buffer g;
+    if (get_buffer(grid_o, &g, 'd', -1, 0, "grid") < 0) return -1;
+    if (g.ndim != 2 || g.shape == NULL || g.shape[0] < 1 || g.shape[1] < 1) {
+        PyBuffer_Release(&g);
+        PyErr_SetString(PyExc_ValueError, "grid: expected a non-empty [ny, nx] float64 array");
+        return -1;
+    }
+    k->ny = g.shape[0];
+    k->nx = g.shape[1];
+    k->values = g.buf;
+    k->grid = g; /* released in dealloc */
+
+    Py_ssize_t counts[3];
+    PyObject *objs[3] = {offsets_o, corners_o, edges_o};
+    const char *what[3] = {"circle_offsets_m", "corners", "edge_points"};
+    int per[3] = {1, 2, 2};
+    double **dest[3] = {&k->circle_offsets, &k->corners, &k->edge_points};
+    for (int a = 0; a < 3; a++) {
+        Py_buffer v;
+        if (get_buffer(objs[a], &v, 'd', -1, 0, what[a]) < 0) return -1;
+        Py_ssize_t items = v.len / 8;
+        PyBuffer_Release(&v);
+        if (items % per[a] != 0) {
+            PyErr_Format(PyExc_ValueError, "%s: expected [P, %d] float64", what[a], per[a]);
+            return -1;
+        }
+        counts[a] = items / per[a];
+        *dest[a] = copy_doubles(objs[a], items, what[a]);
+        if (*dest[a] == NULL) return -1;
+    }
+    k->num_circles = counts[0];
+    k->num_corners = counts[1];
+    k->num_edge_points = counts[2];
+    if (k->num_circles < 1) {
+        PyErr_SetString(PyExc_ValueError, "circle_offsets_m: expected at least one circle");
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *Kernel_shape(Kernel *k, void *unused) {
+    (void)unused;
+    return Py_BuildValue("(nn)", k->ny, k->nx);
+}
+
+static PyMethodDef Kernel_methods[] = {
+    {"prefilter", (PyCFunction)Kernel_prefilter, METH_VARARGS, prefilter_doc},
+    {"clearance_lower_bound", (PyCFunction)Kernel_clearance, METH_VARARGS, clearance_doc},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyGetSetDef Kernel_getset[] = {
+    {"shape_yx", (getter)Kernel_shape, NULL, "(ny, nx) of the held grid", NULL},
+    {NULL, NULL, NULL, NULL, NULL},
+};
+
+static PyTypeObject KernelType = {
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "parkzero.collision._kernels.Kernel",
+    .tp_basicsize = sizeof(Kernel),
+    .tp_dealloc = (destructor)Kernel_dealloc,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = kernel_doc,
+    .tp_methods = Kernel_methods,
+    .tp_getset = Kernel_getset,
+    .tp_init = (initproc)Kernel_init,
+    .tp_new = PyType_GenericNew,
+};
+
+static struct PyModuleDef kernels_module = {
+    PyModuleDef_HEAD_INIT,
+    .m_name = "_kernels",
+    .m_doc = "Compiled prefilter and clearance bound of parkzero.collision (numpy reference: "
+             "world.py).",
+    .m_size = -1,
+};
+
+PyMODINIT_FUNC PyInit__kernels(void) {
+    if (PyType_Ready(&KernelType) < 0) return NULL;
+    PyObject *m = PyModule_Create(&kernels_module);
+    if (m == NULL) return NULL;
+    Py_INCREF(&KernelType);
+    if (PyModule_AddObject(m, "Kernel", (PyObject *)&KernelType) < 0 ||
+        PyModule_AddIntConstant(m, "KERNEL_VERSION", KERNEL_VERSION) < 0 ||
+        PyModule_AddIntConstant(m, "FREE", FREE) < 0 ||
+        PyModule_AddIntConstant(m, "OUTSIDE", OUTSIDE) < 0 ||
+        PyModule_AddIntConstant(m, "HIT", HIT) < 0 ||
+        PyModule_AddIntConstant(m, "UNDECIDED", UNDECIDED) < 0 ||
+        PyModule_AddIntConstant(m, "SKIPPED", SKIPPED) < 0) {
+        Py_DECREF(&KernelType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}
