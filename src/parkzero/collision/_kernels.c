@@ -73,6 +73,17 @@ static int get_buffer(PyObject *obj, Py_buffer *view, char kind, Py_ssize_t item
     return 0;
 }
 
+/* Poses: a C-contiguous float64 [N, 3] buffer. */
+static int get_poses(PyObject *obj, Py_buffer *view) {
+    if (get_buffer(obj, view, 'd', -1, 0, "poses") < 0) return -1;
+    if (view->ndim != 2 || view->shape == NULL || view->shape[1] != 3) {
+        PyBuffer_Release(view);
+        PyErr_SetString(PyExc_ValueError, "poses: expected a float64 array of shape [N, 3]");
+        return -1;
+    }
+    return 0;
+}
+
 /* A copy of a float64 buffer of exactly `items` values, PyMem-allocated (NULL + error on fail). */
 static double *copy_doubles(PyObject *obj, Py_ssize_t items, const char *name) {
     Py_buffer view;
@@ -203,12 +214,8 @@ static PyObject *Kernel_prefilter(Kernel *k, PyObject *args) {
     int have_b = blocked_o != Py_None, have_f = first_o != Py_None, have_u = undecided_o != Py_None;
     PyObject *result = NULL;
     Py_ssize_t *idx = NULL, *cut = NULL;
-    if (get_buffer(poses_o, &pv, 'd', -1, 0, "poses") < 0) return NULL;
-    Py_ssize_t n = pv.len / 24;
-    if (pv.len != 24 * n) {
-        PyErr_SetString(PyExc_ValueError, "poses: expected [N, 3] float64");
-        goto done;
-    }
+    if (get_poses(poses_o, &pv) < 0) return NULL;
+    Py_ssize_t n = pv.shape[0];
     if (per_motion < 0 || (per_motion > 0 && n % per_motion != 0)) {
         PyErr_Format(PyExc_ValueError, "poses_per_motion must be >= 0 and divide %zd, got %zd", n,
                      per_motion);
@@ -360,13 +367,8 @@ static PyObject *Kernel_clearance(Kernel *k, PyObject *args) {
         return NULL;
     }
     Py_buffer pv = {0}, cv = {0}, sv = {0}, ov = {0};
-    if (get_buffer(poses_o, &pv, 'd', -1, 0, "poses") < 0) return NULL;
-    Py_ssize_t n = pv.len / 24;
-    if (pv.len != 24 * n) {
-        PyErr_SetString(PyExc_ValueError, "poses: expected [N, 3] float64");
-        PyBuffer_Release(&pv);
-        return NULL;
-    }
+    if (get_poses(poses_o, &pv) < 0) return NULL;
+    Py_ssize_t n = pv.shape[0];
     if (get_buffer(cos_o, &cv, 'd', n, 0, "cos") < 0 || get_buffer(sin_o, &sv, 'd', n, 0, "sin") < 0 ||
         get_buffer(out_o, &ov, 'd', n, 1, "out") < 0) {
         PyBuffer_Release(&ov);

@@ -1,0 +1,469 @@
+"""Per-node speed of both planners: Hybrid A* expansions/s and MCTS iterations/s, by layout and level.
+
+    .venv/bin/python scripts/bench_nodes.py [--n 6] [--layouts aisle lot]
+        [--levels normal complex extreme] [--kernels numpy compiled] [--checkpoint PATH]
+        [--time-limit-s S] [--profile-n 2] [--profile-planner hybrid_astar] [--out DIR]
+        [BENCH_OVERRIDE ...]
+
+Plans --n generated scenarios (--split, val by default) of every layout x level cell, kinds in the
+round-robin order of the benchmark, by the benchmark's protocol (composition.protocol, settings
+from conf/bench.yaml and conf/planner/ plus the overrides): the paper's Hybrid A*
+(`hybrid_astar`), the tuned one (`hybrid_astar_tuned`), then untrained MCTS (`checkpoint=none`)
+and, with --checkpoint, MCTS with that model, each to the quality of the better baseline path.
+Each run counts its nodes: expansions for Hybrid A*, iterations for MCTS.
+
+Every scenario is planned once per collision implementation of --kernels (CollisionWorld's
+`kernels`: the compiled prefilter, or its numpy reference), planner by planner and back to back, in
+alternating order: the same scenarios, the same commit, the same load, so the two compare.
+A model's per-scene feature raster is built before the runs (it is cached per scene): the figures
+are per node.
+
+Reported per planner, collision implementation, layout and level:
+- median over scenarios of nodes / planning time, over runs with >= --min-nodes nodes (fewer
+  nodes measure set-up, not nodes), and how many runs that is;
+- the total: all nodes over all planning time, every run counted;
+- the speed-up: the median over scenarios of one implementation's per-run rate over the other's
+  (runs where both reached --min-nodes);
+- runs whose search decisions differ between the implementations (found, nodes, cost; searches
+  that ended on the time limit excluded): 0 expected, `fingerprint_search.py` is the full check.
+
+Then a per-phase profile of one Hybrid A* expansion (--profile-planner) on the first --profile-n
+scenarios of every cell, per implementation: microseconds per expansion in the heuristic, the goal
+shots, the motion samples, the motions' collision checks and cut refinement, the clearance bound,
+the cost, the open list, and the rest. The timers add about a microsecond per timed call.
+
+Writes DIR/nodes.json (every run, the summary, the profile) and DIR/nodes.md (the tables), and
+prints the tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+from collections import defaultdict
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from parkzero.cli.config import compose_plain
+from parkzero.collision import CollisionWorld
+from parkzero.collision.world import KERNELS
+from parkzero.composition.evaluator import evaluator_from, model_label, resolve_checkpoint
+from parkzero.composition.jobs import BenchJob, bench_job
+from parkzero.composition.protocol import best_reference, run_reference, run_to_quality
+from parkzero.composition.scenarios import ALL_KINDS, ScenarioSet
+from parkzero.planning import hybrid_astar, reeds_shepp
+from parkzero.planning.common import Discretisation
+from parkzero.planning.connection import GoalConnector
+from parkzero.planning.heuristics import GridHeuristic
+from parkzero.scenario import Level, SceneLayout
+from parkzero.scenario.generator import generate_spec
+
+HYBRID = ("hybrid_astar", "hybrid_astar_tuned")
+MIN_NODES = 20
+
+
+# ---------------------------------------------------------------------------- the runs
+def _job(args) -> BenchJob:
+    limits = []
+    if args.time_limit_s is not None:
+        limits = [f"{p}.time_limit_s={args.time_limit_s}" for p in (*HYBRID, "mcts")]
+    return bench_job(
+        compose_plain(
+            "bench",
+            [
+                "planners=[hybrid_astar,hybrid_astar_tuned,mcts]",
+                "checkpoint=none",
+                f"split={args.split}",
+                *limits,
+                *args.overrides,
+            ],
+        )
+    )
+
+
+def _evaluators(job: BenchJob, checkpoint: str | None) -> list[tuple[str, object, str]]:
+    """(planner label, evaluator, model label): untrained MCTS, and MCTS with the given model."""
+    assert job.mcts_cfg is not None
+    out = [("mcts_untrained", evaluator_from(None, job.mcts_cfg.actions), model_label(None))]
+    if checkpoint is not None:
+        model = resolve_checkpoint(checkpoint)
+        out.append(("mcts_model", evaluator_from(model, job.mcts_cfg.actions), model_label(model)))
+    return out
+
+
+def cell_specs(job: BenchJob, layout: str, level: str, n: int):
+    """The first n scenarios of one layout x level cell, kinds round-robin (the bench's order)."""
+    scenarios = ScenarioSet(
+        ALL_KINDS, (Level(level),), job.options.split, n, 0, (SceneLayout(layout),)
+    )
+    return scenarios.specs()
+
+
+def _node_row(row: dict, kernels: str, model: str | None) -> dict:
+    keep = ("scenario", "layout", "kind", "level", "index", "planner", "found", "planning_time_s")
+    out = {k: row[k] for k in keep}
+    out.update(
+        kernels=kernels,
+        model=model,
+        nodes=int(row["expansions"]),
+        stop_reason=row["stop_reason"],
+        cost=row["cost"],
+        target_cost=row["target_cost"],
+        nodes_per_s=row["expansions"] / row["planning_time_s"] if row["planning_time_s"] else None,
+    )
+    return out
+
+
+def measure(
+    job: BenchJob,
+    layouts: Sequence[str],
+    levels: Sequence[str],
+    n: int,
+    kernels: Sequence[str],
+    evaluators: list[tuple[str, object, str]],
+    log: Callable[[str], None] = lambda line: None,
+) -> list[dict]:
+    """One row per scenario, planner and collision implementation (see the module docstring)."""
+    assert job.hybrid_cfg is not None and job.tuned_cfg is not None and job.mcts_cfg is not None
+    rows: list[dict] = []
+    for layout in layouts:
+        for level in levels:
+            for j, spec in enumerate(cell_specs(job, layout, level, n)):
+                scenario = generate_spec(spec, job.generator)
+                worlds = {k: CollisionWorld(scenario, job.collision, kernels=k) for k in kernels}
+                for _, evaluator, _ in evaluators:
+                    renderer = getattr(evaluator, "renderer", None)
+                    if renderer is not None:
+                        renderer.static_raster(scenario)  # per scene, not per node
+                order = list(kernels) if j % 2 == 0 else list(reversed(kernels))
+                refs: dict[str, list[dict]] = defaultdict(list)
+                for name, cfg in (("hybrid_astar", job.hybrid_cfg), ("hybrid_astar_tuned", job.tuned_cfg)):  # fmt: skip
+                    for k in order:
+                        run = run_reference(spec, scenario, worlds[k], cfg, name)
+                        refs[k].append(run.row)
+                        rows.append(_node_row(run.row, k, None))
+                for label, evaluator, model in evaluators:
+                    for k in order:
+                        run = run_to_quality(
+                            spec,
+                            scenario,
+                            worlds[k],
+                            job.mcts_cfg,
+                            evaluator,  # type: ignore[arg-type]
+                            best_reference(refs[k]),
+                            job.epsilon,
+                        )
+                        row = _node_row(run.row, k, model)
+                        row["planner"] = label
+                        rows.append(row)
+                done = [r for r in rows if r["scenario"] == scenario.name]
+                log(
+                    f"{scenario.name}: "
+                    + ", ".join(f"{r['planner']}/{r['kernels']} {r['nodes']}" for r in done)
+                )
+    return rows
+
+
+# ---------------------------------------------------------------------------- the summary
+def _median(values: list[float]) -> float | None:
+    return float(statistics.median(values)) if values else None
+
+
+def summarise(rows: list[dict], min_nodes: int = MIN_NODES) -> list[dict]:
+    """One entry per planner, layout, level (and `all` levels) and implementation: the median rate
+    over runs with >= min_nodes nodes, the total rate; and, per planner, layout and level, the
+    speed-up between the implementations and the runs whose decisions differ."""
+    cells: dict[tuple, list[dict]] = defaultdict(list)
+    for r in rows:
+        for level in (r["level"], "all"):
+            cells[(r["planner"], r["layout"], level)].append(r)
+    out = []
+    for (planner, layout, level), group in cells.items():
+        by_kernels: dict[str, list[dict]] = defaultdict(list)
+        for r in group:
+            by_kernels[r["kernels"]].append(r)
+        entry: dict = {"planner": planner, "layout": layout, "level": level, "kernels": {}}
+        for k, runs in by_kernels.items():
+            counted = [r["nodes_per_s"] for r in runs if r["nodes"] >= min_nodes]
+            nodes = sum(r["nodes"] for r in runs)
+            seconds = sum(r["planning_time_s"] for r in runs)
+            entry["kernels"][k] = {
+                "runs": len(runs),
+                "runs_counted": len(counted),
+                "median_nodes_per_s": _median(counted),
+                "total_nodes": nodes,
+                "total_time_s": seconds,
+                "total_nodes_per_s": nodes / seconds if seconds > 0 else None,
+                "found": sum(bool(r["found"]) for r in runs),
+            }
+        if set(by_kernels) >= {"numpy", "compiled"}:
+            pairs = _pairs(by_kernels["numpy"], by_kernels["compiled"])
+            ratios = [
+                c["nodes_per_s"] / a["nodes_per_s"]
+                for a, c in pairs
+                if min(a["nodes"], c["nodes"]) >= min_nodes
+            ]
+            entry["speedup_compiled_over_numpy"] = _median(ratios)
+            entry["speedup_runs"] = len(ratios)
+            entry["decisions_differ"] = sum(_differ(a, c) for a, c in pairs)
+        out.append(entry)
+    order = {name: i for i, name in enumerate((*HYBRID, "mcts_untrained", "mcts_model"))}
+    levels = {lv.value: i for i, lv in enumerate(Level)} | {"all": len(Level)}
+    out.sort(key=lambda e: (order.get(e["planner"], 99), e["layout"], levels.get(e["level"], 99)))
+    return out
+
+
+def _pairs(a: list[dict], b: list[dict]) -> list[tuple[dict, dict]]:
+    index = {r["scenario"]: r for r in b}
+    return [(r, index[r["scenario"]]) for r in a if r["scenario"] in index]
+
+
+def _differ(a: dict, b: dict) -> bool:
+    """The two runs of one scenario decided differently (where neither ended on the clock)."""
+    if "time_limit" in (a["stop_reason"], b["stop_reason"]):
+        return False
+    key = ("found", "nodes", "stop_reason")
+    if any(a[k] != b[k] for k in key):
+        return True
+    return (a["cost"] is None) != (b["cost"] is None) or (
+        a["cost"] is not None and not math.isclose(a["cost"], b["cost"], rel_tol=1e-12)
+    )
+
+
+def _fmt_rate(value: float | None) -> str:
+    return "–" if value is None else f"{value:,.0f}"
+
+
+def markdown(summary: list[dict], kernels: Sequence[str]) -> str:
+    """The summary as a table: one row per planner, layout and level."""
+    unit = {"hybrid_astar": "expansions/s", "hybrid_astar_tuned": "expansions/s"}
+    head = ["planner", "layout", "level"]
+    for k in kernels:
+        head += [f"{k}: median/s (runs)", f"{k}: total/s"]
+    both = set(kernels) >= {"numpy", "compiled"}
+    if both:
+        head += ["speed-up (median per scenario)", "decisions differ"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for e in summary:
+        cells = [e["planner"] + f" ({unit.get(e['planner'], 'iterations/s')})", e["layout"]]
+        cells.append(f"**{e['level']}**" if e["level"] == "all" else e["level"])
+        for k in kernels:
+            s = e["kernels"].get(k)
+            if s is None:
+                cells += ["–", "–"]
+                continue
+            cells.append(f"{_fmt_rate(s['median_nodes_per_s'])} ({s['runs_counted']}/{s['runs']})")
+            cells.append(_fmt_rate(s["total_nodes_per_s"]))
+        if both:
+            x = e.get("speedup_compiled_over_numpy")
+            cells.append("–" if x is None else f"{x:.2f}× ({e['speedup_runs']})")
+            cells.append(str(e.get("decisions_differ", "–")))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- the profile
+# (label, owner, attribute, top-level): top-level phases are counted only when no other timed
+# phase is running (so they do not overlap and "rest" is what none of them covers); the others,
+# indented, count every call (whoever the caller) and break a phase down.
+PHASES: list[tuple[str, object, str, bool]] = [
+    ("heuristic: Reeds-Shepp term (lazy, batched)", hybrid_astar, "rs_lengths", True),
+    ("heuristic: grid lookup", GridHeuristic, "lookup", True),
+    ("goal shots (connect)", GoalConnector, "connect", True),
+    ("  Reeds-Shepp sampling", reeds_shepp, "sample_paths", False),
+    ("  motion_collides", CollisionWorld, "motion_collides", False),
+    ("motion samples (14 arcs x 5)", hybrid_astar.Primitives, "child_samples", True),
+    ("motions: collision + cut refinement (expand)", hybrid_astar, "expand", True),
+    ("  free_prefix", CollisionWorld, "free_prefix", False),
+    ("  collides (bisection of cut motions)", CollisionWorld, "collides", False),
+    ("  fcl, motions (any caller)", CollisionWorld, "_fcl_first_hit_per_motion", False),
+    ("  fcl, poses (any caller)", CollisionWorld, "_fcl_collides", False),
+    ("clearance bound", CollisionWorld, "clearance_lower_bound", True),
+    ("cost: safety rate", hybrid_astar, "safety_rate", True),
+    ("cost: driven mean", hybrid_astar, "driven_mean", True),
+    ("open list: cell keys", Discretisation, "cell_keys", True),
+    ("open list: admission", hybrid_astar, "admit_children", True),
+]
+
+
+class PhaseTimer:
+    """Seconds per phase while active (a context manager: the attributes are wrapped on entry,
+    restored on exit)."""
+
+    def __init__(self, phases=PHASES, clock=time.perf_counter) -> None:
+        self.phases = list(phases)
+        self.clock = clock
+        self.seconds: dict[str, float] = defaultdict(float)
+        self._active = 0
+        self._saved: list[tuple[object, str, object]] = []
+
+    def __enter__(self) -> PhaseTimer:
+        for label, owner, name, top in self.phases:
+            inner = vars(owner)[name]  # a class's plain function, or a module's
+            self._saved.append((owner, name, inner))
+            setattr(owner, name, self._wrap(label, inner, top))
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for owner, name, inner in reversed(self._saved):
+            setattr(owner, name, inner)
+        self._saved.clear()
+
+    def _wrap(self, label: str, inner, top: bool):
+        def wrapper(*args, **kwargs):
+            counted = not top or self._active == 0
+            self._active += 1
+            t0 = self.clock()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                self._active -= 1
+                if counted:
+                    self.seconds[label] += self.clock() - t0
+
+        return wrapper
+
+
+def profile(
+    job: BenchJob,
+    planner: str,
+    layouts: Sequence[str],
+    levels: Sequence[str],
+    n: int,
+    kernels: Sequence[str],
+) -> dict[str, dict]:
+    """Microseconds per expansion per phase of `planner` (hybrid_astar or hybrid_astar_tuned) on
+    the first n scenarios of each cell, per implementation (interleaved by scenario)."""
+    cfg = job.hybrid_cfg if planner == "hybrid_astar" else job.tuned_cfg
+    assert cfg is not None
+    totals = {k: {"seconds": defaultdict(float), "time_s": 0.0, "expansions": 0, "fcl": 0} for k in kernels}  # fmt: skip
+    for layout in layouts:
+        for level in levels:
+            for j, spec in enumerate(cell_specs(job, layout, level, n)):
+                scenario = generate_spec(spec, job.generator)
+                for k in list(kernels) if j % 2 == 0 else list(reversed(kernels)):
+                    world = CollisionWorld(scenario, job.collision, kernels=k)
+                    with PhaseTimer() as timer:
+                        result = hybrid_astar.plan(scenario, world, cfg)
+                    t = totals[k]
+                    for label, s in timer.seconds.items():
+                        t["seconds"][label] += s
+                    t["time_s"] += result.planning_time_s
+                    t["expansions"] += result.expansions
+                    t["fcl"] += world.stats.sent_to_fcl
+    out = {}
+    for k, t in totals.items():
+        per = 1e6 / max(t["expansions"], 1)
+        phases = {label: per * t["seconds"].get(label, 0.0) for label, *_ in PHASES}
+        top = sum(phases[label] for label, _, _, is_top in PHASES if is_top)
+        total = per * t["time_s"]
+        out[k] = {
+            "expansions": t["expansions"],
+            "planning_time_s": t["time_s"],
+            "us_per_expansion": total,
+            "phases_us": phases,
+            "rest_us": total - top,
+            "fcl_poses_per_expansion": t["fcl"] / max(t["expansions"], 1),
+        }
+    return out
+
+
+def profile_markdown(prof: dict[str, dict], planner: str) -> str:
+    kernels = list(prof)
+    lines = [
+        f"Per-phase profile of one {planner} expansion, µs "
+        + ", ".join(f"({k}: {prof[k]['expansions']} expansions)" for k in kernels),
+        "",
+        "| phase | " + " | ".join(kernels) + " |",
+        "|---|" + "---|" * len(kernels),
+        "| **all of an expansion** | "
+        + " | ".join(f"**{prof[k]['us_per_expansion']:.0f}**" for k in kernels)
+        + " |",
+    ]
+    for label, *_ in PHASES:
+        lines.append(
+            f"| {label} | "
+            + " | ".join(f"{prof[k]['phases_us'][label]:.0f}" for k in kernels)
+            + " |"
+        )
+    lines.append("| rest (heap, bookkeeping, the loop) | " + " | ".join(f"{prof[k]['rest_us']:.0f}" for k in kernels) + " |")  # fmt: skip
+    lines.append(
+        "| poses sent to fcl per expansion | "
+        + " | ".join(f"{prof[k]['fcl_poses_per_expansion']:.1f}" for k in kernels)
+        + " |"
+    )
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- main
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=6, help="scenarios per layout x level")
+    parser.add_argument("--split", default="val")
+    parser.add_argument("--layouts", nargs="+", default=["aisle", "lot"])
+    parser.add_argument("--levels", nargs="+", default=["normal", "complex", "extreme"])
+    parser.add_argument("--kernels", nargs="+", default=["numpy", "compiled"], choices=KERNELS)
+    parser.add_argument("--checkpoint", default=None, help="also MCTS with this model")
+    parser.add_argument("--time-limit-s", type=float, default=None, help="default: conf's")
+    parser.add_argument("--min-nodes", type=int, default=MIN_NODES)
+    parser.add_argument("--profile-n", type=int, default=2, help="0: no profile")
+    parser.add_argument("--profile-planner", default="hybrid_astar", choices=HYBRID)
+    parser.add_argument("--out", default="bench-out/nodes")
+    parser.add_argument("overrides", nargs="*", help="overrides of conf/bench.yaml")
+    args = parser.parse_args(argv)
+    for name, values, known in (
+        ("layouts", args.layouts, [v.value for v in SceneLayout]),
+        ("levels", args.levels, [v.value for v in Level]),
+    ):
+        bad = [v for v in values if v not in known]
+        if bad:
+            parser.error(f"--{name}: unknown {bad}; known: {known}")
+    if args.n < 1 or args.profile_n < 0:
+        parser.error("--n must be >= 1 and --profile-n >= 0")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    job = _job(args)
+    evaluators = _evaluators(job, args.checkpoint)
+
+    def log(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    rows = measure(job, args.layouts, args.levels, args.n, args.kernels, evaluators, log)
+    summary = summarise(rows, args.min_nodes)
+    tables = [markdown(summary, args.kernels)]
+    prof = None
+    if args.profile_n:
+        prof = profile(
+            job, args.profile_planner, args.layouts, args.levels, args.profile_n, args.kernels
+        )
+        tables.append(profile_markdown(prof, args.profile_planner))
+    settings = {
+        "n": args.n,
+        "split": args.split,
+        "layouts": args.layouts,
+        "levels": args.levels,
+        "kernels": args.kernels,
+        "min_nodes": args.min_nodes,
+        "time_limit_s": {
+            "hybrid_astar": job.hybrid_cfg.time_limit_s,  # type: ignore[union-attr]
+            "hybrid_astar_tuned": job.tuned_cfg.time_limit_s,  # type: ignore[union-attr]
+            "mcts": job.mcts_cfg.time_limit_s,  # type: ignore[union-attr]
+        },
+        "models": {label: model for label, _, model in evaluators},
+        "overrides": args.overrides,
+        "profile_planner": args.profile_planner if prof else None,
+        "profile_n": args.profile_n,
+    }
+    doc = {"settings": settings, "summary": summary, "profile": prof, "runs": rows}
+    (out / "nodes.json").write_text(json.dumps(doc, indent=1))
+    text = "\n\n".join(tables) + "\n"
+    (out / "nodes.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
