@@ -24,3 +24,8 @@ def fp():
 @pytest.fixture(scope="module")
 def ps():
     return load_script("profile_shared")
+
+
+@pytest.fixture(scope="module")
+def bn():
+    return load_script("bench_nodes")
