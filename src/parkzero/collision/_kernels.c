@@ -462,8 +462,7 @@ static int Kernel_init(Kernel *k, PyObject *args, PyObject *kwargs) {
     }
     k->ny = g.shape[0];
     k->nx = g.shape[1];
-    k->values = g.buf;
-    k->grid = g; /* released in dealloc */
+    k->grid = g; /* released in dealloc; `values` is set once everything else is */
 
     Py_ssize_t counts[3];
     PyObject *objs[3] = {offsets_o, corners_o, edges_o};
@@ -490,6 +489,7 @@ static int Kernel_init(Kernel *k, PyObject *args, PyObject *kwargs) {
         PyErr_SetString(PyExc_ValueError, "circle_offsets_m: expected at least one circle");
         return -1;
     }
+    k->values = k->grid.buf; /* initialised: the methods refuse to run before this */
     return 0;
 }
 
