@@ -60,7 +60,7 @@ KERNELS = ("compiled", "numpy")
 
 try:
     from parkzero.collision import _kernels
-except ImportError as err:  # reported when a world asks for it: see _compiled_kernel
+except ImportError as err:  # reported when a world asks for it: see _compiled_kernels
     _kernels = None  # type: ignore[assignment]
     _KERNELS_IMPORT_ERROR: ImportError | None = err
 else:
@@ -69,7 +69,7 @@ else:
 # The calling convention world.py speaks; a build from another version of _kernels.c is refused.
 _KERNEL_VERSION = 1
 
-# Verdicts of stages 1-2: certainly free (2), outside the bounds (1), certainly colliding (2),
+# Verdicts of stages 1-2: certainly free (0), outside the bounds (1), certainly colliding (2),
 # left for fcl (3), or not looked at because another pose of its motion already collides.
 FREE, OUTSIDE, HIT, UNDECIDED, SKIPPED = 0, 1, 2, 3, 4
 
