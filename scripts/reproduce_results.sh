@@ -36,7 +36,7 @@ $bin/parkzero-bench planners=[hybrid_astar] split=val n=60 levels=[normal,comple
 
 # Per-node speed: Hybrid A* expansions/s and MCTS iterations/s by layout and level, the numpy
 # collision prefilter against the compiled one on the same scenarios, and a per-phase profile of
-# one Hybrid A* expansion (issue 15 item 5; about 25 minutes). Add --checkpoint PATH for MCTS
+# one Hybrid A* expansion (issue 15 item 5; about 10 minutes). Add --checkpoint PATH for MCTS
 # with a model (one trained with the current action set).
 $bin/python scripts/bench_nodes.py --n 6 --time-limit-s 5 --out "$out/nodes" | tee "$out/nodes.md"
 
