@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every measured figure in the README (the headline comparison first). About 25 minutes on 2 cores,
+# Every measured figure in the README (the headline comparison first). About 35 minutes on 2 cores,
 # plus 12 with WITH_TEST_SPLIT=1 (the test-split table).
 #   [WITH_TEST_SPLIT=1] bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
