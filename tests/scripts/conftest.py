@@ -31,3 +31,8 @@ def ps():
 @pytest.fixture(scope="module")
 def fc():
     return load_script("fault_campaign")
+
+
+@pytest.fixture(scope="module")
+def bn():
+    return load_script("bench_nodes")
