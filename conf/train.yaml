@@ -6,7 +6,8 @@
 # in composition/, TrainConfig in distributed/settings.py, ...); --cfg job prints them.
 defaults:
   - train_schema
-  - planner@hybrid_astar: hybrid_astar   # the reference planner of the evaluation
+  - planner@hybrid_astar: hybrid_astar   # the evaluation's baselines (train.eval.baselines)
+  - planner@hybrid_astar_tuned: hybrid_astar_tuned
   - planner@mcts: mcts                   # MCTS in planning mode, for the evaluation
   - planner@selfplay: mcts               # MCTS in training mode, for self-play
   - _self_
@@ -20,6 +21,7 @@ defaults:
 # The evaluation plans with its own time limits (a miss counts at train.eval.mcts_time_limit_s).
 mcts: {time_limit_s: "${train.eval.mcts_time_limit_s}"}
 hybrid_astar: {time_limit_s: "${train.eval.hybrid_time_limit_s}"}
+hybrid_astar_tuned: {time_limit_s: "${train.eval.hybrid_time_limit_s}"}
 
 selfplay:
   mode: training        # root noise on, runs to the paper's termination, keeps the tree

@@ -52,7 +52,32 @@ def test_train_configs_build(overrides):
     assert setup.train.eval.num_scenarios >= 1
     # The evaluation's planners carry its time limits (nothing replaces them later).
     assert setup.ctx.eval_mcts.time_limit_s == setup.train.eval.mcts_time_limit_s
-    assert setup.ctx.hybrid.time_limit_s == setup.train.eval.hybrid_time_limit_s
+    assert [name for name, _ in setup.ctx.baselines] == list(setup.train.eval.baselines)
+    for _, cfg in setup.ctx.baselines:
+        assert cfg.time_limit_s == setup.train.eval.hybrid_time_limit_s
+
+
+def test_the_eval_baselines_and_a_lot_budget_build():
+    setup = training_setup(
+        compose_plain(
+            "train",
+            [
+                "train.eval.baselines=[hybrid_astar,hybrid_astar_tuned]",
+                "train.selfplay_max_expansions.lot=1000",
+                "train.layouts=[aisle,lot]",
+            ],
+        )
+    )
+    (_, paper), (_, tuned) = setup.ctx.baselines
+    assert paper.discretisation.xy_m == 0.1 and tuned.discretisation.xy_m == 0.5
+    assert setup.ctx.selfplay_for("lot").max_expansions == 1000
+    assert setup.ctx.selfplay_for("aisle") == setup.ctx.selfplay_mcts
+    with pytest.raises(ConfigError, match="unknown baseline 'astar'"):
+        training_setup(compose_plain("train", ["train.eval.baselines=[astar]"]))
+    with pytest.raises(ConfigError, match="hybrid_astar_tuned.time_limit_s is 3.0 but"):
+        training_setup(compose_plain("train", ["hybrid_astar_tuned.time_limit_s=3.0"]))
+    with pytest.raises(ConfigError, match="floor x cells must be <= 1"):
+        training_setup(compose_plain("train", ["train.curriculum.floor=0.2"]))
 
 
 def test_an_eval_planner_limit_that_disagrees_with_train_eval_is_refused():

@@ -105,7 +105,7 @@ def test_training_runs_across_a_head_and_a_second_node(tmp_path):
         assert len(set(summary["nodes"])) == 2, summary["nodes"]  # both nodes ran self-play
         _, run = mlflow_run(run_dir)
         assert run.info.status == "FINISHED"
-        assert "eval/mcts_time_median_s" in run.data.metrics
+        assert "eval/all/mcts_censored_median_s" in run.data.metrics
         assert shards_read_back(run_dir) > 0
     finally:
         for proc in (second, head):

@@ -5,7 +5,6 @@ import pytest
 from helpers import compose_train
 
 from parkzero.distributed import tasks
-from parkzero.distributed.evaluation import eval_metrics
 from parkzero.distributed.setup import training_setup
 from parkzero.learning.checkpoint import latest_checkpoint, read_checkpoint
 from parkzero.learning.learner import Learner, LearnerConfig
@@ -42,6 +41,15 @@ def test_play_writes_balanced_labelled_samples(ctx):
         specs, _evaluator(ctx), ctx, tasks.WorldCache(ctx), np.random.default_rng(1), 7
     )
     assert stats["episodes"] == 2 and stats["weights_version"] == 7
+    # One line per episode, in spec order, with its (layout, level) cell: the curriculum's input.
+    lines = stats["per_episode"]
+    assert [(e["cell"], e["kind"]) for e in lines] == [
+        ("aisle-normal", "parallel"),
+        ("aisle-normal", "perpendicular"),
+    ]
+    assert sum(e["found"] for e in lines) == stats["episodes_with_path"]
+    assert sum(e["samples"] for e in lines) == stats["samples"]
+    assert sum(e["expansions"] for e in lines) == stats["expansions"]
     if samples is not None:
         assert len(samples) == stats["samples"]
         assert np.allclose(samples.policy.sum(axis=1), 1.0)
@@ -91,8 +99,8 @@ def test_selfplay_shards_train_the_learner_and_a_checkpoint_resumes_it(ctx, tmp_
 def test_reference_and_evaluation_rows_are_the_benchmark_protocol(ctx):
     spec = round_robin(("perpendicular",), ("normal",), "val", 1)[0]
     worlds = tasks.WorldCache(ctx)
-    ref = tasks.reference(spec, ctx, worlds)
-    assert ref["key"] == spec.key and ref["planner"] == "hybrid_astar"
+    ref = tasks.reference(spec, ctx, worlds, "hybrid_astar_tuned")
+    assert ref["key"] == spec.key and ref["planner"] == "hybrid_astar_tuned"
     row = tasks.evaluate(spec, ref, _evaluator(ctx), ctx, worlds, 0.05, keep_path=True)
     assert row["planner"] == "mcts" and row["key"] == spec.key
     if ref["found"]:
@@ -102,28 +110,20 @@ def test_reference_and_evaluation_rows_are_the_benchmark_protocol(ctx):
         assert np.asarray(row["path"]).shape[1] == 4
 
 
-def test_eval_metrics_censor_failures_at_the_time_limit():
-    refs = {
-        "a": {"found": True, "planning_time_s": 1.0, "cost": 10.0},
-        "b": {"found": True, "planning_time_s": 2.0, "cost": 10.0},
-        "c": {"found": True, "planning_time_s": 4.0, "cost": 10.0},
-    }
-    rows = [
-        {"key": "a", "found": True, "time_to_quality_s": 0.1, "planning_time_s": 0.1, "cost": 10.2},
-        {"key": "b", "found": True, "time_to_quality_s": 0.4, "planning_time_s": 0.4, "cost": 10.0},
-        {
-            "key": "c",
-            "found": False,
-            "time_to_quality_s": None,
-            "planning_time_s": 5.0,
-            "cost": None,
-        },
-    ]
-    m = eval_metrics(refs, rows, time_limit_s=5.0)
-    assert m["eval/mcts_time_median_s"] == pytest.approx(0.4)
-    assert m["eval/mcts_time_p90_s"] > 4.0  # the failure counts at 5 s
-    assert m["eval/mcts_quality_rate"] == pytest.approx(2 / 3)
-    assert m["eval/hybrid_time_median_s"] == pytest.approx(2.0)
-    assert m["eval/ratio_of_medians"] == pytest.approx(0.2)
-    assert m["eval/time_ratio_median"] == pytest.approx(0.2)  # ratios 0.1, 0.2, 1.25
-    assert m["eval/cost_ratio_mean"] == pytest.approx((1.02 + 1.0) / 2)
+def test_a_layout_budget_bounds_that_layouts_episodes(tmp_path):
+    setup = training_setup(
+        compose_train(
+            ["train=smoke", "selfplay.max_expansions=60", "train.selfplay_max_expansions.lot=25"]
+        )
+    )
+    ctx = setup.ctx
+    specs = round_robin(("parallel",), ("normal",), "train", 2, layouts=("aisle", "lot"))
+    _, stats = tasks.play(
+        specs, _evaluator(ctx), ctx, tasks.WorldCache(ctx), np.random.default_rng(3), 0
+    )
+    by_cell = {e["cell"]: e for e in stats["per_episode"]}
+    # The lot episode (start 5-45 m away) runs out of its own budget; the aisle one has more.
+    assert by_cell["lot-normal"]["stop_reason"] == "max_expansions"
+    assert by_cell["lot-normal"]["expansions"] == 25
+    assert by_cell["aisle-normal"]["expansions"] <= 60
+    assert by_cell["aisle-normal"]["expansions"] > 25 or by_cell["aisle-normal"]["found"]

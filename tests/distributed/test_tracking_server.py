@@ -207,7 +207,9 @@ def test_a_run_outlives_its_server_and_the_resume_logs_what_it_missed(tmp_path, 
     assert [r.info.run_id for r in runs] == [run_id]  # one run, resumed, not a second one
     run = client.get_run(run_id)
     assert run.info.status == "FINISHED"
-    eval_steps = {m.step for m in client.get_metric_history(run_id, "eval/mcts_time_median_s")}
+    eval_steps = {
+        m.step for m in client.get_metric_history(run_id, "eval/all/mcts_censored_median_s")
+    }
     # Step 0 before the outage, the evaluations during it (every ~10 steps, and the final one at
     # 20) from the backlog, and 30 after the resume.
     assert {0, 20, 30} <= eval_steps and any(0 < s < 20 for s in eval_steps), eval_steps
@@ -230,7 +232,7 @@ def test_a_run_outlives_its_server_and_the_resume_logs_what_it_missed(tmp_path, 
     solved_at = [
         e["step"]
         for e in map(json.loads, (run_dir / "eval_history.jsonl").read_text().splitlines())
-        if e["eval/mcts_success_rate"] > 0
+        if e["eval/all/mcts_success_rate"] > 0
     ]
     assert solved_at, "no evaluation solved a scenario: no plan figure to look for"
     for step in solved_at:

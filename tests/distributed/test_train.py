@@ -121,7 +121,7 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
     assert run.info.run_id == run_id and run.info.status == "FINISHED"
     resumed_at = int(run.data.tags["parkzero.resumed_at_step"])
     assert resumed_at >= 5  # it went on from the checkpoint, not from zero
-    steps = [m.step for m in client.get_metric_history(run_id, "eval/mcts_time_median_s")]
+    steps = [m.step for m in client.get_metric_history(run_id, "eval/all/mcts_censored_median_s")]
     assert steps[0] == 0 and max(steps) == 30  # planning-time metrics before and after the crash
     after = {p.name: p.stat().st_size for p in (run_dir / "replay").glob("shard-*.parquet")}
     assert all(

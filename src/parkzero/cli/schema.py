@@ -151,6 +151,7 @@ def _train_nodes() -> dict[str, Any]:
 
     return {
         "hybrid_astar": Any,
+        "hybrid_astar_tuned": Any,
         "mcts": Any,
         "selfplay": Any,
         "net": NetConfig,

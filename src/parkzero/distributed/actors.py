@@ -36,14 +36,25 @@ class SelfPlayWorker:
         self.model.eval()
         self.evaluator = NetworkEvaluator(self.model, ctx.features)
         self.version: int | None = None
+        # The evaluation's own copy: an evaluation runs the weights of the step it was submitted
+        # at while self-play on the same worker moves on to newer ones; neither reloads for the
+        # other.
+        self.eval_model = PolicyValueNet(ctx.features.num_channels, num_actions, ctx.net)
+        self.eval_model.eval()
+        self.eval_evaluator = NetworkEvaluator(self.eval_model, ctx.features)
+        self.eval_version: int | None = None
         self.worlds = tasks.WorldCache(ctx)
 
-    def _sync(self, version: int, weights_box: list) -> None:
+    @staticmethod
+    def _load(model, current: int | None, version: int, weights_box: list) -> int:
         # The ref travels inside a list so Ray does not fetch it unless the version is new.
-        if version != self.version:
-            self.model.load_state_dict(ray.get(weights_box[0]))
-            self.model.eval()
-            self.version = version
+        if version != current:
+            model.load_state_dict(ray.get(weights_box[0]))
+            model.eval()
+        return version
+
+    def _sync(self, version: int, weights_box: list) -> None:
+        self.version = self._load(self.model, self.version, version, weights_box)
 
     def identity(self) -> dict:
         return {
@@ -65,20 +76,26 @@ class SelfPlayWorker:
         stats.update(self.identity())
         return stats
 
-    def reference(self, spec: ScenarioSpec) -> dict:
-        return tasks.reference(spec, self.ctx, self.worlds)
+    def reference(self, spec: ScenarioSpec, baseline: str) -> dict:
+        return tasks.reference(spec, self.ctx, self.worlds, baseline)
 
     def evaluate(
         self,
         version: int,
         weights_box: list,
         spec: ScenarioSpec,
-        ref: dict,
+        ref: dict | None,
         epsilon: float,
         keep_path: bool,
     ) -> dict:
-        self._sync(version, weights_box)
-        return tasks.evaluate(spec, ref, self.evaluator, self.ctx, self.worlds, epsilon, keep_path)
+        """One evaluation scenario with the weights of learner step `version`; the row says it."""
+        self.eval_version = self._load(self.eval_model, self.eval_version, version, weights_box)
+        row = tasks.evaluate(
+            spec, ref, self.eval_evaluator, self.ctx, self.worlds, epsilon, keep_path
+        )
+        row["learner_step"] = int(version)
+        row["worker_id"] = self.worker_id
+        return row
 
 
 def stop_workers(workers: list) -> None:

@@ -1,10 +1,14 @@
 """The training driver: owns the learner, the weight version, checkpoints and all MLflow logging.
 
-Loop: keep every worker busy with self-play tasks (in flight bounded with ray.wait); as shards land,
-train the learner from the newest replay window, at most `train_ratio` rows trained per row
-produced; publish new weights once per version (one ray.put); checkpoint every few steps; evaluate
-trained MCTS against cached Hybrid A* results every `eval.every_steps`. Everything needed to go on
-is on disk in run_dir, so `resume=RUN_DIR` after a crash (even kill -9) loses only work in flight.
+Loop: keep every worker busy (in flight bounded with ray.wait) with self-play tasks, whose cells the
+curriculum draws, and with the calls of an evaluation when one runs; as shards land, train the
+learner from the newest replay window, at most `train_ratio` rows trained per row produced; publish
+new weights once per version (one ray.put); checkpoint every few steps. Every `eval.every_steps` an
+evaluation of MCTS with the weights of that step (against cached Hybrid A* results) is submitted;
+its calls share the workers with self-play (`eval.worker_share`) and are collected as they finish,
+so the learner goes on training meanwhile. Everything needed to go on is on disk in run_dir, an
+evaluation in flight included, so `resume=RUN_DIR` after a crash (even kill -9) loses only work
+in flight.
 """
 
 from __future__ import annotations
@@ -20,9 +24,10 @@ import numpy as np
 import ray
 import torch
 
-from parkzero.distributed import local_ray, tasks
+from parkzero.distributed import local_ray
 from parkzero.distributed.actors import SelfPlayWorker, stop_workers
-from parkzero.distributed.evaluation import TrainingEvaluation
+from parkzero.distributed.curriculum import Curriculum
+from parkzero.distributed.evaluation import EvaluationRound, TrainingEvaluation, best_key
 from parkzero.distributed.run_dir import RunDir
 from parkzero.distributed.setup import TrainingSetup
 from parkzero.learning.learner import Learner
@@ -46,7 +51,9 @@ class Counters:
     tasks_failed: int = 0
     worker_restarts: int = 0
     evaluations: int = 0
-    best_eval_time_s: float | None = None
+    eval_calls_resubmitted: int = 0  # evaluation calls whose worker died, sent again
+    # What best.pt was chosen by: {"step", "group", "censored_median_s", "success_rate"}
+    best_eval: dict | None = None
     elapsed_s: float = 0.0
     nodes: list = field(default_factory=list)  # Ray node ids that ran self-play tasks
 
@@ -131,12 +138,24 @@ class Driver:
             flush=True,
         )
         self.evaluation = TrainingEvaluation(self.cfg.eval, ctx, self.dirs, self.tracker)
+        t = self.cfg
+        self.curriculum = Curriculum.of(t.curriculum, t.layouts, t.levels, t.kinds)
+        self.curriculum.restore(self.learner.meta.get("curriculum"))
+        # An evaluation in flight at the last checkpoint goes on with the weights it began with.
+        pending = self.learner.meta.get("evaluation_round") if resume else None
+        self.round: EvaluationRound | None = (
+            None if pending is None else EvaluationRound.from_state(pending)
+        )
+        self.round_box: list = []  # the round's weights, one ray.put
         self.version = -1
         self.weights_box: list = []
         self.t_start = time.monotonic() - float(self.counters.elapsed_s)
+        if self.round is not None:
+            self.round.started_s = time.monotonic()
         self.last_eval: dict = {}
         self.rate_window: list[tuple[float, int]] = []
-        self._inflight: dict = {}  # self-play task ref -> the worker running it
+        # in-flight task ref -> (the worker running it, "play" or "eval", the eval call's index)
+        self._inflight: dict = {}
         self._workers: list = []  # the self-play actors, killed by stop_workers()
         self._worker_pids: dict[str, int] = {}  # worker id -> the pid that last reported
         self._phase = "training"
@@ -145,6 +164,8 @@ class Driver:
     def _checkpoint(self) -> Path:
         self.counters.elapsed_s = time.monotonic() - self.t_start
         self.learner.meta["counters"] = self.counters.to_dict()
+        self.learner.meta["curriculum"] = self.curriculum.state()
+        self.learner.meta["evaluation_round"] = None if self.round is None else self.round.state()
         return self.learner.save_checkpoint(self.dirs.checkpoints)
 
     # ------------------------------------------------------------------ weights
@@ -166,15 +187,112 @@ class Driver:
         gen = self.setup.ctx.generator
         n = self.counters.tasks_done + self.counters.tasks_failed + len(self._inflight)
         rng = np.random.default_rng([self.cfg.seed, self.learner.step, n, 17])
-        specs = tasks.selfplay_specs(
-            self.cfg.kinds, self.cfg.levels, self.cfg.episodes_per_task, rng, gen, self.cfg.layouts
+        specs = self.curriculum.draw(
+            self.cfg.episodes_per_task, "train", gen.split_size("train"), rng
         )
         seed = [self.cfg.seed, int(self.learner.step), int(n)]
         return worker.play.remote(self.version, self.weights_box, specs, seed)
 
+    def _fill(self, play: bool) -> None:
+        """Give every free task slot work: the evaluation's calls first, up to its share of the
+        slots (all of them for the final evaluation), self-play in the rest if `play`."""
+        slots = self.cfg.inflight_per_worker
+        total = slots * len(self._workers)
+        r = self.round
+        if r is not None and not self.round_box:
+            same = r.step == self.version and self.weights_box
+            self.round_box = self.weights_box if same else [ray.put(r.weights)]
+        cap = (
+            total
+            if (r is None or r.final or not play)
+            else max(1, int(self.cfg.eval.worker_share * total))
+        )
+        for w in self._workers:
+            while True:
+                load = sum(1 for v in self._inflight.values() if v[0] is w)
+                if load >= slots:
+                    break
+                evaluating = sum(1 for v in self._inflight.values() if v[1] == "eval")
+                if r is not None and r.queue and evaluating < cap:
+                    i = r.next_call()
+                    method, args = self.evaluation.call(i, r.step, self.round_box)
+                    self._inflight[getattr(w, method).remote(*args)] = (w, "eval", i)
+                elif play:
+                    self._inflight[self._submit_play(w)] = (w, "play", None)
+                else:
+                    break
+
+    def _collect(self, timeout_s: float) -> dict:
+        """Take what finished within timeout_s: self-play stats (their metrics returned) and
+        evaluation rows (a round that completes is recorded)."""
+        if not self._inflight:
+            time.sleep(min(timeout_s, 0.1))
+            return {}
+        refs = list(self._inflight)
+        done, rest = ray.wait(refs, num_returns=1, timeout=timeout_s)
+        if done and rest:
+            more, _ = ray.wait(rest, num_returns=len(rest), timeout=0)
+            done += more
+        metrics: dict = {}
+        for ref in done:
+            _, kind, index = self._inflight.pop(ref)
+            if kind == "eval":
+                self._collect_eval(ref, index)
+            else:
+                metrics.update(self._collect_play(ref))
+        return metrics
+
+    def _collect_eval(self, ref, index: int) -> None:
+        r = self.round
+        assert r is not None, "an evaluation call came back with no evaluation running"
+        try:
+            row = ray.get(ref)
+        except ray.exceptions.RayActorError:  # its worker died (Ray restarts it): send it again
+            r.retry(index)
+            self.counters.eval_calls_resubmitted += 1
+            return
+        if row["learner_step"] != r.step:  # pragma: no cover - the worker loads what it is given
+            raise RuntimeError(
+                f"evaluation of step {r.step} got a row of step {row['learner_step']}"
+            )
+        r.done(index, row)
+        if r.complete:
+            self._record_round()
+
+    def _collect_play(self, ref) -> dict:
+        try:
+            stats = ray.get(ref)
+        except ray.exceptions.RayActorError:
+            # The worker died mid-task; Ray restarts it. Its shard, if any, was never renamed.
+            self.counters.tasks_failed += 1
+            return {}
+        except ray.exceptions.RayTaskError as err:
+            self.counters.tasks_failed += 1
+            log.warning("self-play task failed: %s", err)
+            return {}
+        c = self.counters
+        c.tasks_done += 1
+        # A restarted worker reports a new pid: counted whether it died busy or idle.
+        if self._worker_pids.setdefault(stats["worker_id"], stats["pid"]) != stats["pid"]:
+            self._worker_pids[stats["worker_id"]] = stats["pid"]
+            c.worker_restarts += 1
+        if stats.get("node_id") and stats["node_id"] not in c.nodes:
+            c.nodes.append(stats["node_id"])
+        c.episodes += stats["episodes"]
+        c.episodes_with_path += stats["episodes_with_path"]
+        self.curriculum.observe_episodes(stats["per_episode"])
+        return {
+            "selfplay/paths_per_episode": stats["paths"] / max(1, stats["episodes"]),
+            "selfplay/path_rate": stats["episodes_with_path"] / max(1, stats["episodes"]),
+            "selfplay/samples_per_task": stats["samples"],
+            "selfplay/expansions_per_s": stats["expansions"] / max(1e-9, stats["search_s"]),
+            "selfplay/weights_lag": self.learner.step - stats["weights_version"],
+        }
+
     # ------------------------------------------------------------------ evaluation
     def _map(self, workers, calls) -> list:
-        """Run (method, args) calls round-robin on the workers; retry a call whose worker died."""
+        """Run (method, args) calls round-robin on the workers, blocking; retry a call whose
+        worker died. Only for the baselines' references, once per run."""
         pending = {}
         results: dict[int, object] = {}
         queue = list(enumerate(calls))
@@ -202,23 +320,60 @@ class Driver:
             on_compute=lambda: self._status("computing Hybrid A* references"),
         )
 
-    def _evaluate(self, workers) -> dict:
+    def _start_round(self, final: bool = False) -> None:
+        """Submit an evaluation of the weights of this learner step (its calls go out in
+        _fill)."""
         self._publish()
-        self._status(f"evaluating at step {self.learner.step}")
-        rows = self._map(workers, self.evaluation.calls(self.version, self.weights_box))
+        w = self.learner.export_weights()
+        self.round = self.evaluation.new_round(self.learner.step, w, time.monotonic(), final)
+        self.round_box = self.weights_box  # the version just published is this step's
+        self._status(f"evaluating step {self.learner.step}")
+
+    def _record_round(self) -> None:
+        """A complete evaluation: metrics at its own step, history, best.pt, the curriculum."""
+        r = self.round
+        assert r is not None and r.complete
+        rows = r.ordered_rows()
         metrics = self.evaluation.metrics(rows)
-        step = self.learner.step
-        self.tracker.log_metrics(metrics, step)
+        facts = {
+            "completed_at_step": self.learner.step,
+            "wall_s": time.monotonic() - r.started_s,
+            "calls_resubmitted": r.resubmitted,
+        }
+        metrics["eval/learner_steps_during"] = float(self.learner.step - r.step)
+        metrics["eval/wall_s"] = facts["wall_s"]
         self.counters.evaluations += 1
-        self.last_eval = {"step": step, **metrics}
-        self.evaluation.record(step, metrics, rows)
-        median = metrics["eval/mcts_time_median_s"]
-        if self.counters.best_eval_time_s is None or median < self.counters.best_eval_time_s:
-            self.counters.best_eval_time_s = median
-            best = self.dirs.root / "best.pt"
-            self.learner.export_torchscript(best)
-            self.tracker.log_artifact(best, "checkpoints")
-        return metrics
+        group, median, neg_success = best_key(metrics, self.cfg.eval.best_group)
+        best = self.counters.best_eval
+        if (
+            best is None
+            or best.get("group") != group
+            or (median, neg_success)
+            < (
+                best["censored_median_s"],
+                -best["success_rate"],
+            )
+        ):
+            self.counters.best_eval = {
+                "step": r.step,
+                "group": group,
+                "censored_median_s": median,
+                "success_rate": -neg_success,
+            }
+            out = self.learner.export_torchscript(
+                self.dirs.root / "best.pt", weights=r.weights, step=r.step
+            )
+            self.tracker.log_artifact(out, "checkpoints")
+            self.tracker.set_tag("parkzero.best_step", str(r.step))
+        metrics["eval/best_step"] = float(self.counters.best_eval["step"])
+        self.tracker.log_metrics(metrics, r.step)
+        self.last_eval = {"step": r.step, **metrics}
+        self.evaluation.record(r.step, metrics, rows, facts)
+        self.round, self.round_box = None, []
+        # The curriculum takes the new failures at once, logged at the learner's step.
+        self.curriculum.observe_evaluation(rows)
+        self.tracker.log_metrics(self.curriculum.update(self.learner.step), self.learner.step)
+        self._checkpoint()
 
     # ------------------------------------------------------------------ display
     def _status(self, text: str) -> None:
@@ -237,6 +392,7 @@ class Driver:
         return (r1 - r0) / max(1e-9, t1 - t0)
 
     def snapshot(self, phase: str) -> dict:
+        r = self.round
         return {
             "phase": phase,
             "run_id": self.run_id,
@@ -248,6 +404,10 @@ class Driver:
             "samples_per_s": self.samples_per_s(),
             **self.counters.to_dict(),
             "last_eval": self.last_eval,
+            "evaluating": None
+            if r is None
+            else {"step": r.step, "done": len(r.rows), "of": r.num_calls},
+            "curriculum": dict(self.curriculum.mix),
         }
 
     def stop_workers(self) -> None:
@@ -284,57 +444,38 @@ class Driver:
         losses["learner_samples_per_s"] = losses.get("steps", 0) * batch / max(dt, 1e-9)
         return losses
 
+    def _finish_evaluations(self) -> None:
+        """The run's end: no new self-play; an evaluation in flight completes, then one of the
+        last step (unless it was just evaluated), each on every worker."""
+        self._phase = "final evaluation"
+        while True:
+            if self.round is None:
+                if self.last_eval.get("step") == self.learner.step:
+                    return
+                self._start_round(final=True)
+            assert self.round is not None
+            self.round.final = True
+            self._fill(play=False)
+            self._collect(timeout_s=1.0)
+            self._refresh()
+
     def run(self) -> dict:
         phase_start = self.learner.step
         workers = self._workers = self._start_workers()
         self._load_references(workers)
-        if self.counters.evaluations == 0:
-            self._evaluate(workers)  # step 0: the untrained network, the left end of Fig. 5a
         self._publish()
-        inflight = self._inflight
+        if self.round is None and self.counters.evaluations == 0:
+            self._start_round()  # step 0: the untrained network, the left end of Fig. 5a
+        self.tracker.log_metrics(self.curriculum.update(self.learner.step), self.learner.step)
+        every = self.cfg.curriculum.every_steps
+        next_mix = (self.learner.step // every + 1) * every
         next_ckpt = (
             self.learner.step // self.cfg.checkpoint_every_steps + 1
         ) * self.cfg.checkpoint_every_steps
         next_eval = (self.learner.step // self.cfg.eval.every_steps + 1) * self.cfg.eval.every_steps
         while self._budget_left():
-            for w in workers:
-                while sum(1 for v in inflight.values() if v is w) < self.cfg.inflight_per_worker:
-                    inflight[self._submit_play(w)] = w
-            done, _ = ray.wait(list(inflight), num_returns=1, timeout=1.0)
-            metrics: dict = {}
-            for ref in done:
-                inflight.pop(ref)
-                try:
-                    stats = ray.get(ref)
-                except ray.exceptions.RayActorError:
-                    # The worker died mid-task; Ray restarts it. Its shard, if any, was never renamed.
-                    self.counters.tasks_failed += 1
-                    continue
-                except ray.exceptions.RayTaskError as err:
-                    self.counters.tasks_failed += 1
-                    log.warning("self-play task failed: %s", err)
-                    continue
-                c = self.counters
-                c.tasks_done += 1
-                # A restarted worker reports a new pid: counted whether it died busy or idle.
-                if self._worker_pids.setdefault(stats["worker_id"], stats["pid"]) != stats["pid"]:
-                    self._worker_pids[stats["worker_id"]] = stats["pid"]
-                    c.worker_restarts += 1
-                if stats.get("node_id") and stats["node_id"] not in c.nodes:
-                    c.nodes.append(stats["node_id"])
-                c.episodes += stats["episodes"]
-                c.episodes_with_path += stats["episodes_with_path"]
-                metrics.update(
-                    {
-                        "selfplay/paths_per_episode": stats["paths"] / max(1, stats["episodes"]),
-                        "selfplay/path_rate": stats["episodes_with_path"]
-                        / max(1, stats["episodes"]),
-                        "selfplay/samples_per_task": stats["samples"],
-                        "selfplay/expansions_per_s": stats["expansions"]
-                        / max(1e-9, stats["search_s"]),
-                        "selfplay/weights_lag": self.learner.step - stats["weights_version"],
-                    }
-                )
+            self._fill(play=True)
+            metrics = self._collect(timeout_s=1.0)
             losses = self._train_if_allowed()
             if losses:
                 metrics.update({f"learner/{k}": v for k, v in losses.items()})
@@ -349,22 +490,30 @@ class Driver:
                         "rows_trained": c.rows_trained,
                         "samples_per_s": self.samples_per_s(),
                         "worker_restarts": c.worker_restarts,
+                        "eval_calls_resubmitted": c.eval_calls_resubmitted,
                     }
                 )
                 self.tracker.log_metrics(metrics, self.learner.step)
-            if self.learner.step >= next_ckpt:
+            step = self.learner.step
+            if step >= next_mix:
+                self.tracker.log_metrics(self.curriculum.update(step), step)
+                next_mix = (step // every + 1) * every
+            if step >= next_ckpt:
                 self._checkpoint()
-                next_ckpt += self.cfg.checkpoint_every_steps
-            if self.learner.step >= next_eval:
-                self._phase = "evaluating"
-                self._evaluate(workers)
-                self._checkpoint()
-                next_eval += self.cfg.eval.every_steps
-            self._phase = "training"
+                next_ckpt = (step // self.cfg.checkpoint_every_steps + 1) * (
+                    self.cfg.checkpoint_every_steps
+                )
+            if step >= next_eval and self.round is None:
+                # One evaluation at a time: one that falls due while another runs starts when
+                # that one is recorded, at the step the learner has reached by then.
+                self._start_round()
+                next_eval = (step // self.cfg.eval.every_steps + 1) * self.cfg.eval.every_steps
+            self._phase = (
+                "training" if self.round is None else f"training, evaluating step {self.round.step}"
+            )
             self._refresh()
-        # Final: evaluation at the last step (unless one just ran), checkpoint, model, summary.
-        if self.last_eval.get("step") != self.learner.step:
-            self._evaluate(workers)
+        # Final: the evaluations, checkpoint, model, summary.
+        self._finish_evaluations()
         latest = self._checkpoint()
         self.tracker.log_artifact(latest, "checkpoints")
         model = self.learner.export_torchscript(self.dirs.root / "model.pt")
@@ -374,6 +523,7 @@ class Driver:
             **self.snapshot("finished"),
             "steps_this_session": self.learner.step - phase_start,
             "model": str(model),
+            "best_model": str(self.dirs.root / "best.pt"),
             "latest_checkpoint": str(latest),
             "tracking": self.tracker.report(),  # what a tracking server outage left unlogged
         }

@@ -13,6 +13,26 @@ def _fmt(v, spec=".3f"):
     return "–" if v is None else format(v, spec)
 
 
+def _eval_line(e: dict) -> str:
+    """The latest evaluation: the hard tier's (else all) censored median, success, quality."""
+    group = "hard" if "eval/hard/mcts_censored_median_s" in e else "all"
+    return (
+        f"step {e.get('step', '–')} ({group}): MCTS median "
+        f"{_fmt(e.get(f'eval/{group}/mcts_censored_median_s'))} s, success "
+        f"{_fmt(e.get(f'eval/{group}/mcts_success_rate'), '.2f')}, quality met "
+        f"{_fmt(e.get(f'eval/{group}/mcts_quality_rate'), '.2f')}, vs tuned HA* "
+        f"{_fmt(e.get(f'eval/{group}/ratio_vs_hybrid_astar_tuned'), '.2f')}"
+    )
+
+
+def _running_line(r: dict | None) -> str:
+    return "–" if not r else f"step {r['step']}: {r['done']} of {r['of']} scenarios back"
+
+
+def _mix_line(mix: dict | None) -> str:
+    return "–" if not mix else "  ".join(f"{c} {v:.2f}" for c, v in mix.items())
+
+
 class LiveDisplay:
     """rich.live on a terminal; one plain line every `plain_every_s` otherwise (logs, CI)."""
 
@@ -53,13 +73,9 @@ class LiveDisplay:
             ),
             ("samples/s", f"{s.get('samples_per_s', 0):.1f}"),
             ("workers", f"{s.get('tasks_done', 0)} tasks, {s.get('worker_restarts', 0)} restarts"),
-            (
-                "last eval",
-                f"step {e.get('step', '–')}: MCTS median {_fmt(e.get('eval/mcts_time_median_s'))} s, "
-                f"HA* {_fmt(e.get('eval/hybrid_time_median_s'))} s, ratio "
-                f"{_fmt(e.get('eval/ratio_of_medians'))}, quality met "
-                f"{_fmt(e.get('eval/mcts_quality_rate'), '.2f')}",
-            ),
+            ("last eval", _eval_line(e)),
+            ("evaluating", _running_line(s.get("evaluating"))),
+            ("curriculum", _mix_line(s.get("curriculum"))),
         ]
         for k, v in rows:
             table.add_row(k, v)
@@ -78,7 +94,6 @@ class LiveDisplay:
             print(
                 f"[{snapshot.get('phase')}] step {snapshot.get('step')} episodes {snapshot.get('episodes')} "
                 f"rows {snapshot.get('rows_produced')} samples/s {snapshot.get('samples_per_s', 0):.1f} "
-                f"eval median {_fmt(e.get('eval/mcts_time_median_s'))} s "
-                f"ratio {_fmt(e.get('eval/ratio_of_medians'))}",
+                f"eval {_eval_line(e)}",
                 flush=True,
             )

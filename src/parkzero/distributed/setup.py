@@ -4,7 +4,7 @@ takes (cli/ and scripts/ both build it here)."""
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from parkzero.composition.build import build
 from parkzero.composition.planners import planner_config, shared_settings
@@ -57,21 +57,31 @@ def training_setup(root: Mapping, composed: dict | None = None) -> TrainingSetup
     if not isinstance(selfplay, MCTSConfig) or selfplay.mode != SearchMode.TRAINING:
         raise ConfigError(f"selfplay.mode must be 'training', got {selfplay.mode.value!r}")
     eval_mcts = planner_config(root.get("mcts"), shared, "mcts", "mcts")
-    hybrid = planner_config(root.get("hybrid_astar"), shared, "hybrid_astar", "hybrid_astar")
     e: EvalConfig = train.eval
     _check_eval_limit(eval_mcts, "mcts", e.mcts_time_limit_s, "mcts_time_limit_s")
-    _check_eval_limit(hybrid, "hybrid_astar", e.hybrid_time_limit_s, "hybrid_time_limit_s")
+    baselines = []
+    for name in e.baselines:  # the baselines the evaluation's target comes from
+        cfg = planner_config(root.get(name), shared, name, name)
+        _check_eval_limit(cfg, name, e.hybrid_time_limit_s, "hybrid_time_limit_s")
+        baselines.append((name, cfg))
     if eval_mcts.mode != SearchMode.PLANNING:
         raise ConfigError(f"mcts.mode must be 'planning', got {eval_mcts.mode.value!r}")
+    by_layout = tuple(
+        (layout.value, replace(selfplay, max_expansions=budget))
+        for layout in train.layouts
+        if (budget := train.selfplay_max_expansions.of(layout)) is not None
+        and budget != selfplay.max_expansions
+    )
     ctx = TaskContext(
         generator=shared.generator,
         collision=shared.collision,
         selfplay_mcts=selfplay,
         eval_mcts=eval_mcts,  # type: ignore[arg-type]
-        hybrid=hybrid,  # type: ignore[arg-type]
+        baselines=tuple(baselines),  # type: ignore[arg-type]
         samples=build(SampleConfig, root.get("samples"), "samples"),
         features=build(FeatureConfig, root.get("features"), "features"),
         net=build(NetConfig, root.get("net"), "net"),
+        selfplay_by_layout=by_layout,
     )
     cluster = build(ClusterConfig, root.get("cluster"), "cluster")
     tracking = build(TrackingConfig, root.get("tracking"), "tracking")

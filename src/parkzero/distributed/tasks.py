@@ -25,6 +25,11 @@ from parkzero.scenario.generator import GeneratorConfig, generate_spec
 from parkzero.scenario.sets import ScenarioSpec, random_round_robin
 
 
+def cell_key(layout: str | SceneLayout, level: str | Level) -> str:
+    """The curriculum's name of a (layout, level) cell, e.g. ``lot-extreme``."""
+    return f"{SceneLayout(layout).value}-{Level(level).value}"
+
+
 def selfplay_specs(
     kinds: Iterable[str | ParkingKind],
     levels: Iterable[str | Level],
@@ -45,10 +50,25 @@ class TaskContext:
     collision: CollisionConfig
     selfplay_mcts: MCTSConfig  # mode TRAINING
     eval_mcts: MCTSConfig  # mode PLANNING, the evaluation's time limit
-    hybrid: HybridAStarConfig  # the evaluation's reference, its time limit
+    # The evaluation's baselines by planner name (hybrid_astar, hybrid_astar_tuned), each with
+    # the evaluation's time limit; MCTS's target is the best path they found.
+    baselines: tuple[tuple[str, HybridAStarConfig], ...]
     samples: SampleConfig
     features: FeatureConfig
     net: NetConfig
+    # Self-play's MCTS by layout where it differs from selfplay_mcts (a layout's own budget).
+    selfplay_by_layout: tuple[tuple[str, MCTSConfig], ...] = ()
+
+    def selfplay_for(self, layout: str) -> MCTSConfig:
+        return dict(self.selfplay_by_layout).get(layout, self.selfplay_mcts)
+
+    def baseline(self, name: str) -> HybridAStarConfig:
+        for known, cfg in self.baselines:
+            if known == name:
+                return cfg
+        raise ValueError(
+            f"no baseline {name!r} in this run; it has {[n for n, _ in self.baselines]}"
+        )
 
 
 class WorldCache:
@@ -84,7 +104,7 @@ def play(
     results = run_episodes(
         [sc for sc, _ in pairs],
         evaluator,
-        ctx.selfplay_mcts,
+        [ctx.selfplay_for(s.layout) for s in specs],
         ctx.samples,
         rng,
         weights_version=weights_version,
@@ -93,6 +113,21 @@ def play(
     elapsed = time.perf_counter() - t0
     sets = [r.samples for r in results if len(r.samples)]
     samples = SampleSet.concat(sets) if sets else None
+    # One line per episode, with its (layout, level) cell: what the curriculum's path rates and
+    # the self-play budget check (scripts/selfplay_cells.py) read.
+    per_episode = [
+        {
+            "cell": cell_key(spec.layout, spec.level),
+            "kind": spec.kind,
+            "found": bool(r.found),
+            "good": r.num_good,
+            "bad": r.num_bad,
+            "samples": len(r.samples),
+            "expansions": r.expansions,
+            "stop_reason": r.stop_reason,
+        }
+        for spec, r in zip(specs, results, strict=True)
+    ]
     stats = {
         "episodes": len(results),
         "episodes_with_path": sum(r.found for r in results),
@@ -101,27 +136,31 @@ def play(
         "samples": 0 if samples is None else len(samples),
         "search_s": elapsed,
         "weights_version": weights_version,
+        "per_episode": per_episode,
     }
     return samples, stats
 
 
-def reference(spec: ScenarioSpec, ctx: TaskContext, worlds: WorldCache) -> dict:
-    """Hybrid A* on one evaluation scenario (cached by the driver for the whole run): its row."""
+def reference(
+    spec: ScenarioSpec, ctx: TaskContext, worlds: WorldCache, baseline: str = "hybrid_astar_tuned"
+) -> dict:
+    """One Hybrid A* baseline on one evaluation scenario (cached by the driver for the whole
+    run): its row."""
     scenario, world = worlds.get(spec)
-    return run_reference(spec, scenario, world, ctx.hybrid).row
+    return run_reference(spec, scenario, world, ctx.baseline(baseline), baseline).row
 
 
 def evaluate(
     spec: ScenarioSpec,
-    reference_row: dict,
+    reference_row: dict | None,
     evaluator: Evaluator,
     ctx: TaskContext,
     worlds: WorldCache,
     epsilon: float,
     keep_path: bool = False,
 ) -> dict:
-    """MCTS in planning mode until it meets Hybrid A*'s quality (or its time limit): its row,
-    with the path and some visited poses for a figure if keep_path."""
+    """MCTS in planning mode until it meets the reference's quality (the best baseline path, or
+    its time limit): its row, with the path and some visited poses for a figure if keep_path."""
     scenario, world = worlds.get(spec)
     run = run_to_quality(spec, scenario, world, ctx.eval_mcts, evaluator, reference_row, epsilon)
     row = run.row

@@ -38,7 +38,7 @@ class EpisodeResult:
 def run_episodes(
     scenarios: Sequence[Scenario],
     evaluator: Evaluator,
-    mcts_cfg: MCTSConfig,
+    mcts_cfg: MCTSConfig | Sequence[MCTSConfig],
     sample_cfg: SampleConfig,
     rng: np.random.Generator,
     *,
@@ -47,11 +47,15 @@ def run_episodes(
     world_factory: Callable[[Scenario], object] | None = None,
 ) -> list[EpisodeResult]:
     """Training-mode MCTS on each scenario (lockstep groups of `lockstep`, default all at once),
-    then FPS samples from each finished tree. Randomness: one child generator per search / episode.
+    then FPS samples from each finished tree. mcts_cfg: one config for all, or one per scenario
+    (a layout's own node budget). Randomness: one child generator per search / episode.
     """
     if world_factory is None:
         world_factory = CollisionWorld
     scenarios = list(scenarios)
+    cfgs = [mcts_cfg] * len(scenarios) if isinstance(mcts_cfg, MCTSConfig) else list(mcts_cfg)
+    if len(cfgs) != len(scenarios):
+        raise ValueError(f"run_episodes: {len(cfgs)} MCTS configs for {len(scenarios)} scenarios")
     group = len(scenarios) if lockstep is None else max(1, int(lockstep))
     search_rngs = rng.spawn(len(scenarios))
     sample_rngs = rng.spawn(len(scenarios))
@@ -59,7 +63,7 @@ def run_episodes(
     for lo in range(0, len(scenarios), group):
         chunk = range(lo, min(lo + group, len(scenarios)))
         searches = [
-            Search(scenarios[i], world_factory(scenarios[i]), mcts_cfg, search_rngs[i])
+            Search(scenarios[i], world_factory(scenarios[i]), cfgs[i], search_rngs[i])
             for i in chunk
         ]
         t0 = time.perf_counter()

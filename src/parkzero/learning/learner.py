@@ -207,12 +207,20 @@ class Learner:
         """The model's state dict as CPU tensors (copies), for actors."""
         return {k: v.detach().to("cpu", copy=True) for k, v in self.model.state_dict().items()}
 
-    def export_torchscript(self, path: str | os.PathLike) -> Path:
+    def export_torchscript(
+        self,
+        path: str | os.PathLike,
+        weights: dict[str, torch.Tensor] | None = None,
+        step: int | None = None,
+    ) -> Path:
         """A TorchScript file of the model in eval mode, with the feature config as an extra file,
-        so a planner runs it with torch alone (``checkpoint.load_evaluator``)."""
+        so a planner runs it with torch alone (``checkpoint.load_evaluator``). weights and step:
+        an earlier version's (export_weights then), e.g. the one an evaluation chose; default
+        the model's now."""
         model, _ = model_from_config(self.config_dict())
-        model.load_state_dict(self.export_weights())
-        return write_torchscript(model, path, {"step": self.step, **self.config_dict()})
+        model.load_state_dict(self.export_weights() if weights is None else weights)
+        step = self.step if step is None else int(step)
+        return write_torchscript(model, path, {"step": step, **self.config_dict()})
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict:

@@ -1,4 +1,6 @@
-"""Fig. 5a: MCTS planning-time median with its p10-p90 band against learner step, Hybrid A* as a line."""
+"""Fig. 5a: MCTS planning time against learner step, one panel per evaluation group (each layout
+and the hard tier): the censored median (a miss counts at the time limit) with its p10-p90 band,
+the baselines' censored medians as lines, and below it the success and quality rates."""
 
 from __future__ import annotations
 
@@ -9,68 +11,97 @@ from matplotlib.figure import Figure
 
 from parkzero.viz.figures import write_figure
 
-KEYS = (
-    "eval/mcts_time_median_s",
-    "eval/mcts_time_p10_s",
-    "eval/mcts_time_p90_s",
-    "eval/hybrid_time_median_s",
-    "eval/mcts_quality_rate",
+BASELINES = ("hybrid_astar", "hybrid_astar_tuned")
+GROUP_TITLES = {"all": "all", "aisle": "aisle", "lot": "lot", "hard": "hard tier"}
+# Runs before per-group metrics logged one overall group under these names.
+LEGACY = {
+    "mcts_censored_median_s": "eval/mcts_time_median_s",
+    "mcts_censored_p10_s": "eval/mcts_time_p10_s",
+    "mcts_censored_p90_s": "eval/mcts_time_p90_s",
+    "mcts_quality_rate": "eval/mcts_quality_rate",
+    "mcts_success_rate": "eval/mcts_success_rate",
+    "hybrid_astar_censored_median_s": "eval/hybrid_time_median_s",
+}
+MCTS_KEYS = (
+    "mcts_censored_median_s",
+    "mcts_censored_p10_s",
+    "mcts_censored_p90_s",
+    "mcts_success_rate",
+    "mcts_quality_rate",
 )
 
 
-def plot_fig5a_from_history(history: dict[str, list[tuple[int, float]]], out_png) -> Path | None:
-    """history: metric key -> [(step, value)]; None when there is nothing to draw yet."""
-    median = sorted(history.get(KEYS[0], []))
-    if not median:
+def metric_keys(groups) -> list[str]:
+    """Every history key the figure reads for these groups (and the legacy overall ones)."""
+    names = [*MCTS_KEYS, *(f"{b}_censored_median_s" for b in BASELINES)]
+    return [f"eval/{g}/{n}" for g in groups for n in names] + list(LEGACY.values())
+
+
+def _series(history: dict, group: str, name: str) -> dict[int, float]:
+    values = history.get(f"eval/{group}/{name}") or []
+    if not values and group == "all" and name in LEGACY:
+        values = history.get(LEGACY[name]) or []
+    return dict(sorted(values))
+
+
+def plot_fig5a_from_history(
+    history: dict[str, list[tuple[int, float]]], out_png, groups=("aisle", "lot", "hard")
+) -> Path | None:
+    """history: metric key -> [(step, value)]. One column per group with data (`all` where no
+    group has any, as in runs before per-group metrics); None when there is nothing to draw."""
+    shown = [g for g in groups if _series(history, g, MCTS_KEYS[0])]
+    if not shown:
+        shown = ["all"] if _series(history, "all", MCTS_KEYS[0]) else []
+    if not shown:
         return None
-    steps = np.array([s for s, _ in median])
-    fig = Figure(figsize=(6.4, 4.2))
-    ax = fig.add_subplot(1, 1, 1)
-    lo = dict(history.get(KEYS[1], []))
-    hi = dict(history.get(KEYS[2], []))
-    if lo and hi:
-        ax.fill_between(
-            steps,
-            [lo.get(s, np.nan) for s in steps],
-            [hi.get(s, np.nan) for s in steps],
-            color="#d62728",
-            alpha=0.18,
-            label="MCTS p10-p90",
+    fig = Figure(figsize=(4.2 * len(shown), 5.6))
+    axes = fig.subplots(2, len(shown), squeeze=False, sharex="col", height_ratios=(2.2, 1))
+    for col, group in enumerate(shown):
+        ax, ax_rate = axes[0][col], axes[1][col]
+        median = _series(history, group, "mcts_censored_median_s")
+        steps = np.array(list(median))
+        lo = _series(history, group, "mcts_censored_p10_s")
+        hi = _series(history, group, "mcts_censored_p90_s")
+        if lo and hi:
+            ax.fill_between(
+                steps,
+                [lo.get(s, np.nan) for s in steps],
+                [hi.get(s, np.nan) for s in steps],
+                color="#d62728",
+                alpha=0.15,
+                label="MCTS p10-p90",
+            )
+            ax.plot(steps, [hi.get(s, np.nan) for s in steps], color="#d62728", lw=0.8, ls=":")
+        ax.plot(
+            steps, list(median.values()), color="#d62728", marker="o", ms=3, label="MCTS median"
         )
-    ax.plot(
-        steps,
-        [v for _, v in median],
-        color="#d62728",
-        marker="o",
-        label="MCTS median (to HA* quality)",
-    )
-    hybrid = sorted(history.get(KEYS[3], []))
-    if hybrid:
-        ax.axhline(hybrid[-1][1], color="#1f77b4", label="Hybrid A* median")
-    ax.set_yscale("log")
-    ax.set_xlabel("learner step")
-    ax.set_ylabel("planning time s")
-    quality = sorted(history.get(KEYS[4], []))
-    if quality:
-        ax2 = ax.twinx()
-        ax2.plot(
-            [s for s, _ in quality],
-            [v for _, v in quality],
-            color="grey",
-            ls="--",
-            lw=1,
-            label="MCTS met quality (rate)",
-        )
-        ax2.set_ylim(0, 1.05)
-        ax2.set_ylabel("rate")
-        ax2.legend(loc="upper right", fontsize=8)
-    ax.legend(loc="upper left", fontsize=8)
-    ax.set_title("Fig. 5a: planning time vs training")
+        for base, colour in zip(BASELINES, ("#1f77b4", "#2ca02c"), strict=True):
+            line = _series(history, group, f"{base}_censored_median_s")
+            if line:
+                label = "Hybrid A* (paper)" if base == "hybrid_astar" else "Hybrid A* tuned"
+                ax.axhline(list(line.values())[-1], color=colour, lw=1.2, label=f"{label} median")
+        ax.set_yscale("log")
+        ax.set_title(GROUP_TITLES.get(group, group))
+        ax.set_ylabel("censored time s (miss = limit)")
+        ax.legend(loc="upper right", fontsize=7)
+        for name, style, label in (
+            ("mcts_success_rate", "-", "success"),
+            ("mcts_quality_rate", "--", "met quality"),
+        ):
+            rate = _series(history, group, name)
+            if rate:
+                ax_rate.plot(list(rate), list(rate.values()), color="grey", ls=style, label=label)
+        ax_rate.set_ylim(0, 1.05)
+        ax_rate.set_xlabel("learner step")
+        ax_rate.set_ylabel("rate")
+        ax_rate.legend(loc="lower right", fontsize=7)
+    fig.suptitle("Fig. 5a: MCTS planning time (to the baselines' quality) vs training")
     fig.tight_layout()
     write_figure(fig, out_png, 110)
     return Path(out_png)
 
 
-def plot_fig5a(tracker, out_png) -> Path | None:
+def plot_fig5a(tracker, out_png, groups=("aisle", "lot", "hard")) -> Path | None:
     """Fig. 5a from a tracker's metric history (anything with `metric_history(key)`)."""
-    return plot_fig5a_from_history({k: tracker.metric_history(k) for k in KEYS}, out_png)
+    history = {k: tracker.metric_history(k) for k in metric_keys([*groups, "all"])}
+    return plot_fig5a_from_history(history, out_png, groups)
