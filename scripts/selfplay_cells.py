@@ -88,6 +88,13 @@ def run_budget(setup, budget: int, episodes: int, workers: int, replay_dir: str,
                     "samples_per_episode": float(np.mean([e["samples"] for e in eps])),
                     "expansions_per_episode": float(np.mean([e["expansions"] for e in eps])),
                     "episodes_per_min": round(len(eps) / wall * 60, 1),
+                    # per second a worker spent searching (load on the machine shows here)
+                    "expansions_per_search_s": round(
+                        sum(e["expansions"] for e in eps) / sum(s["search_s"] for s in stats), 1
+                    ),
+                    "samples_per_search_min": round(
+                        60 * sum(e["samples"] for e in eps) / sum(s["search_s"] for s in stats), 1
+                    ),
                     "stop_reasons": stops,
                 }
             )

@@ -43,7 +43,8 @@ def test_bench_and_generate_compose():
 
 
 @pytest.mark.parametrize(
-    "overrides", [[], ["train=smoke"], ["net=small"], ["train=smoke", "net=default"]]
+    "overrides",
+    [[], ["train=smoke"], ["train=long"], ["net=small"], ["train=smoke", "net=default"]],
 )
 def test_train_configs_build(overrides):
     setup = training_setup(compose_plain("train", overrides))
@@ -127,6 +128,7 @@ def test_group_yaml_keeps_only_what_differs_from_the_dataclass_defaults():
         ("net/default", NetConfig()),
         ("net/small", NetConfig()),
         ("train/default", TrainConfig()),
+        ("train/long", TrainConfig()),
         ("cluster/local", ClusterConfig()),
         ("tracking/local", TrackingConfig()),
     ]:

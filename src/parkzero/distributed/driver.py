@@ -464,6 +464,8 @@ class Driver:
         workers = self._workers = self._start_workers()
         self._load_references(workers)
         self._publish()
+        if self.round is not None and self.round.complete:
+            self._record_round()  # restored with every row back: the crash came before its record
         if self.round is None and self.counters.evaluations == 0:
             self._start_round()  # step 0: the untrained network, the left end of Fig. 5a
         self.tracker.log_metrics(self.curriculum.update(self.learner.step), self.learner.step)

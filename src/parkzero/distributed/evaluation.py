@@ -66,35 +66,38 @@ def _pct(values: list[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if values else None
 
 
-def group_metrics(rows: list[dict], refs: Mapping[str, Mapping[str, dict]]) -> dict[str, float]:
+def group_metrics(
+    rows: list[dict], refs: Mapping[str, Mapping[str, dict]]
+) -> dict[str, float | None]:
     """One group's numbers. Times are censored (`censored_time_s`: a miss counts at its time
     limit), so a median cannot look better by dropping failures."""
     censored = [r["censored_time_s"] for r in rows]
+    mcts_median = float(np.median(censored))
     with_target = [r for r in rows if r.get("target_cost") is not None]
     met = [r for r in with_target if r["time_to_quality_s"] is not None]
     iterations = [r["expansions_to_quality"] for r in met if r.get("expansions_to_quality")]
-    out: dict[str, float] = {
+    out: dict[str, float | None] = {
         "scenarios": float(len(rows)),
         "mcts_success_rate": float(np.mean([r["found"] for r in rows])),
-        "mcts_quality_rate": len(met) / len(with_target) if with_target else None,  # type: ignore[dict-item]
-        "mcts_censored_median_s": float(np.median(censored)),
+        "mcts_quality_rate": len(met) / len(with_target) if with_target else None,
+        "mcts_censored_median_s": mcts_median,
         "mcts_censored_p10_s": float(np.percentile(censored, 10)),
         "mcts_censored_p90_s": float(np.percentile(censored, 90)),
-        "mcts_iterations_to_quality_median": _pct(iterations, 50),  # type: ignore[dict-item]
+        "mcts_iterations_to_quality_median": _pct(iterations, 50),
     }
     cost_ratios = []
     for r in rows:
         best = best_reference(list(refs[r["key"]].values()))
         if best is not None and r["found"] and r["cost"] is not None:
             cost_ratios.append(r["cost"] / float(best["cost"]))
-    out["cost_ratio_mean"] = float(np.mean(cost_ratios)) if cost_ratios else None  # type: ignore[assignment]
+    out["cost_ratio_mean"] = float(np.mean(cost_ratios)) if cost_ratios else None
     baselines = sorted({name for r in rows for name in refs[r["key"]]})
     for name in baselines:
         base = [refs[r["key"]][name] for r in rows if name in refs[r["key"]]]
         median = float(np.median([b["censored_time_s"] for b in base]))
         out[f"{name}_success_rate"] = float(np.mean([b["found"] for b in base]))
         out[f"{name}_censored_median_s"] = median
-        out[f"ratio_vs_{name}"] = out["mcts_censored_median_s"] / median if median > 0 else None  # type: ignore[assignment]
+        out[f"ratio_vs_{name}"] = mcts_median / median if median > 0 else None
     return out
 
 
