@@ -25,7 +25,12 @@ class SelfPlayWorker:
     """
 
     def __init__(
-        self, worker_id: str, replay_dir: str, ctx: tasks.TaskContext, torch_threads: int = 1
+        self,
+        worker_id: str,
+        replay_dir: str,
+        ctx: tasks.TaskContext,
+        torch_threads: int = 1,
+        eval_scenarios: int = 64,
     ):
         torch.set_num_threads(torch_threads)
         self.worker_id = worker_id
@@ -44,6 +49,10 @@ class SelfPlayWorker:
         self.eval_evaluator = NetworkEvaluator(self.eval_model, ctx.features)
         self.eval_version: int | None = None
         self.worlds = tasks.WorldCache(ctx)
+        # The evaluation's scenarios come back every round: their worlds are kept apart, all of
+        # them (a lot world is about 1.5 MB and 0.2-0.5 s to build), so self-play's do not push
+        # them out.
+        self.eval_worlds = tasks.WorldCache(ctx, max_items=max(1, eval_scenarios))
 
     @staticmethod
     def _load(model, current: int | None, version: int, weights_box: list) -> int:
@@ -77,7 +86,7 @@ class SelfPlayWorker:
         return stats
 
     def reference(self, spec: ScenarioSpec, baseline: str) -> dict:
-        return tasks.reference(spec, self.ctx, self.worlds, baseline)
+        return tasks.reference(spec, self.ctx, self.eval_worlds, baseline)
 
     def evaluate(
         self,
@@ -91,7 +100,7 @@ class SelfPlayWorker:
         """One evaluation scenario with the weights of learner step `version`; the row says it."""
         self.eval_version = self._load(self.eval_model, self.eval_version, version, weights_box)
         row = tasks.evaluate(
-            spec, ref, self.eval_evaluator, self.ctx, self.worlds, epsilon, keep_path
+            spec, ref, self.eval_evaluator, self.ctx, self.eval_worlds, epsilon, keep_path
         )
         row["learner_step"] = int(version)
         row["worker_id"] = self.worker_id

@@ -178,7 +178,11 @@ class Driver:
     def _start_workers(self) -> list:
         return [
             SelfPlayWorker.remote(
-                f"w{i}", str(self.dirs.replay), self.setup.ctx, self.cfg.worker_torch_threads
+                f"w{i}",
+                str(self.dirs.replay),
+                self.setup.ctx,
+                self.cfg.worker_torch_threads,
+                len(self.evaluation.specs),
             )
             for i in range(self.cfg.num_workers)
         ]
