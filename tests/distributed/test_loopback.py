@@ -105,7 +105,8 @@ def test_ray_imported_first_still_listens_on_loopback_and_nothing_is_left_set(mo
 
     local_ray.start(num_cpus=1, temp_dir=ray_tmp)
     try:
-        actor_pid = ray.get(Probe.remote().pid.remote(), timeout=120)
+        probe = Probe.remote()  # held: Ray kills an actor once its last handle is dropped
+        actor_pid = ray.get(probe.pid.remote(), timeout=120)
         # Sampled until the actor's and the GCS's listeners show (bounded): under load a
         # process may answer a call before every one of its servers is listening.
         deadline = time.monotonic() + 60

@@ -84,10 +84,12 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
     try:
 
         def progressed():
-            ckpts = list((run_dir / "checkpoints").glob("ckpt-*.pt"))
-            return bool(ckpts) and any((run_dir / "replay").glob("shard-*.parquet"))
+            # A checkpoint past step 0: the step-0 evaluation writes one of step 0 too.
+            steps = [int(p.stem[5:]) for p in (run_dir / "checkpoints").glob("ckpt-*.pt")]
+            shards = any((run_dir / "replay").glob("shard-*.parquet"))
+            return shards and any(s >= 5 for s in steps)
 
-        _wait_for(progressed, 240, "a checkpoint and a shard")
+        _wait_for(progressed, 300, "a checkpoint past step 0 and a shard")
         assert proc.poll() is None, "the run ended before it could be killed"
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
@@ -121,7 +123,7 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
     assert run.info.run_id == run_id and run.info.status == "FINISHED"
     resumed_at = int(run.data.tags["parkzero.resumed_at_step"])
     assert resumed_at >= 5  # it went on from the checkpoint, not from zero
-    steps = [m.step for m in client.get_metric_history(run_id, "eval/mcts_time_median_s")]
+    steps = [m.step for m in client.get_metric_history(run_id, "eval/all/mcts_censored_median_s")]
     assert steps[0] == 0 and max(steps) == 30  # planning-time metrics before and after the crash
     after = {p.name: p.stat().st_size for p in (run_dir / "replay").glob("shard-*.parquet")}
     assert all(
