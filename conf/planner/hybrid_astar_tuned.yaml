@@ -1,7 +1,7 @@
 # Hybrid A* tuned for speed and success: what a user would set to park in real car parks, beside
 # the paper's admissible 0.1 m / 0.01 rad baseline (hybrid_astar.yaml). The same planner, motions
-# and C_path; every other setting is HybridAStarConfig's (planning/hybrid_astar.py). Chosen on the
-# test split of both layouts (README, "The tuned baseline").
+# and C_path; every other setting is HybridAStarConfig's (planning/hybrid_astar.py). Chosen by trials
+# on a few lot scenes (README, "The tuned baseline").
 defaults:
   - hybrid_astar_tuned_schema
   - _self_

@@ -16,8 +16,9 @@ from parkzero.scenario import Bounds, Obstacle, ObstacleKind, Pose, Scenario
 from parkzero.vehicle import VehicleParams
 
 V = VehicleParams()
-FIXED = ActionSet(min_step_m=0.5)  # the paper's set: every motion is the whole step
-SHORTENING = ActionSet()  # the default: colliding steps cut back to >= 0.1 m
+# The tight-slot geometry below is built around 0.5 m moves (no whole 0.5 m move leaves the slot).
+FIXED = ActionSet(step_m=0.5, min_step_m=0.5)  # every motion is the whole step (the paper's rule)
+SHORTENING = ActionSet(step_m=0.5)  # colliding steps cut back to >= 0.1 m, as the default does
 
 
 def _rect(x0, y0, x1, y1, kind=ObstacleKind.VEHICLE) -> Obstacle:
@@ -55,17 +56,19 @@ def _segments_m(path: np.ndarray) -> list[float]:
 
 
 def test_action_set_validates_min_step():
-    assert not FIXED.shortens and SHORTENING.shortens
+    assert not FIXED.shortens and SHORTENING.shortens and ActionSet().shortens
     assert SHORTENING.to_dict() == {
         "num_steer": 7, "step_m": 0.5, "min_step_m": 0.1, "cut_resolution_m": 0.05,
     }  # fmt: skip
     for bad in (0.0, -0.1, 0.6, float("nan")):
         with pytest.raises(ValueError, match=r"actions\.min_step_m"):
-            ActionSet(min_step_m=bad)
+            ActionSet(step_m=0.5, min_step_m=bad)
     with pytest.raises(ValueError, match=r"actions\.cut_resolution_m"):
         ActionSet(cut_resolution_m=0.0)
     # 0.1 m sample pieces: one bisection gives 0.05 m, two 0.025 m, none for 0.1 m.
-    levels = [ActionSet(cut_resolution_m=r).cut_levels(5) for r in (0.1, 0.05, 0.03, 0.025)]
+    levels = [
+        ActionSet(step_m=0.5, cut_resolution_m=r).cut_levels(5) for r in (0.1, 0.05, 0.03, 0.025)
+    ]
     assert levels == [0, 1, 2, 2]
 
 

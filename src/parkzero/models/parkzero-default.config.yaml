@@ -1,6 +1,6 @@
 actions:
   num_steer: 7
-  step_m: 0.5
+  step_m: 2.0
   min_step_m: 0.1
   cut_resolution_m: 0.05
 discretisation:
@@ -21,7 +21,7 @@ collision:
 generator:
   size_per_cell: 1000
   seed: 0
-run_dir: /work/notes/runs/ship15
+run_dir: /work/notes/runs/step2
 resume: null
 display: false
 hybrid_astar:
@@ -33,6 +33,26 @@ hybrid_astar:
   heuristic_grid_m: 0.2
   heuristic_inflation_m: null
   heuristic_weight: 1.0
+  analytic_every: 5
+  analytic_near_goal_m: 5.0
+  max_analytic_words: 6
+  stop_at_first_connection: true
+  key_by_gear: true
+  sample_spacing_m: 0.1
+  heuristic_batch: 32
+hybrid_astar_tuned:
+  name: hybrid_astar_tuned
+  discretisation:
+    xy_m: 0.5
+    yaw_rad: 0.0873
+    tight_factor: 20
+  time_limit_s: 10.0
+  max_expansions: 1000000
+  direction: from_goal
+  connector: reeds_shepp
+  heuristic_grid_m: 0.2
+  heuristic_inflation_m: null
+  heuristic_weight: 2.0
   analytic_every: 5
   analytic_near_goal_m: 5.0
   max_analytic_words: 6
@@ -56,6 +76,9 @@ mcts:
   max_connect_words: 3
   max_connect_length_m: 40.0
   connect_children: 3
+  connect_route_ratio: null
+  connect_near_m: 6.0
+  connect_grid_m: 1.0
   dirichlet_alpha: 0.3
   dirichlet_fraction: 0.25
   seed: 0
@@ -75,9 +98,32 @@ selfplay:
   max_connect_words: 3
   max_connect_length_m: 40.0
   connect_children: 0
+  connect_route_ratio: null
+  connect_near_m: 6.0
+  connect_grid_m: 1.0
   dirichlet_alpha: 0.3
   dirichlet_fraction: 0.25
   seed: 0
+demonstrator:
+  name: hybrid_astar_tuned
+  discretisation:
+    xy_m: 0.5
+    yaw_rad: 0.0873
+    tight_factor: 20
+  time_limit_s: 5.0
+  max_expansions: 1000000
+  direction: from_goal
+  connector: reeds_shepp
+  heuristic_grid_m: 0.2
+  heuristic_inflation_m: null
+  heuristic_weight: 2.0
+  analytic_every: 5
+  analytic_near_goal_m: 5.0
+  max_analytic_words: 6
+  stop_at_first_connection: true
+  key_by_gear: true
+  sample_spacing_m: 0.1
+  heuristic_batch: 32
 net:
   channels: 16
   stem_stride: 2
@@ -93,6 +139,7 @@ train:
   inflight_per_worker: 1
   layouts:
   - aisle
+  - lot
   kinds:
   - parallel
   - perpendicular
@@ -100,6 +147,20 @@ train:
   levels:
   - normal
   - complex
+  - extreme
+  curriculum:
+    enabled: true
+    inputs:
+    - eval
+    - selfplay
+    eval_failure: quality
+    floor: 0.05
+    power: 1.0
+    every_steps: 100
+    window_episodes: 64
+  selfplay_max_expansions:
+    aisle: null
+    lot: null
   train_ratio: 4.0
   min_replay_rows: 256
   window_rows: 20000
@@ -111,20 +172,27 @@ train:
   learner_device: auto
   eval:
     every_steps: 500
-    num_scenarios: 12
+    num_scenarios: 72
     layouts:
     - aisle
+    - lot
     kinds:
     - parallel
     - perpendicular
     - diagonal
     levels:
     - normal
+    - complex
+    - extreme
     split: val
     start_index: 0
+    baselines:
+    - hybrid_astar_tuned
     epsilon: 0.05
     mcts_time_limit_s: 5.0
     hybrid_time_limit_s: 10.0
+    worker_share: 0.5
+    best_group: hard
     plots: 3
 cluster:
   address: null
@@ -141,11 +209,16 @@ features:
   supersample: 1
   target_scale_m: 20.0
   cache_size: 512
+  route: true
+  route_resolution_m: 1.0
+  route_scale_m: 16.0
+  route_cache_size: 2048
 samples:
   temperature: 1.0
   max_per_class: 64
   heading_scale_m: 2.0
   mask_trimmed: true
+  demonstrations: true
 learner:
   lr: 0.001
   weight_decay: 0.0001

@@ -29,8 +29,10 @@ class ActionSet:
     """The paper's action space: uniformly sampled front-wheel angles x travel distances +/-d."""
 
     num_steer: int = 7
-    # 0.5 m: with 1 m, no move out of a parallel slot with ~1 m slack is collision-free.
-    step_m: float = 0.5
+    # 2 m: a car-park path is 20-70 m, and a search over 0.5 m moves needs 40-140 levels for it
+    # (MCTS found no lot path past 50 m with them; README, Results). Tight slots keep their short
+    # moves: a colliding motion is cut back to its free prefix (min_step_m below).
+    step_m: float = 2.0
     # A motion whose full step collides is cut back to its longest collision-free prefix (whole
     # sample spacings), when that is at least this long: no 0.5 m move leaves a parallel slot of
     # L + 0.5 m, but 0.1-0.4 m moves up to the neighbours' bumpers do. Equal to step_m: every
