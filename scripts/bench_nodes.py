@@ -276,7 +276,7 @@ PHASES: list[tuple[str, object, str, bool]] = [
     ("goal shots (connect)", GoalConnector, "connect", True),
     ("  Reeds-Shepp sampling", reeds_shepp, "sample_paths", False),
     ("  motion_collides", CollisionWorld, "motion_collides", False),
-    ("motion samples (14 arcs x 5)", hybrid_astar.Primitives, "child_samples", True),
+    ("motion samples (14 arcs)", hybrid_astar.Primitives, "child_samples", True),
     ("motions: collision + cut refinement (expand)", hybrid_astar, "expand", True),
     ("  free_prefix", CollisionWorld, "free_prefix", False),
     ("  collides (bisection of cut motions)", CollisionWorld, "collides", False),
