@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -48,3 +54,43 @@ def mlflow_run(run_dir: Path):
     info = json.loads((Path(run_dir) / "run.json").read_text())
     client = MlflowClient(info["mlflow_tracking_uri"])
     return client, client.get_run(info["mlflow_run_id"])
+
+
+def pids_running(ray_tmp: str, text: str) -> list[int]:
+    """This test's Ray processes whose command line holds `text` (Ray names a worker process
+    after its actor and the method it runs). Only the test's own: the machine may run other
+    trainings beside it."""
+    from parkzero.distributed.processes import run_processes
+
+    pids = []
+    for proc in run_processes(None, ray_tmp):
+        with contextlib.suppress(Exception):
+            if text in " ".join(proc.cmdline()):
+                pids.append(proc.pid)
+    return pids
+
+
+def start_killer(
+    find_pids: Callable[[], list[int]],
+    deadline_s: float,
+    poll_s: float,
+    ready: Callable[[], bool] = lambda: True,
+) -> tuple[threading.Thread, list[int]]:
+    """A daemon thread that SIGKILLs the first pid find_pids() gives once ready() holds, within
+    deadline_s; returns it and the list the killed pid is appended to."""
+    killed: list[int] = []
+
+    def run() -> None:
+        deadline = time.monotonic() + deadline_s
+        while time.monotonic() < deadline and not killed:
+            if ready():
+                pids = find_pids()
+                if pids:
+                    os.kill(pids[0], signal.SIGKILL)
+                    killed.append(pids[0])
+                    return
+            time.sleep(poll_s)
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    return thread, killed

@@ -5,16 +5,11 @@ for the hard tier. Bounded: a few learner steps, hard timeouts."""
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
-import signal
 import tempfile
-import threading
-import time
 
 import pytest
-from helpers import FAST, compose_train, mlflow_run
+from helpers import FAST, compose_train, mlflow_run, pids_running, start_killer
 
 from parkzero.distributed import driver as driver_module
 from parkzero.distributed.driver import train
@@ -116,37 +111,14 @@ def test_the_learner_trains_while_an_evaluation_runs_and_metrics_are_per_layout(
     assert run.data.tags["parkzero.best_step"] == str(best["step"])
 
 
-def _evaluating_worker_pids(ray_tmp: str) -> list[int]:
-    """This test's workers that are running an evaluation call right now (Ray names the
-    process after the method it runs)."""
-    from parkzero.distributed.processes import run_processes
-
-    pids = []
-    for proc in run_processes(None, ray_tmp):
-        with contextlib.suppress(Exception):
-            if "SelfPlayWorker.evaluate" in " ".join(proc.cmdline()):
-                pids.append(proc.pid)
-    return pids
-
-
 @pytest.mark.timeout(900)
 def test_a_killed_workers_evaluation_call_is_sent_again(tmp_path, monkeypatch, ray_cluster):
     monkeypatch.chdir(tmp_path)
     run_dir = tmp_path / "run"
-    killed: list[int] = []
-
-    def killer():
-        deadline = time.monotonic() + 300
-        while time.monotonic() < deadline and not killed:
-            pids = _evaluating_worker_pids(ray_cluster)
-            if pids:
-                os.kill(pids[0], signal.SIGKILL)
-                killed.append(pids[0])
-                return
-            time.sleep(0.1)
-
-    thread = threading.Thread(target=killer, daemon=True)
-    thread.start()
+    # Ray names the process after the method it runs: an evaluation call is in flight there.
+    thread, killed = start_killer(
+        lambda: pids_running(ray_cluster, "SelfPlayWorker.evaluate"), deadline_s=300, poll_s=0.1
+    )
     summary = train(_setup(tmp_path, ["train.max_learner_steps=20"]), run_dir, resume=False)
     thread.join(timeout=5)
     assert killed, "no worker was seen running an evaluation call"

@@ -10,13 +10,12 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 import pytest
 import torch
-from helpers import FAST, compose_train, mlflow_run, shards_read_back
+from helpers import FAST, compose_train, mlflow_run, pids_running, shards_read_back, start_killer
 
 from parkzero.distributed.driver import train
 from parkzero.distributed.setup import training_setup
@@ -152,38 +151,17 @@ def _setup(tmp_path, overrides=()):
     )
 
 
-def _selfplay_pids(ray_tmp: str) -> list[int]:
-    """This test's own self-play workers: the machine may run other trainings beside it."""
-    from parkzero.distributed.processes import run_processes
-
-    pids = []
-    for proc in run_processes(None, ray_tmp):
-        with contextlib.suppress(Exception):
-            if "ray::SelfPlayWorker" in " ".join(proc.cmdline()):
-                pids.append(proc.pid)
-    return pids
-
-
 @pytest.mark.timeout(900)
 def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch, ray_cluster):
     monkeypatch.chdir(tmp_path)
     setup = _setup(tmp_path, ["train.max_learner_steps=25"])
     run_dir = tmp_path / "run"
-    killed: list[int] = []
-
-    def killer():
-        deadline = time.monotonic() + 200
-        while time.monotonic() < deadline and not killed:
-            if any((run_dir / "replay").glob("shard-*.parquet")):
-                pids = _selfplay_pids(ray_cluster)
-                if pids:
-                    os.kill(pids[0], signal.SIGKILL)
-                    killed.append(pids[0])
-                    return
-            time.sleep(0.3)
-
-    thread = threading.Thread(target=killer, daemon=True)
-    thread.start()
+    thread, killed = start_killer(
+        lambda: pids_running(ray_cluster, "ray::SelfPlayWorker"),
+        deadline_s=200,
+        poll_s=0.3,
+        ready=lambda: any((run_dir / "replay").glob("shard-*.parquet")),
+    )
     summary = train(setup, run_dir, resume=False)
     thread.join(timeout=5)
     assert killed, "no self-play worker was found to kill"
