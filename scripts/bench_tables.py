@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from parkzero.bench.summary import in_hard_tier
+
 Row = dict
 Group = tuple[str, str, Callable[[Row], bool]]
 
@@ -33,11 +35,6 @@ PLANNER_LABELS = {
 }
 LEVELS_HARDEST_FIRST = ("extreme", "complex", "normal")
 LENGTH_BINS_M = ((0.0, 20.0), (20.0, 35.0), (35.0, 50.0), (50.0, float("inf")))
-
-
-def in_hard_tier(row: Row) -> bool:
-    """Every lot scene plus aisle complex and extreme (DESIGN.md)."""
-    return row["layout"] == "lot" or row["level"] in ("complex", "extreme")
 
 
 def load_rows(path: Path) -> list[Row]:
