@@ -3,7 +3,7 @@
 # clock ends it (time_budget_s), then the final evaluation (a few minutes on 2 cores), so the
 # whole run finishes within 2 hours on 2 cores.
 max_learner_steps: 1000000   # never reached: the budget ends the run
-time_budget_s: 6600          # 110 min of training; references, the evaluations' ends and the export fit in the rest
+time_budget_s: 6000          # 100 min of training; references, the evaluations' ends and the export fit in the rest
 checkpoint_every_steps: 500
 eval:
   every_steps: 1000
