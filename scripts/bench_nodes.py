@@ -50,7 +50,7 @@ from pathlib import Path
 
 from parkzero.cli.config import compose_plain
 from parkzero.collision import CollisionWorld
-from parkzero.collision.world import KERNELS
+from parkzero.collision.compiled import KERNELS
 from parkzero.composition.evaluator import evaluator_from, model_label, resolve_checkpoint
 from parkzero.composition.jobs import BenchJob, bench_job
 from parkzero.composition.protocol import best_reference, run_reference, run_to_quality

@@ -1,6 +1,7 @@
-"""The compiled prefilter and clearance bound (parkzero.collision._kernels) against their numpy
-reference in world.py: the same verdicts and bounds bit for bit, on hundreds of thousands of poses
-over hand-made and generated scenes (aisle and lot), and the same answers from every query."""
+"""The compiled prefilter, clearance bound and distance-field build (parkzero.collision._kernels)
+against their numpy references in world.py and distance_field.py: the same verdicts, bounds and
+field values bit for bit, on hundreds of thousands of poses over hand-made and generated scenes
+(aisle and lot), and the same answers from every query."""
 
 from __future__ import annotations
 
@@ -13,9 +14,11 @@ from parkzero.collision import (
     CollisionConfig,
     CollisionWorld,
     _kernels,  # no skip when it is missing: make setup builds it
+    build_distance_field,
 )
-from parkzero.collision import world as world_module
-from parkzero.collision.world import KERNELS_ENV, SKIPPED, UNDECIDED
+from parkzero.collision import compiled as compiled_module
+from parkzero.collision.compiled import KERNELS_ENV
+from parkzero.collision.world import SKIPPED, UNDECIDED
 from parkzero.scenario.generator import generate
 from parkzero.vehicle import arc_samples
 
@@ -213,8 +216,8 @@ def test_a_missing_or_stale_build_fails_loudly(monkeypatch):
     """No silent fallback to numpy: the error says how to build it, or how to choose numpy."""
     scenario = generate("perpendicular", "normal", "val", 0)
     monkeypatch.delenv(KERNELS_ENV, raising=False)
-    monkeypatch.setattr(world_module, "_kernels", None)
-    monkeypatch.setattr(world_module, "_KERNELS_IMPORT_ERROR", ImportError("no module named x"))
+    monkeypatch.setattr(compiled_module, "_kernels", None)
+    monkeypatch.setattr(compiled_module, "_KERNELS_IMPORT_ERROR", ImportError("no module named x"))
     with pytest.raises(ImportError, match="does not load .*make setup.*=numpy"):
         CollisionWorld(scenario)
     assert CollisionWorld(scenario, kernels="numpy").collides(np.zeros((1, 3))).shape == (1,)
@@ -222,7 +225,7 @@ def test_a_missing_or_stale_build_fails_loudly(monkeypatch):
     class Stale:
         KERNEL_VERSION = 0
 
-    monkeypatch.setattr(world_module, "_kernels", Stale)
+    monkeypatch.setattr(compiled_module, "_kernels", Stale)
     with pytest.raises(ImportError, match="stale build"):
         CollisionWorld(scenario)
 
@@ -236,7 +239,7 @@ def test_the_kernel_refuses_malformed_buffers():
     verdict = np.empty(6, dtype=np.int8)
     ok = (poses, c, s, 0, False, verdict, None, None, None)
     assert sum(kernel.prefilter(*ok)) == 6
-    assert world._kernel is not None and _kernels.KERNEL_VERSION == world_module._KERNEL_VERSION
+    assert world._kernel is not None and _kernels.KERNEL_VERSION == compiled_module.KERNEL_VERSION
     bad = [
         ((poses.astype(np.float32),) + ok[1:], "poses"),
         ((np.zeros((6, 2)),) + ok[1:], "poses"),
@@ -258,3 +261,80 @@ def test_the_kernel_refuses_malformed_buffers():
         kernel.prefilter(poses, c, s, 0, False, readonly, None, None, None)
     with pytest.raises(ValueError, match="out"):
         kernel.clearance_lower_bound(poses, c, s, 0.0, np.empty(5))
+
+
+# ---------------------------------------------------------------------------- the field's build
+
+
+def _field(scenario, resolution_m, kernels):
+    polygons = [o.vertices for o in scenario.obstacles]
+    return build_distance_field(scenario.bounds, polygons, resolution_m, kernels=kernels)
+
+
+@pytest.mark.parametrize("resolution_m", [1.0, 0.25, 0.2])
+def test_compiled_field_equals_the_numpy_reference(resolution_m):
+    """Every node's value, on the generated scenes (lot and aisle) and the hand-made ones, at the
+    route planes' 1 m, the collision world's 0.25 m and Hybrid A*'s 0.2 m."""
+    scenes = [generate(k, lv, "val", int(i), layout=lay) for lay, k, lv, i in GENERATED]
+    for scenario in scenes + _hand_made():
+        compiled = _field(scenario, resolution_m, "compiled").signed_distance_yx_m
+        reference = _field(scenario, resolution_m, "numpy").signed_distance_yx_m
+        # array_equal: 0.0 and -0.0 are one value (a node exactly on an edge)
+        assert np.array_equal(compiled, reference), scenario.name
+        assert not compiled.flags.writeable
+
+
+def test_compiled_field_equals_the_reference_on_random_polygons(rng):
+    """Concave, clockwise, overlapping, with a repeated vertex (a zero-length edge) and vertices
+    exactly on grid nodes."""
+    from parkzero.scenario.model import Bounds
+
+    bounds = Bounds(0.0, 20.0, 0.0, 12.0)
+    polygons = []
+    for _ in range(40):
+        k = int(rng.integers(3, 9))
+        angles = np.sort(rng.uniform(0, 2 * math.pi, k))
+        radius = rng.uniform(0.3, 3.0, k)
+        centre = rng.uniform([0.0, 0.0], [20.0, 12.0])
+        v = centre + np.column_stack([radius * np.cos(angles), radius * np.sin(angles)])
+        if rng.random() < 0.3:
+            v = v[::-1]  # clockwise
+        if rng.random() < 0.3:
+            v = np.insert(v, 1, v[1], axis=0)  # a zero-length edge
+        if rng.random() < 0.3:
+            v = np.round(v * 2.0) / 2.0  # vertices on the 0.5 m nodes
+        polygons.append(v)
+    for resolution_m in (0.5, 0.3):
+        got = build_distance_field(bounds, polygons, resolution_m, kernels="compiled")
+        ref = build_distance_field(bounds, polygons, resolution_m, kernels="numpy")
+        assert np.array_equal(got.signed_distance_yx_m, ref.signed_distance_yx_m)
+    empty = build_distance_field(bounds, [], 0.5, kernels="compiled").signed_distance_yx_m
+    assert np.array_equal(
+        empty, build_distance_field(bounds, [], 0.5, kernels="numpy").signed_distance_yx_m
+    )
+
+
+def test_the_field_kernel_refuses_malformed_buffers():
+    xs, ys = np.arange(4.0), np.arange(3.0)
+    square = np.array([[0.5, 0.5], [1.5, 0.5], [1.5, 1.5], [0.5, 1.5]])
+    run = _kernels.min_polygons_signed_distance
+    field = np.full((3, 4), 9.0)
+    run(field, xs, ys, [square])
+    assert field[1, 1] == -0.5 and field[0, 3] == pytest.approx(math.hypot(1.5, 0.5))
+    readonly = np.zeros((3, 4))
+    readonly.setflags(write=False)
+    bad = [
+        ((np.zeros((3, 3)), xs, ys, [square]), "field"),
+        ((np.zeros((4, 3)), xs, ys, [square]), "field: expected shape"),
+        ((readonly, xs, ys, [square]), "field"),
+        ((np.zeros((3, 4), dtype=np.float32), xs, ys, [square]), "field"),
+        ((np.zeros((3, 4)), xs.astype(np.float32), ys, [square]), "xs"),
+        ((np.zeros((3, 4)), xs, ys, [square[:, :1].copy()]), "polygon 0"),
+        ((np.zeros((3, 4)), xs, ys, [square, square.astype(np.float32)]), "polygon"),
+        ((np.zeros((3, 4)), xs, ys, [np.zeros((0, 2))]), "polygon 0"),
+    ]
+    for args, name in bad:
+        with pytest.raises(ValueError, match=name):
+            run(*args)
+    with pytest.raises(TypeError, match="polygons"):
+        run(np.zeros((3, 4)), xs, ys, 5)

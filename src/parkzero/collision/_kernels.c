@@ -1,7 +1,9 @@
-/* Compiled stages 1-2 of the collision prefilter and the distance-field clearance bound.
+/* Compiled stages 1-2 of the collision prefilter, the distance-field clearance bound, and the
+ * field's construction (one polygon's signed distance over a window of grid nodes).
  *
  * The same arithmetic as the numpy reference in world.py (`CollisionWorld._prefilter`,
- * `clearance_lower_bound`) and distance_field.py (`nearest_node_xy`), operation for operation and in
+ * `clearance_lower_bound`) and distance_field.py (`nearest_node_xy`, `polygon_signed_distance`,
+ * `_segment_distance_sq`), operation for operation and in
  * the same order, so the verdicts and bounds are bit for bit the reference's: the tests check it.
  * The caller passes the cosines and sines of the yaws (numpy's), so no libm trigonometry enters;
  * the build turns floating-point contraction off (no fused multiply-add where numpy rounds twice).
@@ -16,10 +18,11 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* Bump when the calling convention changes: world.py refuses a stale build. */
-#define KERNEL_VERSION 1
+#define KERNEL_VERSION 2
 
 /* Verdicts, as in world.py. OPEN marks a pose still in play between stages; it ends UNDECIDED. */
 enum { FREE = 0, OUTSIDE = 1, HIT = 2, UNDECIDED = 3, SKIPPED = 4 };
@@ -498,6 +501,176 @@ static PyObject *Kernel_shape(Kernel *k, void *unused) {
     return Py_BuildValue("(nn)", k->ny, k->nx);
 }
 
+/* ------------------------------------------------------------------------- building the field */
+
+static const char min_polygons_doc[] =
+    "min_polygons_signed_distance(field, xs, ys, polygons)\n\n"
+    "The polygons' part of distance_field.build_distance_field, bit for bit: field (float64\n"
+    "[len(ys), len(xs)], C-contiguous, writable, holding the walls' distance) becomes the minimum of\n"
+    "itself and every polygon's exact signed distance (negative inside, even-odd rule), the\n"
+    "polygons (float64 [V, 2] each) taken largest box first, each over the window of nodes within\n"
+    "the field's current maximum of its box, as the reference does.";
+
+typedef struct {
+    const double *v;
+    Py_ssize_t nv;
+    double x0, x1, y0, y1, area;
+    Py_ssize_t order;
+} Polygon;
+
+/* Largest box first; equal boxes in their given order (Python's stable sort). */
+static int by_area_desc(const void *pa, const void *pb) {
+    const Polygon *a = pa, *b = pb;
+    if (a->area > b->area) return -1;
+    if (a->area < b->area) return 1;
+    return (a->order > b->order) - (a->order < b->order);
+}
+
+/* np.searchsorted(sorted, value, side): the first index whose element is >= (left) or > (right)
+ * the value. */
+static Py_ssize_t search_sorted(const double *sorted, Py_ssize_t n, double value, int right) {
+    Py_ssize_t lo = 0, hi = n;
+    while (lo < hi) {
+        Py_ssize_t mid = lo + (hi - lo) / 2;
+        if (right ? sorted[mid] <= value : sorted[mid] < value)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+/* One polygon over nodes [j0, j1) x [i0, i1): per node the smallest squared distance to any edge
+ * (`_segment_distance_sq`: t clipped to [0, 1], the residual squared) and the crossing-number
+ * toggle of every edge whose y-span holds the node's row and whose crossing lies right of the
+ * node, as polygon_signed_distance computes them; then sqrt, the sign, and np.minimum with what
+ * the field holds. A node outside the polygon's box is at least the box distance from it: where
+ * that exceeds what the node holds (with room for rounding), the minimum keeps it, uncomputed. */
+static void min_polygon(double *f, Py_ssize_t nx, const double *xs, const double *ys,
+                        const Polygon *p, Py_ssize_t i0, Py_ssize_t i1, Py_ssize_t j0,
+                        Py_ssize_t j1) {
+    const double *v = p->v;
+    const Py_ssize_t nv = p->nv;
+    for (Py_ssize_t j = j0; j < j1; j++) {
+        const double y = ys[j];
+        const double gy = fmax(fmax(p->y0 - y, 0.0), y - p->y1);
+        for (Py_ssize_t i = i0; i < i1; i++) {
+            const double x = xs[i];
+            double *w = f + j * nx + i;
+            const double gx = fmax(fmax(p->x0 - x, 0.0), x - p->x1);
+            const double box2 = gx * gx + gy * gy;
+            if (box2 > 0.0 && (*w <= 0.0 || box2 > (*w + 1e-9) * (*w + 1e-9))) continue;
+            double best = INFINITY;
+            int inside = 0;
+            for (Py_ssize_t e = 0; e < nv; e++) {
+                const double *a = v + 2 * e, *b = v + 2 * ((e + 1) % nv);
+                const double ex = b[0] - a[0], ey = b[1] - a[1];
+                const double dx = x - a[0], dy = y - a[1];
+                const double length2 = ex * ex + ey * ey;
+                double d2;
+                if (length2 == 0.0) {
+                    d2 = dx * dx + dy * dy;
+                } else {
+                    double t = dx * (ex / length2) + dy * (ey / length2);
+                    if (t < 0.0) t = 0.0;
+                    if (t > 1.0) t = 1.0;
+                    const double rx = dx - t * ex, ry = dy - t * ey;
+                    d2 = rx * rx + ry * ry;
+                }
+                if (d2 < best) best = d2; /* np.minimum; no NaN here */
+                if ((a[1] > y) != (b[1] > y)) {
+                    const double x_cross = a[0] + (y - a[1]) * ((b[0] - a[0]) / (b[1] - a[1]));
+                    if (x < x_cross) inside ^= 1;
+                }
+            }
+            const double d = sqrt(best);
+            const double sd = inside ? -d : d;
+            *w = *w < sd ? *w : sd; /* np.minimum: of equal values (0 and -0) the second */
+        }
+    }
+}
+
+static PyObject *min_polygons_signed_distance(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *field_obj, *xs_obj, *ys_obj, *polys_obj;
+    if (!PyArg_ParseTuple(args, "OOOO", &field_obj, &xs_obj, &ys_obj, &polys_obj)) return NULL;
+    PyObject *seq = PySequence_Fast(polys_obj, "polygons: expected a sequence of arrays");
+    if (seq == NULL) return NULL;
+    const Py_ssize_t count = PySequence_Fast_GET_SIZE(seq);
+    Py_buffer field = {0}, xs_b = {0}, ys_b = {0};
+    Py_buffer *views = PyMem_Calloc(count > 0 ? count : 1, sizeof(Py_buffer));
+    Polygon *polys = PyMem_Calloc(count > 0 ? count : 1, sizeof(Polygon));
+    Py_ssize_t held = 0; /* views acquired */
+    PyObject *result = NULL;
+    if (views == NULL || polys == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    if (get_buffer(xs_obj, &xs_b, 'd', -1, 0, "xs") < 0) goto done;
+    if (get_buffer(ys_obj, &ys_b, 'd', -1, 0, "ys") < 0) goto done;
+    const Py_ssize_t nx = xs_b.len / 8, ny = ys_b.len / 8;
+    if (get_buffer(field_obj, &field, 'd', nx * ny, 1, "field") < 0) goto done;
+    if (field.ndim != 2 || field.shape == NULL || field.shape[0] != ny || field.shape[1] != nx) {
+        PyErr_Format(PyExc_ValueError, "field: expected shape [%zd, %zd] (len(ys), len(xs))", ny,
+                     nx);
+        goto done;
+    }
+    for (Py_ssize_t k = 0; k < count; k++) {
+        if (get_buffer(PySequence_Fast_GET_ITEM(seq, k), &views[k], 'd', -1, 0, "polygon") < 0)
+            goto done;
+        held++;
+        Polygon *p = &polys[k];
+        p->v = views[k].buf;
+        p->nv = views[k].len / 16;
+        if (views[k].ndim != 2 || views[k].shape == NULL || views[k].shape[1] != 2 ||
+            p->nv < 1) {
+            PyErr_Format(PyExc_ValueError, "polygon %zd: expected a float64 array of shape [V, 2]",
+                         k);
+            goto done;
+        }
+        p->x0 = p->x1 = p->v[0];
+        p->y0 = p->y1 = p->v[1];
+        for (Py_ssize_t e = 1; e < p->nv; e++) {
+            p->x0 = fmin(p->x0, p->v[2 * e]);
+            p->x1 = fmax(p->x1, p->v[2 * e]);
+            p->y0 = fmin(p->y0, p->v[2 * e + 1]);
+            p->y1 = fmax(p->y1, p->v[2 * e + 1]);
+        }
+        p->area = (p->x1 - p->x0) * (p->y1 - p->y0);
+        p->order = k;
+    }
+    qsort(polys, (size_t)count, sizeof(Polygon), by_area_desc);
+    const double *xs = xs_b.buf, *ys = ys_b.buf;
+    double *f = field.buf;
+    for (Py_ssize_t k = 0; k < count; k++) {
+        const Polygon *p = &polys[k];
+        double reach = -INFINITY; /* float(field.max()) */
+        for (Py_ssize_t n = 0; n < nx * ny; n++) reach = f[n] > reach ? f[n] : reach;
+        const Py_ssize_t i0 = search_sorted(xs, nx, p->x0 - reach, 0);
+        const Py_ssize_t i1 = search_sorted(xs, nx, p->x1 + reach, 1);
+        const Py_ssize_t j0 = search_sorted(ys, ny, p->y0 - reach, 0);
+        const Py_ssize_t j1 = search_sorted(ys, ny, p->y1 + reach, 1);
+        if (i0 >= i1 || j0 >= j1) continue;
+        min_polygon(f, nx, xs, ys, p, i0, i1, j0, j1);
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    for (Py_ssize_t k = 0; k < held; k++) PyBuffer_Release(&views[k]);
+    if (xs_b.obj) PyBuffer_Release(&xs_b);
+    if (ys_b.obj) PyBuffer_Release(&ys_b);
+    if (field.obj) PyBuffer_Release(&field);
+    PyMem_Free(views);
+    PyMem_Free(polys);
+    Py_DECREF(seq);
+    return result;
+}
+
+static PyMethodDef module_methods[] = {
+    {"min_polygons_signed_distance", min_polygons_signed_distance, METH_VARARGS, min_polygons_doc},
+    {NULL, NULL, 0, NULL},
+};
+
 static PyMethodDef Kernel_methods[] = {
     {"prefilter", (PyCFunction)Kernel_prefilter, METH_VARARGS, prefilter_doc},
     {"clearance_lower_bound", (PyCFunction)Kernel_clearance, METH_VARARGS, clearance_doc},
@@ -524,9 +697,10 @@ static PyTypeObject KernelType = {
 static struct PyModuleDef kernels_module = {
     PyModuleDef_HEAD_INIT,
     .m_name = "_kernels",
-    .m_doc = "Compiled prefilter and clearance bound of parkzero.collision (numpy reference: "
-             "world.py).",
+    .m_doc = "Compiled prefilter, clearance bound and distance field of parkzero.collision (numpy "
+             "reference: world.py, distance_field.py).",
     .m_size = -1,
+    .m_methods = module_methods,
 };
 
 PyMODINIT_FUNC PyInit__kernels(void) {

@@ -1,4 +1,5 @@
-"""Types of the compiled module built from _kernels.c (see there and world.py)."""
+"""Types of the compiled module built from _kernels.c (see there, compiled.py, world.py and
+distance_field.py)."""
 
 from typing import Any
 
@@ -43,3 +44,5 @@ class Kernel:
     def clearance_lower_bound(
         self, poses: Any, cos: Any, sin: Any, slack: float, out: Any
     ) -> None: ...
+
+def min_polygons_signed_distance(field: Any, xs: Any, ys: Any, polygons: Any) -> None: ...

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from parkzero.collision.compiled import compiled_kernels, kernels_choice
 from parkzero.scenario.model import Bounds
 
 
@@ -126,18 +127,13 @@ def wall_signed_distance(xs: np.ndarray, ys: np.ndarray, bounds: Bounds) -> np.n
     return np.minimum(dx[None, :], dy[:, None])
 
 
-def build_distance_field(
-    bounds: Bounds, polygons: Sequence[np.ndarray], resolution_m: float
-) -> DistanceField:
-    """The field over the bounds (nodes on x_min + i * resolution, covering x_max)."""
-    nx = int(math.ceil(bounds.width_m / resolution_m - 1e-9)) + 1
-    ny = int(math.ceil(bounds.height_m / resolution_m - 1e-9)) + 1
-    xs = bounds.x_min_m + resolution_m * np.arange(nx)
-    ys = bounds.y_min_m + resolution_m * np.arange(ny)
-    field = wall_signed_distance(xs, ys, bounds)
+def _min_polygons_signed_distance(
+    field: np.ndarray, xs: np.ndarray, ys: np.ndarray, shapes: list[np.ndarray]
+) -> None:
+    """field = min(field, every polygon's signed distance), in place: the numpy reference of
+    `_kernels.min_polygons_signed_distance`."""
     # Largest polygons first: they lower the field most, which narrows the later windows.
-    shapes = [np.asarray(v, dtype=float) for v in polygons]
-    shapes.sort(key=lambda v: -float(np.prod(v.max(axis=0) - v.min(axis=0))))
+    shapes = sorted(shapes, key=lambda v: -float(np.prod(v.max(axis=0) - v.min(axis=0))))
     for vertices in shapes:
         # A node farther than `reach` from the polygon's box is farther than that from the
         # polygon, and its value is at most `reach` already: only the window can change (exact).
@@ -149,5 +145,32 @@ def build_distance_field(
             continue
         window = field[j0:j1, i0:i1]
         np.minimum(window, polygon_signed_distance(xs[i0:i1], ys[j0:j1], vertices), out=window)
+
+
+def build_distance_field(
+    bounds: Bounds,
+    polygons: Sequence[np.ndarray],
+    resolution_m: float,
+    *,
+    kernels: str | None = None,
+) -> DistanceField:
+    """The field over the bounds (nodes on x_min + i * resolution, covering x_max).
+
+    kernels: "compiled" (every polygon in one C call, `_kernels.min_polygons_signed_distance`) or
+    "numpy" (`_min_polygons_signed_distance`, its reference: the same field, value for value);
+    None: the environment's choice, else compiled (`parkzero.collision.compiled`). The reference
+    loops over polygons and their edges in Python: a car park of 100 polygons is thousands of small
+    numpy calls, and the obstacle-aware grid heuristic builds a field on every plan.
+    """
+    nx = int(math.ceil(bounds.width_m / resolution_m - 1e-9)) + 1
+    ny = int(math.ceil(bounds.height_m / resolution_m - 1e-9)) + 1
+    xs = bounds.x_min_m + resolution_m * np.arange(nx)
+    ys = bounds.y_min_m + resolution_m * np.arange(ny)
+    field = wall_signed_distance(xs, ys, bounds)
+    shapes = [np.ascontiguousarray(v, dtype=float) for v in polygons]
+    if kernels_choice(kernels) == "compiled":
+        compiled_kernels().min_polygons_signed_distance(field, xs, ys, shapes)
+    else:
+        _min_polygons_signed_distance(field, xs, ys, shapes)
     field.setflags(write=False)
     return DistanceField(bounds.x_min_m, bounds.y_min_m, float(resolution_m), field)

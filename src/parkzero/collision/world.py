@@ -27,13 +27,13 @@ triangles too, so that distances to them are mesh-to-mesh; see ``_box_mesh``).
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import fcl
 import numpy as np
 
+from parkzero.collision.compiled import compiled_kernels, kernels_choice
 from parkzero.collision.config import CollisionConfig
 from parkzero.collision.distance_field import DistanceField, build_distance_field
 from parkzero.collision.geometry import triangulate_polygon
@@ -53,21 +53,6 @@ _LOWER_BOUND_SLACK_M = 1e-9
 # Spacing of the outline points of stage 2.3: on cramped generated scenarios 0.5 m halves the
 # poses left for fcl at a quarter of an fcl call's cost; closer points gain little more.
 _EDGE_POINT_SPACING_M = 0.5
-
-# Which implementation of stages 1-2 and the clearance bound a world uses when not told.
-KERNELS_ENV = "PARKZERO_COLLISION_KERNELS"
-KERNELS = ("compiled", "numpy")
-
-try:
-    from parkzero.collision import _kernels
-except ImportError as err:  # reported when a world asks for it: see _compiled_kernels
-    _kernels = None  # type: ignore[assignment]
-    _KERNELS_IMPORT_ERROR: ImportError | None = err
-else:
-    _KERNELS_IMPORT_ERROR = None
-
-# The calling convention world.py speaks; a build from another version of _kernels.c is refused.
-_KERNEL_VERSION = 1
 
 # Verdicts of stages 1-2: certainly free (0), outside the bounds (1), certainly colliding (2),
 # left for fcl (3), or not looked at because another pose of its motion already collides.
@@ -93,35 +78,6 @@ class CollisionStats:
     def reset(self) -> None:
         for f in fields(self):
             setattr(self, f.name, 0)
-
-
-def _kernels_choice(kernels: str | None) -> str:
-    """The implementation asked for: the argument, else the environment, else compiled."""
-    choice = kernels if kernels is not None else os.environ.get(KERNELS_ENV, "compiled")
-    if choice not in KERNELS:
-        where = "kernels" if kernels is not None else KERNELS_ENV
-        raise ValueError(f"{where} must be one of {list(KERNELS)}, got {choice!r}")
-    return choice
-
-
-def _compiled_kernels():
-    """The compiled module, or an ImportError that says how to build it (no silent fallback)."""
-    how = (
-        "build it with `make setup` (or `pip install -e .`; it needs a C compiler and the Python "
-        f"headers), or set {KERNELS_ENV}=numpy to run the numpy reference"
-    )
-    if _kernels is None:
-        raise ImportError(
-            f"parkzero.collision._kernels (the compiled collision prefilter) does not load "
-            f"({_KERNELS_IMPORT_ERROR}): {how}"
-        ) from _KERNELS_IMPORT_ERROR
-    version = getattr(_kernels, "KERNEL_VERSION", None)
-    if version != _KERNEL_VERSION:
-        raise ImportError(
-            f"parkzero.collision._kernels is a stale build (version {version}, this code needs "
-            f"{_KERNEL_VERSION}): {how}"
-        )
-    return _kernels
 
 
 class _Prefiltered(NamedTuple):
@@ -213,7 +169,7 @@ class CollisionWorld:
         *,
         kernels: str | None = None,
     ) -> None:
-        self.kernels = _kernels_choice(kernels)
+        self.kernels = kernels_choice(kernels)
         self.scenario = scenario
         self.config = config if config is not None else CollisionConfig()
         self.stats = CollisionStats()
@@ -239,7 +195,7 @@ class CollisionWorld:
 
         polygons = [o.vertices for o in scenario.obstacles]
         self.field: DistanceField = build_distance_field(
-            scenario.bounds, polygons, self.config.grid_resolution_m
+            scenario.bounds, polygons, self.config.grid_resolution_m, kernels=self.kernels
         )
 
         # One BVH for all obstacles, one for obstacles + walls: one fcl call per pose. Measured 2x
@@ -261,7 +217,7 @@ class CollisionWorld:
         self._kernel = None
         if self.kernels == "compiled":
             b = scenario.bounds
-            self._kernel = _compiled_kernels().Kernel(
+            self._kernel = compiled_kernels().Kernel(
                 self.field.signed_distance_yx_m,
                 self.field.origin_x_m,
                 self.field.origin_y_m,

@@ -371,8 +371,11 @@ class FeatureRenderer:
         )  # [m, H * W, 2]
         # In lockstep batches nodes of one scene share a target; group them by it all the same.
         keys = np.round(target[:, :2], 4)
-        for key in np.unique(keys, axis=0):
-            sel = np.flatnonzero(np.all(keys == key, axis=1))
+        # One target is the rule (a planning search, a lockstep scene): np.unique over rows costs
+        # more than the rest of the layer for a single node.
+        one = bool(np.all(keys == keys[0]))
+        for key in keys[:1] if one else np.unique(keys, axis=0):
+            sel = np.arange(len(keys)) if one else np.flatnonzero(np.all(keys == key, axis=1))
             grid = self.route_grid(scene, key)
             d_node = grid.lookup(pose[sel, :2])  # [k]
             d_cell = grid.lookup(cells[sel])  # [k, H * W]
