@@ -402,3 +402,86 @@ def test_shots_are_tested_only_where_the_route_to_the_target_is_nearly_straight(
             assert check.ok, check.problems
     with pytest.raises(ValueError, match="mcts.connect_route_ratio"):
         MCTSConfig(connect_route_ratio=0.5)
+
+
+# ---------------------------------------------------------------------------- batched leaves
+
+
+class _RecordingEvaluator(_PreferringEvaluator):
+    """Ranked priors; keeps every batch's poses."""
+
+    def __init__(self, num_actions):
+        super().__init__(num_actions)
+        self.batches = []
+
+    def evaluate(self, batch: NodeBatch):
+        self.batches.append(np.array(batch.pose))
+        return super().evaluate(batch)
+
+
+def test_virtual_loss_sends_the_next_selection_elsewhere(bay):
+    search = _search(bay)
+    ids = _hand_tree(search)
+    assert search.select() == ids[0]  # equal priors, nothing visited: the first
+    search._in_flight.add(int(ids[0]))
+    search._add_virtual(int(ids[0]), 1)
+    assert search.tree.virtual_visits[ROOT, 0] == 1
+    assert search.select() in ids[1:]
+    search._add_virtual(int(ids[0]), -1)
+    search._in_flight.clear()
+    assert not search.tree.virtual_visits.any() and search.select() == ids[0]
+
+
+def test_batched_search_evaluates_distinct_leaves_and_keeps_the_statistics_whole(bay):
+    scenario, world = bay
+    cfg = MCTSConfig(
+        actions=ActionSet(num_steer=3, step_m=1.0),
+        direction=Direction.FROM_GOAL,
+        leaf_batch=4,
+        num_paths=10**6,
+        max_expansions=80,
+    )
+    search = Search(scenario, world, cfg, np.random.default_rng(0))
+    evaluator = _RecordingEvaluator(search.num_actions)
+    while not search.done():
+        search.step(evaluator)
+        tree = search.tree
+        assert not tree.virtual_visits.any() and not search._in_flight
+        explored = np.flatnonzero(tree.status[: tree.size] == EXPLORED)
+        # every leaf that was expanded got its priors: no waiting leaf is left behind
+        assert np.allclose(tree.prior[explored].sum(axis=1), 1.0)
+    sizes = [len(b) for b in evaluator.batches]
+    assert max(sizes) > 1 and all(s <= 4 for s in sizes)
+    assert len(evaluator.batches) < search.expansions  # fewer calls than iterations
+    assert sum(sizes) == search.simulations
+    for poses in evaluator.batches:  # a batch never holds one leaf twice
+        assert len(np.unique(np.round(poses, 9), axis=0)) == len(poses)
+    tree = search.tree
+    assert tree.visits[ROOT] == tree.edge_visits[ROOT].sum() == search.simulations - 1
+    assert search.candidates
+    for c in search.candidates:
+        check = check_path(
+            c.path, world, scenario.vehicle, scenario.start.as_array(), scenario.goal.as_array()
+        )
+        assert check.ok, check.problems
+
+
+def test_a_batched_search_stops_at_the_target_without_evaluating_what_it_no_longer_needs(bay):
+    scenario, world = bay
+    base = dict(actions=ActionSet(num_steer=3, step_m=1.0), direction=Direction.FROM_GOAL)
+    first = plan(scenario, world, MCTSConfig(**base), UniformEvaluator(6))
+    assert first.found
+    cfg = MCTSConfig(**base, leaf_batch=8, target_cost=first.cost.total * 1.5)
+    evaluator = _RecordingEvaluator(cfg.actions.num_actions)
+    result = plan(scenario, world, cfg, evaluator)
+    assert result.found and result.cost.total <= cfg.target_cost
+    assert result.stop_reason == "target_cost"
+    assert sum(len(b) for b in evaluator.batches) <= result.expansions
+
+
+def test_leaf_batch_must_be_a_positive_integer():
+    for bad in (0, -2, 1.5, True):
+        with pytest.raises(ValueError, match="leaf_batch"):
+            MCTSConfig(leaf_batch=bad)
+    with pytest.raises(ValueError, match="virtual_loss_value"):
+        MCTSConfig(virtual_loss_value=-3.0)

@@ -57,6 +57,12 @@ class MCTSConfig:
     # expansion. None: test every node (the paper's rule).
     connect_route_ratio: float | None = None
     connect_near_m: float = 6.0
+    # Planning mode: select up to this many leaves before one batched evaluator call, each
+    # selection seeing the ones before it as losses in flight (virtual loss: every edge on the way
+    # to a waiting leaf counts one more visit of value virtual_loss_value). 1: one leaf per call,
+    # the paper's loop. Self-play batches across searches instead (run_lockstep).
+    leaf_batch: int = 1
+    virtual_loss_value: float = -1.0
     connect_grid_m: float = 1.0
     dirichlet_alpha: float = 0.3
     dirichlet_fraction: float = 0.25
@@ -82,6 +88,10 @@ class MCTSConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"mcts.{name} must be an integer >= 1, got {value!r}")
+        lb = self.leaf_batch
+        if isinstance(lb, bool) or not (isinstance(lb, int) and lb >= 1):
+            raise ValueError(f"mcts.leaf_batch must be an integer >= 1, got {self.leaf_batch!r}")
+        check("virtual_loss_value", -1.0 <= self.virtual_loss_value <= 1.0)
         if not (isinstance(self.connect_children, int) and self.connect_children >= 0):
             raise ValueError(
                 f"mcts.connect_children must be an integer >= 0, got {self.connect_children!r}"

@@ -111,6 +111,7 @@ class Search:
         )
         self.stop_reason = ""
         self._pending: _Pending | None = None
+        self._in_flight: set[int] = set()  # leaves selected, awaiting a batched evaluation
         self._cost_scale = 1.0 / cfg.cost_scale
 
     # ------------------------------------------------------------------ stop rule
@@ -145,19 +146,28 @@ class Search:
 
     # ------------------------------------------------------------------ 1) selection
     def select(self) -> int:
+        """PUCT down to an unexplored node, or to a leaf still awaiting its evaluation."""
         tree, c_puct = self.tree, self.config.c_puct
+        in_flight = self._in_flight
         node = ROOT
-        while tree.status[node] == EXPLORED:
+        while tree.status[node] == EXPLORED and node not in in_flight:
             children = tree.children[node]
             alive = children >= 0
             n_sa = tree.edge_visits[node]
             q = tree.q[node]
             if self.config.fpu == FirstPlayUrgency.PARENT:
                 q = np.where(n_sa > 0, q, tree.value[node])
+            visits = tree.visits[node]
+            if in_flight:
+                # Virtual loss: a selection on its way to a waiting leaf counts as one visit of
+                # value virtual_loss_value, so the next selection of the batch looks elsewhere.
+                vl = tree.virtual_visits[node]
+                if vl.any():
+                    q = (n_sa * q + vl * self.config.virtual_loss_value) / np.maximum(n_sa + vl, 1)
+                    n_sa = n_sa + vl
+                    visits = visits + int(vl.sum())
             # eq. (4) PUCT: Q(n,a) + C_p P(n,a) sqrt((N(n)+1) / (N(n,a)+1))
-            score = q + c_puct * tree.prior[node] * np.sqrt(
-                (tree.visits[node] + 1.0) / (n_sa + 1.0)
-            )
+            score = q + c_puct * tree.prior[node] * np.sqrt((visits + 1.0) / (n_sa + 1.0))
             score = np.where(alive, score, -np.inf)
             node = int(children[int(np.argmax(score))])
         return node
@@ -339,9 +349,10 @@ class Search:
             node = parent
 
     # ------------------------------------------------------------------ one iteration, in halves
-    def prepare(self) -> _Pending | None:
-        """Selection, expansion and connection of one leaf; returns what still needs evaluating."""
-        leaf = self.select()
+    def prepare(self, leaf: int | None = None) -> _Pending | None:
+        """Selection (unless given the selected leaf), expansion and connection of one leaf;
+        returns what still needs evaluating."""
+        leaf = self.select() if leaf is None else leaf
         self.expansions += 1
         tree = self.tree
         if tree.status[leaf] != UNEXPLORED:  # the root itself was trimmed on the way
@@ -379,10 +390,56 @@ class Search:
         return batch_of([(self, leaf) for leaf in leaves])
 
     def step(self, evaluator: Evaluator) -> None:
+        """One iteration, or in planning mode up to leaf_batch of them with one evaluator call."""
+        if self.config.leaf_batch > 1 and self.config.mode == SearchMode.PLANNING:
+            self._step_batch(evaluator, self.config.leaf_batch)
+            return
         pending = self.prepare()
-        if pending is not None:
+        if pending is not None and not self._planning_done():
             ev = evaluator.evaluate(self.node_batch([pending.leaf]))
             self.finish(pending, ev.priors[0], float(ev.values[0]))
+
+    def _planning_done(self) -> bool:
+        """A planning search whose paths already satisfy its stop rule: evaluating the last leaf
+        would change nothing it returns."""
+        return self.config.mode == SearchMode.PLANNING and bool(self._path_stop_reason())
+
+    def _step_batch(self, evaluator: Evaluator, k: int) -> None:
+        """Select, expand and connect up to k leaves under virtual loss, evaluate them in one call,
+        then back each up. Collecting stops early at the stop rule, or when a selection lands on a
+        leaf already waiting (the batch has run out of distinct leaves worth selecting)."""
+        pending: list[_Pending] = []
+        while len(pending) < k and not (pending and self.done()):
+            leaf = self.select()
+            if leaf in self._in_flight:
+                break
+            p = self.prepare(leaf)
+            if p is not None:
+                pending.append(p)
+                self._in_flight.add(p.leaf)
+                self._add_virtual(p.leaf, 1)
+            if self._planning_done() or self.tree.status[ROOT] == TRIMMED:
+                break
+            if p is None and not pending:
+                return  # a trimmed leaf, nothing to evaluate: the next step selects again
+        self._in_flight.clear()
+        for p in pending:
+            self._add_virtual(p.leaf, -1)
+        if not pending or self._planning_done():
+            return
+        ev = evaluator.evaluate(self.node_batch([p.leaf for p in pending]))
+        # No waiting leaf can have been trimmed meanwhile: selection stops at waiting leaves, so
+        # no later leaf lies below one, and trimming climbs only from a dead leaf upwards.
+        for i, p in enumerate(pending):
+            self.finish(p, ev.priors[i], float(ev.values[i]))
+
+    def _add_virtual(self, leaf: int, count: int) -> None:
+        """Virtual visits on every edge from the root down to leaf."""
+        tree, node = self.tree, leaf
+        while node != ROOT:
+            parent = int(tree.parent[node])
+            tree.virtual_visits[parent, int(tree.action[node])] += count
+            node = parent
 
     # ------------------------------------------------------------------ result
     def result(self) -> PlanResult:

@@ -16,7 +16,8 @@ class Tree:
 
     Node arrays [N]: pose, gear (+1/-1, 0 at the root), steer_rad, cost (C_path from the root),
     parent, action (from the parent), status, visits N(n), value V(n) (Alg. 1), connected.
-    Edge arrays [N, A]: children, prior P(n, a), edge_visits N(n, a), q Q(n, a).
+    Edge arrays [N, A]: children, prior P(n, a), edge_visits N(n, a), q Q(n, a), and
+    virtual_visits: selections of the edge whose leaf awaits its evaluation (batched planning).
     """
 
     def __init__(self, num_actions: int, capacity: int = 1024) -> None:
@@ -41,6 +42,7 @@ class Tree:
         self.prior = np.zeros((capacity, a), dtype=np.float64)
         self.edge_visits = np.zeros((capacity, a), dtype=np.int32)
         self.q = np.zeros((capacity, a))
+        self.virtual_visits = np.zeros((capacity, a), dtype=np.int32)
 
     @property
     def capacity(self) -> int:
@@ -68,6 +70,7 @@ class Tree:
                 "prior",
                 "edge_visits",
                 "q",
+                "virtual_visits",
             )
         }
         self._alloc(capacity)
