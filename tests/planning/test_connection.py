@@ -87,6 +87,38 @@ def test_budget_and_length_limit_exclude_words():
 
 
 @pytest.mark.parametrize("direction", [Direction.FORWARD, Direction.FROM_GOAL])
+def test_nodes_beyond_the_length_limit_skip_the_words_and_lose_no_shot(direction):
+    """No word is shorter than the straight line: from farther than max_length_m none qualifies,
+    so the connector does not enumerate them; with the limit, every shot is the one an unlimited
+    connector finds among the words within it."""
+    scenario = generate("perpendicular", "complex", "val", 3)
+    world = CollisionWorld(scenario)
+    rng = np.random.default_rng(3)
+    poses = np.array(_free_poses(world, rng, 81))
+    target, poses = poses[0], poses[1:]
+    distance = np.hypot(*(poses[:, :2] - target[:2]).T)
+    limit = float(np.median(distance))  # half the nodes beyond it
+    limited = _connector(world, direction, max_words=3, max_length_m=limit)
+    asked = []
+    words = limited.words
+
+    def counted(start, goal, radius_m):
+        asked.append(1)
+        return words(start, goal, radius_m)
+
+    limited.words = counted
+    actions = rng.integers(-1, 14, size=len(poses)).tolist()
+    shots = limited.connect_many(poses, actions, target)
+    assert len(asked) == int((distance <= limit).sum()) < len(poses)
+    assert all(s is None for s, d in zip(shots, distance, strict=True) if d > limit)
+    # what the skipped nodes would have had: not one word within the limit
+    for pose in poses[distance > limit]:
+        start, goal = (pose, target) if direction == Direction.FORWARD else (target, pose)
+        assert min(w[2] for w in words(start, goal, limited.radius_m)) > limit
+    assert any(s is not None for s in shots)
+
+
+@pytest.mark.parametrize("direction", [Direction.FORWARD, Direction.FROM_GOAL])
 def test_connect_many_equals_connect_node_by_node(direction):
     scenario = generate("perpendicular", "complex", "val", 3)
     world = CollisionWorld(scenario)

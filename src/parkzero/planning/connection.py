@@ -135,7 +135,14 @@ class GoalConnector:
         one `connect` returns for it alone (a word's verdict depends only on its own poses)."""
         # Per candidate word: its node, the word's start pose, the word, its cost lower bound.
         entries: list[tuple[int, np.ndarray, reeds_shepp.RSPath, float]] = []
+        # A word is at least as long as the straight line: from farther than max_length_m no word
+        # qualifies, and enumerating them is most of a shot's cost in Python.
+        reach = (
+            np.hypot(poses[:, 0] - target[0], poses[:, 1] - target[1]) <= self.max_length_m + 1e-6
+        )
         for node, (pose, action) in enumerate(zip(poses, node_actions, strict=True)):
+            if not reach[node]:
+                continue
             start, goal = (pose, target) if self.forward else (target, pose)
             words = [w for w in self.words(start, goal, self.radius_m) if w[2] <= self.max_length_m]
             # Rank the words by their cost without safety, a lower bound of their full cost, and
