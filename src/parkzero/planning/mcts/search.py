@@ -263,18 +263,22 @@ class Search:
         ok = (d_route <= cfg.connect_near_m) | (d_route <= cfg.connect_route_ratio * d_line + slack)
         return [n for n, keep in zip(nodes, ok.tolist(), strict=True) if keep]
 
-    def _test_likely_children(self, leaf: int) -> None:
-        """The connection of the leaf's `connect_children` most probable living children."""
+    def _test_likely_children(self, *leaves: int) -> None:
+        """The connection of each leaf's `connect_children` most probable living children, in one
+        round of the connector."""
         k = self.config.connect_children
         # They belong to this iteration even when it used the last of the budget; only a path
         # that already satisfies the stop rule makes them pointless.
         if k == 0 or self._path_stop_reason():
             return
         tree = self.tree
-        living = tree.living_actions(leaf)
-        # Most probable first; ties keep action order, so the choice is deterministic.
-        order = living[np.argsort(-tree.prior[leaf, living], kind="stable")][:k]
-        self._test_connections([int(c) for c in tree.children[leaf, order]])
+        children: list[int] = []
+        for leaf in leaves:
+            living = tree.living_actions(leaf)
+            # Most probable first; ties keep action order, so the choice is deterministic.
+            order = living[np.argsort(-tree.prior[leaf, living], kind="stable")][:k]
+            children += [int(c) for c in tree.children[leaf, order]]
+        self._test_connections(children)
 
     def _candidate(self, leaf: int, shot_poses: np.ndarray) -> Candidate:
         path = np.concatenate([self.tree_poses_to(leaf), shot_poses[1:]])
@@ -378,13 +382,17 @@ class Search:
             value = cfg.value_weight * v - tree.cost[node] * self._cost_scale
         return float(np.clip(value, -1.0, 1.0))
 
-    def finish(self, pending: _Pending, priors: np.ndarray, value: float) -> None:
-        """Priors for the leaf's children, then 3) simulation value and 4) backpropagation."""
+    def finish(
+        self, pending: _Pending, priors: np.ndarray, value: float, *, test_children: bool = True
+    ) -> None:
+        """Priors for the leaf's children, then 3) simulation value and 4) backpropagation, then
+        (unless the caller tests them itself) the connection of its likeliest children."""
         self.set_priors(pending.leaf, priors)
         self.backpropagate(pending.leaf, self._value(pending.leaf, value))
         self.simulations += 1
         self._pending = None
-        self._test_likely_children(pending.leaf)
+        if test_children:
+            self._test_likely_children(pending.leaf)
 
     def node_batch(self, leaves: list[int]) -> NodeBatch:
         return batch_of([(self, leaf) for leaf in leaves])
@@ -431,7 +439,10 @@ class Search:
         # No waiting leaf can have been trimmed meanwhile: selection stops at waiting leaves, so
         # no later leaf lies below one, and trimming climbs only from a dead leaf upwards.
         for i, p in enumerate(pending):
-            self.finish(p, ev.priors[i], float(ev.values[i]))
+            self.finish(p, ev.priors[i], float(ev.values[i]), test_children=False)
+        # Every leaf's likeliest children in one connector round: a round's sampling and checking
+        # cost more per call than per shot.
+        self._test_likely_children(*(p.leaf for p in pending))
 
     def _add_virtual(self, leaf: int, count: int) -> None:
         """Virtual visits on every edge from the root down to leaf."""
