@@ -1,23 +1,30 @@
-"""Time two per-scene / per-shot kernels of the planners.
+"""Time the per-scene / per-shot kernels of the planners.
 
-    .venv/bin/python scripts/bench_kernels.py [--scenes 5] [--repeats 2000]
+    .venv/bin/python scripts/bench_kernels.py [--scenes 5] [--repeats 2000] [--field-scenes 10]
 
 - the feature raster of a scene (rasterise_scenario at the features' 0.25 m, dilated by one cell),
   built on the network's first call for a scene, inside MCTS's planning time; over --scenes val
   scenarios per kind x level (normal, complex, extreme);
 - sampling the three shortest Reeds-Shepp words of one goal shot at 0.1 m, word by word
-  (sample_path) and in one pass (sample_paths, when this checkout has it).
+  (sample_path) and in one pass (sample_paths, when this checkout has it);
+- the signed distance field of a scene, numpy reference against compiled, and the whole
+  obstacle-aware grid heuristic (field + Dijkstra) compiled, at the route planes' 1 m and Hybrid
+  A*'s 0.2 m, built on every plan inside planning time; median over --field-scenes val scenarios
+  per layout x level (kinds round-robin), after checking that both fields are equal.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from functools import partial
 
 import numpy as np
 
+from parkzero.collision import build_distance_field
 from parkzero.learning.features import rasterise_scenario
 from parkzero.planning import reeds_shepp as rs
+from parkzero.planning.heuristics import build_grid_heuristic
 from parkzero.scenario.generator import generate
 
 
@@ -33,6 +40,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=5)
     parser.add_argument("--repeats", type=int, default=2000)
+    parser.add_argument("--field-scenes", type=int, default=10)
     args = parser.parse_args()
     scenes = [
         generate(kind, level, "val", i)
@@ -54,6 +62,37 @@ def main() -> None:
     if hasattr(rs, "sample_paths"):
         together = _per_call_ms(lambda: rs.sample_paths(start, words, 0.1), args.repeats)
         print(f"3 Reeds-Shepp words, sample_paths:     {1e3 * together:.0f} us")
+    _fields(args.field_scenes)
+
+
+def _fields(n: int) -> None:
+    """Median ms per scene: the field numpy / compiled, and the grid heuristic compiled."""
+    kinds = ("parallel", "perpendicular", "diagonal")
+    print(
+        "\n| layout | level | resolution | field, numpy ms | field, compiled ms | grid heuristic ms |"
+    )
+    print("|---|---|---|---|---|---|")
+    for layout in ("aisle", "lot"):
+        for level in ("normal", "complex", "extreme"):
+            scenes = [generate(kinds[i % 3], level, "val", i // 3, layout=layout) for i in range(n)]
+            for res in (1.0, 0.2):
+                times: dict[str, list[float]] = {"numpy": [], "compiled": [], "grid": []}
+                for scene in scenes:
+                    polygons = [o.vertices for o in scene.obstacles]
+                    fields = {}
+                    for kernels in ("numpy", "compiled"):
+                        build = partial(build_distance_field, scene.bounds, polygons, res)
+                        fields[kernels] = build(kernels=kernels).signed_distance_yx_m
+                        times[kernels].append(_per_call_ms(partial(build, kernels=kernels), 3))
+                    assert np.array_equal(fields["numpy"], fields["compiled"]), scene.name
+                    target = scene.start.as_array()[:2]
+                    grid = partial(build_grid_heuristic, scene, target, res)
+                    times["grid"].append(_per_call_ms(grid, 3))
+                med = {k: float(np.median(v)) for k, v in times.items()}
+                print(
+                    f"| {layout} | {level} | {res:g} m | {med['numpy']:.2f} | "
+                    f"{med['compiled']:.2f} | {med['grid']:.2f} |"
+                )
 
 
 if __name__ == "__main__":
