@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every measured figure in the README's Results (the headline comparison first). About 75 minutes
+# Every measured figure in the README's Results (the headline comparison first). About 100 minutes
 # on 2 cores.
 #   bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
@@ -8,15 +8,31 @@ out=${1:-bench-out}
 bin=.venv/bin
 mkdir -p "$out"
 
-# Every planner by layout and level, the shipped model and untrained MCTS on the same 180 val
-# scenarios (10 per layout x kind x level; issues 15 and 16), then the tables from their rows
+# Every planner by layout and level, the shipped model and untrained MCTS on the same 324 val
+# scenarios (18 per layout x kind x level; issues 15 and 16), then the tables from their rows
 for ckpt in default none; do
   $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[aisle,lot] \
-    levels=[normal,complex,extreme] split=val n=180 workers=2 figures=0 checkpoint=$ckpt \
+    levels=[normal,complex,extreme] split=val n=324 workers=2 figures=0 checkpoint=$ckpt \
     out="$out/layouts-$ckpt"
 done
 $bin/python scripts/bench_tables.py "$out/layouts-default/results.json" \
   "$out/layouts-none/results.json" | tee "$out/tables.md"
+
+# Batched leaf evaluation: the issue's check (lot, 60 val scenarios) with one leaf per network
+# call and with the default 8
+for lb in 1 8; do
+  $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot] split=val \
+    n=60 workers=2 figures=0 mcts.leaf_batch=$lb out="$out/leaf-batch-$lb"
+done
+
+# Where a planning iteration's time goes, one leaf and eight per network call
+for lb in 1 8; do
+  $bin/python scripts/profile_mcts.py --n 12 --iterations 60 layouts=[lot] \
+    levels=[complex,extreme] mcts.leaf_batch=$lb | tee "$out/profile-leaf-batch-$lb.txt"
+done
+
+# The distance field (numpy against compiled) and the grid heuristic, by layout and level
+$bin/python scripts/bench_kernels.py --scenes 5 --repeats 2000 --field-scenes 10 | tee "$out/kernels.md"
 
 # The Fig. 6-style plans of lot scenes, one per planner
 $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot] \

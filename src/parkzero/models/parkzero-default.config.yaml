@@ -21,9 +21,9 @@ collision:
 generator:
   size_per_cell: 1000
   seed: 0
-run_dir: /work/notes/runs/step2
+run_dir: /work/main/runs/long
 resume: null
-display: false
+display: true
 hybrid_astar:
   name: hybrid_astar
   time_limit_s: 10.0
@@ -132,8 +132,8 @@ net:
   pool_size: 4
   hidden: 64
 train:
-  max_learner_steps: 6000
-  time_budget_s: 1800.0
+  max_learner_steps: 1000000
+  time_budget_s: 6000.0
   num_workers: 2
   episodes_per_task: 4
   inflight_per_worker: 1
@@ -165,13 +165,13 @@ train:
   min_replay_rows: 256
   window_rows: 20000
   steps_per_update: 10
-  checkpoint_every_steps: 250
+  checkpoint_every_steps: 500
   seed: 0
   worker_torch_threads: 1
   learner_torch_threads: 1
   learner_device: auto
   eval:
-    every_steps: 500
+    every_steps: 1000
     num_scenarios: 72
     layouts:
     - aisle
