@@ -1,10 +1,15 @@
-"""The one compiled module, parkzero.collision._kernels; everything else is in pyproject.toml.
+"""The package layout and the one compiled module; the metadata is in pyproject.toml.
 
-Plain C on the CPython API and the buffer protocol: a C compiler and the Python headers suffice
-(no numpy at build time). `pip install -e .` (`make setup`) builds it in place.
+The layout: the code under src/, and the Hydra configs, which stay at the repository root in
+conf/, as the package parkzero.conf. A wheel carries them inside parkzero/, an editable install
+maps the import to conf/ itself, and both find them by importing it (cli.config.conf_dir).
+
+The compiled module, parkzero.collision._kernels: plain C on the CPython API and the buffer
+protocol, so a C compiler and the Python headers suffice (no numpy at build time).
+`pip install -e .` (`make setup`) builds it in place, `pip install .` into the wheel.
 """
 
-from setuptools import Extension, setup
+from setuptools import Extension, find_namespace_packages, setup
 from setuptools.command.build_ext import build_ext
 
 # The kernel must round every step as its numpy reference does: no fused multiply-add
@@ -21,7 +26,22 @@ class _BuildExt(build_ext):
         super().build_extensions()
 
 
+# Folders of data (src/parkzero/models/, conf/'s config groups planner/, train/, ...) are listed as
+# namespace packages, as setuptools expects of any folder whose files it ships.
+_NOT_PACKAGES = ["__pycache__", "*.__pycache__"]
+CONF_PACKAGES = [
+    "parkzero.conf",
+    *(f"parkzero.conf.{group}" for group in find_namespace_packages("conf", exclude=_NOT_PACKAGES)),
+]
+
 setup(
+    packages=[*find_namespace_packages("src", exclude=_NOT_PACKAGES), *CONF_PACKAGES],
+    package_dir={"": "src", "parkzero.conf": "conf"},
+    package_data={
+        "parkzero": ["py.typed"],
+        "parkzero.models": ["*"],
+        **{package: ["*.yaml"] for package in CONF_PACKAGES},
+    },
     ext_modules=[
         Extension("parkzero.collision._kernels", sources=["src/parkzero/collision/_kernels.c"])
     ],

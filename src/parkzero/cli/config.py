@@ -7,7 +7,7 @@ data; this module (and cli/ as a whole) is the only place that imports hydra and
 
 from __future__ import annotations
 
-import os
+import importlib.resources
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -29,14 +29,9 @@ _HYDRA_OWN = ("help", "hydra_help", "version", "shell_completion", "info", "expe
 
 
 def conf_dir() -> Path:
-    """The conf/ tree: $PARKZERO_CONF_DIR, else the repository's (editable install), else packaged."""
-    env = os.environ.get("PARKZERO_CONF_DIR")
-    if env:
-        return Path(env).resolve()
-    repo = Path(__file__).resolve().parents[3] / "conf"
-    if repo.is_dir():
-        return repo
-    return Path(__file__).resolve().parents[1] / "conf"
+    """The conf/ tree, the package parkzero.conf: the repository's conf/ in an editable install
+    (setup.py maps the package there), its copy inside the package in a wheel's."""
+    return Path(str(importlib.resources.files("parkzero.conf")))
 
 
 def compose(config_name: str, overrides: Sequence[str] = ()) -> DictConfig:
