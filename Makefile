@@ -11,9 +11,11 @@ setup: $(STAMP)
 
 # torch first, pinned: a looser requirement would pull a multi-GB CUDA build.
 # setup.py builds the compiled collision kernel: a change to its source rebuilds it.
+# setuptools as pyproject.toml's [build-system] requires it: tests/test_install.py builds the wheel
+# offline, without build isolation.
 $(STAMP): pyproject.toml setup.py src/parkzero/collision/_kernels.c
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q --upgrade pip 'setuptools>=77'
 	$(BIN)/python -m pip install -q --find-links $(TORCH_WHEEL_DIR) torch==2.13.0
 	$(BIN)/python -m pip install -q -e '.[dev]'
 	touch $(STAMP)
@@ -37,4 +39,4 @@ lint: $(STAMP)
 	$(BIN)/lint-imports
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache
+	rm -rf $(VENV) .pytest_cache .mypy_cache build dist

@@ -42,8 +42,9 @@ def wheel(tmp_path_factory) -> Path:
         else:
             shutil.copy2(ROOT / name, tree / name)
     dist = tmp / "dist"
+    # Offline: with this environment's setuptools (make setup installs what [build-system] asks).
     _check(sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
-           "-w", dist, tree, cwd=tmp)  # fmt: skip
+           "--check-build-dependencies", "-w", dist, tree, cwd=tmp)  # fmt: skip
     (built,) = dist.glob("parkzero-*.whl")
     return built
 

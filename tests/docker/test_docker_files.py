@@ -40,8 +40,18 @@ def test_dockerfile_is_well_formed(name):
 def test_torch_is_pinned_before_the_package(name):
     runs = [rest for op, rest in _instructions(DOCKER / name) if op == "RUN"]
     torch_at = next(i for i, r in enumerate(runs) if "torch==2.13.0" in r)
-    package_at = next(i for i, r in enumerate(runs) if "pip install -e ." in r)
+    package_at = next(i for i, r in enumerate(runs) if "pip install ." in r)
     assert torch_at < package_at
+
+
+@pytest.mark.parametrize("name", ["Dockerfile.cpu", "Dockerfile.cuda"])
+def test_the_package_is_installed_as_a_wheel_installs_it(name):
+    """An editable install reads conf/ and the kernel from the copied sources: it would hide a
+    package that lacks them."""
+    installs = [r for op, r in _instructions(DOCKER / name) if op == "RUN" and "pip install" in r]
+    assert installs and not any(
+        re.search(r"pip install[^&]* (-e|--editable)\b", r) for r in installs
+    )
 
 
 def test_compose_binds_every_port_to_loopback_and_shares_run_storage():
