@@ -16,11 +16,11 @@ import time
 
 import numpy as np
 
-from parkzero.scenario.generator import KINDS, LEVELS, GeneratorConfig, _builder
+from parkzero.scenario.generator import KINDS, LEVELS, GeneratorConfig, builder
 
 
 def measure(layout: str, n: int, split: str) -> tuple[np.ndarray, collections.Counter]:
-    build = _builder(layout)
+    build = builder(layout)
 
     config = GeneratorConfig()
     cells = [(k, lv) for k in KINDS for lv in LEVELS]

@@ -6,6 +6,14 @@ import math
 
 import numpy as np
 import pytest
+from scenario_helpers import (
+    KINDS,
+    LEVELS,
+    SMALL,
+    car_corners,
+    inside_bounds,
+    wrap,
+)
 from shapely.geometry import Polygon, box
 
 from parkzero.scenario import Level, ObstacleKind, ParkingKind, dumps, loads
@@ -22,36 +30,9 @@ from parkzero.scenario.generator import (
 )
 from parkzero.scenario.sets import random_round_robin, round_robin
 
-KINDS = [k.value for k in ParkingKind]
-LEVELS = [lv.value for lv in Level]
-SMALL = GeneratorConfig(size_per_cell=20, seed=7)  # train 14, test 3, val 3 per cell
-
-
-def _corners(pose, vehicle) -> np.ndarray:
-    """Footprint corners written out here, not from parkzero.vehicle: an independent check."""
-    c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
-    front = vehicle.wheelbase_m + vehicle.front_overhang_m
-    rear = -vehicle.rear_overhang_m
-    half = vehicle.width_m / 2
-    local = [(rear, -half), (front, -half), (front, half), (rear, half)]
-    return np.array([(pose.x_m + c * u - s * w, pose.y_m + s * u + c * w) for u, w in local])
-
-
-def _inside(points: np.ndarray, b, margin: float = 0.0) -> bool:
-    return bool(
-        np.all(points[:, 0] >= b.x_min_m + margin)
-        and np.all(points[:, 0] <= b.x_max_m - margin)
-        and np.all(points[:, 1] >= b.y_min_m + margin)
-        and np.all(points[:, 1] <= b.y_max_m - margin)
-    )
-
 
 def _geometry_key(s) -> tuple:
     return (s.start, s.goal, s.bounds, tuple((o.kind, o.polygon) for o in s.obstacles))
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -68,10 +49,10 @@ def test_every_cell_generates_valid_scenarios(kind: str, level: str) -> None:
         shapes = [Polygon(o.polygon) for o in s.obstacles]
         assert all(p.is_valid and p.area > 0 for p in shapes)
         for o in s.obstacles:
-            assert _inside(np.asarray(o.polygon), s.bounds)
+            assert inside_bounds(np.asarray(o.polygon), s.bounds)
         for pose in (s.start, s.goal):
-            corners = _corners(pose, s.vehicle)
-            assert _inside(corners, s.bounds, margin=0.1)
+            corners = car_corners(pose, s.vehicle)
+            assert inside_bounds(corners, s.bounds, margin=0.1)
             body = Polygon(corners)
             hits = [i for i, p in enumerate(shapes) if body.intersects(p)]
             assert hits == [], f"{s.name}: footprint overlaps obstacles {hits}"
@@ -88,7 +69,7 @@ def test_poses_follow_the_documented_conventions(kind: str) -> None:
             travel = math.pi if layout["mirrored"] else 0.0
             # start heads along the aisle within the level's 10 / 15 / 20 degrees
             max_yaw = math.radians({"normal": 10.0, "complex": 15.0, "extreme": 20.0}[level])
-            assert abs(_wrap(s.start.yaw_rad - travel)) <= max_yaw + 1e-6
+            assert abs(wrap(s.start.yaw_rad - travel)) <= max_yaw + 1e-6
             # ... and its offset along the aisle is measured in the direction of travel
             goal_cx = s.goal.x_m + s.vehicle.centre_offset_m * math.cos(s.goal.yaw_rad)
             start_cx = s.start.x_m + s.vehicle.centre_offset_m * math.cos(s.start.yaw_rad)
@@ -99,12 +80,12 @@ def test_poses_follow_the_documented_conventions(kind: str) -> None:
                 assert 2.0 - 1e-3 <= natural <= 10.0 + 1e-3
             goal_yaw = s.goal.yaw_rad
             if kind == "parallel":  # along the curb, the same way as the start
-                assert abs(_wrap(goal_yaw - travel)) < math.radians(3.0)
+                assert abs(wrap(goal_yaw - travel)) < math.radians(3.0)
             elif kind == "perpendicular":  # backed in: faces the aisle (+y)
-                assert abs(_wrap(goal_yaw - math.pi / 2)) < 1e-6
+                assert abs(wrap(goal_yaw - math.pi / 2)) < 1e-6
                 assert s.goal.y_m < s.start.y_m
             else:  # forward in, 45..60 degrees off the travel direction, pointing into the row
-                off = abs(_wrap(goal_yaw - travel))
+                off = abs(wrap(goal_yaw - travel))
                 assert math.radians(45.0) - 1e-6 <= off <= math.radians(60.0) + 1e-6
                 assert math.sin(goal_yaw) < 0
 
@@ -224,8 +205,8 @@ def test_extras_keep_away_from_start_and_goal() -> None:
         for index in range(3):
             s = generate(kind, "extreme", "train", index, SMALL)
             layout = describe(kind, "extreme", "train", index, SMALL)
-            start = Polygon(_corners(s.start, s.vehicle))
-            goal = Polygon(_corners(s.goal, s.vehicle))
+            start = Polygon(car_corners(s.start, s.vehicle))
+            goal = Polygon(car_corners(s.goal, s.vehicle))
             for o in s.obstacles[layout["num_layout_obstacles"] :]:
                 shape = Polygon(o.polygon)
                 assert shape.distance(start) >= 1.0 - 1e-3
@@ -242,10 +223,10 @@ def test_aisle_between_start_and_goal_is_clear() -> None:
                 lo, hi = layout["aisle_y_min_m"], layout["aisle_y_max_m"]
                 assert hi - lo == pytest.approx(layout["aisle_width_m"])
                 # the goal is in the row beside the aisle, the start inside the aisle
-                assert _corners(s.goal, s.vehicle)[:, 1].max() <= lo + 1e-6
-                start = _corners(s.start, s.vehicle)
+                assert car_corners(s.goal, s.vehicle)[:, 1].max() <= lo + 1e-6
+                start = car_corners(s.start, s.vehicle)
                 assert lo < start[:, 1].min() and start[:, 1].max() < hi
-                xs = np.concatenate([start[:, 0], _corners(s.goal, s.vehicle)[:, 0]])
+                xs = np.concatenate([start[:, 0], car_corners(s.goal, s.vehicle)[:, 0]])
                 strip = box(xs.min(), lo + 1e-3, xs.max(), hi - 1e-3)
                 for o in s.obstacles:
                     assert not Polygon(o.polygon).intersects(strip), (s.name, o.kind)
@@ -314,9 +295,10 @@ def test_enums_are_accepted() -> None:
         (("parallel", "normal", "train", 1.5), "1.5"),
     ],
 )
-def test_bad_arguments_raise_value_error_naming_the_problem(args, needle: str) -> None:
-    with pytest.raises(ValueError, match=None) as err:
-        generate(*args, SMALL)
+@pytest.mark.parametrize("layout", ["aisle", "lot"])
+def test_bad_arguments_raise_value_error_naming_the_problem(args, needle: str, layout: str) -> None:
+    with pytest.raises(ValueError) as err:
+        generate(*args, SMALL, layout=layout)
     assert needle in str(err.value)
 
 

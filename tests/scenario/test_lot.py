@@ -1,14 +1,22 @@
-"""The lot layout: validity, determinism, documented bands, goal among neighbours, the aisle layout
-left as it was."""
+"""The lot layout: validity, determinism, documented bands, goal among neighbours, starts and
+extras (its pinned bytes are in test_golden.py)."""
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 
 import numpy as np
 import pytest
+from scenario_helpers import (
+    KINDS,
+    LEVELS,
+    SMALL,
+    V,
+    car_centre,
+    car_corners,
+    inside_bounds,
+    wrap,
+)
 from shapely.geometry import Polygon
 
 from parkzero.collision import CollisionConfig, CollisionWorld
@@ -21,42 +29,11 @@ from parkzero.scenario.generator import (
     generate_many,
     iter_split,
 )
-from parkzero.scenario.layouts.lot import LOT_STREAM, _rng, build_lot, lot_level_ranges
-from parkzero.vehicle import VehicleParams
+from parkzero.scenario.layouts.cell import Cell
+from parkzero.scenario.layouts.lot import LOT_STREAM, build_lot, lot_level_ranges
 
-KINDS = [k.value for k in ParkingKind]
-LEVELS = [lv.value for lv in Level]
-SMALL = GeneratorConfig(size_per_cell=20, seed=7)  # train 14, test 3, val 3 per cell
-V = VehicleParams()
 # A coarse distance field: the prefilter decides fewer poses, fcl the rest; verdicts are exact.
 COARSE = CollisionConfig(grid_resolution_m=0.5)
-
-
-def _corners(pose, vehicle=V) -> np.ndarray:
-    """Footprint corners written out here, not from parkzero.vehicle: an independent check."""
-    c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
-    front = vehicle.wheelbase_m + vehicle.front_overhang_m
-    rear = -vehicle.rear_overhang_m
-    half = vehicle.width_m / 2
-    local = [(rear, -half), (front, -half), (front, half), (rear, half)]
-    return np.array([(pose.x_m + c * u - s * w, pose.y_m + s * u + c * w) for u, w in local])
-
-
-def _centre(pose, vehicle=V) -> np.ndarray:
-    return _corners(pose, vehicle).mean(axis=0)
-
-
-def _inside(points: np.ndarray, b) -> bool:
-    return bool(
-        np.all(points[:, 0] >= b.x_min_m)
-        and np.all(points[:, 0] <= b.x_max_m)
-        and np.all(points[:, 1] >= b.y_min_m)
-        and np.all(points[:, 1] <= b.y_max_m)
-    )
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def _sample(n_per_cell: int = 2, split: str = "train", config=SMALL):
@@ -87,11 +64,11 @@ def test_every_cell_and_split_generates_valid_scenarios(kind: str, level: str) -
         assert 25.0 <= b.width_m <= 60.0 and 25.0 <= b.height_m <= 60.0
         shapes = [Polygon(o.polygon) for o in s.obstacles]
         assert all(p.is_valid and p.area > 0 for p in shapes)
-        assert all(_inside(np.asarray(o.polygon), b) for o in s.obstacles)
+        assert all(inside_bounds(np.asarray(o.polygon), b) for o in s.obstacles)
         # start and goal are free: by shapely on footprints written out here ...
         for pose in (s.start, s.goal):
-            corners = _corners(pose)
-            assert _inside(corners, b)
+            corners = car_corners(pose)
+            assert inside_bounds(corners, b)
             body = Polygon(corners)
             hits = [i for i, p in enumerate(shapes) if body.intersects(p)]
             assert hits == [], f"{s.name}: footprint overlaps obstacles {hits}"
@@ -101,9 +78,9 @@ def test_every_cell_and_split_generates_valid_scenarios(kind: str, level: str) -
         assert not world.collides(poses).any()
         assert not world.collides_fcl(poses).any()
         # the start is 5-45 m from the goal (footprint centres) and clear of every obstacle
-        distance = float(np.hypot(*(_centre(s.start) - _centre(s.goal))))
+        distance = float(np.hypot(*(car_centre(s.start) - car_centre(s.goal))))
         assert 5.0 - 1e-3 <= distance <= 45.0 + 1e-3
-        start = Polygon(_corners(s.start))
+        start = Polygon(car_corners(s.start))
         assert min(start.distance(p) for p in shapes) >= 0.25 - 1e-3
 
 
@@ -132,10 +109,9 @@ def test_json_is_on_the_file_grid() -> None:
 
 
 def test_lot_stream_is_apart_from_the_aisle_stream() -> None:
-    from parkzero.scenario.generator import _rng as aisle_rng
-
-    lot = _rng(SMALL, "val", ParkingKind.PARALLEL, Level.NORMAL, 0).random(8)
-    aisle = aisle_rng(SMALL, "val", ParkingKind.PARALLEL, Level.NORMAL, 0).random(8)
+    cell = Cell.checked(ParkingKind.PARALLEL, Level.NORMAL, "val", 0, SMALL)
+    lot = cell.rng(LOT_STREAM).random(8)
+    aisle = cell.rng().random(8)
     assert not np.allclose(lot, aisle)
     assert LOT_STREAM != 0  # a trailing zero word would not change the seed sequence
     a = generate("parallel", "normal", "val", 0, SMALL)
@@ -193,7 +169,7 @@ def test_level_bands_are_documented_and_monotone(kind: str) -> None:
 
 def _in_goal_frame(s, polygon) -> np.ndarray:
     """Vertices [N, 2] as (along the goal's heading, to its left) from the goal footprint centre."""
-    c = _centre(s.goal)
+    c = car_centre(s.goal)
     u = np.array([math.cos(s.goal.yaw_rad), math.sin(s.goal.yaw_rad)])
     n = np.array([-u[1], u[0]])
     p = np.asarray(polygon, dtype=float) - c
@@ -217,7 +193,7 @@ def test_goal_is_in_a_slot_of_its_kind_between_two_parked_cars(kind: str) -> Non
             d = describe(kind, level, "train", index, SMALL, layout="lot")
             cars = [_in_goal_frame(s, o.polygon) for o in s.obstacles_of(ObstacleKind.VEHICLE)]
             axis = d["goal_aisle_yaw_rad"]
-            off = abs(_wrap(s.goal.yaw_rad - axis))
+            off = abs(wrap(s.goal.yaw_rad - axis))
             off = min(off, math.pi - off)  # angle between the heading and the aisle's line
             if kind == "parallel":
                 assert off < 1e-5  # along the kerb
@@ -285,7 +261,7 @@ def test_extras_keep_away_from_start_and_goal() -> None:
             d = describe(kind, "extreme", "train", index, SMALL, layout="lot")
             n = d["num_extra_obstacles"]
             assert n >= 1
-            start, goal = Polygon(_corners(s.start)), Polygon(_corners(s.goal))
+            start, goal = Polygon(car_corners(s.start)), Polygon(car_corners(s.goal))
             for o in s.obstacles[len(s.obstacles) - n :]:
                 shape = Polygon(o.polygon)
                 assert shape.distance(start) >= 1.0 - 1e-3
@@ -338,50 +314,9 @@ def test_unknown_layout_names_the_allowed_ones(call, needle: str) -> None:
     assert needle in str(err.value) and "['aisle', 'lot']" in str(err.value)
 
 
-@pytest.mark.parametrize(
-    ("args", "needle"),
-    [
-        (("triangle", "normal", "train", 0), "triangle"),
-        (("parallel", "insane", "train", 0), "insane"),
-        (("parallel", "normal", "holdout", 0), "holdout"),
-        (("parallel", "normal", "train", -1), "-1"),
-        (("parallel", "normal", "test", 3), "3"),
-        (("parallel", "normal", "train", 1.5), "1.5"),
-    ],
-)
-def test_bad_arguments_raise_value_error_naming_the_problem(args, needle: str) -> None:
-    with pytest.raises(ValueError) as err:
-        generate(*args, SMALL, layout="lot")
-    assert needle in str(err.value)
-    with pytest.raises(ValueError, match="config must be a GeneratorConfig"):
+def test_build_lot_rejects_a_config_that_is_not_one() -> None:
+    with pytest.raises(ValueError, match="config must be a GeneratorConfig, got dict"):
         build_lot("parallel", "normal", "train", 0, {"seed": 0})  # type: ignore[arg-type]
-
-
-# sha256 of the aisle layout's JSON written by the code before layouts existed (commit 8d9a201),
-# with the "layout" key that meta has since gained taken out again: everything else is unchanged.
-AISLE_BEFORE = {
-    ("parallel", "normal", "val", 1): "5eecb984714bd6bf0435bf22417b9e850c7edcc4d1e5684b47ea82abf9e13768",
-    ("parallel", "complex", "train", 5): "2733eb9b20862de60fffb01181dd3b44c9108ce130a76fb3c63658c799ca35e9",
-    ("parallel", "extreme", "val", 1): "c7702bd9f94ee7e04c26e4abd179e4eec5af0e19d27846023e2fd13bf688e4b6",
-    ("perpendicular", "normal", "train", 5): "b09c1ba3b77d4992ee74f9daac0ae9e99a1b68f049c60b87cd3b993bd4361d83",
-    ("perpendicular", "complex", "val", 1): "379d7804702c105a7f09bf5f3e5a3361c0e52debbc66cccdeae429f4944847cd",
-    ("perpendicular", "extreme", "train", 5): "1e3e58a85d8e3dddfff0689561c214685d883099ecbeb6250e3549c8962d7d98",
-    ("diagonal", "normal", "val", 1): "c2540faa7f908235228a14b9e832246d0d4d1a5da65fd88aaf2d8271196302b1",
-    ("diagonal", "complex", "train", 5): "6a158310ec07f270dba9ae6f3504dba303d0a198b8ccae51754bdb1e8c0c8a46",
-    ("diagonal", "extreme", "val", 1): "65dd6812e41a19decd252023b655802eee8ba4b65cac604d9188fb0e26ecb0a2",
-}  # fmt: skip
-
-
-@pytest.mark.parametrize("case", sorted(AISLE_BEFORE), ids=lambda c: "-".join(map(str, c)))
-def test_aisle_layout_is_byte_identical_to_before(case) -> None:
-    kind, level, split, index = case
-    text = dumps(generate(kind, level, split, index, SMALL))
-    assert text == dumps(generate(kind, level, split, index, SMALL, layout="aisle"))
-    doc = json.loads(text)
-    assert list(doc["meta"])[-1] == "layout" and doc["meta"].pop("layout") == "aisle"
-    before = json.dumps(doc, indent=2) + "\n"
-    assert hashlib.sha256(before.encode()).hexdigest() == AISLE_BEFORE[case]
-    assert describe(kind, level, split, index, SMALL)["layout"] == "aisle"
 
 
 def _direct_shot_free(s, world) -> bool:

@@ -20,6 +20,9 @@ class ObstacleKind(str, enum.Enum):
 
 
 class ParkingKind(str, enum.Enum):
+    """The manoeuvre: reversing into a parallel slot, backing into a perpendicular bay, or driving
+    forwards into a diagonal one."""
+
     PARALLEL = "parallel"
     PERPENDICULAR = "perpendicular"
     DIAGONAL = "diagonal"
@@ -34,6 +37,9 @@ class SceneLayout(str, enum.Enum):
 
 
 class Level(str, enum.Enum):
+    """Difficulty: each level draws its slot, aisle, start and clutter from its own band, normal
+    the roomiest and extreme the tightest."""
+
     NORMAL = "normal"
     COMPLEX = "complex"
     EXTREME = "extreme"

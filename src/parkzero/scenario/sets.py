@@ -3,8 +3,10 @@ the one round-robin over kinds x levels that every benchmark, evaluation and sel
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
@@ -14,27 +16,28 @@ SPLITS = ("train", "test", "val")
 LAYOUTS = tuple(layout.value for layout in SceneLayout)
 
 
-def as_kind(kind: str | ParkingKind) -> ParkingKind:
+_E = TypeVar("_E", bound=enum.Enum)
+
+
+def _member(cls: type[_E], value: object, what: str) -> _E:
+    """cls(value), or a ValueError naming the value and the allowed ones."""
     try:
-        return ParkingKind(kind)
+        return cls(value)
     except ValueError:
-        names = [k.value for k in ParkingKind]
-        raise ValueError(f"unknown parking kind {kind!r}; one of {names}") from None
+        names = [m.value for m in cls]
+        raise ValueError(f"unknown {what} {value!r}; one of {names}") from None
+
+
+def as_kind(kind: str | ParkingKind) -> ParkingKind:
+    return _member(ParkingKind, kind, "parking kind")
 
 
 def as_level(level: str | Level) -> Level:
-    try:
-        return Level(level)
-    except ValueError:
-        names = [lv.value for lv in Level]
-        raise ValueError(f"unknown level {level!r}; one of {names}") from None
+    return _member(Level, level, "level")
 
 
 def as_layout(layout: str | SceneLayout) -> str:
-    try:
-        return SceneLayout(layout).value
-    except ValueError:
-        raise ValueError(f"unknown layout {layout!r}; one of {list(LAYOUTS)}") from None
+    return _member(SceneLayout, layout, "layout").value
 
 
 def as_split(split: str) -> str:

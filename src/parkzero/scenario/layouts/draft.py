@@ -58,8 +58,13 @@ def uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
     return float(rng.uniform(bounds[0], bounds[1]))
 
 
-def car_dims(rng: np.random.Generator) -> tuple[float, float]:
-    return uniform(rng, CAR_LENGTH_M), uniform(rng, CAR_WIDTH_M)
+def car_dims(
+    rng: np.random.Generator,
+    length_m: tuple[float, float] = CAR_LENGTH_M,
+    width_m: tuple[float, float] = CAR_WIDTH_M,
+) -> tuple[float, float]:
+    """A parked car's length and width, drawn in that order (the lot layout parks other sizes)."""
+    return uniform(rng, length_m), uniform(rng, width_m)
 
 
 def scene_extent(rng: np.random.Generator) -> tuple[float, float]:

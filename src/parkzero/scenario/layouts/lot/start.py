@@ -12,7 +12,7 @@ from shapely.geometry import Polygon, box
 from shapely.ops import unary_union
 
 from parkzero.scenario.layouts.draft import Retry
-from parkzero.scenario.layouts.lot_levels import (
+from parkzero.scenario.layouts.lot.levels import (
     ENTRY_START_CHANCE,
     EXTRA_OBSTACLES,
     FAR_START_M,
@@ -21,21 +21,11 @@ from parkzero.scenario.layouts.lot_levels import (
     START_DISTANCE_M,
     START_YAW_JITTER_DEG,
 )
-from parkzero.scenario.layouts.lot_parking import (
-    _CAR_GAP_M,
-)
-from parkzero.scenario.layouts.lot_plan import (
-    _Lot,
-)
-from parkzero.scenario.layouts.lot_shapes import (
-    irregular_blob,
-)
+from parkzero.scenario.layouts.lot.parking import CAR_GAP_M
+from parkzero.scenario.layouts.lot.plan import Lot
+from parkzero.scenario.layouts.lot.shapes import irregular_blob
 from parkzero.scenario.layouts.shapes import l_shape, octagon, pose_from_centre, rect
-from parkzero.scenario.model import (
-    Level,
-    ObstacleKind,
-    ParkingKind,
-)
+from parkzero.scenario.model import Level, ObstacleKind, ParkingKind
 from parkzero.vehicle import VehicleParams, advance, footprint_corners, wrap_angle
 
 _START_CLEARANCE_M = 0.25  # the start footprint keeps this far from every obstacle
@@ -51,7 +41,7 @@ _DEAD_END_SITE_M = 1.5  # extras in a dead end stand within this of its closing 
 # sites for extras, the start, the extras
 
 
-def _sites(lot: _Lot) -> None:
+def add_sites(lot: Lot) -> None:
     """Where extras may stand besides empty bays: the closed ends of dead ends (cross-aisle stubs
     past the last junction, aisles ending at a wall) and the far edge of an open area."""
     y_lo, y_hi = lot.drive_y
@@ -70,7 +60,7 @@ def _sites(lot: _Lot) -> None:
         lot.edge_sites.append(box(x0, y1 - depth, x1, y1))
 
 
-def _drivable(lot: _Lot) -> list[tuple[str, Polygon, float, float]]:
+def _drivable(lot: Lot) -> list[tuple[str, Polygon, float, float]]:
     """(region name, rectangle, axis yaw, weight) of the drivable space, canonical frame."""
     goal_aisle = lot.rows[lot.goal_row].aisle
     others = [a for i, a in enumerate(lot.aisles) if i != goal_aisle]
@@ -99,13 +89,13 @@ def _start_free(
 
 
 def _entry_start(
-    lot: _Lot, rng: np.random.Generator, v: VehicleParams, tree: STRtree
+    lot: Lot, rng: np.random.Generator, v: VehicleParams, tree: STRtree
 ) -> np.ndarray | None:
     """A start from which the bay's own entry is one Reeds-Shepp word: an arc, then straight in.
 
     Built backwards from the goal: out of the bay along the car's axis (forwards when it was
     backed in, in reverse when it was driven in), then one arc at 1.0-1.3 times the minimum
-    radius onto the aisle's heading. Every pose of that path, 0.1 m apart, keeps _CAR_GAP_M from
+    radius onto the aisle's heading. Every pose of that path, 0.1 m apart, keeps CAR_GAP_M from
     every obstacle; None where the aisle has no room for it.
     """
     assert lot.goal is not None
@@ -132,15 +122,15 @@ def _entry_start(
     path = np.concatenate([advance(np.repeat(lot.goal[None], len(d), axis=0), np.zeros(len(d)),
                                    out_gear * d), arc])  # fmt: skip
     bodies = shapely.polygons(footprint_corners(path, v))
-    if tree.query(bodies, predicate="dwithin", distance=_CAR_GAP_M).size:
+    if tree.query(bodies, predicate="dwithin", distance=CAR_GAP_M).size:
         return None
     start = arc[-1].copy()
     start[2] = heading
     return start
 
 
-def _sample_start(
-    lot: _Lot, rng: np.random.Generator, v: VehicleParams, level: Level, tree: STRtree
+def sample_start(
+    lot: Lot, rng: np.random.Generator, v: VehicleParams, level: Level, tree: STRtree
 ) -> tuple[np.ndarray, str, str]:
     """4) the start: on drivable space, clear of obstacles, 5-45 m from the goal, any heading.
 
@@ -249,8 +239,8 @@ def _extra_shape(
     return ObstacleKind.WALL, rect(cx, cy, length, float(rng.uniform(0.2, 0.3)), axis_yaw)
 
 
-def _place_extras(
-    lot: _Lot, rng: np.random.Generator, v: VehicleParams, start: np.ndarray, level: Level
+def place_extras(
+    lot: Lot, rng: np.random.Generator, v: VehicleParams, start: np.ndarray, level: Level
 ) -> list[tuple[ObstacleKind, np.ndarray]]:
     """5) extra obstacles where they never close the way: empty bays, dead ends' closed ends,
     the edge of an open area."""

@@ -9,8 +9,8 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from parkzero.scenario.layouts.draft import Retry
-from parkzero.scenario.layouts.lot_levels import (
+from parkzero.scenario.layouts.draft import Retry, car_dims, uniform
+from parkzero.scenario.layouts.lot.levels import (
     BADLY_PARKED,
     CAR_LENGTH_M,
     CAR_WIDTH_M,
@@ -19,21 +19,12 @@ from parkzero.scenario.layouts.lot_levels import (
     PROTRUSION_M,
     TIGHT_GAP_CHANCE,
 )
-from parkzero.scenario.layouts.lot_plan import (
-    _car_dims,
-    _Lot,
-    _Row,
-    _uniform,
-)
+from parkzero.scenario.layouts.lot.plan import Lot, Row
 from parkzero.scenario.layouts.shapes import half_extent_y, pose_from_centre, rect
-from parkzero.scenario.model import (
-    Level,
-    ObstacleKind,
-    ParkingKind,
-)
+from parkzero.scenario.model import Level, ObstacleKind, ParkingKind
 from parkzero.vehicle import VehicleParams, footprint_corners, wrap_angle
 
-_CAR_GAP_M = 0.05  # parked cars keep this far from pillars and from a badly parked neighbour
+CAR_GAP_M = 0.05  # parked cars keep this far from pillars and from a badly parked neighbour
 _APPROACH_MARGIN_M = 3.5  # the aisle in front of the goal is clear this far beyond its slot
 
 
@@ -41,7 +32,7 @@ _APPROACH_MARGIN_M = 3.5  # the aisle in front of the goal is clear this far bey
 # goal and parked cars
 
 
-def _place_goal_bay(lot: _Lot, rng: np.random.Generator, v: VehicleParams) -> int:
+def place_goal_bay(lot: Lot, rng: np.random.Generator, v: VehicleParams) -> int:
     """2) the goal: an interior bay of its row, deep in the bay; returns the bay index."""
     row = lot.rows[lot.goal_row]
     if row.n_bays < 3:
@@ -77,7 +68,7 @@ def _place_goal_bay(lot: _Lot, rng: np.random.Generator, v: VehicleParams) -> in
 
 def _car_in_bay(
     rng: np.random.Generator,
-    row: _Row,
+    row: Row,
     k: int,
     blockers: list[Polygon],
     *,
@@ -85,10 +76,10 @@ def _car_in_bay(
     protrusion_m: float,
 ) -> np.ndarray | None:
     """A parked car's rectangle in bay k, jittered (bad: skewed, over a line, standing out into
-    the aisle by up to protrusion_m); None if none fits _CAR_GAP_M clear of the blockers."""
+    the aisle by up to protrusion_m); None if none fits CAR_GAP_M clear of the blockers."""
     for attempt in range(6):
         if attempt < 5:
-            length, width = _car_dims(rng)
+            length, width = car_dims(rng, CAR_LENGTH_M, CAR_WIDTH_M)
         else:  # the smallest car, square in its bay
             length, width, bad = CAR_LENGTH_M[0], CAR_WIDTH_M[0], False
         if bad:
@@ -118,14 +109,14 @@ def _car_in_bay(
                 continue
         elif not row.bay_contains(k, car, 0.03):
             continue
-        if blockers and shapely.dwithin(Polygon(car), blockers, _CAR_GAP_M).any():
+        if blockers and shapely.dwithin(Polygon(car), blockers, CAR_GAP_M).any():
             continue
         return car
     return None
 
 
-def _fill_bays(
-    lot: _Lot, rng: np.random.Generator, level: Level, goal_k: int, blockers: list[list[Polygon]]
+def fill_bays(
+    lot: Lot, rng: np.random.Generator, level: Level, goal_k: int, blockers: list[list[Polygon]]
 ) -> None:
     """3) parked cars: both of the goal's neighbours, the other bays by the level's occupancy."""
     approach = lot.approach
@@ -165,7 +156,7 @@ def _fill_bays(
 
 
 def _tree_island(
-    lot: _Lot, rng: np.random.Generator, j: int, goal_k: int
+    lot: Lot, rng: np.random.Generator, j: int, goal_k: int
 ) -> tuple[int | None, list[Polygon]]:
     """Surface lots: one bay of a long row planted as a kerbed island (not beside the goal);
     returns its index and the island, which a car over a line must miss."""
@@ -183,10 +174,10 @@ def _tree_island(
 
 
 def _lane_car(
-    rng: np.random.Generator, row: _Row, *, bad: bool, protrusion_m: float, length_m: float
+    rng: np.random.Generator, row: Row, *, bad: bool, protrusion_m: float, length_m: float
 ) -> np.ndarray:
     """A parallel-parked car at x = 0 along the kerb at the row's back (bad: standing out)."""
-    width = _uniform(rng, CAR_WIDTH_M)
+    width = uniform(rng, CAR_WIDTH_M)
     skew = float(rng.uniform(-1.5, 1.5)) + (float(rng.uniform(2.0, 4.0)) if bad else 0.0)
     car = rect(0.0, 0.0, length_m, width, math.radians(skew))
     gap = float(rng.uniform(0.1, 0.35)) + (protrusion_m if bad else 0.0)
@@ -201,10 +192,10 @@ def _lane_car(
 
 
 def _fill_lane(
-    lot: _Lot,
+    lot: Lot,
     rng: np.random.Generator,
     level: Level,
-    row: _Row,
+    row: Row,
     edge_x: float,
     direction: int,
     *,
@@ -224,7 +215,7 @@ def _fill_lane(
             row,
             bad=bad,
             protrusion_m=PROTRUSION_M[level],
-            length_m=_uniform(rng, CAR_LENGTH_M),
+            length_m=uniform(rng, CAR_LENGTH_M),
         )
         if direction > 0:
             car[:, 0] += edge_x - car[:, 0].min()
@@ -242,16 +233,16 @@ def _fill_lane(
         lot.num_parked += 1
 
 
-def _place_goal_lane(lot: _Lot, rng: np.random.Generator, level: Level, v: VehicleParams) -> None:
+def place_goal_lane(lot: Lot, rng: np.random.Generator, level: Level, v: VehicleParams) -> None:
     """2) + 3) parallel goal: a slot between two parked cars, reversed into along the kerb."""
     row = lot.rows[lot.goal_row]
     lo, hi = PARALLEL_SLACK_M[level]
-    slot = v.length_m + _uniform(rng, (lo, hi))
+    slot = v.length_m + uniform(rng, (lo, hi))
     room = CAR_LENGTH_M[1] + 0.2
     x_lo, x_hi = row.x0 + room + slot / 2, row.x1 - room - slot / 2
     if x_hi < x_lo:
         raise Retry("lane too short for the slot")
-    x_s = _uniform(rng, (x_lo, x_hi))
+    x_s = uniform(rng, (x_lo, x_hi))
     if lot.dead_ends and rng.random() < 0.35:
         x_s = x_hi - float(rng.uniform(0.0, min(6.0, x_hi - x_lo)))
     lot.slot_length_m = slot
@@ -260,9 +251,9 @@ def _place_goal_lane(lot: _Lot, rng: np.random.Generator, level: Level, v: Vehic
     reach = slot / 2 + _APPROACH_MARGIN_M
     lot.approach = box(x_s - reach, a.y0, x_s + reach, a.y1)
     # 2.1) the two neighbours, bumpers exactly slot apart
-    behind = _lane_car(rng, row, bad=False, protrusion_m=0.0, length_m=_uniform(rng, CAR_LENGTH_M))
+    behind = _lane_car(rng, row, bad=False, protrusion_m=0.0, length_m=uniform(rng, CAR_LENGTH_M))
     behind[:, 0] += (x_s - slot / 2) - behind[:, 0].max()
-    ahead = _lane_car(rng, row, bad=False, protrusion_m=0.0, length_m=_uniform(rng, CAR_LENGTH_M))
+    ahead = _lane_car(rng, row, bad=False, protrusion_m=0.0, length_m=uniform(rng, CAR_LENGTH_M))
     ahead[:, 0] += (x_s + slot / 2) - ahead[:, 0].min()
     for car in (behind, ahead):
         lot.add(ObstacleKind.VEHICLE, car)
@@ -278,7 +269,7 @@ def _place_goal_lane(lot: _Lot, rng: np.random.Generator, level: Level, v: Vehic
     _fill_lane(lot, rng, level, row, float(ahead[:, 0].max()), +1, allow_bad=True)
 
 
-def _fill_other_lanes(lot: _Lot, rng: np.random.Generator, level: Level) -> None:
+def fill_other_lanes(lot: Lot, rng: np.random.Generator, level: Level) -> None:
     for j, row in enumerate(lot.rows):
         if row.is_bays or j == lot.goal_row:
             continue

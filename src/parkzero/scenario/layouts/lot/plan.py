@@ -12,14 +12,11 @@ from shapely import STRtree
 from shapely.geometry import Polygon, box
 from shapely.ops import unary_union
 
-from parkzero.scenario.layouts.draft import Retry
-from parkzero.scenario.layouts.levels import band
-from parkzero.scenario.layouts.lot_levels import (
+from parkzero.scenario.layouts.draft import Retry, uniform
+from parkzero.scenario.layouts.levels import DIAGONAL_ANGLE_DEG, band
+from parkzero.scenario.layouts.lot.levels import (
     BAY_SLACK_M,
-    CAR_LENGTH_M,
-    CAR_WIDTH_M,
     CROSS_AISLE_WIDTH_M,
-    DIAGONAL_ANGLE_DEG,
     END_ISLAND_M,
     GARAGE_CHANCE,
     MAP_SIZE_M,
@@ -30,19 +27,11 @@ from parkzero.scenario.layouts.lot_levels import (
     PARALLEL_LANE_M,
     PERPENDICULAR_DEPTH_M,
     RIGHT_CROSS_AISLE_CHANCE,
-    _min_aisle_m,
+    min_aisle_m,
 )
-from parkzero.scenario.layouts.lot_shapes import (
-    chamfered_box,
-    pilaster_wall,
-    polygons_of,
-)
+from parkzero.scenario.layouts.lot.shapes import chamfered_box, pilaster_wall, polygons_of
 from parkzero.scenario.layouts.shapes import octagon, rect
-from parkzero.scenario.model import (
-    Level,
-    ObstacleKind,
-    ParkingKind,
-)
+from parkzero.scenario.model import Level, ObstacleKind, ParkingKind
 from parkzero.vehicle import VehicleParams
 
 # ----------------------------------------------------------------------------------------------
@@ -50,7 +39,7 @@ from parkzero.vehicle import VehicleParams
 
 
 @dataclass
-class _Aisle:
+class Aisle:
     y0: float
     width_m: float
     x0: float = 0.0
@@ -66,7 +55,7 @@ class _Aisle:
 
 
 @dataclass
-class _Row:
+class Row:
     """A row facing one aisle: bays (perpendicular, diagonal) or a lane of parallel spaces."""
 
     kind: ParkingKind
@@ -160,14 +149,14 @@ class _Row:
 
 
 @dataclass
-class _Lot:
+class Lot:
     """The draft of one lot in the canonical frame, before extras, symmetry and rounding."""
 
     width_m: float
     height_m: float
     style: str
-    aisles: list[_Aisle]
-    rows: list[_Row]
+    aisles: list[Aisle]
+    rows: list[Row]
     goal_row: int
     cross: list[tuple[float, float]]  # x ranges of the cross aisles
     drive_y: tuple[float, float]  # y range of the cross aisles
@@ -191,16 +180,8 @@ class _Lot:
         self.obstacles.append((kind, np.asarray(vertices, dtype=float)))
 
     @property
-    def goal_aisle(self) -> _Aisle:
+    def goal_aisle(self) -> Aisle:
         return self.aisles[self.rows[self.goal_row].aisle]
-
-
-def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
-    return float(rng.uniform(bounds[0], bounds[1]))
-
-
-def _car_dims(rng: np.random.Generator) -> tuple[float, float]:
-    return _uniform(rng, CAR_LENGTH_M), _uniform(rng, CAR_WIDTH_M)
 
 
 _ROW_KIND_WEIGHTS = (
@@ -219,16 +200,16 @@ def _row_kind(rng: np.random.Generator, goal_kind: ParkingKind, opposite_goal: b
     return kinds[int(rng.choice(len(kinds), p=p))]
 
 
-def _row_depth_m(rng: np.random.Generator, row: _Row, v: VehicleParams) -> float:
+def _row_depth_m(rng: np.random.Generator, row: Row, v: VehicleParams) -> float:
     if row.kind == ParkingKind.PARALLEL:
-        return _uniform(rng, PARALLEL_LANE_M)
+        return uniform(rng, PARALLEL_LANE_M)
     if row.kind == ParkingKind.PERPENDICULAR:
-        return _uniform(rng, PERPENDICULAR_DEPTH_M)
+        return uniform(rng, PERPENDICULAR_DEPTH_M)
     t = math.radians(row.angle_deg)
     return v.length_m * math.sin(t) + v.width_m * math.cos(t) + float(rng.uniform(0.35, 0.8))
 
 
-def _plan(rng: np.random.Generator, kind: ParkingKind, level: Level, v: VehicleParams) -> _Lot:
+def plan(rng: np.random.Generator, kind: ParkingKind, level: Level, v: VehicleParams) -> Lot:
     """1) the lot's plan: aisles and rows stacked in y, cross aisles and row ends in x."""
     style = "garage" if rng.random() < GARAGE_CHANCE else "surface"
     n_aisles = int(rng.choice([1, 2, 3], p=[0.2, 0.5, 0.3]))
@@ -244,37 +225,37 @@ def _plan(rng: np.random.Generator, kind: ParkingKind, level: Level, v: VehicleP
         sides.append((n_aisles - 1, +1))
     goal_row = int(rng.integers(len(sides)))
     goal_aisle = sides[goal_row][0]
-    angles = [_uniform(rng, DIAGONAL_ANGLE_DEG) for _ in range(n_aisles)]
+    angles = [uniform(rng, DIAGONAL_ANGLE_DEG) for _ in range(n_aisles)]
     leans = [1 if rng.random() < 0.5 else -1 for _ in range(n_aisles)]
     bay_lo, bay_hi = BAY_SLACK_M[level]
     bay_band = (v.width_m + bay_lo, v.width_m + bay_hi)
-    rows: list[_Row] = []
+    rows: list[Row] = []
     for j, (a, out) in enumerate(sides):
         row_kind = kind if j == goal_row else _row_kind(rng, kind, a == goal_aisle)
-        row = _Row(row_kind, a, out, 0.0, angle_deg=90.0, lean=leans[a])
+        row = Row(row_kind, a, out, 0.0, angle_deg=90.0, lean=leans[a])
         if row_kind == ParkingKind.DIAGONAL:
             row.angle_deg = angles[a]
         row.depth_m = _row_depth_m(rng, row, v)
         if row.is_bays:
-            row.bay_w = _uniform(rng, bay_band)
+            row.bay_w = uniform(rng, bay_band)
         rows.append(row)
     # 1.2) aisle widths: the level's third of [A_min, 6.5], A_min of the most demanding row
     widths = []
     for a in range(n_aisles):
         facing = [r for r in rows if r.aisle == a]
-        a_min = max((_min_aisle_m(r.kind, r.angle_deg) for r in facing), default=3.5)
-        widths.append(_uniform(rng, band(a_min, MAX_AISLE_WIDTH_M, level)))
+        a_min = max((min_aisle_m(r.kind, r.angle_deg) for r in facing), default=3.5)
+        widths.append(uniform(rng, band(a_min, MAX_AISLE_WIDTH_M, level)))
     # 1.3) stack in y: perimeter, bottom row, aisle, (row, spine, row, aisle)*, top row / open
     wall_t = float(rng.uniform(0.2, 0.3))
     y = wall_t
-    aisles: list[_Aisle] = []
+    aisles: list[Aisle] = []
     row_iter = iter(rows)
     spines: list[tuple[float, float, str]] = []  # (y0, y1, kind) between back-to-back rows
     r = next(row_iter)
     r.edge_y = y + r.depth_m
     y += r.depth_m
     for a in range(n_aisles):
-        aisles.append(_Aisle(y, widths[a]))
+        aisles.append(Aisle(y, widths[a]))
         y += widths[a]
         if a == n_aisles - 1:
             break
@@ -314,11 +295,11 @@ def _plan(rng: np.random.Generator, kind: ParkingKind, level: Level, v: VehicleP
         raise Retry("lot too tall")
     # 1.4) x: perimeter (+ pilasters), cross aisle, end island, rows, [end island, cross aisle]
     pilaster_m = float(rng.uniform(0.25, 0.4)) if style == "garage" and rng.random() < 0.6 else 0.0
-    cross_l = _uniform(rng, CROSS_AISLE_WIDTH_M[level])
+    cross_l = uniform(rng, CROSS_AISLE_WIDTH_M[level])
     right = bool(rng.random() < RIGHT_CROSS_AISLE_CHANCE)
-    cross_r = _uniform(rng, CROSS_AISLE_WIDTH_M[level]) if right else 0.0
-    island_l = _uniform(rng, END_ISLAND_M)
-    island_r = _uniform(rng, END_ISLAND_M) if right else 0.0
+    cross_r = uniform(rng, CROSS_AISLE_WIDTH_M[level]) if right else 0.0
+    island_l = uniform(rng, END_ISLAND_M)
+    island_r = uniform(rng, END_ISLAND_M) if right else 0.0
     gap_r = 0.0 if right else float(rng.uniform(0.0, 0.6))
     xr0 = wall_t + pilaster_m + cross_l + island_l
     fixed_right = (island_r + cross_r + pilaster_m + wall_t) if right else (gap_r + wall_t)
@@ -345,7 +326,7 @@ def _plan(rng: np.random.Generator, kind: ParkingKind, level: Level, v: VehicleP
     open_area = None
     if open_y0 is not None:
         open_area = box(wall_t + pilaster_m, open_y0, width - wall_t, height - wall_t)
-    lot = _Lot(
+    lot = Lot(
         width_m=width,
         height_m=height,
         style=style,
@@ -382,7 +363,7 @@ def _spine_thickness_m(rng: np.random.Generator, spine: str) -> float:
 # fixed obstacles: perimeter, row ends and medians, necks, pillars, tree islands
 
 
-def _add_perimeter(lot: _Lot, rng: np.random.Generator, wall_t: float, pilaster_m: float) -> None:
+def _add_perimeter(lot: Lot, rng: np.random.Generator, wall_t: float, pilaster_m: float) -> None:
     """Walls (garage) or kerbs (surface lot) inside the bounds; pilasters beside cross aisles."""
     kind = ObstacleKind.WALL if lot.style == "garage" else ObstacleKind.CURB
     w, h = lot.width_m, lot.height_m
@@ -406,7 +387,7 @@ def _add_perimeter(lot: _Lot, rng: np.random.Generator, wall_t: float, pilaster_
             lot.add(kind, rect(x, h / 2, wall_t, h - 2 * wall_t, 0.0))
 
 
-def _row_end_pieces(row: _Row) -> tuple[list[Polygon], list[Polygon]]:
+def _row_end_pieces(row: Row) -> tuple[list[Polygon], list[Polygon]]:
     """The parts of the row outside its bays at its left and right ends (diagonal rows' triangles,
     the bit left over past the last bay)."""
     if not row.is_bays or row.n_bays == 0:
@@ -424,7 +405,7 @@ def _row_end_pieces(row: _Row) -> tuple[list[Polygon], list[Polygon]]:
 
 
 def _add_row_ends(
-    lot: _Lot,
+    lot: Lot,
     rng: np.random.Generator,
     spines: list[tuple[float, float, str]],
     back_kerb: tuple[float, float] | None,
@@ -433,7 +414,7 @@ def _add_row_ends(
 ) -> None:
     """Islands at both ends of every band of rows, merged with the band's kerbs and medians."""
     kind_wall = ObstacleKind.WALL
-    bands: list[tuple[list[_Row], tuple[float, float, str] | None]] = []
+    bands: list[tuple[list[Row], tuple[float, float, str] | None]] = []
     rows = list(lot.rows)
     # group the rows into bands: a row alone against the perimeter, or two back to back
     i, s = 0, 0
@@ -503,7 +484,7 @@ def _add_row_ends(
 
 
 def _add_neck(
-    lot: _Lot, rng: np.random.Generator, level: Level, spines: list[tuple[float, float, str]]
+    lot: Lot, rng: np.random.Generator, level: Level, spines: list[tuple[float, float, str]]
 ) -> None:
     """A cross aisle narrowed between two junctions: a wall or kerb on its outer side."""
     if not spines or rng.random() >= NECK_CHANCE[level]:
@@ -517,7 +498,7 @@ def _add_neck(
         return
     side = int(rng.integers(len(lot.cross)))
     cx0, cx1 = lot.cross[side]
-    neck = _uniform(rng, NECK_WIDTH_M[level])
+    neck = uniform(rng, NECK_WIDTH_M[level])
     depth = (cx1 - cx0) - neck
     if depth <= 0.3:
         return
@@ -533,7 +514,7 @@ def _add_neck(
     lot.neck_width_m = neck
 
 
-def _add_pillars(lot: _Lot, rng: np.random.Generator, goal_k: int) -> list[list[Polygon]]:
+def add_pillars(lot: Lot, rng: np.random.Generator, goal_k: int) -> list[list[Polygon]]:
     """Garage pillars on the bay lines near the back of the rows; none beside the goal bay.
 
     Returns per row the polygons cars of that row must avoid (pillars, tree islands).

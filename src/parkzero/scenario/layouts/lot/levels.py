@@ -3,11 +3,8 @@ each means)."""
 
 from __future__ import annotations
 
-from parkzero.scenario.layouts.levels import band
-from parkzero.scenario.model import (
-    Level,
-    ParkingKind,
-)
+from parkzero.scenario.layouts.levels import diagonal_min_aisle_m, slot_and_aisle_ranges
+from parkzero.scenario.model import Level, ParkingKind
 from parkzero.scenario.sets import as_kind, as_level
 from parkzero.vehicle import VehicleParams
 
@@ -15,8 +12,6 @@ MAP_SIZE_M = (25.0, 60.0)
 START_DISTANCE_M = (5.0, 45.0)
 MAX_AISLE_WIDTH_M = 6.5
 MIN_AISLE_WIDTH_M = {ParkingKind.PARALLEL: 3.5, ParkingKind.PERPENDICULAR: 4.1}
-MIN_AISLE_DIAGONAL_45_M, MIN_AISLE_DIAGONAL_60_M = 3.5, 4.0
-DIAGONAL_ANGLE_DEG = (45.0, 60.0)
 # Slack over the vehicle's length (parallel) or width (bays), by level.
 PARALLEL_SLACK_M = {Level.NORMAL: (1.2, 1.6), Level.COMPLEX: (0.8, 1.1), Level.EXTREME: (0.5, 0.7)}
 BAY_SLACK_M = {Level.NORMAL: (0.9, 1.2), Level.COMPLEX: (0.6, 0.9), Level.EXTREME: (0.4, 0.6)}
@@ -56,11 +51,11 @@ RIGHT_CROSS_AISLE_CHANCE = 0.55
 # level bands
 
 
-def _min_aisle_m(kind: ParkingKind, angle_deg: float) -> float:
+def min_aisle_m(kind: ParkingKind, angle_deg: float) -> float:
+    """The narrowest aisle a row of this kind (diagonal: at this angle) may face in a lot."""
     if kind != ParkingKind.DIAGONAL:
         return MIN_AISLE_WIDTH_M[kind]
-    t = (angle_deg - DIAGONAL_ANGLE_DEG[0]) / (DIAGONAL_ANGLE_DEG[1] - DIAGONAL_ANGLE_DEG[0])
-    return MIN_AISLE_DIAGONAL_45_M + t * (MIN_AISLE_DIAGONAL_60_M - MIN_AISLE_DIAGONAL_45_M)
+    return diagonal_min_aisle_m(angle_deg)
 
 
 def lot_level_ranges(
@@ -69,20 +64,16 @@ def lot_level_ranges(
     """The ranges a level draws the goal's slot, its aisle and the cross aisles from (m, deg)."""
     kind, level = as_kind(kind), as_level(level)
     v = vehicle or VehicleParams()
-    out: dict[str, tuple[float, float]] = {}
-    if kind == ParkingKind.PARALLEL:
-        lo, hi = PARALLEL_SLACK_M[level]
-        out["slot_length_m"] = (v.length_m + lo, v.length_m + hi)
-    else:
-        lo, hi = BAY_SLACK_M[level]
-        out["bay_width_m"] = (v.width_m + lo, v.width_m + hi)
-    if kind == ParkingKind.DIAGONAL:
-        out["bay_angle_deg"] = DIAGONAL_ANGLE_DEG
-        a45 = band(_min_aisle_m(kind, DIAGONAL_ANGLE_DEG[0]), MAX_AISLE_WIDTH_M, level)
-        a60 = band(_min_aisle_m(kind, DIAGONAL_ANGLE_DEG[1]), MAX_AISLE_WIDTH_M, level)
-        out["aisle_width_m"] = (a45[0], a60[1])  # the band moves with the angle
-    else:
-        out["aisle_width_m"] = band(MIN_AISLE_WIDTH_M[kind], MAX_AISLE_WIDTH_M, level)
+    slot_lo, slot_hi = PARALLEL_SLACK_M[level]
+    bay_lo, bay_hi = BAY_SLACK_M[level]
+    out = slot_and_aisle_ranges(
+        kind,
+        level,
+        slot_length_m=(v.length_m + slot_lo, v.length_m + slot_hi),
+        bay_width_m=(v.width_m + bay_lo, v.width_m + bay_hi),
+        min_aisle_m=MIN_AISLE_WIDTH_M,
+        max_aisle_m=MAX_AISLE_WIDTH_M,
+    )
     out["cross_aisle_width_m"] = CROSS_AISLE_WIDTH_M[level]
     out["neck_width_m"] = NECK_WIDTH_M[level]
     return out
