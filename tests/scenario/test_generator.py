@@ -6,17 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from scenario_helpers import (
-    KINDS,
-    LEVELS,
-    SMALL,
-    car_corners,
-    inside_bounds,
-    wrap,
-)
+from scenario_helpers import KINDS, LEVELS, SMALL, car_corners, inside_bounds, wrap
 from shapely.geometry import Polygon, box
 
-from parkzero.scenario import Level, ObstacleKind, ParkingKind, dumps, loads
+from parkzero.scenario import Level, ObstacleKind, ParkingKind, dumps, load, loads, save
 from parkzero.scenario.generator import (
     EXTRA_OBSTACLES,
     SPLIT_FRACTIONS,
@@ -90,22 +83,30 @@ def test_poses_follow_the_documented_conventions(kind: str) -> None:
                 assert math.sin(goal_yaw) < 0
 
 
-def test_same_arguments_give_byte_identical_json() -> None:
+@pytest.mark.parametrize("layout", ["aisle", "lot"])
+def test_same_arguments_give_identical_bytes_and_survive_save_load(tmp_path, layout: str) -> None:
     for kind in KINDS:
         for level in LEVELS:
-            a = dumps(generate(kind, level, "test", 2, SMALL))
-            b = dumps(generate(kind, level, "test", 2, GeneratorConfig(size_per_cell=20, seed=7)))
+            a = dumps(generate(kind, level, "test", 2, SMALL, layout=layout))
+            again = GeneratorConfig(size_per_cell=20, seed=7)
+            b = dumps(generate(kind, level, "test", 2, again, layout=layout))
             assert a == b
+            path = tmp_path / f"{kind}-{level}.json"
+            save(loads(a), path)
+            assert path.read_text(encoding="utf-8") == a
+            assert dumps(load(path)) == a
 
 
-def test_json_is_rounded() -> None:
-    s = generate("diagonal", "complex", "train", 3, SMALL)
+@pytest.mark.parametrize("layout", ["aisle", "lot"])
+def test_json_is_on_the_file_grid(layout: str) -> None:
+    s = generate("diagonal", "complex", "train", 3, SMALL, layout=layout)
     for o in s.obstacles:
         for x, y in o.polygon:
             assert round(x, 4) == x and round(y, 4) == y
     for pose in (s.start, s.goal):
         assert round(pose.x_m, 4) == pose.x_m and round(pose.y_m, 4) == pose.y_m
         assert abs(round(pose.yaw_rad, 6) - pose.yaw_rad) < 1e-12
+        assert -math.pi < pose.yaw_rad <= math.pi
 
 
 def test_index_split_and_seed_change_the_scenario() -> None:
@@ -300,6 +301,12 @@ def test_bad_arguments_raise_value_error_naming_the_problem(args, needle: str, l
     with pytest.raises(ValueError) as err:
         generate(*args, SMALL, layout=layout)
     assert needle in str(err.value)
+
+
+@pytest.mark.parametrize("layout", ["aisle", "lot"])
+def test_a_config_that_is_not_one_is_named(layout: str) -> None:
+    with pytest.raises(ValueError, match="config must be a GeneratorConfig, got dict"):
+        generate("parallel", "normal", "train", 0, {"seed": 0}, layout=layout)  # type: ignore[arg-type]
 
 
 def test_describe_and_many_validate_too() -> None:

@@ -7,30 +7,16 @@ import math
 
 import numpy as np
 import pytest
-from scenario_helpers import (
-    KINDS,
-    LEVELS,
-    SMALL,
-    V,
-    car_centre,
-    car_corners,
-    inside_bounds,
-    wrap,
-)
+from scenario_helpers import KINDS, LEVELS, SMALL, V, car_centre, car_corners, inside_bounds, wrap
 from shapely.geometry import Polygon
 
 from parkzero.collision import CollisionConfig, CollisionWorld
-from parkzero.scenario import Level, ObstacleKind, ParkingKind, dumps, load, loads, save
-from parkzero.scenario.generator import (
-    SPLITS,
-    GeneratorConfig,
-    describe,
-    generate,
-    generate_many,
-    iter_split,
-)
+from parkzero.scenario import Level, ObstacleKind, ParkingKind, dumps, loads
+from parkzero.scenario.config import GeneratorConfig
+from parkzero.scenario.generator import describe, generate, generate_many, iter_split
 from parkzero.scenario.layouts.cell import Cell
-from parkzero.scenario.layouts.lot import LOT_STREAM, build_lot, lot_level_ranges
+from parkzero.scenario.layouts.lot import LOT_STREAM, lot_level_ranges
+from parkzero.scenario.sets import SPLITS
 
 # A coarse distance field: the prefilter decides fewer poses, fcl the rest; verdicts are exact.
 COARSE = CollisionConfig(grid_resolution_m=0.5)
@@ -82,30 +68,6 @@ def test_every_cell_and_split_generates_valid_scenarios(kind: str, level: str) -
         assert 5.0 - 1e-3 <= distance <= 45.0 + 1e-3
         start = Polygon(car_corners(s.start))
         assert min(start.distance(p) for p in shapes) >= 0.25 - 1e-3
-
-
-def test_same_arguments_give_identical_bytes_and_survive_save_load(tmp_path) -> None:
-    for kind in KINDS:
-        for level in LEVELS:
-            a = dumps(generate(kind, level, "test", 2, SMALL, layout="lot"))
-            again = GeneratorConfig(size_per_cell=20, seed=7)
-            b = dumps(generate(kind, level, "test", 2, again, layout="lot"))
-            assert a == b
-            path = tmp_path / f"{kind}-{level}.json"
-            save(loads(a), path)
-            assert path.read_text(encoding="utf-8") == a
-            assert dumps(load(path)) == a
-
-
-def test_json_is_on_the_file_grid() -> None:
-    s = generate("diagonal", "complex", "train", 3, SMALL, layout="lot")
-    for o in s.obstacles:
-        for x, y in o.polygon:
-            assert round(x, 4) == x and round(y, 4) == y
-    for pose in (s.start, s.goal):
-        assert round(pose.x_m, 4) == pose.x_m and round(pose.y_m, 4) == pose.y_m
-        assert abs(round(pose.yaw_rad, 6) - pose.yaw_rad) < 1e-12
-        assert -math.pi < pose.yaw_rad <= math.pi
 
 
 def test_lot_stream_is_apart_from_the_aisle_stream() -> None:
@@ -312,11 +274,6 @@ def test_unknown_layout_names_the_allowed_ones(call, needle: str) -> None:
     with pytest.raises(ValueError) as err:
         call()
     assert needle in str(err.value) and "['aisle', 'lot']" in str(err.value)
-
-
-def test_build_lot_rejects_a_config_that_is_not_one() -> None:
-    with pytest.raises(ValueError, match="config must be a GeneratorConfig, got dict"):
-        build_lot("parallel", "normal", "train", 0, {"seed": 0})  # type: ignore[arg-type]
 
 
 def _direct_shot_free(s, world) -> bool:

@@ -17,24 +17,34 @@ from typing import Any
 import numpy as np
 
 from parkzero.scenario.config import KINDS, LEVELS, SPLIT_FRACTIONS, GeneratorConfig
-from parkzero.scenario.layouts.aisle import EXTRA_OBSTACLES, AisleLayout, build_aisle
+from parkzero.scenario.layouts.aisle import AisleLayout, build_aisle
+from parkzero.scenario.layouts.aisle_start import EXTRA_OBSTACLES
+from parkzero.scenario.layouts.cell import Cell
 from parkzero.scenario.layouts.levels import level_ranges
 from parkzero.scenario.layouts.lot import LotLayout, build_lot
 from parkzero.scenario.model import Level, ParkingKind, Scenario
 from parkzero.scenario.sets import LAYOUTS, SPLITS, ScenarioSpec, as_split, cells, round_robin
 
-_BUILDERS: dict[str, Callable[..., tuple[Scenario, AisleLayout | LotLayout]]] = {
+Numbers = AisleLayout | LotLayout
+_BUILDERS: dict[str, Callable[[Cell], tuple[Scenario, Numbers]]] = {
     "aisle": build_aisle,
     "lot": build_lot,
 }
 
 
-def builder(layout: str) -> Callable[..., tuple[Scenario, AisleLayout | LotLayout]]:
+def builder(layout: str) -> Callable[..., tuple[Scenario, Numbers]]:
     """The layout's build function: (kind, level, split, index, config) -> (scenario, the numbers
-    behind it, which `describe` returns as a dict)."""
+    behind it, which `describe` returns as a dict); bad arguments raise a ValueError naming them."""
     if not isinstance(layout, str) or layout not in _BUILDERS:
         raise ValueError(f"unknown layout {layout!r}; one of {list(LAYOUTS)}")
-    return _BUILDERS[layout]
+    build = _BUILDERS[layout]
+
+    def checked(
+        kind: str | ParkingKind, level: str | Level, split: str, index: int, config: GeneratorConfig
+    ) -> tuple[Scenario, Numbers]:
+        return build(Cell.checked(kind, level, split, index, config))
+
+    return checked
 
 
 def generate(

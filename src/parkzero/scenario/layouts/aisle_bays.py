@@ -24,7 +24,7 @@ from parkzero.scenario.layouts.levels import (
     level_ranges,
 )
 from parkzero.scenario.layouts.shapes import half_extent_y, pose_from_centre, rect
-from parkzero.scenario.model import Level, ObstacleKind, ParkingKind
+from parkzero.scenario.model import Bounds, Level, ObstacleKind, ParkingKind
 from parkzero.vehicle import VehicleParams
 
 # Occupancy of the bays next to the goal and of the other bays in its row (and of the far row).
@@ -125,10 +125,7 @@ def layout_bays(
     if far_side == "bays":
         y_hi += far_depth
     d = Draft(
-        x_lo=x_lo,
-        x_hi=x_hi,
-        y_lo=y_lo,
-        y_hi=y_hi,
+        bounds=Bounds(x_lo, x_hi, y_lo, y_hi),
         aisle_m=aisle_m,
         row_depth_m=depth,
         goal=goal,

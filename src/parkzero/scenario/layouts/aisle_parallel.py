@@ -11,7 +11,7 @@ from shapely.geometry import box
 from parkzero.scenario.layouts.draft import Draft, Retry, car_dims, scene_extent, uniform
 from parkzero.scenario.layouts.levels import level_ranges
 from parkzero.scenario.layouts.shapes import pose_from_centre, rect
-from parkzero.scenario.model import Level, ObstacleKind, ParkingKind
+from parkzero.scenario.model import Bounds, Level, ObstacleKind, ParkingKind
 from parkzero.vehicle import VehicleParams
 
 # Chance that the gap to the next parked car is a short one (else an empty stretch).
@@ -47,12 +47,12 @@ def _parallel_lane_cars(
             car[:, 1] += max(0.0, (lane_lo + 0.02) - car[:, 1].min())
         if direction > 0:
             car[:, 0] += edge - car[:, 0].min()
-            if car[:, 0].max() > d.x_hi:
+            if car[:, 0].max() > d.bounds.x_max_m:
                 return count
             edge = float(car[:, 0].max())
         else:
             car[:, 0] += edge - car[:, 0].max()
-            if car[:, 0].min() < d.x_lo:
+            if car[:, 0].min() < d.bounds.x_min_m:
                 return count
             edge = float(car[:, 0].min())
         d.add(ObstacleKind.VEHICLE, car)
@@ -89,10 +89,7 @@ def layout_parallel(rng: np.random.Generator, level: Level, v: VehicleParams) ->
     else:
         y_hi = aisle_m + 0.3 + float(rng.uniform(0.5, 1.2))
     d = Draft(
-        x_lo=x_lo,
-        x_hi=x_hi,
-        y_lo=y_lo,
-        y_hi=y_hi,
+        bounds=Bounds(x_lo, x_hi, y_lo, y_hi),
         aisle_m=aisle_m,
         row_depth_m=lane_m,
         goal=goal,

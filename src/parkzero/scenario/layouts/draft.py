@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from shapely.geometry import Polygon, box
 
-from parkzero.scenario.model import ObstacleKind
+from parkzero.scenario.model import Bounds, ObstacleKind
 
 # Parked cars: length and width drawn uniformly from these ranges.
 CAR_LENGTH_M = (4.6, 5.0)
@@ -21,13 +21,10 @@ class Retry(Exception):
 @dataclass
 class Draft:
     """What a layout draws, in the canonical frame (the slot row below y = 0, the aisle from 0 to
-    aisle_m): the bounds, the goal and its slot, the obstacles so far, and the zones the
+    aisle_m): the bounds (unrounded), the goal and its slot, the obstacles so far, and the zones the
     generator's extras may use."""
 
-    x_lo: float
-    x_hi: float
-    y_lo: float
-    y_hi: float
+    bounds: Bounds
     aisle_m: float
     row_depth_m: float
     goal: np.ndarray  # rear-axle pose [3]
@@ -51,7 +48,8 @@ class Draft:
 
     @property
     def bounds_box(self) -> Polygon:
-        return box(self.x_lo, self.y_lo, self.x_hi, self.y_hi)
+        b = self.bounds
+        return box(b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m)
 
 
 def uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:

@@ -6,10 +6,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from shapely.geometry import Polygon
 
 from parkzero.scenario.model import Pose
-from parkzero.vehicle import VehicleParams, footprint_corners, wrap_angle
+from parkzero.vehicle import VehicleParams, wrap_angle
 
 
 def rect(cx: float, cy: float, length: float, width: float, yaw: float) -> np.ndarray:
@@ -53,10 +52,6 @@ def pose_from_centre(cx: float, cy: float, yaw: float, v: VehicleParams) -> np.n
     )
 
 
-def footprint(pose: np.ndarray, v: VehicleParams) -> Polygon:
-    return Polygon(footprint_corners(pose, v))
-
-
 def round_xy(vertices: np.ndarray) -> tuple[tuple[float, float], ...]:
     return tuple((round(float(x), 4) + 0.0, round(float(y), 4) + 0.0) for x, y in vertices)
 
@@ -76,7 +71,6 @@ def round_pose(pose: np.ndarray) -> Pose:
 
 __all__ = [
     "ccw",
-    "footprint",
     "half_extent_y",
     "l_shape",
     "octagon",

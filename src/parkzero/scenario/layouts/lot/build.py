@@ -12,7 +12,6 @@ import shapely
 from shapely import STRtree
 from shapely.geometry import Polygon
 
-from parkzero.scenario.config import GeneratorConfig
 from parkzero.scenario.layouts.cell import Cell, redraw
 from parkzero.scenario.layouts.draft import Retry
 from parkzero.scenario.layouts.lot.parking import (
@@ -26,13 +25,11 @@ from parkzero.scenario.layouts.lot.start import add_sites, place_extras, sample_
 from parkzero.scenario.layouts.shapes import round_pose, round_xy
 from parkzero.scenario.model import (
     Bounds,
-    Level,
     Obstacle,
     ObstacleKind,
     ParkingKind,
     Pose,
     Scenario,
-    ScenarioMeta,
 )
 from parkzero.vehicle import VehicleParams, footprint_corners, wrap_angle
 
@@ -120,13 +117,12 @@ def _apply_pose(pose: np.ndarray, sym: tuple[bool, bool, bool], w: float, h: flo
 
 
 def _assemble(
-    name: str,
+    cell: Cell,
     lot: Lot,
     start: np.ndarray,
     extras: list[tuple[ObstacleKind, np.ndarray]],
     sym: tuple[bool, bool, bool],
     v: VehicleParams,
-    meta: ScenarioMeta,
 ) -> Scenario:
     """6) symmetry, rounding to the file's grid, counter-clockwise polygons, and the loader's
     checks (simple polygons inside the bounds; start and goal free, as `io.pose_problem` has
@@ -159,7 +155,7 @@ def _assemble(
             raise Retry("start or goal outside the bounds")
         if tree.query(Polygon(corners), predicate="intersects").size:
             raise Retry("start or goal not free")
-    return Scenario(name, v, start_pose, goal_pose, bounds, obstacles, meta)
+    return Scenario(cell.name("lot"), v, start_pose, goal_pose, bounds, obstacles, cell.meta("lot"))
 
 
 def _facing_away(start: Pose, goal: Pose, v: VehicleParams) -> bool:
@@ -188,20 +184,12 @@ def _centre_distance_m(a: Pose, b: Pose, v: VehicleParams) -> float:
 # public entry point (dispatched to by generator.generate(..., layout="lot"))
 
 
-def build_lot(
-    kind: str | ParkingKind,
-    level: str | Level,
-    split: str,
-    index: int,
-    config: GeneratorConfig,
-) -> tuple[Scenario, LotLayout]:
-    """Lot scenario `index` of the (kind, level) cell of a split, and the numbers behind it."""
-    cell = Cell.checked(kind, level, split, index, config)
+def build_lot(cell: Cell) -> tuple[Scenario, LotLayout]:
+    """The cell's lot scenario, and the numbers behind it."""
     kind, level = cell.kind, cell.level
     v = VehicleParams()
     rng = cell.rng(LOT_STREAM)
     name = cell.name("lot")
-    meta = cell.meta("lot")
 
     def draw(attempt: int) -> tuple[Scenario, LotLayout]:
         # 1) the plan: aisles, rows, cross aisles, row ends, perimeter, a neck
@@ -224,7 +212,7 @@ def build_lot(
         extras = place_extras(lot, rng, v, start, level)
         # 6) symmetry, rounding, checks
         sym = _symmetry(rng)
-        scenario = _assemble(name, lot, start, extras, sym, v, meta)
+        scenario = _assemble(cell, lot, start, extras, sym, v)
         row = lot.rows[lot.goal_row]
         goal_dir = {
             ParkingKind.PARALLEL: "reverse-in",
