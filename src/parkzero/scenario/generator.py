@@ -25,14 +25,14 @@ from parkzero.scenario.layouts.lot import LotLayout, build_lot
 from parkzero.scenario.model import Level, ParkingKind, Scenario
 from parkzero.scenario.sets import LAYOUTS, SPLITS, ScenarioSpec, as_split, cells, round_robin
 
-Numbers = AisleLayout | LotLayout
-_BUILDERS: dict[str, Callable[[Cell], tuple[Scenario, Numbers]]] = {
+LayoutNumbers = AisleLayout | LotLayout  # what a build returns beside the scenario
+_BUILDERS: dict[str, Callable[[Cell], tuple[Scenario, LayoutNumbers]]] = {
     "aisle": build_aisle,
     "lot": build_lot,
 }
 
 
-def builder(layout: str) -> Callable[..., tuple[Scenario, Numbers]]:
+def builder(layout: str) -> Callable[..., tuple[Scenario, LayoutNumbers]]:
     """The layout's build function: (kind, level, split, index, config) -> (scenario, the numbers
     behind it, which `describe` returns as a dict); bad arguments raise a ValueError naming them."""
     if not isinstance(layout, str) or layout not in _BUILDERS:
@@ -41,7 +41,7 @@ def builder(layout: str) -> Callable[..., tuple[Scenario, Numbers]]:
 
     def checked(
         kind: str | ParkingKind, level: str | Level, split: str, index: int, config: GeneratorConfig
-    ) -> tuple[Scenario, Numbers]:
+    ) -> tuple[Scenario, LayoutNumbers]:
         return build(Cell.checked(kind, level, split, index, config))
 
     return checked
@@ -125,6 +125,7 @@ __all__ = [
     "SPLIT_FRACTIONS",
     "AisleLayout",
     "GeneratorConfig",
+    "LayoutNumbers",
     "LotLayout",
     "builder",
     "describe",

@@ -6,6 +6,7 @@ and redraw loop.
 ``aisle`` (the first generator; `aisle` is its assembly and entry `build_aisle`):
 - `aisle_parallel`: a parallel parking lane along an aisle;
 - `aisle_bays`: a row of perpendicular or diagonal bays off an aisle;
+- `aisle_start`: the start in the aisle and the extra obstacles;
 - `shapes`, `draft`, `levels`: the geometry, the draft and the level ranges (`lot` uses them too).
 
 ``lot`` (car parks; the package `lot`, entry `build_lot`):

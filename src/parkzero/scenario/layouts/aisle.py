@@ -1,8 +1,8 @@
 """The ``aisle`` layout: one slot row beside a clear aisle, the car waiting a few metres away.
 
-`aisle_parallel` and `aisle_bays` draw the slot row, the goal and the far side; this module adds
-the start, the extra obstacles, the mirroring and the rounding (``build_aisle``, which
-`parkzero.scenario.generator` dispatches to for ``layout="aisle"``).
+`aisle_parallel` and `aisle_bays` draw the slot row, the goal and the far side, `aisle_start` the
+start and the extra obstacles; this module mirrors, rounds and checks the scene (``build_aisle``,
+which `parkzero.scenario.generator` dispatches to for ``layout="aisle"``).
 
 Every scenario is laid out in a canonical frame and then, half of the time, mirrored in x:
 

@@ -22,7 +22,7 @@ class Retry(Exception):
 class Draft:
     """What a layout draws, in the canonical frame (the slot row below y = 0, the aisle from 0 to
     aisle_m): the bounds (unrounded), the goal and its slot, the obstacles so far, and the zones the
-    generator's extras may use."""
+    aisle layout's extras may use (`aisle_start`)."""
 
     bounds: Bounds
     aisle_m: float

@@ -1,5 +1,5 @@
 """What the levels tighten: the sub-ranges of slot length, bay width and aisle width each level
-draws from (see the generator's docstring for the spans and why the aisle's lower end differs)."""
+draws from (see `aisle`'s docstring for the spans and why the aisle's lower end differs)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from parkzero.scenario.sets import as_kind, as_level
 from parkzero.vehicle import VehicleParams
 
 MAX_AISLE_WIDTH_M = 7.0
-# The narrowest aisle each manoeuvre is still possible in (see the generator's docstring).
+# The narrowest aisle each manoeuvre is still possible in (see `aisle`'s docstring).
 MIN_AISLE_WIDTH_M = {ParkingKind.PARALLEL: 3.5, ParkingKind.PERPENDICULAR: 4.0}
 MIN_AISLE_DIAGONAL_45_M, MIN_AISLE_DIAGONAL_60_M = 3.5, 4.0
 DIAGONAL_ANGLE_DEG = (45.0, 60.0)

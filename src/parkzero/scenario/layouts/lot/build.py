@@ -23,14 +23,7 @@ from parkzero.scenario.layouts.lot.parking import (
 from parkzero.scenario.layouts.lot.plan import Lot, add_pillars, plan
 from parkzero.scenario.layouts.lot.start import add_sites, place_extras, sample_start
 from parkzero.scenario.layouts.shapes import round_pose, round_xy
-from parkzero.scenario.model import (
-    Bounds,
-    Obstacle,
-    ObstacleKind,
-    ParkingKind,
-    Pose,
-    Scenario,
-)
+from parkzero.scenario.model import Bounds, Obstacle, ObstacleKind, ParkingKind, Pose, Scenario
 from parkzero.vehicle import VehicleParams, footprint_corners, wrap_angle
 
 LOT_STREAM = 0x4C4F54  # "LOT": the sixth seed word, which the aisle layout's seeds do not have
@@ -158,26 +151,20 @@ def _assemble(
     return Scenario(cell.name("lot"), v, start_pose, goal_pose, bounds, obstacles, cell.meta("lot"))
 
 
+def _centre(pose: Pose, v: VehicleParams) -> np.ndarray:
+    """The footprint's centre [2] of a car at a rear-axle pose."""
+    heading = np.array([math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)])
+    return np.array([pose.x_m, pose.y_m]) + v.centre_offset_m * heading
+
+
 def _facing_away(start: Pose, goal: Pose, v: VehicleParams) -> bool:
-    sc = np.array([start.x_m, start.y_m]) + v.centre_offset_m * np.array(
-        [math.cos(start.yaw_rad), math.sin(start.yaw_rad)]
-    )
-    gc = np.array([goal.x_m, goal.y_m]) + v.centre_offset_m * np.array(
-        [math.cos(goal.yaw_rad), math.sin(goal.yaw_rad)]
-    )
-    to_goal = gc - sc
+    to_goal = _centre(goal, v) - _centre(start, v)
     heading = np.array([math.cos(start.yaw_rad), math.sin(start.yaw_rad)])
     return bool(float(np.dot(to_goal, heading)) < 0.0)
 
 
 def _centre_distance_m(a: Pose, b: Pose, v: VehicleParams) -> float:
-    ca = np.array([a.x_m, a.y_m]) + v.centre_offset_m * np.array(
-        [math.cos(a.yaw_rad), math.sin(a.yaw_rad)]
-    )
-    cb = np.array([b.x_m, b.y_m]) + v.centre_offset_m * np.array(
-        [math.cos(b.yaw_rad), math.sin(b.yaw_rad)]
-    )
-    return float(np.hypot(*(ca - cb)))
+    return float(np.hypot(*(_centre(a, v) - _centre(b, v))))
 
 
 # ----------------------------------------------------------------------------------------------
