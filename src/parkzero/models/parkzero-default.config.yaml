@@ -76,9 +76,6 @@ mcts:
   max_connect_words: 3
   max_connect_length_m: 40.0
   connect_children: 3
-  connect_route_ratio: null
-  connect_near_m: 6.0
-  connect_grid_m: 1.0
   dirichlet_alpha: 0.3
   dirichlet_fraction: 0.25
   seed: 0
@@ -98,9 +95,6 @@ selfplay:
   max_connect_words: 3
   max_connect_length_m: 40.0
   connect_children: 0
-  connect_route_ratio: null
-  connect_near_m: 6.0
-  connect_grid_m: 1.0
   dirichlet_alpha: 0.3
   dirichlet_fraction: 0.25
   seed: 0

@@ -358,52 +358,6 @@ def test_the_last_iteration_of_the_budget_still_tests_the_children(bay):
     assert len(calls) == 1 + min(2, len(search.tree.living_actions(ROOT)))
 
 
-# A wall between the goal's bay and the start: from behind it no shot gets through.
-WALLED = [
-    *BAY,
-    {"kind": "wall", "polygon": [[-12, 1.0], [3.5, 1.0], [3.5, 1.3], [-12, 1.3]]},
-]
-
-
-def test_shots_are_tested_only_where_the_route_to_the_target_is_nearly_straight():
-    """connect_route_ratio: no shot from a node whose obstacle-aware route to the target is far
-    longer than the straight line (behind the wall); the paths found are the same kind of valid
-    path, and the gate makes no node's shot appear that the ungated search would not test."""
-    scenario = _scenario(WALLED, start=(-6.0, 4.0, 0.0), name="walled")
-    world = CollisionWorld(scenario)
-    runs = {}
-    for ratio in (None, 1.3):
-        cfg = MCTSConfig(
-            direction=Direction.FROM_GOAL,
-            connect_route_ratio=ratio,
-            max_expansions=400,
-            time_limit_s=60.0,
-        )
-        search = Search(scenario, world, cfg, np.random.default_rng(0))
-        calls = _counting_shots(search)
-        while not search.done():
-            search.step(UniformEvaluator(search.num_actions))
-        runs[ratio] = (search, calls)
-    gated, calls = runs[1.3]
-    route = gated._route
-    target = gated.target
-    for pose, _ in calls:
-        d_line = math.hypot(pose[0] - target[0], pose[1] - target[1])
-        d_route = float(route.lookup(np.array([pose[:2]]))[0])
-        assert d_route <= 6.0 or d_route <= 1.3 * d_line + 2.0
-    assert len(calls) < len(runs[None][1])  # the ungated search shot from behind the wall too
-    behind = [p for p, _ in runs[None][1] if p[1] < 1.0 and p[0] < 3.0]
-    assert behind and not [p for p, _ in calls if p[1] < 1.0 and p[0] < -4.5]
-    for search, _ in runs.values():
-        for c in search.candidates:
-            check = check_path(
-                c.path, world, scenario.vehicle, scenario.start.as_array(), scenario.goal.as_array()
-            )
-            assert check.ok, check.problems
-    with pytest.raises(ValueError, match="mcts.connect_route_ratio"):
-        MCTSConfig(connect_route_ratio=0.5)
-
-
 # ---------------------------------------------------------------------------- batched leaves
 
 

@@ -50,20 +50,12 @@ class MCTSConfig:
     # (by the new priors), so a path through a child is found one or more iterations before the
     # search would select that child. 0 = test only the selected leaf, as the paper does.
     connect_children: int = 0
-    # A node's connection is tested only where a shot can get through: its obstacle-aware route
-    # to the target (Hybrid A*'s 2-D grid distance, on a connect_grid_m grid built per plan) at
-    # most connect_route_ratio times the straight line, or within connect_near_m. In a car park a
-    # shot from behind a row of cars collides; most nodes are such and a test costs as much as an
-    # expansion. None: test every node (the paper's rule).
-    connect_route_ratio: float | None = None
-    connect_near_m: float = 6.0
     # Planning mode: select up to this many leaves before one batched evaluator call, each
     # selection seeing the ones before it as losses in flight (virtual loss: every edge on the way
     # to a waiting leaf counts one more visit of value virtual_loss_value). 1: one leaf per call,
     # the paper's loop. Self-play batches across searches instead (run_lockstep).
     leaf_batch: int = 1
     virtual_loss_value: float = -1.0
-    connect_grid_m: float = 1.0
     dirichlet_alpha: float = 0.3
     dirichlet_fraction: float = 0.25
     seed: int = 0
@@ -78,7 +70,6 @@ class MCTSConfig:
             "cost_scale",
             "time_limit_s",
             "max_connect_length_m",
-            "connect_grid_m",
         ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -96,10 +87,6 @@ class MCTSConfig:
             raise ValueError(
                 f"mcts.connect_children must be an integer >= 0, got {self.connect_children!r}"
             )
-        r = self.connect_route_ratio
-        if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r >= 1):
-            raise ValueError(f"mcts.connect_route_ratio must be >= 1 or null, got {r!r}")
-        check("connect_near_m", math.isfinite(self.connect_near_m) and self.connect_near_m >= 0)
         check("dirichlet_alpha", self.dirichlet_alpha > 0)
         check("dirichlet_fraction", 0 <= self.dirichlet_fraction <= 1)
         if self.target_cost is not None and not (

@@ -23,7 +23,6 @@ from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction, PlanResult
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector
 from parkzero.planning.costs import motion_cost
-from parkzero.planning.heuristics import build_grid_heuristic
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
 from parkzero.planning.mcts.evaluators import Evaluator, NodeBatch
 from parkzero.planning.mcts.tree import (
@@ -103,12 +102,6 @@ class Search:
         self.expansions = 0
         self.simulations = 0
         self.t0 = time.perf_counter()
-        # Built inside the planning time: the shot gate's route grid (a few ms a plan).
-        self._route = (
-            None
-            if cfg.connect_route_ratio is None
-            else build_grid_heuristic(self.scenario, self.target[:2], cfg.connect_grid_m)
-        )
         self.stop_reason = ""
         self._pending: _Pending | None = None
         self._in_flight: set[int] = set()  # leaves selected, awaiting a batched evaluation
@@ -231,10 +224,6 @@ class Search:
             return
         self._tested.update(nodes)
         tree = self.tree
-        if self._route is not None:
-            nodes = self._shot_may_pass(nodes)
-            if not nodes:
-                return
         actions = [ROOT_ACTION if n == ROOT else int(tree.action[n]) for n in nodes]
         shots = self.connector.connect_many(tree.pose[nodes], actions, self.target)
         forward = self.config.direction == Direction.FORWARD
@@ -249,19 +238,6 @@ class Search:
             if self._best is None or candidate.cost < self._best.cost:
                 self._best = candidate
                 self.improvements.append((candidate.time_s, candidate.cost, self.expansions))
-
-    def _shot_may_pass(self, nodes: list[int]) -> list[int]:
-        """Those nodes whose route to the target is nearly straight, or short (connect_route_ratio,
-        connect_near_m): from the others a shot crosses obstacles."""
-        cfg, route = self.config, self._route
-        assert route is not None
-        xy = self.tree.pose[nodes, :2]
-        d_route = route.lookup(xy)
-        d_line = np.hypot(xy[:, 0] - self.target[0], xy[:, 1] - self.target[1])
-        # One grid node's slack either way: lookup subtracts it, nodes snap to the grid.
-        slack = 2.0 * cfg.connect_grid_m
-        ok = (d_route <= cfg.connect_near_m) | (d_route <= cfg.connect_route_ratio * d_line + slack)
-        return [n for n, keep in zip(nodes, ok.tolist(), strict=True) if keep]
 
     def _test_likely_children(self, *leaves: int) -> None:
         """The connection of each leaf's `connect_children` most probable living children, in one
