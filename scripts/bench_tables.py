@@ -18,22 +18,24 @@ from __future__ import annotations
 
 import argparse
 import json
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from parkzero.bench.summary import in_hard_tier
+from parkzero.composition.statistics import (
+    HARD_TIER,
+    groups,
+    planner_stats,
+    quality_stats,
+)
 
 Row = dict
-Group = tuple[str, str, Callable[[Row], bool]]
 
 PLANNER_LABELS = {
     "hybrid_astar": "Hybrid A* (paper)",
     "hybrid_astar_tuned": "Hybrid A* tuned",
     "mcts": "MCTS",
 }
-LEVELS_HARDEST_FIRST = ("extreme", "complex", "normal")
 LENGTH_BINS_M = ((0.0, 20.0), (20.0, 35.0), (35.0, 50.0), (50.0, float("inf")))
 
 
@@ -44,46 +46,22 @@ def load_rows(path: Path) -> list[Row]:
     return data["scenarios"]
 
 
-def groups(rows: list[Row]) -> list[Group]:
-    """The hard tier, then each layout present by level (hardest first) and all of it, then all."""
-    out: list[Group] = [("hard tier", "all", in_hard_tier)]
-    layouts = sorted({r["layout"] for r in rows}, key=lambda name: (name != "lot", name))
-    for lay in layouts:
-        for lev in LEVELS_HARDEST_FIRST:
-            if any(r["layout"] == lay and r["level"] == lev for r in rows):
-                out.append(
-                    (lay, lev, lambda r, lay=lay, lev=lev: r["layout"] == lay and r["level"] == lev)
-                )
-        out.append((lay, "all", lambda r, lay=lay: r["layout"] == lay))
-    out.append(("all", "all", lambda r: True))
-    return out
-
-
-def planner_stats(rows: list[Row]) -> dict[str, float]:
-    censored = [r["censored_time_s"] for r in rows]
-    return {
-        "n": len(rows),
-        "success": float(np.mean([bool(r["found"]) for r in rows])),
-        "median_s": float(np.median(censored)),
-        "p90_s": float(np.percentile(censored, 90)),
-        "nodes": float(np.median([r["expansions"] for r in rows])),
-    }
-
-
-def quality(rows: list[Row]) -> tuple[int, int, float]:
-    """(scenarios where MCTS met the target, scenarios with a target, median iterations then)."""
-    with_target = [r for r in rows if r.get("target_cost") is not None]
-    met = [r for r in with_target if r["time_to_quality_s"] is not None]
-    its = [r["expansions_to_quality"] for r in met if r.get("expansions_to_quality")]
-    return len(met), len(with_target), float(np.median(its)) if its else float("nan")
-
-
-def _num(x: float, digits: int = 3) -> str:
-    return "–" if x != x else f"{x:.{digits}f}"
+def _num(x: float | None, digits: int = 3) -> str:
+    return "–" if x is None else f"{x:.{digits}f}"
 
 
 def _bold(label: str) -> str:
-    return f"**{label}**" if label == "hard tier" else label
+    return f"**{label}**" if label == HARD_TIER else label
+
+
+def _planner(s: dict) -> str:
+    """success, censored median, censored p90, median nodes ("–": no row of it here)"""
+    if not s["n"]:
+        return "–"
+    return (
+        f"{s['success_rate']:.2f}, {_num(s['censored_median_s'])}, {_num(s['censored_p90_s'])}, "
+        f"{int(s['median_expansions'])}"
+    )
 
 
 def planners_table(rows: list[Row], mcts_label: str = "MCTS") -> str:
@@ -95,16 +73,19 @@ def planners_table(rows: list[Row], mcts_label: str = "MCTS") -> str:
         + " |",
         "|" + "---|" * (3 + len(names)),
     ]
-    for lay, lev, pred in groups(rows):
-        cells, n = [], 0
-        for p in names:
-            s = planner_stats([r for r in rows if r["planner"] == p and pred(r)])
-            n = s["n"]
-            cells.append(
-                f"{s['success']:.2f}, {_num(s['median_s'])}, {_num(s['p90_s'])}, {int(s['nodes'])}"
-            )
-        lines.append(f"| {_bold(lay)} | {lev} | {n} | " + " | ".join(cells) + " |")
+    for (lay, lev), rs in groups(rows).items():
+        stats = [planner_stats([r for r in rs if r["planner"] == p]) for p in names]
+        cells = [_planner(s) for s in stats]
+        lines.append(f"| {_bold(lay)} | {lev} | {stats[-1]['n']} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def _effect(s: dict, q: dict) -> str:
+    """success, quality met / with a target, median iterations to quality, censored median"""
+    return (
+        f"{s['success_rate']:.2f}, {q['quality_met']}/{q['with_target']}, "
+        f"{_num(q['median_iterations_to_quality'], 0)}, {_num(s['censored_median_s'])}"
+    )
 
 
 def effect_table(trained: list[Row], untrained: list[Row]) -> str:
@@ -120,12 +101,10 @@ def effect_table(trained: list[Row], untrained: list[Row]) -> str:
         "untrained → trained |",
         "|---|---|---|---|---|---|",
     ]
-    for lay, lev, pred in groups(t_rows):
-        t = [r for r in t_rows if pred(r)]
+    for (lay, lev), t in groups(t_rows).items():
         u = [u_by_key[r["key"]] for r in t]
         st, su = planner_stats(t), planner_stats(u)
-        qt, nt, it = quality(t)
-        qu, nu, iu = quality(u)
+        qt, qu = quality_stats(t), quality_stats(u)
         both = [
             (a, b)
             for a, b in zip(t, u, strict=True)
@@ -138,9 +117,8 @@ def effect_table(trained: list[Row], untrained: list[Row]) -> str:
             else "0"
         )
         lines.append(
-            f"| {_bold(lay)} | {lev} | {st['n']} | {su['success']:.2f}, {qu}/{nu}, "
-            f"{_num(iu, 0)}, {_num(su['median_s'])} | {st['success']:.2f}, {qt}/{nt}, "
-            f"{_num(it, 0)}, {_num(st['median_s'])} | {paired} |"
+            f"| {_bold(lay)} | {lev} | {st['n']} | {_effect(su, qu)} | {_effect(st, qt)} "
+            f"| {paired} |"
         )
     return "\n".join(lines)
 

@@ -4,42 +4,27 @@ import pytest
 
 from parkzero.bench.summary import markdown, ratios, summarise
 from parkzero.scenario.sets import round_robin
+from protocol_rows import protocol_row
 
 
-def _row(
-    scenario, planner, found, t, cost=None, ttq=None, kind="parallel", level="normal",
-    layout="aisle", limit=10.0, iterations=None,
-):  # fmt: skip
-    done = ttq if planner == "mcts" else (t if found else None)
-    return {
-        "scenario": scenario,
-        "layout": layout,
-        "kind": kind,
-        "level": level,
-        "target_cost": None if planner != "mcts" else 1.0,
-        "censored_time_s": limit if done is None else done,
-        "expansions_to_quality": iterations,
-        "planner": planner,
-        "discretisation": "0.1m/0.01rad",
-        "found": found,
-        "path_ok": True if found else None,
-        "planning_time_s": t,
-        "time_to_first_s": t if found else None,
-        "time_to_quality_s": ttq,
-        "cost": cost,
-        "expansions": 1,
-    }
+def _base(scenario, found, t, cost=None, **kw):
+    return protocol_row(scenario, "hybrid_astar", found=found, time_s=t, cost=cost, **kw)
+
+
+def _mcts(scenario, t, cost, ttq, **kw):
+    """MCTS with a target (the baseline's quality), met at ttq (None: never)."""
+    return protocol_row(scenario, "mcts", time_s=t, cost=cost, target=1.0, ttq=ttq, **kw)
 
 
 ROWS = [
-    _row("a", "hybrid_astar", True, 1.0, 10.0),
-    _row("a", "mcts", True, 0.2, 10.3, ttq=0.1),
-    _row("b", "hybrid_astar", True, 2.0, 20.0),
-    _row("b", "mcts", True, 5.0, 30.0, ttq=None),
-    _row("c", "hybrid_astar", False, 10.0),
-    _row("c", "mcts", True, 0.5, 12.0, ttq=None),
-    _row("d", "hybrid_astar", True, 4.0, 8.0, kind="diagonal"),
-    _row("d", "mcts", True, 0.4, 8.0, ttq=0.4, kind="diagonal"),
+    _base("a", True, 1.0, 10.0),
+    _mcts("a", 0.2, 10.3, ttq=0.1),
+    _base("b", True, 2.0, 20.0),
+    _mcts("b", 5.0, 30.0, ttq=None),
+    _base("c", False, 10.0),
+    _mcts("c", 0.5, 12.0, ttq=None),
+    _base("d", True, 4.0, 8.0, kind="diagonal"),
+    _mcts("d", 0.4, 8.0, ttq=0.4, kind="diagonal"),
 ]
 
 
@@ -102,15 +87,10 @@ def test_comparison_puts_the_hard_tier_first_and_censors_misses():
         ]
     ):
         s = f"s{i}"
-        rows.append(
-            _row(
-                s, "hybrid_astar", ha_t is not None, ha_t or 10.0, 10.0, level=level, layout=layout
-            )
-        )
-        rows.append(_row(s, "hybrid_astar_tuned", True, tuned_t, 10.0, level=level, layout=layout))
-        rows.append(
-            _row(s, "mcts", True, 1.0, 10.0, ttq=m_t, level=level, layout=layout, iterations=3)
-        )
+        cell = {"level": level, "layout": layout}
+        rows.append(_base(s, ha_t is not None, ha_t or 10.0, 10.0, **cell))
+        rows.append(protocol_row(s, "hybrid_astar_tuned", time_s=tuned_t, cost=10.0, **cell))
+        rows.append(_mcts(s, 1.0, 10.0, ttq=m_t, iterations=3, **cell))
     entries = summarise(rows, 0.05)["comparison"]
     hard = entries[0]
     assert (hard["layout"], hard["level"], hard["n"]) == ("hard tier", "all", 3)

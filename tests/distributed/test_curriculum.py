@@ -13,6 +13,7 @@ from parkzero.distributed.curriculum import (
     eval_failure,
 )
 from parkzero.distributed.settings import CurriculumConfig
+from protocol_rows import protocol_row
 
 LAYOUTS, LEVELS, KINDS = (
     ("aisle", "lot"),
@@ -33,16 +34,12 @@ def _episodes(cell: str, found: list[bool]) -> list[dict]:
     return [{"cell": cell, "found": f} for f in found]
 
 
-def _eval_row(layout, level, met: bool, target=True, censored_s=1.0, limit_s=5.0) -> dict:
-    return {
-        "layout": layout,
-        "level": level,
-        "found": met,
-        "target_cost": 10.0 if target else None,
-        "time_to_quality_s": 0.5 if met and target else None,
-        "censored_time_s": censored_s,
-        "time_limit_s": limit_s,
-    }
+def _eval_row(layout, level, met: bool, target=True) -> dict:
+    """MCTS at a 5 s limit: it met its target (or, without one, found a path) in 0.5 s, or not."""
+    return protocol_row(
+        layout=layout, level=level, found=met, time_s=0.5, target=10.0 if target else None,
+        ttq=0.5 if met and target else None, limit_s=5.0,
+    )  # fmt: skip
 
 
 def test_the_mix_starts_uniform_and_moves_towards_the_failing_cell():
@@ -97,9 +94,9 @@ def test_an_unseen_cell_takes_the_inputs_mean_and_nothing_known_is_uniform():
 
 def test_eval_failure_by_quality_and_by_censored_time():
     rows = [
-        _eval_row("lot", "normal", True, censored_s=1.0),
-        _eval_row("lot", "normal", False, censored_s=5.0),
-        _eval_row("lot", "normal", False, censored_s=5.0),
+        _eval_row("lot", "normal", True),
+        _eval_row("lot", "normal", False),
+        _eval_row("lot", "normal", False),
         _eval_row("aisle", "normal", True, target=False),  # no baseline path: any path counts
     ]
     assert eval_failure(rows) == pytest.approx({"lot-normal": 2 / 3, "aisle-normal": 0.0})

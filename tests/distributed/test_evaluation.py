@@ -14,39 +14,26 @@ from parkzero.distributed.evaluation import (
     eval_groups,
     eval_metrics,
 )
+from protocol_rows import protocol_row
 
 
-def _ref(key, found=True, time_s=1.0, cost=10.0, planner="hybrid_astar_tuned", limit_s=10.0):
-    return {
-        "key": key,
-        "planner": planner,
-        "found": found,
-        "cost": cost if found else None,
-        "planning_time_s": time_s,
-        "censored_time_s": time_s if found else limit_s,
-    }
+def _ref(key, found=True, time_s=1.0, cost=10.0, planner="hybrid_astar_tuned"):
+    return protocol_row(key, planner, found=found, time_s=time_s, cost=cost)
 
 
-def _row(key, layout, level, ttq, found=True, cost=10.0, iterations=4, limit_s=5.0):
-    return {
-        "key": key,
-        "layout": layout,
-        "level": level,
-        "found": found,
-        "cost": cost if found else None,
-        "target_cost": 10.5,
-        "time_to_quality_s": ttq,
-        "expansions_to_quality": iterations if ttq is not None else None,
-        "censored_time_s": ttq if ttq is not None else limit_s,
-        "time_limit_s": limit_s,
-    }
+def _mcts(key, layout, level, ttq, found=True, cost=10.0, iterations=4):
+    """MCTS at the evaluation's 5 s limit, its target the reference's quality (10.5)."""
+    return protocol_row(
+        key, layout=layout, level=level, found=found, cost=cost, target=10.5, ttq=ttq,
+        iterations=iterations, limit_s=5.0, time_s=ttq or 5.0,
+    )  # fmt: skip
 
 
 ROWS = [
-    _row("a", "aisle", "normal", 0.1),
-    _row("b", "aisle", "complex", 0.4, iterations=8),
-    _row("c", "lot", "normal", None, found=False),
-    _row("d", "lot", "extreme", 2.0, iterations=30, cost=10.2),
+    _mcts("a", "aisle", "normal", 0.1),
+    _mcts("b", "aisle", "complex", 0.4, iterations=8),
+    _mcts("c", "lot", "normal", None, found=False),
+    _mcts("d", "lot", "extreme", 2.0, iterations=30, cost=10.2),
 ]
 REFS = {
     "a": {"hybrid_astar_tuned": _ref("a", time_s=0.2)},

@@ -5,6 +5,8 @@ import json
 
 import pytest
 
+from protocol_rows import protocol_row
+
 _NOW = [0.0]  # a fake clock for the phase timer
 
 
@@ -33,12 +35,11 @@ def test_phase_timer_counts_top_level_phases_once_and_restores(bn):
 
 
 def _row(planner, kernels, scenario, nodes, time_s, level="normal", stop="found", cost=10.0):
-    return {
-        "scenario": scenario, "layout": "lot", "kind": "parallel", "level": level, "index": 0,
-        "planner": planner, "found": True, "planning_time_s": time_s, "kernels": kernels,
-        "model": None, "nodes": nodes, "stop_reason": stop, "cost": cost, "target_cost": None,
-        "nodes_per_s": nodes / time_s,
-    }  # fmt: skip
+    """A protocol row of a lot scene as bench_nodes extends it (its kernels, nodes, speed)."""
+    return protocol_row(
+        scenario, planner, layout="lot", level=level, time_s=time_s, cost=cost, stop_reason=stop,
+        kernels=kernels, model=None, nodes=nodes, nodes_per_s=nodes / time_s,
+    )  # fmt: skip
 
 
 def test_summary_medians_totals_speedup_and_differing_decisions(bn):

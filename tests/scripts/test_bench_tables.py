@@ -5,6 +5,7 @@ import json
 import pytest
 
 from conftest import load_script
+from protocol_rows import protocol_row
 
 
 @pytest.fixture(scope="module")
@@ -12,34 +13,27 @@ def bt():
     return load_script("bench_tables")
 
 
-def _row(key, planner, layout, level, *, found, t, target=None, ttq=None, its=None, length=None):
-    return {
-        "key": key, "planner": planner, "layout": layout, "level": level, "found": found,
-        "censored_time_s": t, "expansions": its or 10, "target_cost": target,
-        "time_to_quality_s": ttq, "expansions_to_quality": its, "length_m": length,
-    }  # fmt: skip
-
-
 def _run(mcts_iterations):
     """Two scenes, lot-normal (a 15 m tuned path) and aisle-normal (a 60 m one, to test bins)."""
     rows = []
     for key, layout, length in (("a", "lot", 15.0), ("b", "aisle", 60.0)):
-        rows.append(_row(key, "hybrid_astar_tuned", layout, "normal", found=True, t=0.5,
-                         length=length))  # fmt: skip
+        rows.append(protocol_row(key, "hybrid_astar_tuned", layout=layout, time_s=0.5,
+                                 length_m=length))  # fmt: skip
         its = mcts_iterations[key]
         met = its is not None
-        rows.append(_row(key, "mcts", layout, "normal", found=met, t=0.2 if met else 10.0,
-                         target=30.0, ttq=0.2 if met else None, its=its))  # fmt: skip
+        rows.append(protocol_row(key, "mcts", layout=layout, found=met, time_s=0.2 if met else 10.0,
+                                 target=30.0, ttq=0.2 if met else None, iterations=its,
+                                 expansions=its or 10))  # fmt: skip
     return rows
 
 
-def test_groups_put_the_hard_tier_first_and_only_lot_scenes_in_it_here(bt):
-    rows = _run({"a": 4, "b": 2})
-    names = [(lay, lev) for lay, lev, _ in bt.groups(rows)]
-    assert names[0] == ("hard tier", "all") and names[-1] == ("all", "all")
-    assert names.index(("lot", "normal")) < names.index(("aisle", "normal"))
-    hard = next(pred for lay, _, pred in bt.groups(rows) if lay == "hard tier")
-    assert [r["key"] for r in rows if hard(r)] == ["a", "a"]  # aisle normal is not hard
+def test_the_planners_table_puts_the_hard_tier_first_and_only_lot_scenes_in_it_here(bt):
+    table = bt.planners_table(_run({"a": 4, "b": 2})).splitlines()
+    labels = [line.split(" | ")[:3] for line in table[2:]]
+    assert labels[0] == ["| **hard tier**", "all", "1"]  # aisle normal is not hard
+    assert labels[-1] == ["| all", "all", "2"]
+    assert labels.index(["| lot", "normal", "1"]) < labels.index(["| aisle", "normal", "1"])
+    assert "1.00, 0.200, 0.200, 4" in table[2]  # trained MCTS on the lot scene
 
 
 def test_effect_table_pairs_the_scenarios_both_met(bt):

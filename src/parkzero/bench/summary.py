@@ -1,4 +1,5 @@
-"""Summaries of benchmark rows: success, planning-time percentiles, MCTS / Hybrid A* time ratios."""
+"""Summaries of benchmark rows: success, planning-time percentiles, MCTS / Hybrid A* time ratios
+(the statistics themselves are composition.statistics', shared with the training evaluation)."""
 
 from __future__ import annotations
 
@@ -7,21 +8,30 @@ from collections import defaultdict
 
 import numpy as np
 
-
-def _pct(values, q):
-    return None if not values else float(np.percentile(values, q))
+from parkzero.composition.statistics import (
+    ALL,
+    groups,
+    layout_of,
+    median,
+    percentile,
+    planner_stats,
+    quality_stats,
+    ratio,
+    success_rate,
+)
 
 
 def _stats(rows: list[dict], time_key: str = "planning_time_s") -> dict:
+    """Success over all rows; times and cost over the rows that found a path (uncensored)."""
     found = [r for r in rows if r["found"]]
     times = [r[time_key] for r in found if r.get(time_key) is not None]
     return {
         "n": len(rows),
-        "success_rate": len(found) / len(rows) if rows else None,
-        "median_time_s": _pct(times, 50),
-        "p10_time_s": _pct(times, 10),
-        "p90_time_s": _pct(times, 90),
-        "median_cost": _pct([r["cost"] for r in found], 50),
+        "success_rate": success_rate(rows),
+        "median_time_s": median(times),
+        "p10_time_s": percentile(times, 10),
+        "p90_time_s": percentile(times, 90),
+        "median_cost": median([r["cost"] for r in found]),
     }
 
 
@@ -63,36 +73,24 @@ def ratios(rows: list[dict], epsilon: float) -> dict:
         "epsilon": epsilon,
         "scenarios_hybrid_astar_found": both,
         "mcts_met_quality": quality_met,
-        "median_ratio_per_scenario": _pct(per, 50),
+        "median_ratio_per_scenario": median(per),
         # The paper's headline: MCTS median time-to-quality over Hybrid A*'s median planning time.
-        "ratio_of_medians": (
-            None
-            if not (ha_times and mq_times)
-            else float(np.median(mq_times) / np.median(ha_times))
-        ),
+        "ratio_of_medians": ratio(median(mq_times), median(ha_times)),
         # The same over every scenario Hybrid A* solved, an MCTS miss counted as never: a worse
         # quality rate cannot look faster. None (strict JSON has no infinity) once the median
         # scenario is a miss.
-        "ratio_of_medians_censored": _finite_or_none(
-            float(np.median(censored) / np.median(ha_times)) if ha_times and censored else None
-        ),
-        "mean_cost_ratio": None if not cost_ratio else float(np.mean(cost_ratio)),
+        "ratio_of_medians_censored": _finite_or_none(ratio(median(censored), median(ha_times))),
+        "mean_cost_ratio": float(np.mean(cost_ratio)) if cost_ratio else None,
     }
 
 
-HARD_TIER = "hard tier"  # every lot scene, plus aisle complex and extreme (DESIGN.md)
 BASELINES = ("hybrid_astar", "hybrid_astar_tuned")
 
 
-def in_hard_tier(row: dict) -> bool:
-    """Where search effort, and so learning, decides planning time."""
-    return row.get("layout", "aisle") == "lot" or row["level"] in ("complex", "extreme")
-
-
 def comparison(rows: list[dict]) -> list[dict]:
-    """MCTS against each Hybrid A* baseline, on the hard tier first, then by layout and level:
-    success, the censored median time (a miss at its time limit; MCTS to the quality of the best
-    baseline path), their ratio, and MCTS's iterations to that quality.
+    """MCTS against each Hybrid A* baseline, in statistics.groups' order (the hard tier first,
+    then by layout and level): success, the censored median time (a miss at its time limit; MCTS
+    to the quality of the best baseline path), their ratio, and MCTS's iterations to that quality.
 
     Rows of the paper's baseline and MCTS at the first discretisation only (the shared one)."""
     first = {}
@@ -100,60 +98,34 @@ def comparison(rows: list[dict]) -> list[dict]:
         if r["planner"] in ("hybrid_astar", "mcts"):
             first.setdefault(r["planner"], r["discretisation"])
     rows = [r for r in rows if r["discretisation"] == first.get(r["planner"], r["discretisation"])]
-    cells: dict[tuple[str, str], list[dict]] = defaultdict(list)
-    for r in rows:
-        layout = r.get("layout", "aisle")
-        keys = [(layout, r["level"]), (layout, "all"), ("all", "all")]
-        if in_hard_tier(r):
-            keys.insert(0, (HARD_TIER, "all"))
-        for key in keys:
-            cells[key].append(r)
-    order = sorted(
-        cells, key=lambda k: (k[0] != HARD_TIER, k[0] == "all", k[0], k[1] == "all", k[1])
-    )
     out = []
-    for layout, level in order:
-        rs = cells[(layout, level)]
+    for (layout, level), rs in groups(rows).items():
         by_planner: dict[str, list[dict]] = defaultdict(list)
         for r in rs:
             by_planner[r["planner"]].append(r)
         entry: dict = {"layout": layout, "level": level, "n": len({r["scenario"] for r in rs})}
         for planner, prs in sorted(by_planner.items()):
-            entry[planner] = {
-                "n": len(prs),
-                "success_rate": sum(r["found"] for r in prs) / len(prs),
-                "censored_median_s": _pct([r["censored_time_s"] for r in prs], 50),
-                "censored_p90_s": _pct([r["censored_time_s"] for r in prs], 90),
-                "median_expansions": _pct([r["expansions"] for r in prs], 50),
-            }
-        m = by_planner.get("mcts")
-        if m:
-            with_target = [r for r in m if r.get("target_cost") is not None]
-            met = [r for r in with_target if r.get("time_to_quality_s") is not None]
-            entry["mcts"]["quality_met"] = len(met)
-            entry["mcts"]["with_target"] = len(with_target)
-            entry["mcts"]["median_iterations_to_quality"] = _pct(
-                [r["expansions_to_quality"] for r in met if r.get("expansions_to_quality")], 50
-            )
+            entry[planner] = planner_stats(prs)
+        if "mcts" in by_planner:
+            entry["mcts"].update(quality_stats(by_planner["mcts"]))
             for base in BASELINES:
-                if base in entry and entry[base]["censored_median_s"]:
-                    entry[f"ratio_vs_{base}"] = (
-                        entry["mcts"]["censored_median_s"] / entry[base]["censored_median_s"]
-                    )
+                if base in entry:
+                    r = ratio(entry["mcts"]["censored_median_s"], entry[base]["censored_median_s"])
+                    if r is not None:
+                        entry[f"ratio_vs_{base}"] = r
         out.append(entry)
     return out
 
 
 def summarise(rows: list[dict], epsilon: float) -> dict:
-    groups = defaultdict(list)
+    by_group = defaultdict(list)
     for r in rows:
-        layout = r.get("layout", "aisle")
-        for lay in {"all", layout}:
-            for kind in ("all", r["kind"]):
-                for level in ("all", r["level"]):
-                    groups[(r["planner"], r["discretisation"], lay, kind, level)].append(r)
+        for lay in {ALL, layout_of(r)}:
+            for kind in (ALL, r["kind"]):
+                for level in (ALL, r["level"]):
+                    by_group[(r["planner"], r["discretisation"], lay, kind, level)].append(r)
     table = []
-    for (planner, disc, layout, kind, level), rs in sorted(groups.items()):
+    for (planner, disc, layout, kind, level), rs in sorted(by_group.items()):
         entry = {
             "planner": planner,
             "discretisation": disc,

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from parkzero.composition import statistics
 from parkzero.distributed.settings import CurriculumConfig
 from parkzero.distributed.tasks import cell_key
 from parkzero.scenario.sets import ScenarioSpec, as_kind, as_layout, as_level
@@ -63,23 +64,15 @@ def compute_mix(
 
 def eval_failure(rows: Iterable[Mapping], measure: str = "quality") -> dict[str, float]:
     """An evaluation's failure per (layout, level) cell: 1 - the share of its scenarios where
-    MCTS met the quality (found a path, where no baseline did), or its censored median over the
-    time limit."""
-    by_cell: dict[str, list[Mapping]] = {}
-    for r in rows:
-        by_cell.setdefault(cell_key(r.get("layout", "aisle"), r["level"]), []).append(r)
+    MCTS met the quality (found a path, where no baseline did: statistics.reached), or its
+    censored median over the time limit."""
     out = {}
-    for cell, rs in by_cell.items():
+    for (layout, level), rs in statistics.by_cell(rows).items():
         if measure == "censored_time":
-            out[cell] = float(np.median([r["censored_time_s"] / r["time_limit_s"] for r in rs]))
+            failure = statistics.median([r["censored_time_s"] / r["time_limit_s"] for r in rs])
         else:
-            ok = [
-                (r["time_to_quality_s"] is not None)
-                if r.get("target_cost") is not None
-                else bool(r["found"])
-                for r in rs
-            ]
-            out[cell] = 1.0 - float(np.mean(ok))
+            failure = 1.0 - float(np.mean([statistics.reached(r) for r in rs]))
+        out[cell_key(layout, level)] = float(failure)
     return out
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from parkzero.bench.summary import in_hard_tier
+from parkzero.composition import statistics
 from parkzero.composition.protocol import best_reference
 from parkzero.distributed.run_dir import RunDir
 from parkzero.distributed.settings import EvalConfig
@@ -35,7 +35,8 @@ log = logging.getLogger("parkzero.train")
 Call = tuple[str, tuple]  # a worker method and its arguments
 RunCalls = Callable[[list[Call]], list]  # runs calls on the workers, results in call order
 
-HARD = "hard"  # the hard tier: every lot scene plus aisle complex and extreme (DESIGN.md)
+# The hard tier: every lot scene plus aisle complex and extreme (statistics.in_hard_tier).
+HARD = "hard"
 # Fig. 5a's panels: each layout and the hard tier (groups without scenarios are left out).
 FIG5A_GROUPS = ("aisle", "lot", HARD)
 
@@ -53,37 +54,31 @@ def plain_row(row: Mapping) -> dict:
 
 
 def eval_groups(rows: list[dict]) -> dict[str, list[dict]]:
-    """The rows of each group metrics are logged for: all, each layout, the hard tier."""
-    groups: dict[str, list[dict]] = {"all": list(rows)}
-    for r in rows:
-        groups.setdefault(r.get("layout", "aisle"), []).append(r)
-        if in_hard_tier(r):
-            groups.setdefault(HARD, []).append(r)
-    return groups
-
-
-def _pct(values: list[float], q: float) -> float | None:
-    return float(np.percentile(values, q)) if values else None
+    """The rows of each group metrics are logged for: all, each layout, the hard tier (the
+    benchmark's groups of every level, under the names the metrics use)."""
+    names = {statistics.HARD_TIER: HARD, statistics.ALL: "all"}
+    return {
+        names.get(layout, layout): rs
+        for (layout, level), rs in statistics.groups(rows).items()
+        if level == statistics.ALL
+    }
 
 
 def group_metrics(
     rows: list[dict], refs: Mapping[str, Mapping[str, dict]]
 ) -> dict[str, float | None]:
-    """One group's numbers. Times are censored (`censored_time_s`: a miss counts at its time
-    limit), so a median cannot look better by dropping failures."""
-    censored = [r["censored_time_s"] for r in rows]
-    mcts_median = float(np.median(censored))
-    with_target = [r for r in rows if r.get("target_cost") is not None]
-    met = [r for r in with_target if r["time_to_quality_s"] is not None]
-    iterations = [r["expansions_to_quality"] for r in met if r.get("expansions_to_quality")]
+    """One group's numbers (composition.statistics). Times are censored (`censored_time_s`: a
+    miss counts at its time limit), so a median cannot look better by dropping failures."""
+    mcts = statistics.planner_stats(rows)
+    quality = statistics.quality_stats(rows)
     out: dict[str, float | None] = {
         "scenarios": float(len(rows)),
-        "mcts_success_rate": float(np.mean([r["found"] for r in rows])),
-        "mcts_quality_rate": len(met) / len(with_target) if with_target else None,
-        "mcts_censored_median_s": mcts_median,
-        "mcts_censored_p10_s": float(np.percentile(censored, 10)),
-        "mcts_censored_p90_s": float(np.percentile(censored, 90)),
-        "mcts_iterations_to_quality_median": _pct(iterations, 50),
+        "mcts_success_rate": mcts["success_rate"],
+        "mcts_quality_rate": quality["quality_rate"],
+        "mcts_censored_median_s": mcts["censored_median_s"],
+        "mcts_censored_p10_s": mcts["censored_p10_s"],
+        "mcts_censored_p90_s": mcts["censored_p90_s"],
+        "mcts_iterations_to_quality_median": quality["median_iterations_to_quality"],
     }
     cost_ratios = []
     for r in rows:
@@ -93,11 +88,14 @@ def group_metrics(
     out["cost_ratio_mean"] = float(np.mean(cost_ratios)) if cost_ratios else None
     baselines = sorted({name for r in rows for name in refs[r["key"]]})
     for name in baselines:
-        base = [refs[r["key"]][name] for r in rows if name in refs[r["key"]]]
-        median = float(np.median([b["censored_time_s"] for b in base]))
-        out[f"{name}_success_rate"] = float(np.mean([b["found"] for b in base]))
-        out[f"{name}_censored_median_s"] = median
-        out[f"ratio_vs_{name}"] = mcts_median / median if median > 0 else None
+        base = statistics.planner_stats(
+            [refs[r["key"]][name] for r in rows if name in refs[r["key"]]]
+        )
+        out[f"{name}_success_rate"] = base["success_rate"]
+        out[f"{name}_censored_median_s"] = base["censored_median_s"]
+        out[f"ratio_vs_{name}"] = statistics.ratio(
+            mcts["censored_median_s"], base["censored_median_s"]
+        )
     return out
 
 
