@@ -9,6 +9,7 @@ defaults:
   - planner@hybrid_astar: hybrid_astar   # the evaluation's baselines (train.eval.baselines)
   - planner@hybrid_astar_tuned: hybrid_astar_tuned
   - planner@mcts: mcts                   # MCTS in planning mode, for the evaluation
+  # (the evaluation's planners plan with its one time limit, train.eval.time_limit_s)
   - planner@selfplay: mcts               # MCTS in training mode, for self-play
   - planner@demonstrator: hybrid_astar_tuned  # completes self-play searches that find no path
   - _self_
@@ -18,11 +19,6 @@ defaults:
   - tracking: local
   - override hydra/job_logging: disabled
   - override hydra/hydra_logging: disabled
-
-# The evaluation plans with its own time limits (a miss counts at train.eval.mcts_time_limit_s).
-mcts: {time_limit_s: "${train.eval.mcts_time_limit_s}"}
-hybrid_astar: {time_limit_s: "${train.eval.hybrid_time_limit_s}"}
-hybrid_astar_tuned: {time_limit_s: "${train.eval.hybrid_time_limit_s}"}
 
 # A demonstration is a teacher, not a timing: a budget long enough for hard car parks.
 demonstrator: {time_limit_s: 5.0}

@@ -5,8 +5,6 @@
 defaults:
   - hybrid_astar_tuned_schema
   - _self_
-name: hybrid_astar_tuned
-direction: from_goal   # plan from the parking spot out, as the paper deploys it
 # 0.5 m / 5 deg cells: one state per cell floods far less of a car park than 0.1 m / 0.01 rad;
 # states of cut motions (tight slots) stay apart on a 20x finer grid (2.5 cm / 0.25 deg).
 discretisation: {xy_m: 0.5, yaw_rad: 0.0873, tight_factor: 20}

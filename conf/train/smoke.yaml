@@ -15,8 +15,7 @@ train:
     every_steps: 20
     num_scenarios: 6   # 3 aisle, 3 lot: one of each kind, at the normal level
     levels: [normal]
-    mcts_time_limit_s: 2.0
-    hybrid_time_limit_s: 4.0
+    time_limit_s: 2.0
     plots: 1
 selfplay:
   max_expansions: 120

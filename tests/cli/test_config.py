@@ -51,11 +51,12 @@ def test_train_configs_build(overrides):
     assert setup.ctx.selfplay_mcts.mode.value == "training"
     assert setup.ctx.eval_mcts.mode.value == "planning"
     assert setup.train.eval.num_scenarios >= 1
-    # The evaluation's planners carry its time limits (nothing replaces them later).
-    assert setup.ctx.eval_mcts.time_limit_s == setup.train.eval.mcts_time_limit_s
+    # MCTS and the baselines plan the evaluation with its one time limit, on the test split.
+    assert setup.ctx.eval_mcts.time_limit_s == setup.train.eval.time_limit_s
     assert [name for name, _ in setup.ctx.baselines] == list(setup.train.eval.baselines)
     for _, cfg in setup.ctx.baselines:
-        assert cfg.time_limit_s == setup.train.eval.hybrid_time_limit_s
+        assert cfg.time_limit_s == setup.train.eval.time_limit_s
+    assert setup.train.eval.split == "test"
 
 
 def test_the_eval_baselines_and_a_lot_budget_build():
@@ -75,18 +76,26 @@ def test_the_eval_baselines_and_a_lot_budget_build():
     assert setup.ctx.selfplay_for("aisle") == setup.ctx.selfplay_mcts
     with pytest.raises(ConfigError, match="unknown baseline 'astar'"):
         training_setup(compose_plain("train", ["train.eval.baselines=[astar]"]))
-    with pytest.raises(ConfigError, match="hybrid_astar_tuned.time_limit_s is 3.0 but"):
+    with pytest.raises(ConfigError, match="hybrid_astar_tuned.time_limit_s is 3.0, but"):
         training_setup(compose_plain("train", ["hybrid_astar_tuned.time_limit_s=3.0"]))
     with pytest.raises(ConfigError, match="floor x cells must be <= 1"):
         training_setup(compose_plain("train", ["train.curriculum.floor=0.2"]))
 
 
-def test_an_eval_planner_limit_that_disagrees_with_train_eval_is_refused():
+def test_an_eval_planner_limit_of_its_own_is_refused_for_train_eval_time_limit():
     root = compose_plain("train", ["mcts.time_limit_s=3.0"])
-    with pytest.raises(ConfigError, match="mcts.time_limit_s is 3.0 but"):
+    with pytest.raises(
+        ConfigError, match="mcts.time_limit_s is 3.0, but .*train.eval.time_limit_s"
+    ):
         training_setup(root)
-    setup = training_setup(compose_plain("train", ["train.eval.mcts_time_limit_s=3.0"]))
+    setup = training_setup(compose_plain("train", ["train.eval.time_limit_s=3.0"]))
     assert setup.ctx.eval_mcts.time_limit_s == 3.0
+    assert {cfg.time_limit_s for _, cfg in setup.ctx.baselines} == {3.0}
+
+
+def test_a_selfplay_leaf_batch_is_refused_where_training_mode_would_ignore_it():
+    with pytest.raises(ConfigError, match="selfplay.leaf_batch is 4, but .*planning mode only"):
+        training_setup(compose_plain("train", ["selfplay.leaf_batch=4"]))
 
 
 def test_selfplay_must_be_training_mode():
@@ -125,6 +134,7 @@ def test_group_yaml_keeps_only_what_differs_from_the_dataclass_defaults():
     for name, default in [
         ("planner/hybrid_astar", HybridAStarConfig()),
         ("planner/mcts", MCTSConfig()),
+        ("planner/mcts_paper", MCTSConfig()),
         ("net/default", NetConfig()),
         ("net/small", NetConfig()),
         ("train/default", TrainConfig()),

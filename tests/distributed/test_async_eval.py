@@ -28,7 +28,7 @@ pytestmark = pytest.mark.ray
 # (these small episodes give few rows): what the evaluation costs the learner is then what shows.
 BOTH_LAYOUTS = [
     "train.eval.num_scenarios=6",
-    "train.eval.mcts_time_limit_s=2.0",
+    "train.eval.time_limit_s=2.0",
     "train.eval.worker_share=0.5",
     "train.train_ratio=40",
 ]
@@ -91,6 +91,12 @@ def test_the_learner_trains_while_an_evaluation_runs_and_metrics_are_per_layout(
     for step in steps:
         mine = [r for r in rows if r["step"] == step]
         assert len(mine) == 6 and {r["learner_step"] for r in mine} == {step}
+    # On the test split (best.pt is chosen by them; the benchmark reports val), MCTS and the
+    # baseline planned with the one time limit.
+    refs = json.loads((run_dir / "eval_reference.json").read_text())
+    baseline_rows = [row for by in refs.values() for row in by.values()]
+    assert {r["split"] for r in rows + baseline_rows} == {"test"}
+    assert {r["time_limit_s"] for r in rows + baseline_rows} == {2.0}
     # Per layout and the hard tier, at the evaluations' own steps, in MLflow.
     client, run = mlflow_run(run_dir)
     for group in ("all", "aisle", "lot", "hard"):

@@ -1,19 +1,31 @@
 """The in-training evaluation without Ray: per-layout and hard-tier metrics, the best-model key,
-an evaluation round's bookkeeping and its checkpoint state, the reference cache."""
+an evaluation round's bookkeeping and its checkpoint state, the reference cache, its scenarios
+(the test split, apart from the benchmark's val) and its cold caches."""
 
 import io
+from dataclasses import replace
 
 import numpy as np
 import pytest
 import torch
+from helpers import compose_train
 
+from parkzero.composition.jobs import BenchOptions
+from parkzero.distributed import tasks
 from parkzero.distributed.evaluation import (
     EvaluationRound,
+    TrainingEvaluation,
     _as_baseline_rows,
     best_key,
     eval_groups,
     eval_metrics,
 )
+from parkzero.distributed.run_dir import RunDir
+from parkzero.distributed.settings import EvalConfig
+from parkzero.distributed.setup import training_setup
+from parkzero.learning.net import NetworkEvaluator, PolicyValueNet
+from parkzero.scenario import Level, ParkingKind, SceneLayout
+from parkzero.scenario.generator import GeneratorConfig, generate_spec
 from protocol_rows import protocol_row
 
 
@@ -115,3 +127,73 @@ def test_a_reference_cache_of_one_row_per_scenario_reads_as_that_baselines():
     assert _as_baseline_rows(old) == {"k": {"hybrid_astar": old["k"]}}
     new = {"k": {"hybrid_astar_tuned": _ref("k")}}
     assert _as_baseline_rows(new) == new
+
+
+def test_the_evaluation_chooses_on_the_test_split_apart_from_the_reported_val_scenarios():
+    """best.pt is chosen by the evaluation's rows: none of its scenarios is one the benchmark
+    reports (README, Results: 324 val scenarios of both layouts and every level)."""
+    specs = EvalConfig().scenarios.specs()
+    assert len(specs) == 72 and {s.split for s in specs} == {"test"}
+    reported = BenchOptions(
+        layouts=tuple(SceneLayout), levels=tuple(Level), split="val", n=324
+    ).scenarios.specs()
+    assert not {s.key for s in specs} & {s.key for s in reported}
+    # ... and not the same scenes under another name: the splits draw their own scenarios.
+    first = specs[0]
+    same_cell = next(s for s in reported if (s.layout, s.kind, s.level) == (first.layout,
+                     first.kind, first.level) and s.index == first.index)  # fmt: skip
+    a, b = generate_spec(first, GeneratorConfig()), generate_spec(same_cell, GeneratorConfig())
+    assert a.start.as_array().tolist() != b.start.as_array().tolist()
+
+
+def _cache_row(spec, limit_s, planner="hybrid_astar_tuned"):
+    return protocol_row(spec.key, planner, limit_s=limit_s, split=spec.split, index=spec.index)
+
+
+def test_cached_references_count_only_for_this_evaluations_scenarios_and_time_limit(tmp_path):
+    """A run directory from before (its references on val scenarios, or at another limit) does
+    not lend them to this evaluation: those are planned again, and the cache keeps only what
+    this evaluation uses."""
+    cfg = EvalConfig(num_scenarios=3, layouts=(SceneLayout.AISLE,), kinds=(ParkingKind.PARALLEL,),
+                     levels=(Level.NORMAL,), time_limit_s=5.0)  # fmt: skip
+    fresh, stale, _missing = cfg.scenarios.specs()
+    old_val = replace(fresh, split="val")
+    dirs = RunDir(tmp_path)
+    dirs.write_references(
+        {
+            fresh.key: {"hybrid_astar_tuned": _cache_row(fresh, 5.0)},
+            stale.key: {"hybrid_astar_tuned": _cache_row(stale, 10.0)},
+            old_val.key: {"hybrid_astar_tuned": _cache_row(old_val, 5.0)},
+        }
+    )
+    evaluation = TrainingEvaluation(cfg, None, dirs, None)
+    sent = []
+
+    def run(calls):
+        sent.extend(calls)
+        return [_cache_row(spec, 5.0, name) for _, (spec, name) in calls]
+
+    assert evaluation.load_references(run) == 2
+    assert [spec.key for _, (spec, _) in sent] == [s.key for s in cfg.scenarios.specs()[1:]]
+    cached = dirs.read_references()
+    assert sorted(cached) == sorted(s.key for s in cfg.scenarios.specs())
+    assert {row["time_limit_s"] for by in cached.values() for row in by.values()} == {5.0}
+
+
+def test_every_evaluation_call_plans_from_cold_caches(tmp_path):
+    """Two rounds on the same scenario: each call gets an evaluator of its own, whose scene
+    raster is built during that call's plan (inside its planning time), as in a real plan; no
+    round plans with what the round before it cached."""
+    ctx = training_setup(compose_train(["train=smoke", "train.eval.time_limit_s=0.5"])).ctx
+    spec = EvalConfig().scenarios.specs()[0]
+    model = PolicyValueNet(ctx.features.num_channels, ctx.eval_mcts.actions.num_actions, ctx.net)
+    made = []
+
+    def new_evaluator():
+        made.append(NetworkEvaluator(model, ctx.features))
+        return made[-1]
+
+    rows = [tasks.evaluate(spec, None, new_evaluator, ctx, 0.05) for _round in range(2)]
+    assert len(made) == 2 and made[0] is not made[1]
+    assert [ev.renderer.cache_misses for ev in made] == [1, 1]
+    assert all(r["key"] == spec.key and r["time_limit_s"] == 0.5 for r in rows)

@@ -98,10 +98,9 @@ def test_selfplay_shards_train_the_learner_and_a_checkpoint_resumes_it(ctx, tmp_
 
 def test_reference_and_evaluation_rows_are_the_benchmark_protocol(ctx):
     spec = round_robin(("perpendicular",), ("normal",), "val", 1)[0]
-    worlds = tasks.WorldCache(ctx)
-    ref = tasks.reference(spec, ctx, worlds, "hybrid_astar_tuned")
+    ref = tasks.reference(spec, ctx, "hybrid_astar_tuned")
     assert ref["key"] == spec.key and ref["planner"] == "hybrid_astar_tuned"
-    row = tasks.evaluate(spec, ref, _evaluator(ctx), ctx, worlds, 0.05, keep_path=True)
+    row = tasks.evaluate(spec, ref, lambda: _evaluator(ctx), ctx, 0.05, keep_path=True)
     assert row["planner"] == "mcts" and row["key"] == spec.key
     if ref["found"]:
         assert row["target_cost"] == pytest.approx(ref["cost"] * 1.05)

@@ -30,7 +30,6 @@ class SelfPlayWorker:
         replay_dir: str,
         ctx: tasks.TaskContext,
         torch_threads: int = 1,
-        eval_scenarios: int = 64,
     ):
         torch.set_num_threads(torch_threads)
         self.worker_id = worker_id
@@ -46,13 +45,8 @@ class SelfPlayWorker:
         # other.
         self.eval_model = PolicyValueNet(ctx.features.num_channels, num_actions, ctx.net)
         self.eval_model.eval()
-        self.eval_evaluator = NetworkEvaluator(self.eval_model, ctx.features)
         self.eval_version: int | None = None
-        self.worlds = tasks.WorldCache(ctx)
-        # The evaluation's scenarios come back every round: their worlds are kept apart, all of
-        # them (a lot world is about 1.5 MB and 0.2-0.5 s to build), so self-play's do not push
-        # them out.
-        self.eval_worlds = tasks.WorldCache(ctx, max_items=max(1, eval_scenarios))
+        self.worlds = tasks.WorldCache(ctx)  # self-play's; an evaluation call builds its own
 
     @staticmethod
     def _load(model, current: int | None, version: int, weights_box: list) -> int:
@@ -86,7 +80,7 @@ class SelfPlayWorker:
         return stats
 
     def reference(self, spec: ScenarioSpec, baseline: str) -> dict:
-        return tasks.reference(spec, self.ctx, self.eval_worlds, baseline)
+        return tasks.reference(spec, self.ctx, baseline)
 
     def evaluate(
         self,
@@ -97,10 +91,16 @@ class SelfPlayWorker:
         epsilon: float,
         keep_path: bool,
     ) -> dict:
-        """One evaluation scenario with the weights of learner step `version`; the row says it."""
+        """One evaluation scenario with the weights of learner step `version`, from cold caches
+        (tasks.evaluate); the row says the step."""
         self.eval_version = self._load(self.eval_model, self.eval_version, version, weights_box)
         row = tasks.evaluate(
-            spec, ref, self.eval_evaluator, self.ctx, self.eval_worlds, epsilon, keep_path
+            spec,
+            ref,
+            lambda: NetworkEvaluator(self.eval_model, self.ctx.features),
+            self.ctx,
+            epsilon,
+            keep_path,
         )
         row["learner_step"] = int(version)
         row["worker_id"] = self.worker_id

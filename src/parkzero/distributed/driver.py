@@ -183,7 +183,6 @@ class Driver:
                 str(self.dirs.replay),
                 self.setup.ctx,
                 self.cfg.worker_torch_threads,
-                len(self.evaluation.specs),
             )
             for i in range(self.cfg.num_workers)
         ]

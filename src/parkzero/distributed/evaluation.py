@@ -1,12 +1,14 @@
 """The in-training evaluation: MCTS with the weights of one learner step against the Hybrid A*
-baselines on fixed validation scenarios, by the benchmark's protocol, and the Fig. 5a numbers.
+baselines on fixed scenarios of the test split (best.pt is chosen by them; the benchmark reports
+the val split), by the benchmark's protocol, and the Fig. 5a numbers.
 
-The baselines' rows do not change during a run, so they are computed once and cached in the run
-directory; each evaluation runs MCTS only, to the quality of the best path the baselines found
-(`protocol.best_reference`). An evaluation is an `EvaluationRound`: the weights and learner step it
-was submitted with, its calls, and the rows back so far. The driver runs its calls on the
-self-play workers beside self-play and collects them as they finish; this module builds the calls
-and turns the rows into metrics (overall, per layout and for the hard tier), history, the
+The baselines' rows do not change during a run, so they are computed once (with the evaluation's
+one time limit, MCTS's too) and cached in the run directory; each evaluation runs MCTS only, to
+the quality of the best path the baselines found (`protocol.best_reference`), every call from
+cold caches (`tasks.evaluate`). An evaluation is an `EvaluationRound`: the weights and learner
+step it was submitted with, its calls, and the rows back so far. The driver runs its calls on the
+self-play workers beside self-play and collects them as they finish; this module builds the
+calls and turns the rows into metrics (overall, per layout and for the hard tier), history, the
 best-model choice and figures.
 """
 
@@ -209,8 +211,21 @@ class TrainingEvaluation:
 
     def load_references(self, run: RunCalls, on_compute: Callable[[], None] = lambda: None) -> int:
         """Read the cached baseline rows; compute and cache the missing ones (calling on_compute
-        first); how many were missing."""
-        self.references = _as_baseline_rows(self.dirs.read_references())
+        first); how many were missing.
+
+        A cached row counts only for a scenario of this evaluation (its key names the split and
+        index) planned with this evaluation's time limit: a run directory from before (val
+        scenarios, the baselines at another limit) gets its references planned again."""
+        keys = {s.key for s in self.specs}
+        self.references = {
+            key: {
+                name: row
+                for name, row in rows.items()
+                if row.get("time_limit_s") == self.cfg.time_limit_s
+            }
+            for key, rows in _as_baseline_rows(self.dirs.read_references()).items()
+            if key in keys
+        }
         missing = [
             (s, name)
             for s in self.specs

@@ -49,27 +49,29 @@ BEST_GROUPS = ("hard", "all", "aisle", "lot")
 
 @dataclass(frozen=True, slots=True)
 class EvalConfig:
-    """Fixed validation scenarios: MCTS with the weights of one learner step against the Hybrid A*
-    baselines (computed once per run, cached), every K steps, by the benchmark's protocol
-    (composition.protocol). Its calls run on the self-play workers beside self-play."""
+    """Fixed scenarios: MCTS with the weights of one learner step against the Hybrid A* baselines
+    (computed once per run, cached), every K steps, by the benchmark's protocol
+    (composition.protocol). Its calls run on the self-play workers beside self-play.
 
-    every_steps: int = 200
+    best.pt is chosen by these rows, so they come from the test split: the benchmark reports the
+    val split (README, Results), which no choice made in training has seen."""
+
+    every_steps: int = 500
     # Round-robin over layouts x kinds x levels, so any prefix is balanced: 72 = 4 of each of
     # the 18 cells, 60 of them in the hard tier (every lot scene, aisle complex and extreme).
     num_scenarios: int = 72
     layouts: tuple[SceneLayout, ...] = ALL_LAYOUTS
     kinds: tuple[ParkingKind, ...] = ALL_KINDS
     levels: tuple[Level, ...] = ALL_LEVELS
-    split: str = "val"
+    split: str = "test"
     start_index: int = 0
     # MCTS's target is the best path these found (protocol.best_reference). The tuned one alone
     # by default: the paper's 0.1 m / 0.01 rad baseline takes up to its 10 s limit per lot scene.
     baselines: tuple[str, ...] = ("hybrid_astar_tuned",)
     epsilon: float = 0.05  # MCTS meets the quality when its C_path <= (1 + epsilon) x the target's
-    # The evaluation's time limits: the `mcts` and baseline blocks of the training config must
-    # plan with these (conf/train.yaml sets them so); a miss counts at its limit.
-    mcts_time_limit_s: float = 5.0
-    hybrid_time_limit_s: float = 10.0
+    # The evaluation's one time limit, MCTS's and the baselines' (distributed/setup.py gives it
+    # to the `mcts` and baseline blocks, whose own time_limit_s it replaces): a miss counts at it.
+    time_limit_s: float = 5.0
     # While an evaluation runs, at most this share of the workers' task slots (at least one)
     # run its calls; the others go on with self-play, so the learner keeps getting new rows.
     worker_share: float = 0.5
@@ -84,8 +86,7 @@ class EvalConfig:
         _positive_int("train.eval", "plots", self.plots, 0)
         _positive_int("train.eval", "start_index", self.start_index, 0)
         _positive("train.eval", "epsilon", self.epsilon, allow_zero=True)
-        _positive("train.eval", "mcts_time_limit_s", self.mcts_time_limit_s)
-        _positive("train.eval", "hybrid_time_limit_s", self.hybrid_time_limit_s)
+        _positive("train.eval", "time_limit_s", self.time_limit_s)
         _positive("train.eval", "worker_share", self.worker_share)
         if self.worker_share > 1:
             raise ValueError(f"train.eval.worker_share must be <= 1, got {self.worker_share!r}")
@@ -177,7 +178,8 @@ class LayoutBudgets:
 
 @dataclass(frozen=True, slots=True)
 class TrainConfig:
-    max_learner_steps: int = 3000
+    # more steps than fit the time budget on 2 cores: the budget ends a run
+    max_learner_steps: int = 6000
     time_budget_s: float = 1800.0  # the run ends (cleanly, with a final evaluation) after this
     num_workers: int = 2
     episodes_per_task: int = 4  # searches one task advances in lockstep (batched evaluation)
@@ -195,7 +197,8 @@ class TrainConfig:
     min_replay_rows: int = 256
     window_rows: int = 20_000
     steps_per_update: int = 10
-    checkpoint_every_steps: int = 100
+    # a crash loses at most this many steps; each checkpoint stalls training
+    checkpoint_every_steps: int = 250
     seed: int = 0
     worker_torch_threads: int = 1
     learner_torch_threads: int = 1

@@ -7,7 +7,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 from parkzero.composition.build import build
-from parkzero.composition.planners import planner_config, shared_settings
+from parkzero.composition.planners import (
+    PlannerConfig,
+    SharedSettings,
+    planner_config,
+    shared_settings,
+)
 from parkzero.distributed.settings import ClusterConfig, EvalConfig, TrainConfig
 from parkzero.distributed.tasks import TaskContext
 from parkzero.errors import ConfigError
@@ -15,7 +20,6 @@ from parkzero.learning.features import FeatureConfig
 from parkzero.learning.learner import LearnerConfig
 from parkzero.learning.net import NetConfig
 from parkzero.learning.samples import SampleConfig
-from parkzero.planning.hybrid_astar import HybridAStarConfig
 from parkzero.planning.mcts import MCTSConfig, SearchMode
 from parkzero.tracking import TrackingConfig, local_store
 
@@ -36,17 +40,27 @@ class TrainingSetup:
     temp_dir: str | None = None
 
 
-def _check_eval_limit(
-    planner: HybridAStarConfig | MCTSConfig, path: str, limit_s: float, key: str
-) -> None:
-    # The evaluation plans with its own time limits (train.eval.*_time_limit_s, where a miss is
-    # censored); a planner block that says otherwise would be overridden without a word.
-    if planner.time_limit_s != limit_s:
-        raise ConfigError(
-            f"{path}.time_limit_s is {planner.time_limit_s} but the evaluation plans with "
-            f"train.eval.{key} = {limit_s}; set one value (conf/train.yaml makes "
-            f"{path}.time_limit_s follow train.eval.{key})"
-        )
+def _left_at_default(cfg: PlannerConfig, path: str, name: str, why: str) -> None:
+    """Refuse a planner setting the training run replaces or cannot use: one that differs from
+    the planner's default was set by the user, and would be dropped without a word."""
+    value, default = getattr(cfg, name), getattr(type(cfg)(), name)
+    if value != default:
+        raise ConfigError(f"{path}.{name} is {value!r}, but {why}; leave it at {default!r}")
+
+
+def _eval_planner(
+    root: Mapping, shared: SharedSettings, name: str, limit_s: float
+) -> PlannerConfig:
+    """An evaluation planner (MCTS, a baseline) with the evaluation's one time limit."""
+    cfg = planner_config(root.get(name), shared, name, name)
+    _left_at_default(
+        cfg,
+        name,
+        "time_limit_s",
+        f"the evaluation plans MCTS and its baselines with one time limit, "
+        f"train.eval.time_limit_s ({limit_s}): set that",
+    )
+    return replace(cfg, time_limit_s=limit_s)
 
 
 def training_setup(root: Mapping, composed: dict | None = None) -> TrainingSetup:
@@ -56,14 +70,17 @@ def training_setup(root: Mapping, composed: dict | None = None) -> TrainingSetup
     selfplay = planner_config(root.get("selfplay"), shared, "selfplay", "mcts")
     if not isinstance(selfplay, MCTSConfig) or selfplay.mode != SearchMode.TRAINING:
         raise ConfigError(f"selfplay.mode must be 'training', got {selfplay.mode.value!r}")
-    eval_mcts = planner_config(root.get("mcts"), shared, "mcts", "mcts")
+    _left_at_default(
+        selfplay,
+        "selfplay",
+        "leaf_batch",
+        "it batches one search's leaves in planning mode only; self-play batches across its "
+        "searches in lockstep instead (train.episodes_per_task)",
+    )
     e: EvalConfig = train.eval
-    _check_eval_limit(eval_mcts, "mcts", e.mcts_time_limit_s, "mcts_time_limit_s")
-    baselines = []
-    for name in e.baselines:  # the baselines the evaluation's target comes from
-        cfg = planner_config(root.get(name), shared, name, name)
-        _check_eval_limit(cfg, name, e.hybrid_time_limit_s, "hybrid_time_limit_s")
-        baselines.append((name, cfg))
+    eval_mcts = _eval_planner(root, shared, "mcts", e.time_limit_s)
+    # the baselines the evaluation's target comes from
+    baselines = [(name, _eval_planner(root, shared, name, e.time_limit_s)) for name in e.baselines]
     if eval_mcts.mode != SearchMode.PLANNING:
         raise ConfigError(f"mcts.mode must be 'planning', got {eval_mcts.mode.value!r}")
     samples = build(SampleConfig, root.get("samples"), "samples")

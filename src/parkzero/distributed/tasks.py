@@ -7,7 +7,7 @@ Reference planning and evaluation are the benchmark's protocol (composition.prot
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,8 +76,14 @@ class TaskContext:
         )
 
 
+def build_case(spec: ScenarioSpec, ctx: TaskContext) -> tuple[Scenario, CollisionWorld]:
+    """A scenario and its collision world, built as a benchmark case builds them."""
+    scenario = generate_spec(spec, ctx.generator)
+    return scenario, CollisionWorld(scenario, ctx.collision)
+
+
 class WorldCache:
-    """Collision worlds are built once per scenario and reused across tasks."""
+    """Self-play's collision worlds are built once per scenario and reused across tasks."""
 
     def __init__(self, ctx: TaskContext, max_items: int = 64) -> None:
         self.ctx, self.max_items = ctx, max_items
@@ -86,8 +92,7 @@ class WorldCache:
     def get(self, spec: ScenarioSpec) -> tuple[Scenario, CollisionWorld]:
         hit = self._items.get(spec.key)
         if hit is None:
-            scenario = generate_spec(spec, self.ctx.generator)
-            hit = (scenario, CollisionWorld(scenario, self.ctx.collision))
+            hit = build_case(spec, self.ctx)
             if len(self._items) >= self.max_items:
                 self._items.pop(next(iter(self._items)))
             self._items[spec.key] = hit
@@ -150,27 +155,30 @@ def play(
     return samples, stats
 
 
-def reference(
-    spec: ScenarioSpec, ctx: TaskContext, worlds: WorldCache, baseline: str = "hybrid_astar_tuned"
-) -> dict:
+def reference(spec: ScenarioSpec, ctx: TaskContext, baseline: str = "hybrid_astar_tuned") -> dict:
     """One Hybrid A* baseline on one evaluation scenario (cached by the driver for the whole
     run): its row."""
-    scenario, world = worlds.get(spec)
+    scenario, world = build_case(spec, ctx)
     return run_reference(spec, scenario, world, ctx.baseline(baseline), baseline).row
 
 
 def evaluate(
     spec: ScenarioSpec,
     reference_row: dict | None,
-    evaluator: Evaluator,
+    new_evaluator: Callable[[], Evaluator],
     ctx: TaskContext,
-    worlds: WorldCache,
     epsilon: float,
     keep_path: bool = False,
 ) -> dict:
     """MCTS in planning mode until it meets the reference's quality (the best baseline path, or
-    its time limit): its row, with the path and some visited poses for a figure if keep_path."""
-    scenario, world = worlds.get(spec)
+    its time limit): its row, with the path and some visited poses for a figure if keep_path.
+
+    Every call plans from nothing, as a benchmark case does: a world built for it, and an
+    evaluator from new_evaluator() whose caches (a scene's feature raster, its route grids)
+    start empty, so building them counts in the planning time; an evaluation round that reused
+    the last round's would time a warm search that no real plan gets."""
+    scenario, world = build_case(spec, ctx)
+    evaluator = new_evaluator()
     run = run_to_quality(spec, scenario, world, ctx.eval_mcts, evaluator, reference_row, epsilon)
     row = run.row
     if keep_path and row["found"]:

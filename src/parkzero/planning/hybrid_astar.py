@@ -49,7 +49,7 @@ class HybridAStarConfig:
     cost: CostWeights = CostWeights()
     time_limit_s: float = 10.0
     max_expansions: int = 1_000_000
-    direction: Direction = Direction.FORWARD
+    direction: Direction = Direction.FROM_GOAL  # from the parking spot out, as the paper deploys it
     connector: Connector = Connector.REEDS_SHEPP
     heuristic_grid_m: float = 0.2  # node spacing of the 2-D obstacle-aware distance grid
     # Rear-axle clearance a grid node needs; None = min(rear overhang, front, width / 2), the

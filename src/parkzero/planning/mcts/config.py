@@ -32,7 +32,7 @@ class MCTSConfig:
     discretisation: Discretisation = field(default_factory=Discretisation)
     cost: CostWeights = field(default_factory=CostWeights)
     mode: SearchMode = SearchMode.PLANNING
-    direction: Direction = Direction.FORWARD
+    direction: Direction = Direction.FROM_GOAL  # from the parking spot out, as the paper deploys it
     connector: Connector = Connector.REEDS_SHEPP
     c_puct: float = 1.25
     # eq. (5): V = alpha0 * v - C_path / cost_scale (C_path >= 0 here, the paper's negative reward),
@@ -48,13 +48,17 @@ class MCTSConfig:
     max_connect_length_m: float = 40.0
     # After a leaf is evaluated, also test the connection of its this-many most probable children
     # (by the new priors), so a path through a child is found one or more iterations before the
-    # search would select that child. 0 = test only the selected leaf, as the paper does.
-    connect_children: int = 0
-    # Planning mode: select up to this many leaves before one batched evaluator call, each
+    # search would select that child: the search makes the same selections and finds a path in
+    # no more iterations (README, Results). 0 = test only the selected leaf, as the paper does
+    # (conf/planner/mcts_paper.yaml).
+    connect_children: int = 3
+    # Planning mode only: select up to this many leaves before one batched evaluator call, each
     # selection seeing the ones before it as losses in flight (virtual loss: every edge on the way
-    # to a waiting leaf counts one more visit of value virtual_loss_value). 1: one leaf per call,
-    # the paper's loop. Self-play batches across searches instead (run_lockstep).
-    leaf_batch: int = 1
+    # to a waiting leaf counts one more visit of value virtual_loss_value): the same paths in
+    # about as many iterations, for a quarter of the network calls (README, Components). 1: one
+    # leaf per call, the paper's loop. Training mode batches across searches instead
+    # (run_lockstep); parkzero-train refuses another value for self-play.
+    leaf_batch: int = 8
     virtual_loss_value: float = -1.0
     dirichlet_alpha: float = 0.3
     dirichlet_fraction: float = 0.25

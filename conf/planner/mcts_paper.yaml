@@ -1,0 +1,8 @@
+# MCTS as the paper runs it: where the shipped defaults (MCTSConfig, planning/mcts/config.py)
+# go further, the paper's rule. `parkzero-plan planner=mcts_paper`, or in a benchmark
+# `planner@mcts=mcts_paper` (its rows stay `mcts`).
+defaults:
+  - mcts_schema
+  - _self_
+connect_children: 0   # test the connection of the selected leaf only
+leaf_batch: 1         # one leaf per network call
