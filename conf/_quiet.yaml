@@ -1,4 +1,5 @@
-# No Hydra output directories or log files for the one-shot tools: they write only to out=.
+# No Hydra output directories or log files: every tool writes only where it is told (out=,
+# run_dir=).
 hydra:
   run: {dir: .}
   output_subdir: null

@@ -17,6 +17,7 @@ defaults:
   - train: default
   - cluster: local
   - tracking: local
+  - _quiet
   - override hydra/job_logging: disabled
   - override hydra/hydra_logging: disabled
 
@@ -33,7 +34,3 @@ selfplay:
 # The small net's input (net: small): a coarser, smaller crop keeps a node's evaluation cheap, and
 # planning time is the metric.
 features: {grid_size: 32, resolution_m: 1.0}
-
-hydra:
-  run: {dir: .}
-  output_subdir: null
