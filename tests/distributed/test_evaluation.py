@@ -1,52 +1,51 @@
 """The in-training evaluation without Ray: per-layout and hard-tier metrics, the best-model key,
-an evaluation round's bookkeeping and its checkpoint state, the reference cache."""
+an evaluation round's bookkeeping and its checkpoint state, the reference cache, its scenarios
+(the test split, apart from the benchmark's val) and its cold caches."""
 
 import io
+from dataclasses import replace
 
 import numpy as np
 import pytest
 import torch
+from helpers import compose_train
 
+from parkzero.composition.jobs import BenchOptions
+from parkzero.distributed import tasks
 from parkzero.distributed.evaluation import (
     EvaluationRound,
+    TrainingEvaluation,
     _as_baseline_rows,
     best_key,
     eval_groups,
     eval_metrics,
 )
+from parkzero.distributed.run_dir import RunDir
+from parkzero.distributed.settings import EvalConfig
+from parkzero.distributed.setup import training_setup
+from parkzero.learning.net import NetworkEvaluator, PolicyValueNet
+from parkzero.scenario import Level, ParkingKind, SceneLayout
+from parkzero.scenario.generator import GeneratorConfig, generate_spec
+from protocol_rows import protocol_row
 
 
-def _ref(key, found=True, time_s=1.0, cost=10.0, planner="hybrid_astar_tuned", limit_s=10.0):
-    return {
-        "key": key,
-        "planner": planner,
-        "found": found,
-        "cost": cost if found else None,
-        "planning_time_s": time_s,
-        "censored_time_s": time_s if found else limit_s,
-    }
+def _ref(key, found=True, time_s=1.0, cost=10.0, planner="hybrid_astar_tuned"):
+    return protocol_row(key, planner, found=found, time_s=time_s, cost=cost)
 
 
-def _row(key, layout, level, ttq, found=True, cost=10.0, iterations=4, limit_s=5.0):
-    return {
-        "key": key,
-        "layout": layout,
-        "level": level,
-        "found": found,
-        "cost": cost if found else None,
-        "target_cost": 10.5,
-        "time_to_quality_s": ttq,
-        "expansions_to_quality": iterations if ttq is not None else None,
-        "censored_time_s": ttq if ttq is not None else limit_s,
-        "time_limit_s": limit_s,
-    }
+def _mcts(key, layout, level, ttq, found=True, cost=10.0, iterations=4):
+    """MCTS at the evaluation's 5 s limit, its target the reference's quality (10.5)."""
+    return protocol_row(
+        key, layout=layout, level=level, found=found, cost=cost, target=10.5, ttq=ttq,
+        iterations=iterations, limit_s=5.0, time_s=ttq or 5.0,
+    )  # fmt: skip
 
 
 ROWS = [
-    _row("a", "aisle", "normal", 0.1),
-    _row("b", "aisle", "complex", 0.4, iterations=8),
-    _row("c", "lot", "normal", None, found=False),
-    _row("d", "lot", "extreme", 2.0, iterations=30, cost=10.2),
+    _mcts("a", "aisle", "normal", 0.1),
+    _mcts("b", "aisle", "complex", 0.4, iterations=8),
+    _mcts("c", "lot", "normal", None, found=False),
+    _mcts("d", "lot", "extreme", 2.0, iterations=30, cost=10.2),
 ]
 REFS = {
     "a": {"hybrid_astar_tuned": _ref("a", time_s=0.2)},
@@ -128,3 +127,73 @@ def test_a_reference_cache_of_one_row_per_scenario_reads_as_that_baselines():
     assert _as_baseline_rows(old) == {"k": {"hybrid_astar": old["k"]}}
     new = {"k": {"hybrid_astar_tuned": _ref("k")}}
     assert _as_baseline_rows(new) == new
+
+
+def test_the_evaluation_chooses_on_the_test_split_apart_from_the_reported_val_scenarios():
+    """best.pt is chosen by the evaluation's rows: none of its scenarios is one the benchmark
+    reports (README, Results: 324 val scenarios of both layouts and every level)."""
+    specs = EvalConfig().scenarios.specs()
+    assert len(specs) == 72 and {s.split for s in specs} == {"test"}
+    reported = BenchOptions(
+        layouts=tuple(SceneLayout), levels=tuple(Level), split="val", n=324
+    ).scenarios.specs()
+    assert not {s.key for s in specs} & {s.key for s in reported}
+    # ... and not the same scenes under another name: the splits draw their own scenarios.
+    first = specs[0]
+    same_cell = next(s for s in reported if (s.layout, s.kind, s.level) == (first.layout,
+                     first.kind, first.level) and s.index == first.index)  # fmt: skip
+    a, b = generate_spec(first, GeneratorConfig()), generate_spec(same_cell, GeneratorConfig())
+    assert a.start.as_array().tolist() != b.start.as_array().tolist()
+
+
+def _cache_row(spec, limit_s, planner="hybrid_astar_tuned"):
+    return protocol_row(spec.key, planner, limit_s=limit_s, split=spec.split, index=spec.index)
+
+
+def test_cached_references_count_only_for_this_evaluations_scenarios_and_time_limit(tmp_path):
+    """A run directory from before (its references on val scenarios, or at another limit) does
+    not lend them to this evaluation: those are planned again, and the cache keeps only what
+    this evaluation uses."""
+    cfg = EvalConfig(num_scenarios=3, layouts=(SceneLayout.AISLE,), kinds=(ParkingKind.PARALLEL,),
+                     levels=(Level.NORMAL,), time_limit_s=5.0)  # fmt: skip
+    fresh, stale, _missing = cfg.scenarios.specs()
+    old_val = replace(fresh, split="val")
+    dirs = RunDir(tmp_path)
+    dirs.write_references(
+        {
+            fresh.key: {"hybrid_astar_tuned": _cache_row(fresh, 5.0)},
+            stale.key: {"hybrid_astar_tuned": _cache_row(stale, 10.0)},
+            old_val.key: {"hybrid_astar_tuned": _cache_row(old_val, 5.0)},
+        }
+    )
+    evaluation = TrainingEvaluation(cfg, None, dirs, None)
+    sent = []
+
+    def run(calls):
+        sent.extend(calls)
+        return [_cache_row(spec, 5.0, name) for _, (spec, name) in calls]
+
+    assert evaluation.load_references(run) == 2
+    assert [spec.key for _, (spec, _) in sent] == [s.key for s in cfg.scenarios.specs()[1:]]
+    cached = dirs.read_references()
+    assert sorted(cached) == sorted(s.key for s in cfg.scenarios.specs())
+    assert {row["time_limit_s"] for by in cached.values() for row in by.values()} == {5.0}
+
+
+def test_every_evaluation_call_plans_from_cold_caches(tmp_path):
+    """Two rounds on the same scenario: each call gets an evaluator of its own, whose scene
+    raster is built during that call's plan (inside its planning time), as in a real plan; no
+    round plans with what the round before it cached."""
+    ctx = training_setup(compose_train(["train=smoke", "train.eval.time_limit_s=0.5"])).ctx
+    spec = EvalConfig().scenarios.specs()[0]
+    model = PolicyValueNet(ctx.features.num_channels, ctx.eval_mcts.actions.num_actions, ctx.net)
+    made = []
+
+    def new_evaluator():
+        made.append(NetworkEvaluator(model, ctx.features))
+        return made[-1]
+
+    rows = [tasks.evaluate(spec, None, new_evaluator, ctx, 0.05) for _round in range(2)]
+    assert len(made) == 2 and made[0] is not made[1]
+    assert [ev.renderer.cache_misses for ev in made] == [1, 1]
+    assert all(r["key"] == spec.key and r["time_limit_s"] == 0.5 for r in rows)
