@@ -1,0 +1,22 @@
+"""Types of the compiled planning core built from src/parkzero/core/ (see bindings.cpp there;
+parkzero.planning.reeds_shepp is its typed facade)."""
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+CORE_VERSION: int
+GEAR_EPS_M: float
+
+def rs_words(
+    start: Any, goal: Any, radius_m: float
+) -> list[tuple[str, tuple[float, ...], float]]: ...
+def dubins_words(
+    start: Any, goal: Any, radius_m: float
+) -> list[tuple[str, tuple[float, ...], float]]: ...
+def rs_shortest_length(start: Any, goal: Any, radius_m: float) -> float: ...
+def rs_shortest_lengths(starts: Any, goals: Any, radius_m: float) -> np.ndarray: ...
+def sample_paths(
+    starts: Any, paths: Sequence[Any], max_spacing_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]: ...

@@ -1,0 +1,33 @@
+// Poses along a word (any sequence of constant-curvature segments) at a maximum spacing,
+// integrated exactly per segment, segment junctions included.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "paths.hpp"
+
+namespace parkzero::core::sampling {
+
+// Segments at most this long are formula noise: they move the pose (the end stays exact) but
+// emit no samples and no gear, so they cannot inject a one-pose gear or steering flip.
+inline constexpr double kGearEpsM = 1e-9;
+
+struct Segment {
+    char kind;  // 'L', 'R' or 'S'
+    double length_m;
+};
+
+// Curvature (1/m) of a segment kind; throws std::invalid_argument for an unknown kind.
+double curvature(char kind, double radius_m);
+
+// Rows sample() writes: the start pose plus ceil(|length| / spacing) per segment longer than
+// kGearEpsM. Throws std::invalid_argument for an unknown kind or a non-finite length.
+std::size_t rows(const Segment* segments, std::size_t count, double radius_m, double spacing_m);
+
+// Writes rows() poses [x, y, yaw wrapped to (-pi, pi]], gears (+1/-1) and curvatures: the start
+// first (the gear and curvature of the first non-noise segment), the end pose last.
+void sample(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
+            double spacing_m, double* poses, std::int8_t* gears, double* curvatures);
+
+}  // namespace parkzero::core::sampling
