@@ -1,4 +1,5 @@
-"""Property tests for the Reeds–Shepp / Dubins module, with OMPL as the external oracle."""
+"""Property tests for the Reeds–Shepp / Dubins module (the compiled core behind its facade), with
+OMPL as the external oracle; tests/core/ compares the core with the Python code it replaced."""
 
 from __future__ import annotations
 
@@ -88,7 +89,8 @@ def test_vectorised_equals_scalar(rng):
     vector = shortest_lengths(starts, goals, RADIUS_M)
     scalar = np.array([shortest_length(s, g, RADIUS_M) for s, g in zip(starts, goals, strict=True)])
     assert vector.shape == (n,)
-    np.testing.assert_allclose(vector, scalar, rtol=0.0, atol=1e-9)
+    # One arithmetic for one pair and for many: equal to the bit.
+    np.testing.assert_array_equal(vector, scalar)
 
 
 def test_vectorised_broadcasts_single_goal(rng):
