@@ -44,7 +44,7 @@ double curvature(char kind, double radius_m) {
 std::size_t rows(const Segment* segments, std::size_t count, double radius_m, double spacing_m) {
     std::size_t n = 1;
     for (std::size_t i = 0; i < count; ++i) {
-        curvature(segments[i].kind, radius_m);
+        curvature(segments[i].kind, radius_m);  // refuses an unknown kind before anything is written
         if (!std::isfinite(segments[i].length_m)) {
             throw std::invalid_argument("segment length_m must be finite, got " +
                                         std::to_string(segments[i].length_m));

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -172,12 +173,9 @@ def sample_paths(
     """
     poses, gears, curvature, bounds = _core.sample_paths(start, paths, max_spacing_m)
     return [
-        SampledPath(
-            poses=poses[lo:hi], gears=gears[lo:hi], steer_curvature=curvature[lo:hi],
-            length_m=path.length_m,
-        )
-        for lo, hi, path in zip(bounds[:-1], bounds[1:], paths, strict=True)
-    ]  # fmt: skip
+        SampledPath(poses[lo:hi], gears[lo:hi], curvature[lo:hi], path.length_m)
+        for (lo, hi), path in zip(pairwise(bounds), paths, strict=True)
+    ]
 
 
 def dubins_all_words(start: Pose, goal: Pose, radius_m: float) -> list[Word]:
