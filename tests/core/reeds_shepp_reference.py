@@ -1,19 +1,20 @@
 """The pure-Python Reeds–Shepp and Dubins implementation the compiled core replaced: its oracle.
 
 parkzero.planning.reeds_shepp (over parkzero._core) must return what this returns, bit for bit:
-the same words in the same order with the same lengths, the same shortest lengths and the same
-sampled poses, so that a planner on the core decides as it did on this code
-(tests/core/test_reeds_shepp_core.py checks it). The types are the facade's.
+the same words in the same order with the same lengths, the same batched shortest lengths
+(`shortest_lengths`) and the same sampled poses, so that a planner on the core decides as it did
+on this code (tests/core/test_reeds_shepp_core.py checks it). The types are the facade's.
 
 The formulation follows Reeds & Shepp (1990) in the form popularised by OMPL's
 ``ReedsSheppStateSpace``: the goal is expressed in the start frame and scaled by ``1/radius``,
 then eight base formulas (families CSC, CCC, CCCC, CCSC, CCSCC) are evaluated under the
 timeflip / reflect / timeflip+reflect transforms, and CCC and CCSC additionally "backwards".
 
-Two evaluators are kept for the same maths: plain scalar functions (``_scalar_*``, used by
-``all_words``/``shortest_length``) and numpy functions (``_vec_*``) that evaluate every family
-across ``N`` pose pairs at once for ``shortest_lengths``, which the planners' heuristic called:
-their sums round differently, and the core reproduces each where it is used.
+Two evaluators of the same maths: plain scalar functions (``_scalar_*``, for ``all_words`` and
+``shortest_length``) and numpy functions (``_vec_*``) that evaluate every family across ``N``
+pose pairs at once for ``shortest_lengths``, the planners' heuristic. Their length sums round
+differently (e.g. |t| + |u| + |-u| + |v| against |t| + 2|u| + |v|): the core's words follow the
+first, its shortest lengths, one pair or many, the second (within 1e-9 of ``shortest_length``).
 """
 
 from __future__ import annotations
