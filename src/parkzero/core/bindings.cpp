@@ -70,7 +70,7 @@ Array pose_rows(py::handle obj, const char* name) {
 std::size_t rows_of(const Array& a) { return a.ndim() == 1 ? 1 : a.shape(0); }
 
 Pose single_pose(py::handle obj, const char* name) {
-    // Tuples and lists of three floats skip the array round trip (goal shots pass them often).
+    // Tuples and lists of three floats are read directly, without a round trip through numpy.
     if ((PyTuple_Check(obj.ptr()) || PyList_Check(obj.ptr())) && py::len(obj) == 3) {
         py::sequence seq = py::reinterpret_borrow<py::sequence>(obj);
         const double p[3] = {seq[0].cast<double>(), seq[1].cast<double>(), seq[2].cast<double>()};

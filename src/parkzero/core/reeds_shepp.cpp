@@ -135,32 +135,55 @@ struct Family {
     double (*driven)(const Tuv&);
 };
 
-double tuv_sum(const Tuv& s) { return std::fabs(s.t) + std::fabs(s.u) + std::fabs(s.v); }
+// Segment lengths of each family from its (t, u, v).
+void lengths_tuv(const Tuv& s, double* o) {
+    o[0] = s.t;
+    o[1] = s.u;
+    o[2] = s.v;
+}
+void lengths_tu_mu_v(const Tuv& s, double* o) {
+    o[0] = s.t;
+    o[1] = s.u;
+    o[2] = -s.u;
+    o[3] = s.v;
+}
+void lengths_tuuv(const Tuv& s, double* o) {
+    o[0] = s.t;
+    o[1] = s.u;
+    o[2] = s.u;
+    o[3] = s.v;
+}
+void lengths_t_half_uv(const Tuv& s, double* o) {
+    o[0] = s.t;
+    o[1] = -kHalfPi;
+    o[2] = s.u;
+    o[3] = s.v;
+}
+void lengths_t_half_u_half_v(const Tuv& s, double* o) {
+    o[0] = s.t;
+    o[1] = -kHalfPi;
+    o[2] = s.u;
+    o[3] = -kHalfPi;
+    o[4] = s.v;
+}
+
+// Driven lengths as the heuristic sums them.
+double driven_tuv(const Tuv& s) { return std::fabs(s.t) + std::fabs(s.u) + std::fabs(s.v); }
+double driven_t2uv(const Tuv& s) {
+    return std::fabs(s.t) + 2.0 * std::fabs(s.u) + std::fabs(s.v);
+}
+double driven_tuv_half(const Tuv& s) { return driven_tuv(s) + kHalfPi; }
+double driven_tuv_pi(const Tuv& s) { return driven_tuv(s) + kPi; }
 
 const Family kFamilies[] = {
-    {lpsplp, "LSL", 3, false,
-     [](const Tuv& s, double* o) { o[0] = s.t, o[1] = s.u, o[2] = s.v; }, tuv_sum},
-    {lpsprp, "LSR", 3, false,
-     [](const Tuv& s, double* o) { o[0] = s.t, o[1] = s.u, o[2] = s.v; }, tuv_sum},
-    {lprml, "LRL", 3, true,
-     [](const Tuv& s, double* o) { o[0] = s.t, o[1] = s.u, o[2] = s.v; }, tuv_sum},
-    {lpruplumrm, "LRLR", 4, false,
-     [](const Tuv& s, double* o) { o[0] = s.t, o[1] = s.u, o[2] = -s.u, o[3] = s.v; },
-     [](const Tuv& s) { return std::fabs(s.t) + 2.0 * std::fabs(s.u) + std::fabs(s.v); }},
-    {lprumlumrp, "LRLR", 4, false,
-     [](const Tuv& s, double* o) { o[0] = s.t, o[1] = s.u, o[2] = s.u, o[3] = s.v; },
-     [](const Tuv& s) { return std::fabs(s.t) + 2.0 * std::fabs(s.u) + std::fabs(s.v); }},
-    {lprmsmlm, "LRSL", 4, true,
-     [](const Tuv& s, double* o) { o[0] = s.t, o[1] = -kHalfPi, o[2] = s.u, o[3] = s.v; },
-     [](const Tuv& s) { return tuv_sum(s) + kHalfPi; }},
-    {lprmsmrm, "LRSR", 4, true,
-     [](const Tuv& s, double* o) { o[0] = s.t, o[1] = -kHalfPi, o[2] = s.u, o[3] = s.v; },
-     [](const Tuv& s) { return tuv_sum(s) + kHalfPi; }},
-    {lprmslmrp, "LRSLR", 5, false,
-     [](const Tuv& s, double* o) {
-         o[0] = s.t, o[1] = -kHalfPi, o[2] = s.u, o[3] = -kHalfPi, o[4] = s.v;
-     },
-     [](const Tuv& s) { return tuv_sum(s) + kPi; }},
+    {lpsplp, "LSL", 3, false, lengths_tuv, driven_tuv},
+    {lpsprp, "LSR", 3, false, lengths_tuv, driven_tuv},
+    {lprml, "LRL", 3, true, lengths_tuv, driven_tuv},
+    {lpruplumrm, "LRLR", 4, false, lengths_tu_mu_v, driven_t2uv},
+    {lprumlumrp, "LRLR", 4, false, lengths_tuuv, driven_t2uv},
+    {lprmsmlm, "LRSL", 4, true, lengths_t_half_uv, driven_tuv_half},
+    {lprmsmrm, "LRSR", 4, true, lengths_t_half_uv, driven_tuv_half},
+    {lprmslmrp, "LRSLR", 5, false, lengths_t_half_u_half_v, driven_tuv_pi},
 };
 
 // One transform of the normalised goal: what the base formula sees, and how to map its word
