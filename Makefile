@@ -10,12 +10,12 @@ STAMP   := $(VENV)/.installed
 setup: $(STAMP)
 
 # torch first, pinned: a looser requirement would pull a multi-GB CUDA build.
-# setup.py builds the compiled collision kernel: a change to its source rebuilds it.
-# setuptools as pyproject.toml's [build-system] requires it: tests/test_install.py builds the wheel
-# offline, without build isolation.
-$(STAMP): pyproject.toml setup.py src/parkzero/collision/_kernels.c
+# setup.py builds the compiled collision kernel and the planning core: a change to their sources
+# rebuilds them. setuptools and pybind11 as pyproject.toml's [build-system] requires them:
+# tests/test_install.py builds the wheel offline, without build isolation.
+$(STAMP): pyproject.toml setup.py src/parkzero/collision/_kernels.c $(wildcard src/parkzero/core/*.cpp src/parkzero/core/*.hpp)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip 'setuptools>=77'
+	$(BIN)/python -m pip install -q --upgrade pip 'setuptools>=77' 'pybind11>=2.13'
 	$(BIN)/python -m pip install -q --find-links $(TORCH_WHEEL_DIR) torch==2.13.0
 	$(BIN)/python -m pip install -q -e '.[dev]'
 	touch $(STAMP)

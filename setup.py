@@ -4,15 +4,19 @@ The layout: the code under src/, and the Hydra configs, which stay at the reposi
 conf/, as the package parkzero.conf. A wheel carries them inside parkzero/, an editable install
 maps the import to conf/ itself, and both find them by importing it (cli.config.conf_dir).
 
-The compiled module, parkzero.collision._kernels: plain C on the CPython API and the buffer
-protocol, so a C compiler and the Python headers suffice (no numpy at build time).
-`pip install -e .` (`make setup`) builds it in place, `pip install .` into the wheel.
+The compiled modules: parkzero.collision._kernels, plain C on the CPython API and the buffer
+protocol (no numpy at build time), and parkzero._core, the C++17 planning core
+(src/parkzero/core/), bound with pybind11, which the build requirements in pyproject.toml bring.
+`pip install -e .` (`make setup`) builds them in place, `pip install .` into the wheel.
 """
 
+from glob import glob
+
+from pybind11.setup_helpers import Pybind11Extension
 from setuptools import Extension, find_namespace_packages, setup
 from setuptools.command.build_ext import build_ext
 
-# The kernel must round every step as its numpy reference does: no fused multiply-add
+# The compiled code must round every step as its Python reference does: no fused multiply-add
 # (floating-point contraction is GCC's default wherever the target has FMA, e.g. aarch64).
 _NO_CONTRACTION = {"unix": ["-ffp-contract=off"], "mingw32": ["-ffp-contract=off"],
                    "msvc": ["/fp:precise"]}  # fmt: skip
@@ -43,7 +47,13 @@ setup(
         **{package: ["*.yaml"] for package in CONF_PACKAGES},
     },
     ext_modules=[
-        Extension("parkzero.collision._kernels", sources=["src/parkzero/collision/_kernels.c"])
+        Extension("parkzero.collision._kernels", sources=["src/parkzero/collision/_kernels.c"]),
+        Pybind11Extension(
+            "parkzero._core",
+            sources=sorted(glob("src/parkzero/core/*.cpp")),
+            depends=sorted(glob("src/parkzero/core/*.hpp")),  # a header change rebuilds it
+            cxx_std=17,
+        ),
     ],
     cmdclass={"build_ext": _BuildExt},
 )
