@@ -22,6 +22,11 @@ BUILT = shutil.ignore_patterns("__pycache__", "*.so", "*.pyd", "*.egg-info", "bu
 ENV = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
 
 
+def _in_checkout(path: Path) -> bool:
+    path = path.resolve()
+    return path == ROOT or any(path.is_relative_to(ROOT / d) for d in ("src", "tests", "conf"))
+
+
 def _check(*cmd, cwd: Path) -> str:
     proc = subprocess.run(
         [str(c) for c in cmd], cwd=cwd, env=ENV, capture_output=True, text=True, timeout=240
@@ -62,9 +67,9 @@ def venv(wheel, tmp_path_factory) -> Path:
     # Only after the install: pip would otherwise take this environment's parkzero for the one to
     # replace. The folders a .pth file names are searched; the .pth files in them (an editable
     # install's) are not run.
-    here = [
-        p for p in sys.path if p and Path(p).is_dir() and not Path(p).resolve().is_relative_to(ROOT)
-    ]
+    # The checkout's own folders are left out (its sources, the tests pytest puts on the path), not
+    # an environment that happens to live inside it (make setup's .venv).
+    here = [p for p in sys.path if p and Path(p).is_dir() and not _in_checkout(Path(p))]
     purelib = _check(python, "-c", "import sysconfig; print(sysconfig.get_path('purelib'))",
                      cwd=env.parent).strip()  # fmt: skip
     (Path(purelib) / "_parkzero_test_deps.pth").write_text("\n".join(here) + "\n")
