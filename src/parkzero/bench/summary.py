@@ -80,7 +80,7 @@ def ratios(rows: list[dict], epsilon: float) -> dict:
     }
 
 
-HARD_TIER = "hard tier"  # every lot scene, plus aisle complex and extreme (DESIGN.md)
+HARD_TIER = "hard tier"  # every lot scene, plus aisle complex and extreme (docs/design.md)
 BASELINES = ("hybrid_astar", "hybrid_astar_tuned")
 
 

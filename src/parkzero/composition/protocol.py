@@ -1,6 +1,6 @@
 """The one evaluation protocol: the Hybrid A* baselines first (the paper's and/or the tuned one),
 then MCTS until its path meets their quality, i.e. C_path <= (1 + epsilon) x the best path either
-found on the same scenario (DESIGN.md), and the fields of the row each run reports. The benchmark,
+found on the same scenario (docs/design.md), and the fields of the row each run reports. The benchmark,
 the in-training evaluation and the profiling scripts all run it through here.
 
 Every row carries a censored time, `censored_time_s`: the planner's time where it succeeded

@@ -35,7 +35,7 @@ log = logging.getLogger("parkzero.train")
 Call = tuple[str, tuple]  # a worker method and its arguments
 RunCalls = Callable[[list[Call]], list]  # runs calls on the workers, results in call order
 
-HARD = "hard"  # the hard tier: every lot scene plus aisle complex and extreme (DESIGN.md)
+HARD = "hard"  # the hard tier: every lot scene plus aisle complex and extreme (docs/design.md)
 # Fig. 5a's panels: each layout and the hard tier (groups without scenarios are left out).
 FIG5A_GROUPS = ("aisle", "lot", HARD)
 

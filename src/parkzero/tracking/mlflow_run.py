@@ -1,7 +1,7 @@
 """One MLflow run per training, written only by the driver.
 
 We use `MlflowClient` with an explicit run id and step instead of the fluent API: the fluent API keeps
-one active run per process in global state and is not thread-safe (DESIGN.md).
+one active run per process in global state and is not thread-safe (docs/design.md).
 """
 
 from __future__ import annotations

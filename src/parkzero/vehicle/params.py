@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True, slots=True)
 class VehicleParams:
-    """Rectangular car, pose at the rear-axle centre (DESIGN.md default vehicle)."""
+    """Rectangular car, pose at the rear-axle centre (the default vehicle of docs/design.md)."""
 
     wheelbase_m: float = 2.8
     front_overhang_m: float = 0.96
