@@ -10,7 +10,7 @@ from parkzero.learning.checkpoint import latest_checkpoint, read_checkpoint
 from parkzero.learning.learner import Learner, LearnerConfig
 from parkzero.learning.net import NetworkEvaluator, PolicyValueNet
 from parkzero.learning.replay import ReplayReader, ReplayWriter
-from parkzero.scenario.sets import round_robin
+from parkzero.scenario.sets import random_round_robin, round_robin
 
 
 @pytest.fixture(scope="module")
@@ -23,16 +23,6 @@ def _evaluator(ctx):
         ctx.features.num_channels, ctx.selfplay_mcts.actions.num_actions, ctx.net
     )
     return NetworkEvaluator(model, ctx.features)
-
-
-def test_selfplay_specs_cycle_cells_and_stay_in_the_train_split(ctx):
-    specs = tasks.selfplay_specs(
-        ("parallel", "diagonal"), ("normal",), 6, np.random.default_rng(0), ctx.generator
-    )
-    assert {s.kind for s in specs} == {"parallel", "diagonal"}
-    assert all(
-        s.split == "train" and 0 <= s.index < ctx.generator.split_size("train") for s in specs
-    )
 
 
 def test_play_writes_balanced_labelled_samples(ctx):
@@ -63,8 +53,13 @@ def test_selfplay_shards_train_the_learner_and_a_checkpoint_resumes_it(ctx, tmp_
     reader = ReplayReader(tmp_path / "replay")
     worlds, total = tasks.WorldCache(ctx), 0
     for r in range(2):
-        specs = tasks.selfplay_specs(
-            ("perpendicular",), ("normal",), 2, np.random.default_rng(r), ctx.generator
+        specs = random_round_robin(
+            ("perpendicular",),
+            ("normal",),
+            "train",
+            2,
+            ctx.generator.split_size("train"),
+            np.random.default_rng(r),
         )
         samples, stats = tasks.play(
             specs, _evaluator(ctx), ctx, worlds, np.random.default_rng(r), 0

@@ -102,7 +102,8 @@ def test_checkpoint_round_trip_is_bit_identical(tmp_path, open_scenario):
     assert torch.equal(torch.rand(4), next_torch)
     assert random.random() == next_python
     # Training on from the checkpoint gives bit-identical losses and weights.
-    a2 = Learner.from_checkpoint(path)
+    a2 = _learner(seed=7, batch_size=8)
+    a2.load_checkpoint(path)
     a2.rng, b.rng = np.random.default_rng(5), np.random.default_rng(5)  # same minibatches
     la, lb = a2.train_steps(samples, 2), b.train_steps(samples, 2)
     assert la == lb

@@ -7,7 +7,6 @@ Reference planning and evaluation are the benchmark's protocol (composition.prot
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,26 +20,14 @@ from parkzero.learning.samples import SampleConfig, SampleSet
 from parkzero.planning import hybrid_astar
 from parkzero.planning.hybrid_astar import HybridAStarConfig
 from parkzero.planning.mcts import Evaluator, MCTSConfig
-from parkzero.scenario import Level, ParkingKind, Scenario, SceneLayout
+from parkzero.scenario import Level, Scenario, SceneLayout
 from parkzero.scenario.generator import GeneratorConfig, generate_spec
-from parkzero.scenario.sets import ScenarioSpec, random_round_robin
+from parkzero.scenario.sets import ScenarioSpec
 
 
 def cell_key(layout: str | SceneLayout, level: str | Level) -> str:
     """The curriculum's name of a (layout, level) cell, e.g. ``lot-extreme``."""
     return f"{SceneLayout(layout).value}-{Level(level).value}"
-
-
-def selfplay_specs(
-    kinds: Iterable[str | ParkingKind],
-    levels: Iterable[str | Level],
-    count: int,
-    rng: np.random.Generator,
-    gen: GeneratorConfig,
-    layouts: Iterable[str | SceneLayout] = ("aisle",),
-) -> list[ScenarioSpec]:
-    """count random train-split scenarios, cycling layouts x kinds x levels."""
-    return random_round_robin(kinds, levels, "train", count, gen.split_size("train"), rng, layouts)
 
 
 @dataclass(frozen=True, slots=True)

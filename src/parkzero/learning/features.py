@@ -126,11 +126,6 @@ class FeatureConfig:
             )
 
     @property
-    def extent_m(self) -> float:
-        """Side of the square crop."""
-        return self.grid_size * self.resolution_m
-
-    @property
     def channel_names(self) -> tuple[str, ...]:
         return CHANNEL_NAMES + (ROUTE_CHANNELS if self.route else ())
 

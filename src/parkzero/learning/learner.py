@@ -267,26 +267,5 @@ class Learner:
             raise CheckpointError(path, f"does not fit this learner ({err})") from None
         return self.cursor
 
-    @staticmethod
-    def from_checkpoint(
-        path: str | os.PathLike,
-        device: str | torch.device = "cpu",
-        generator: np.random.Generator | None = None,
-    ) -> Learner:
-        """A learner built from the configs inside a checkpoint, then restored from it."""
-        state = read_checkpoint(path)
-        model, features = model_from_config(state["config"])
-        recorded = state["config"].get("actions")
-        learner = Learner(
-            model,
-            features,
-            LearnerConfig(**state["config"]["learner"]),
-            device,
-            generator,
-            None if recorded is None else ActionSet(**recorded),
-        )
-        learner.load_checkpoint(path)
-        return learner
-
 
 __all__ = ["Learner", "LearnerConfig", "policy_value_loss"]

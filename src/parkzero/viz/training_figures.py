@@ -13,15 +13,6 @@ from parkzero.viz.figures import write_figure
 
 BASELINES = ("hybrid_astar", "hybrid_astar_tuned")
 GROUP_TITLES = {"all": "all", "aisle": "aisle", "lot": "lot", "hard": "hard tier"}
-# Runs before per-group metrics logged one overall group under these names.
-LEGACY = {
-    "mcts_censored_median_s": "eval/mcts_time_median_s",
-    "mcts_censored_p10_s": "eval/mcts_time_p10_s",
-    "mcts_censored_p90_s": "eval/mcts_time_p90_s",
-    "mcts_quality_rate": "eval/mcts_quality_rate",
-    "mcts_success_rate": "eval/mcts_success_rate",
-    "hybrid_astar_censored_median_s": "eval/hybrid_time_median_s",
-}
 MCTS_KEYS = (
     "mcts_censored_median_s",
     "mcts_censored_p10_s",
@@ -32,23 +23,20 @@ MCTS_KEYS = (
 
 
 def metric_keys(groups) -> list[str]:
-    """Every history key the figure reads for these groups (and the legacy overall ones)."""
+    """Every history key the figure reads for these groups."""
     names = [*MCTS_KEYS, *(f"{b}_censored_median_s" for b in BASELINES)]
-    return [f"eval/{g}/{n}" for g in groups for n in names] + list(LEGACY.values())
+    return [f"eval/{g}/{n}" for g in groups for n in names]
 
 
 def _series(history: dict, group: str, name: str) -> dict[int, float]:
-    values = history.get(f"eval/{group}/{name}") or []
-    if not values and group == "all" and name in LEGACY:
-        values = history.get(LEGACY[name]) or []
-    return dict(sorted(values))
+    return dict(sorted(history.get(f"eval/{group}/{name}") or []))
 
 
 def plot_fig5a_from_history(
     history: dict[str, list[tuple[int, float]]], out_png, groups=("aisle", "lot", "hard")
 ) -> Path | None:
     """history: metric key -> [(step, value)]. One column per group with data (`all` where no
-    group has any, as in runs before per-group metrics); None when there is nothing to draw."""
+    group has any); None when there is nothing to draw."""
     shown = [g for g in groups if _series(history, g, MCTS_KEYS[0])]
     if not shown:
         shown = ["all"] if _series(history, "all", MCTS_KEYS[0]) else []
