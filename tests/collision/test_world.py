@@ -113,6 +113,23 @@ def _random_poses(rng, bounds: Bounds, n, beyond_m=2.0):
     ])  # fmt: skip
 
 
+def _random_motions(rng, world: CollisionWorld, n: int, min_m: float) -> np.ndarray:
+    """n arcs [N, K, 3] from random poses inside the bounds, min_m to 3 m forwards or back."""
+    starts = _random_poses(rng, world.scenario.bounds, n, beyond_m=0.0)
+    kappa = rng.uniform(-1, 1, n) * world.scenario.vehicle.max_curvature_per_m
+    dist = rng.choice([-1.0, 1.0], n) * rng.uniform(min_m, 3.0, n)
+    return arc_samples(starts, kappa, dist, max_spacing_m=0.1)
+
+
+def _assert_stats_add_up(st) -> None:
+    """Every checked pose was decided by exactly one stage, or skipped."""
+    assert (
+        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_fcl
+        + st.skipped
+        == st.poses_checked
+    )  # fmt: skip
+
+
 def _shapely_footprints(scenario, poses, margin_m=0.0):
     """Footprints from the vehicle module, grown with shapely: independent of the world's own."""
     polys = shapely.polygons(footprint_corners(poses, scenario.vehicle))
@@ -187,11 +204,8 @@ def test_staged_equals_fcl_on_100k_random_poses(world, rng):
     false_hit = int(np.count_nonzero(staged & ~reference))
     assert (false_free, false_hit) == (0, 0)
     st = world.stats
-    assert st.poses_checked == 100_000
-    assert (
-        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_fcl
-        == st.poses_checked
-    )
+    assert st.poses_checked == 100_000 and st.skipped == 0  # no motions: nothing to skip
+    _assert_stats_add_up(st)
     # The prefilter is worth having: it decides the clear majority of the poses inside the bounds.
     assert st.sent_to_fcl < 0.2 * (st.poses_checked - st.outside_bounds)
 
@@ -323,7 +337,7 @@ def test_clearance_lower_bound_is_below_clearance_and_not_vacuous(world, rng):
     slice_m = world.length_m / world.config.num_circles
     overhang_m = world.circle_radius_m - min(slice_m, world.width_m) / 2.0
     # (the nearest node is within h = resolution / sqrt(2), and counts twice: f(g) >= f(c) - h)
-    slack_m = overhang_m + 2.0 * world.grid_resolution_m / math.sqrt(2.0) + 1e-6
+    slack_m = overhang_m + 2.0 * world.field.resolution_m / math.sqrt(2.0) + 1e-6
     assert np.all(exact - bound <= slack_m), float(np.max(exact - bound))
 
 
@@ -332,11 +346,7 @@ def test_clearance_lower_bound_is_below_clearance_and_not_vacuous(world, rng):
 
 def test_motion_collides_equals_any_of_its_poses(rng):
     world = CollisionWorld(_bays())
-    n = 3000
-    starts = _random_poses(rng, world.scenario.bounds, n, beyond_m=0.0)
-    kappa = rng.uniform(-1, 1, n) * world.scenario.vehicle.max_curvature_per_m
-    dist = rng.choice([-1.0, 1.0], n) * rng.uniform(0.5, 3.0, n)
-    motions = arc_samples(starts, kappa, dist, max_spacing_m=0.1)  # [N, K, 3]
+    motions = _random_motions(rng, world, 3000, 0.5)
     world.stats.reset()
     got = world.motion_collides(motions)
     assert np.array_equal(got, world.collides_fcl(motions).any(axis=1))
@@ -344,11 +354,7 @@ def test_motion_collides_equals_any_of_its_poses(rng):
     st = world.stats
     assert st.poses_checked == motions.shape[0] * motions.shape[1]
     assert st.skipped > 0  # poses of a motion another pose already condemns are never looked at
-    assert (
-        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_fcl
-        + st.skipped
-        == st.poses_checked
-    )  # fmt: skip
+    _assert_stats_add_up(st)
 
 
 def test_free_prefix_is_the_first_colliding_pose_of_each_motion(rng):
@@ -356,11 +362,7 @@ def test_free_prefix_is_the_first_colliding_pose_of_each_motion(rng):
     says collides (K when none does); poses after it are never sent to fcl."""
     for make in (_bays, _corridor):
         world = CollisionWorld(make())
-        n = 3000
-        starts = _random_poses(rng, world.scenario.bounds, n, beyond_m=0.0)
-        kappa = rng.uniform(-1, 1, n) * world.scenario.vehicle.max_curvature_per_m
-        dist = rng.choice([-1.0, 1.0], n) * rng.uniform(0.3, 3.0, n)
-        motions = arc_samples(starts, kappa, dist, max_spacing_m=0.1)  # [N, K, 3]
+        motions = _random_motions(rng, world, 3000, 0.3)
         k = motions.shape[1]
         world.stats.reset()
         got = world.free_prefix(motions)
@@ -370,12 +372,7 @@ def test_free_prefix_is_the_first_colliding_pose_of_each_motion(rng):
         # every kind of answer occurs: free, colliding at once, cut part-way
         assert np.any(got == k) and np.any(got == 0) and np.any((got > 0) & (got < k))
         assert np.array_equal(got < k, world.motion_collides(motions))
-        st = world.stats
-        assert (
-            st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter
-            + st.sent_to_fcl + st.skipped
-            == st.poses_checked
-        )  # fmt: skip
+        _assert_stats_add_up(world.stats)
 
 
 def test_batch_shapes(rng):
@@ -415,9 +412,9 @@ def test_circles_cover_the_footprint(rng):
 def test_distance_field_equals_scalar_reference_and_shapely(rng):
     scenario = _lot()
     world = CollisionWorld(scenario, CollisionConfig(grid_resolution_m=0.25))
-    grid = world.signed_distance_grid
+    grid = world.field.signed_distance_yx_m
     assert not grid.flags.writeable
-    x0, y0 = world.grid_origin_xy_m
+    x0, y0 = world.field.origin_x_m, world.field.origin_y_m
     b = scenario.bounds
     assert (x0, y0) == (b.x_min_m, b.y_min_m)
     ny, nx = grid.shape

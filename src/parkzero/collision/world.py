@@ -90,6 +90,11 @@ class _Prefiltered(NamedTuple):
     counts: tuple[int, int, int, int, int]  # poses per verdict FREE .. SKIPPED
 
 
+def _verdict_counts(verdict: np.ndarray) -> tuple[int, ...]:
+    """Poses per verdict FREE .. SKIPPED, as the compiled prefilter counts them."""
+    return tuple(int(n) for n in np.bincount(verdict.ravel(), minlength=SKIPPED + 1))
+
+
 def _outline_points(corners: np.ndarray, spacing_m: float) -> np.ndarray:
     """Points [P, 2] along the edges of a polygon [4, 2], <= spacing_m apart, corners excluded."""
     out = []
@@ -233,21 +238,6 @@ class CollisionWorld:
                 np.ascontiguousarray(self._edge_points, dtype=float),
                 _DECISION_TOL_M,
             )
-
-    # ----------------------------------------------------------------- grid for other modules
-    @property
-    def signed_distance_grid(self) -> np.ndarray:
-        """Signed distance [ny, nx] (m) to the nearest obstacle or wall, < 0 inside; read-only."""
-        return self.field.signed_distance_yx_m
-
-    @property
-    def grid_origin_xy_m(self) -> tuple[float, float]:
-        """World (x, y) of grid node [0, 0]; node [iy, ix] is origin + resolution * (ix, iy)."""
-        return self.field.origin_x_m, self.field.origin_y_m
-
-    @property
-    def grid_resolution_m(self) -> float:
-        return self.field.resolution_m
 
     # ----------------------------------------------------------------- geometry of poses
     def footprint_corners(self, poses: np.ndarray) -> np.ndarray:
@@ -467,16 +457,14 @@ class CollisionWorld:
             verdict = self._prefilter(flat)
             out = (verdict == OUTSIDE) | (verdict == HIT)
             undecided = np.flatnonzero(verdict == UNDECIDED)
+            counts = _verdict_counts(verdict)
         else:
             pre = self._prefilter_compiled(flat, 0, prefix=False, blocked=True)
-            out, undecided = pre.blocked, pre.undecided
+            out, undecided, counts = pre.blocked, pre.undecided, pre.counts
         if undecided.size:
             # The footprint is inside the bounds here, so the walls cannot be hit: obstacles only.
             out[undecided] = self._fcl_collides(flat[undecided], self._obstacles_obj)
-        if self._kernel is None:
-            self._count(verdict, undecided.size, 0)
-        else:
-            self._add_counts(pre.counts, undecided.size, 0)
+        self._add_counts(counts)
         return out.reshape(shape)
 
     def collides_fcl(self, poses) -> np.ndarray:
@@ -501,21 +489,29 @@ class CollisionWorld:
         and stops at a motion's first colliding pose.
         """
         p = self._motions(poses_nk3)
-        n, k = p.shape[:2]
+        k = p.shape[1]
         if self._kernel is None or k == 0:
             return self._motion_collides_numpy(p)
+        # A motion with an undecided pose has no blocked one (its other poses were skipped once
+        # one was found), so fcl looks only at the motions no pose has decided yet.
+        blocked, _, first_hit = self._compiled_motions(p, prefix=False)
+        return (blocked < k) | (first_hit >= 0)
+
+    def _compiled_motions(
+        self, p: np.ndarray, *, prefix: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Compiled stages 1-2 for N motions [N, K, 3], then 3) fcl for the undecided poses, each
+        motion up to its first colliding one: each motion's first blocked pose (K: none), the
+        flat indices of the undecided poses, and the index into those of each motion's first fcl
+        hit (-1: none)."""
+        n, k = p.shape[:2]
         flat = p.reshape(-1, 3)
-        pre = self._prefilter_compiled(flat, k, prefix=False, first=True)
+        pre = self._prefilter_compiled(flat, k, prefix=prefix, first=True)
         assert pre.first is not None
-        out = pre.first < k
-        # 3) fcl, only for the motions no pose has decided yet: a motion with an undecided pose
-        # has no blocked one (its other poses were skipped once one was found).
-        undecided, sent = pre.undecided, 0
-        if undecided.size:
-            first, sent = self._fcl_first_hit_per_motion(flat[undecided], undecided // k, n)
-            out |= first >= 0
-        self._add_counts(pre.counts, sent, undecided.size - sent + pre.counts[SKIPPED])
-        return out
+        undecided = pre.undecided
+        first_hit, sent = self._fcl_first_hit_per_motion(flat[undecided], undecided // k, n)
+        self._add_counts(pre.counts, sent)
+        return pre.first, undecided, first_hit
 
     def _motion_collides_numpy(self, p: np.ndarray) -> np.ndarray:
         n, k = p.shape[:2]
@@ -527,9 +523,7 @@ class CollisionWorld:
         rows, cols = np.nonzero(verdict[todo] == UNDECIDED)  # row-major: grouped by motion
         first, sent = self._fcl_first_hit_per_motion(p[todo[rows], cols], rows, len(todo))
         out[todo] = first >= 0
-        undecided_total = int(np.count_nonzero(verdict == UNDECIDED))
-        skipped = int(np.count_nonzero(verdict == SKIPPED))
-        self._count(verdict.ravel(), sent, undecided_total - sent + skipped)
+        self._add_counts(_verdict_counts(verdict), sent)
         return out
 
     def free_prefix(self, poses_nk3) -> np.ndarray:
@@ -541,20 +535,13 @@ class CollisionWorld:
         collides. A motion cut short there is the planners' shortened primitive.
         """
         p = self._motions(poses_nk3)
-        n, k = p.shape[:2]
+        k = p.shape[1]
         if self._kernel is None or k == 0:
             return self._free_prefix_numpy(p)
-        flat = p.reshape(-1, 3)
-        pre = self._prefilter_compiled(flat, k, prefix=True, first=True)
-        prefix = pre.first
-        assert prefix is not None
-        # 3) fcl for the undecided poses, all before their motion's first known hit.
-        undecided, sent = pre.undecided, 0
-        if undecided.size:
-            first, sent = self._fcl_first_hit_per_motion(flat[undecided], undecided // k, n)
-            hit = np.flatnonzero(first >= 0)
-            prefix[hit] = undecided[first[hit]] - hit * k
-        self._add_counts(pre.counts, sent, undecided.size - sent + pre.counts[SKIPPED])
+        # The undecided poses all lie before their motion's first known hit.
+        prefix, undecided, first_hit = self._compiled_motions(p, prefix=True)
+        hit = np.flatnonzero(first_hit >= 0)
+        prefix[hit] = undecided[first_hit[hit]] - hit * k
         return prefix
 
     def _free_prefix_numpy(self, p: np.ndarray) -> np.ndarray:
@@ -569,9 +556,7 @@ class CollisionWorld:
         first, sent = self._fcl_first_hit_per_motion(p[rows, cols], local, len(motions))
         hit = first >= 0
         prefix[motions[hit]] = cols[first[hit]]
-        undecided_total = int(np.count_nonzero(verdict == UNDECIDED))
-        skipped = int(np.count_nonzero(verdict == SKIPPED))
-        self._count(verdict.ravel(), sent, undecided_total - sent + skipped)
+        self._add_counts(_verdict_counts(verdict), sent)
         return prefix
 
     def clearance(self, poses) -> np.ndarray:
@@ -616,21 +601,14 @@ class CollisionWorld:
         bound = np.where(finite, bound - _LOWER_BOUND_SLACK_M, 0.0)
         return np.maximum(bound, 0.0)
 
-    def _count(self, verdict: np.ndarray, sent: int, skipped: int) -> None:
+    def _add_counts(self, counts: tuple[int, ...], sent: int | None = None) -> None:
+        """Add the poses of a query, counted per verdict FREE .. SKIPPED, to the stats; sent of
+        its UNDECIDED poses went to fcl (None: all), the rest were skipped with the SKIPPED ones."""
         st = self.stats
-        st.poses_checked += int(verdict.size)
-        st.free_by_prefilter += int(np.count_nonzero(verdict == FREE))
-        st.sent_to_fcl += sent
-        st.skipped += skipped
-        st.outside_bounds += int(np.count_nonzero(verdict == OUTSIDE))
-        st.colliding_by_prefilter += int(np.count_nonzero(verdict == HIT))
-
-    def _add_counts(self, counts: tuple[int, int, int, int, int], sent: int, skipped: int) -> None:
-        """`_count` from the compiled prefilter's counts per verdict."""
-        st = self.stats
+        sent = counts[UNDECIDED] if sent is None else sent
         st.poses_checked += sum(counts)
         st.free_by_prefilter += counts[FREE]
         st.sent_to_fcl += sent
-        st.skipped += skipped
+        st.skipped += counts[UNDECIDED] - sent + counts[SKIPPED]
         st.outside_bounds += counts[OUTSIDE]
         st.colliding_by_prefilter += counts[HIT]
