@@ -21,38 +21,28 @@ RUN_FORMAT = "parkzero.run/1"
 
 @dataclass
 class RunDir:
+    """The paths of one run directory, fixed by its root."""
+
     root: Path
-    replay: Path = field(init=False)
+    replay: Path = field(init=False)  # the replay shards (learning/replay.py)
     checkpoints: Path = field(init=False)
+    run_json: Path = field(init=False)  # which MLflow run this is
+    config_yaml: Path = field(init=False)  # the composed config
+    references: Path = field(init=False)  # eval_reference.json: the baselines' rows, cached
+    eval_history: Path = field(init=False)
+    summary_json: Path = field(init=False)
+    figures: Path = field(init=False)
 
     def __post_init__(self) -> None:
-        self.root = Path(self.root).resolve()
-        self.replay = self.root / "replay"
-        self.checkpoints = self.root / "checkpoints"
-
-    @property
-    def run_json(self) -> Path:
-        return self.root / "run.json"
-
-    @property
-    def references(self) -> Path:
-        return self.root / "eval_reference.json"
-
-    @property
-    def config_yaml(self) -> Path:
-        return self.root / "config.yaml"
-
-    @property
-    def eval_history(self) -> Path:
-        return self.root / "eval_history.jsonl"
-
-    @property
-    def summary_json(self) -> Path:
-        return self.root / "summary.json"
-
-    @property
-    def figures(self) -> Path:
-        return self.root / "figures"
+        root = self.root = Path(self.root).resolve()
+        self.replay = root / "replay"
+        self.checkpoints = root / "checkpoints"
+        self.run_json = root / "run.json"
+        self.config_yaml = root / "config.yaml"
+        self.references = root / "eval_reference.json"
+        self.eval_history = root / "eval_history.jsonl"
+        self.summary_json = root / "summary.json"
+        self.figures = root / "figures"
 
     def read_run_json(self) -> dict:
         try:
@@ -76,7 +66,7 @@ class RunDir:
             "hydra_config": str(self.config_yaml),
             "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
         }
-        atomic_write_text(self.run_json, json.dumps(info, indent=1) + "\n")
+        _write_json(self.run_json, info)
 
     def read_references(self) -> dict[str, dict]:
         """The cached Hybrid A* rows of the evaluation scenarios, by scenario key."""
@@ -85,16 +75,20 @@ class RunDir:
         return json.loads(self.references.read_text())
 
     def write_references(self, references: dict[str, dict]) -> None:
-        atomic_write_text(self.references, json.dumps(references, indent=1) + "\n")
+        _write_json(self.references, references)
 
     def append_eval_history(self, step: int, metrics: dict) -> None:
         with open(self.eval_history, "a", encoding="utf-8") as fh:
             fh.write(json.dumps({"step": step, **metrics}) + "\n")
 
     def write_summary(self, summary: dict) -> Path:
-        return atomic_write_text(
-            self.summary_json, json.dumps(summary, indent=1, default=str) + "\n"
-        )
+        # The summary is for people: a value JSON has no type for is written as its str().
+        return _write_json(self.summary_json, summary, default=str)
+
+
+def _write_json(path: Path, doc: dict, default=None) -> Path:
+    """Indented JSON, written atomically (json.dumps's default for values it has no type for)."""
+    return atomic_write_text(path, json.dumps(doc, indent=1, default=default) + "\n")
 
 
 __all__ = ["RunDir"]

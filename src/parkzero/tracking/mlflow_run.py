@@ -1,7 +1,7 @@
 """One MLflow run per training, written only by the driver.
 
-We use `MlflowClient` with an explicit run id and step instead of the fluent API: the fluent API keeps
-one active run per process in global state and is not thread-safe (docs/design.md).
+We use `MlflowClient` with an explicit run id and step instead of the fluent API: the fluent API
+keeps one active run per process in global state and is not thread-safe (docs/design.md).
 """
 
 from __future__ import annotations
@@ -43,6 +43,11 @@ def flatten(node: Mapping[str, Any], prefix: str = "") -> dict[str, str]:
         else:
             out[name] = str(value)[:_MAX_PARAM_LEN]
     return out
+
+
+def _notice(message: str) -> None:
+    """A line for the operator on stderr: the training display owns stdout."""
+    print(f"parkzero: {message}", file=sys.stderr, flush=True)
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,11 +141,9 @@ class Tracker:
             # The earlier session's final status is stale: this session sets its own.
             n = self._setup_call(lambda: self.backlog.drain(self._send_batch, skip_ops=("status",)))
             self.replayed += n
-            print(
-                f"parkzero: logged {n} tracking entries that the server missed "
-                f"before, from {self.backlog.path}",
-                file=sys.stderr,
-                flush=True,
+            _notice(
+                f"logged {n} tracking entries that the server missed before, "
+                f"from {self.backlog.path}"
             )
         return self.run_id
 
@@ -161,7 +164,7 @@ class Tracker:
             if Path(entry["path"]).exists():
                 self.client.log_artifact(self.run_id, entry["path"], entry["artifact_path"])
             else:
-                print(f"parkzero: artifact {entry['path']} is gone; not logged", file=sys.stderr)
+                _notice(f"artifact {entry['path']} is gone; not logged")
         elif op == "tag":
             self.client.set_tag(self.run_id, entry["key"], entry["value"])
         elif op == "status":
@@ -205,12 +208,10 @@ class Tracker:
     def _go_offline(self, reason: str) -> None:
         self.offline_since = time.monotonic()
         self.outages.append({"after_step": self._last_step, "reason": reason[:300]})
-        print(
-            f"parkzero: the MLflow server at {self.tracking_uri} is not answering ({reason[:200]})"
+        _notice(
+            f"the MLflow server at {self.tracking_uri} is not answering ({reason[:200]})"
             f" after step {self._last_step}; training goes on, and what is not logged is kept in "
-            f"{self.backlog.path} and logged when the server answers again or on resume=",
-            file=sys.stderr,
-            flush=True,
+            f"{self.backlog.path} and logged when the server answers again or on resume="
         )
 
     def _back_online(self) -> bool:
@@ -227,11 +228,9 @@ class Tracker:
             return False
         self.replayed += n
         self.offline_since = None
-        print(
-            f"parkzero: the MLflow server at {self.tracking_uri} answers again; "
-            f"logged the {n} entries it missed",
-            file=sys.stderr,
-            flush=True,
+        _notice(
+            f"the MLflow server at {self.tracking_uri} answers again; "
+            f"logged the {n} entries it missed"
         )
         return True
 
@@ -272,13 +271,11 @@ class Tracker:
         self._send({"op": "status", "status": status})
         if self.offline_since is not None:
             s = self.backlog.summary()
-            print(
-                f"parkzero: not logged to {self.tracking_uri}: {s['metric_values']} metric values"
+            _notice(
+                f"not logged to {self.tracking_uri}: {s['metric_values']} metric values"
                 f" (steps {s['metric_steps']}), {len(s['artifacts'])} artifacts, "
                 f"{len(s['tags'])} tags and the status {status}; they are in {self.backlog.path}:"
-                f" run parkzero-train resume={self.backlog.path.parent} once the server is back",
-                file=sys.stderr,
-                flush=True,
+                f" run parkzero-train resume={self.backlog.path.parent} once the server is back"
             )
 
     def report(self) -> dict:
