@@ -6,10 +6,9 @@ for the hard tier. Bounded: a few learner steps, hard timeouts."""
 from __future__ import annotations
 
 import json
-import tempfile
 
 import pytest
-from helpers import FAST, compose_train, mlflow_run, pids_running, start_killer
+from helpers import FAST, compose_train, mlflow_run, pids_running, run_status, start_killer
 
 from parkzero.distributed import driver as driver_module
 from parkzero.distributed.driver import train
@@ -52,16 +51,6 @@ def _history(run_dir) -> list[dict]:
 
 def _rows(run_dir) -> list[dict]:
     return [json.loads(line) for line in (run_dir / "eval_rows.jsonl").read_text().splitlines()]
-
-
-@pytest.fixture(scope="module")
-def ray_cluster():
-    from parkzero.distributed import local_ray
-
-    ray_tmp = tempfile.mkdtemp(prefix="pzray-", dir="/tmp")  # short: Ray's socket paths
-    local_ray.start(num_cpus=2, temp_dir=ray_tmp)
-    yield ray_tmp
-    local_ray.stop()
 
 
 def _setup(tmp_path, overrides=()):
@@ -130,8 +119,7 @@ def test_a_killed_workers_evaluation_call_is_sent_again(tmp_path, monkeypatch, r
         assert sorted(r["key"] for r in mine) == sorted({r["key"] for r in rows})
         assert {r["learner_step"] for r in mine} == {h["step"]}
     assert sum(h["calls_resubmitted"] for h in _history(run_dir)) >= 1
-    _, run = mlflow_run(run_dir)
-    assert run.info.status == "FINISHED"
+    assert run_status(run_dir) == "FINISHED"
 
 
 @pytest.mark.timeout(900)

@@ -10,22 +10,14 @@ import os
 import signal
 import subprocess
 import sys
-import tempfile
 import time
-from pathlib import Path
 
 import pytest
-from helpers import FAST
+from helpers import BIN, FAST, free_port, kill_run, ray_head, short_tmp, stop_group, wait_nodes
 
-from parkzero.distributed.processes import is_loopback, kill_all, listeners, run_processes
+from parkzero.distributed.processes import is_loopback, listeners, run_processes
 
-BIN = Path(sys.executable).parent
 pytestmark = pytest.mark.ray
-
-
-def _short_tmp() -> str:
-    # Ray's unix sockets live under its temp dir; pytest's tmp paths can exceed the 107-byte limit.
-    return tempfile.mkdtemp(prefix="pzlo-", dir="/tmp")
 
 
 def _sample(pid: int, marker: str, seen: dict) -> None:
@@ -36,7 +28,7 @@ def _sample(pid: int, marker: str, seen: dict) -> None:
 @pytest.mark.timeout(600)
 def test_a_local_run_listens_on_loopback_only(tmp_path):
     run_dir = tmp_path / "run"
-    ray_tmp = _short_tmp()
+    ray_tmp = short_tmp("pzlo-")
     env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_")}
     log = open(tmp_path / "train.log", "w")  # noqa: SIM115 - the child writes to it; closed below
     proc = subprocess.Popen(
@@ -69,10 +61,8 @@ def test_a_local_run_listens_on_loopback_only(tmp_path):
         assert proc.poll() is None, (tmp_path / "train.log").read_text()[-3000:]
         assert shards and ckpts, "the run did not write a shard and a checkpoint in 300 s"
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-        kill_all(run_processes(None, ray_tmp))
+        stop_group(proc)
+        kill_run(ray_tmp)
         log.close()
     names = {listener.process for listener in seen.values()}
     listed = "\n  ".join(sorted(str(listener) for listener in seen.values()))
@@ -96,7 +86,7 @@ def test_ray_imported_first_still_listens_on_loopback_and_nothing_is_left_set(mo
 
     monkeypatch.setenv(local_ray.LOOPBACK_ENV, "1")
     monkeypatch.setattr(constants, "ENABLE_RAY_CLUSTER", True)
-    ray_tmp = _short_tmp()
+    ray_tmp = short_tmp("pzlo-")
 
     @ray.remote(num_cpus=1)
     class Probe:
@@ -120,7 +110,7 @@ def test_ray_imported_first_still_listens_on_loopback_and_nothing_is_left_set(mo
             time.sleep(0.5)
     finally:
         local_ray.stop()
-        kill_all(run_processes(None, ray_tmp))
+        kill_run(ray_tmp)
     assert any(x.pid == actor_pid for x in found), "the actor's listener was not seen"
     assert any("gcs_server" in x.process for x in found)
     exposed = [str(x) for x in found if not x.loopback]
@@ -133,24 +123,11 @@ def test_joining_a_cluster_is_left_to_the_cluster(tmp_path):
     """cluster.address set: parkzero neither sets the loopback variable nor checks loopback; the
     driver joins with the node address the cluster uses (here the head's, as `ray start` chose
     it), so a driver on a real cluster stays reachable by the other nodes."""
-    from test_cluster import _free_port, _ray, _wait_nodes
-
-    port = _free_port()
+    port = free_port()
     address = f"127.0.0.1:{port}"
-    temp = _short_tmp()
+    temp = short_tmp("pzlo-")
     env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_")}
-    head = _ray(
-        "start",
-        "--head",
-        "--block",
-        f"--port={port}",
-        "--node-ip-address=127.0.0.1",
-        "--num-cpus=1",
-        "--include-dashboard=false",
-        f"--temp-dir={temp}",
-        "--disable-usage-stats",
-        env={**env, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "1"},
-    )
+    head = ray_head(port, temp, env)
     probe = (
         "import json, os, sys\n"
         "from parkzero.distributed.driver import TrainingSetup, _ray_init\n"
@@ -164,7 +141,7 @@ def test_joining_a_cluster_is_left_to_the_cluster(tmp_path):
         "ray.shutdown()\n"
     )
     try:
-        _wait_nodes(address, 1)
+        wait_nodes(address, 1)
         done = subprocess.run(
             [sys.executable, "-c", probe, address],
             capture_output=True,
@@ -176,13 +153,8 @@ def test_joining_a_cluster_is_left_to_the_cluster(tmp_path):
         joined = json.loads(done.stdout.strip().splitlines()[-1])
         head_listeners = listeners(run_processes(None, temp))
     finally:
-        if head.poll() is None:
-            os.killpg(head.pid, signal.SIGTERM)
-            try:
-                head.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                os.killpg(head.pid, signal.SIGKILL)
-        kill_all(run_processes(None, temp))
+        stop_group(head, signal.SIGTERM)
+        kill_run(temp)
     assert joined["env"] is None
     assert joined["node_ip"] == joined["head_ip"]  # not 127.0.0.1 forced onto a cluster driver
     gcs = [x for x in head_listeners if x.port == port]

@@ -3,28 +3,16 @@ killed: ray.cancel cannot stop a running actor task) and leaves the cluster's CP
 
 from __future__ import annotations
 
-import tempfile
 import threading
 import time
 
 import psutil
 import pytest
-from helpers import FAST, compose_train, mlflow_run, shards_read_back
+from helpers import FAST, compose_train, run_status, shards_read_back
 
-from parkzero.distributed.processes import kill_all, run_processes
+from parkzero.distributed.processes import run_processes
 
 pytestmark = pytest.mark.ray
-
-
-@pytest.fixture(scope="module")
-def ray_tmp():
-    from parkzero.distributed import local_ray
-
-    tmp = tempfile.mkdtemp(prefix="pzstop-", dir="/tmp")
-    local_ray.start(num_cpus=2, temp_dir=tmp)
-    yield tmp
-    local_ray.stop()
-    kill_all(run_processes(None, tmp))
 
 
 def _selfplay_workers(ray_tmp: str) -> list[psutil.Process]:
@@ -39,7 +27,7 @@ def _selfplay_workers(ray_tmp: str) -> list[psutil.Process]:
 
 
 @pytest.mark.timeout(900)
-def test_a_run_that_ends_with_work_in_flight_stops_it(tmp_path, monkeypatch, ray_tmp):
+def test_a_run_that_ends_with_work_in_flight_stops_it(tmp_path, monkeypatch, ray_cluster):
     import ray
 
     from parkzero.distributed.driver import train
@@ -64,7 +52,7 @@ def test_a_run_that_ends_with_work_in_flight_stops_it(tmp_path, monkeypatch, ray
 
     def watch():
         while running.is_set():
-            for proc in _selfplay_workers(ray_tmp):
+            for proc in _selfplay_workers(ray_cluster):
                 seen.setdefault(proc.pid, proc)
             time.sleep(0.5)
 
@@ -86,5 +74,4 @@ def test_a_run_that_ends_with_work_in_flight_stops_it(tmp_path, monkeypatch, ray
         time.sleep(0.5)
     assert ray.available_resources().get("CPU", 0) == 2
     assert shards_read_back(tmp_path / "run") == shards
-    _, run = mlflow_run(tmp_path / "run")
-    assert run.info.status == "FINISHED"
+    assert run_status(tmp_path / "run") == "FINISHED"

@@ -6,40 +6,14 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import signal
-import socket
 import subprocess
-import sys
-import tempfile
-import time
 import urllib.request
 from pathlib import Path
 
 import pytest
-from helpers import FAST
+from helpers import BIN, FAST, free_port, kill_run, short_tmp, stop_group, wait_for
 
-from parkzero.distributed.processes import kill_all, run_processes
-
-BIN = Path(sys.executable).parent
 pytestmark = pytest.mark.ray
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _short_tmp() -> str:
-    return tempfile.mkdtemp(prefix="pzml-", dir="/tmp")
-
-
-def _wait_for(predicate, timeout_s: float, what: str, poll_s: float = 0.5) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
-        time.sleep(poll_s)
 
 
 class MlflowServer:
@@ -74,7 +48,7 @@ class MlflowServer:
             stderr=log,
         )
         log.close()
-        _wait_for(self.healthy, 240, f"the MLflow server on port {self.port}", poll_s=1.0)
+        wait_for(self.healthy, 240, f"the MLflow server on port {self.port}", poll_s=1.0)
 
     def healthy(self) -> bool:
         assert self.proc is not None and self.proc.poll() is None, (
@@ -87,9 +61,7 @@ class MlflowServer:
             return False
 
     def kill(self) -> None:
-        if self.proc is not None and self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGKILL)
-            self.proc.wait(timeout=30)
+        stop_group(self.proc)
         self.proc = None
 
 
@@ -97,7 +69,7 @@ class MlflowServer:
 def server(tmp_path):
     root = tmp_path / "server"
     root.mkdir()
-    srv = MlflowServer(_free_port(), root)
+    srv = MlflowServer(free_port(), root)
     srv.start()
     yield srv
     srv.kill()
@@ -114,8 +86,8 @@ def _train(args, tmp_path, ray_tmp, **kw):
 
 
 def test_a_server_that_is_down_at_start_fails_the_run_at_once(tmp_path):
-    uri = f"http://127.0.0.1:{_free_port()}"  # nothing listens there
-    ray_tmp = _short_tmp()
+    uri = f"http://127.0.0.1:{free_port()}"  # nothing listens there
+    ray_tmp = short_tmp("pzml-")
     run_dir = tmp_path / "run"
     # MLflow's own retries would take about four minutes before the first error.
     done = _train(
@@ -134,7 +106,7 @@ def test_a_run_outlives_its_server_and_the_resume_logs_what_it_missed(tmp_path, 
     from mlflow.tracking import MlflowClient
 
     run_dir = tmp_path / "run"
-    ray_tmp = _short_tmp()
+    ray_tmp = short_tmp("pzml-")
     log = open(tmp_path / "first.log", "w")  # noqa: SIM115 - the child writes to it; closed below
     first = subprocess.Popen(
         [
@@ -158,14 +130,12 @@ def test_a_run_outlives_its_server_and_the_resume_logs_what_it_missed(tmp_path, 
             history = run_dir / "eval_history.jsonl"
             return history.exists() and any((run_dir / "checkpoints").glob("ckpt-*.pt"))
 
-        _wait_for(logged_and_checkpointed, 300, "the step-0 evaluation and a checkpoint")
+        wait_for(logged_and_checkpointed, 300, "the step-0 evaluation and a checkpoint")
         server.kill()  # the server goes away in the middle of the run
         first.wait(timeout=600)
     finally:
-        if first.poll() is None:
-            os.killpg(first.pid, signal.SIGKILL)
-            first.wait(timeout=30)
-        kill_all(run_processes(None, ray_tmp))
+        stop_group(first)
+        kill_run(ray_tmp)
         log.close()
     stderr = (tmp_path / "first.log").read_text()
     assert first.returncode == 0, stderr[-3000:]
@@ -190,7 +160,7 @@ def test_a_run_outlives_its_server_and_the_resume_logs_what_it_missed(tmp_path, 
     done = _train(
         [f"resume={run_dir}", "train.max_learner_steps=30", "display=false"],
         tmp_path,
-        _short_tmp(),
+        short_tmp("pzml-"),
         timeout=600,
     )
     assert done.returncode == 0, done.stderr[-3000:]

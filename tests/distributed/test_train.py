@@ -3,19 +3,25 @@ mid-run; a learner error. Bounded: every run is a few learner steps with hard ti
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
-import signal
 import subprocess
-import sys
-import tempfile
-import time
-from pathlib import Path
 
 import pytest
 import torch
-from helpers import FAST, compose_train, mlflow_run, pids_running, shards_read_back, start_killer
+from helpers import (
+    BIN,
+    FAST,
+    compose_train,
+    kill_run,
+    mlflow_run,
+    pids_running,
+    run_status,
+    shards_read_back,
+    short_tmp,
+    start_killer,
+    stop_group,
+    wait_for,
+)
 
 from parkzero.distributed.driver import train
 from parkzero.distributed.setup import training_setup
@@ -23,52 +29,13 @@ from parkzero.learning.checkpoint import latest_checkpoint
 from parkzero.learning.learner import Learner
 from parkzero.learning.net import PolicyValueNet
 
-BIN = Path(sys.executable).parent
 pytestmark = pytest.mark.ray
-
-
-def _short_tmp() -> str:
-    # Ray's unix sockets live under its temp dir; pytest's tmp paths can exceed the 107-byte limit.
-    return tempfile.mkdtemp(prefix="pzray-", dir="/tmp")
-
-
-def _leftovers(marker: str) -> list[int]:
-    out = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit():
-            continue
-        try:
-            cmdline = (
-                Path(f"/proc/{pid}/cmdline")
-                .read_bytes()
-                .replace(b"\0", b" ")
-                .decode(errors="ignore")
-            )
-        except OSError:
-            continue
-        if marker in cmdline:
-            out.append(int(pid))
-    return out
-
-
-def _kill_all(marker: str) -> None:
-    for pid in _leftovers(marker):
-        with contextlib.suppress(ProcessLookupError):
-            os.kill(pid, signal.SIGKILL)
-
-
-def _wait_for(predicate, timeout_s: float, what: str) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
-        time.sleep(0.5)
 
 
 @pytest.mark.timeout(1200)  # two sessions of a training, each bounded below, on a busy machine
 def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
     run_dir = tmp_path / "run"
-    ray_tmp = _short_tmp()
+    ray_tmp = short_tmp("pzray-")
     args = [
         str(BIN / "parkzero-train"),
         *FAST,
@@ -88,21 +55,18 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
             shards = any((run_dir / "replay").glob("shard-*.parquet"))
             return shards and any(s >= 5 for s in steps)
 
-        _wait_for(progressed, 300, "a checkpoint past step 0 and a shard")
+        wait_for(progressed, 300, "a checkpoint past step 0 and a shard")
         assert proc.poll() is None, "the run ended before it could be killed"
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-        _kill_all(ray_tmp)  # Ray's own daemons, in case any escaped the process group
+        stop_group(proc)  # kill -9 of the whole tree
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        _kill_all(ray_tmp)
+        stop_group(proc)
+        kill_run(ray_tmp)  # Ray's own daemons, in case any escaped the process group
         log.close()
     before = {p.name: p.stat().st_size for p in (run_dir / "replay").glob("shard-*.parquet")}
     run_id = json.loads((run_dir / "run.json").read_text())["mlflow_run_id"]
     shards_read_back(run_dir)  # what the crash left is whole
 
-    ray_tmp2 = _short_tmp()
+    ray_tmp2 = short_tmp("pzray-")
     done = subprocess.run(
         [
             str(BIN / "parkzero-train"),
@@ -115,7 +79,7 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
         text=True,
         timeout=600,
     )
-    _kill_all(ray_tmp2)
+    kill_run(ray_tmp2)
     assert done.returncode == 0, done.stderr[-3000:]
     assert json.loads(done.stdout.strip().splitlines()[-1])["run_id"] == run_id
     client, run = mlflow_run(run_dir)
@@ -132,17 +96,6 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
     assert shards_read_back(run_dir) > 0
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["step"] == 30
-
-
-@pytest.fixture(scope="module")
-def ray_cluster():
-    from parkzero.distributed import local_ray
-
-    ray_tmp = _short_tmp()
-    local_ray.start(num_cpus=2, temp_dir=ray_tmp)  # as the driver starts it: loopback only
-    yield ray_tmp
-    local_ray.stop()
-    _kill_all(ray_tmp)
 
 
 def _setup(tmp_path, overrides=()):
@@ -168,8 +121,7 @@ def test_a_killed_worker_is_restarted_and_the_run_goes_on(tmp_path, monkeypatch,
     assert summary["step"] == 25
     assert summary["worker_restarts"] >= 1  # seen by the new pid of the restarted worker
     assert shards_read_back(run_dir) > 0
-    _, run = mlflow_run(run_dir)
-    assert run.info.status == "FINISHED"
+    assert run_status(run_dir) == "FINISHED"
 
 
 @pytest.mark.timeout(900)
@@ -191,16 +143,14 @@ def test_a_learner_error_leaves_a_usable_checkpoint_and_a_failed_run(
     run_dir = tmp_path / "run"
     with pytest.raises(RuntimeError, match="simulated learner failure"):
         train(setup, run_dir, resume=False)
-    _, run = mlflow_run(run_dir)
+    client, run = mlflow_run(run_dir)
     assert run.info.status == "FAILED"
     assert "simulated learner failure" in run.data.tags["parkzero.error"]
     latest = latest_checkpoint(run_dir / "checkpoints")
     state = torch.load(latest, weights_only=True)
     assert state["step"] > 0 and "model" in state and "optimizer" in state
     # The checkpoint written on the way out holds the step the learner had reached.
-    history = [
-        m.step for m in mlflow_run(run_dir)[0].get_metric_history(run.info.run_id, "learner/loss")
-    ]
+    history = [m.step for m in client.get_metric_history(run.info.run_id, "learner/loss")]
     assert state["step"] == max(history)
     ctx = setup.ctx
     fresh = Learner(
