@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+import scenes
 
 from parkzero.collision import (
     CollisionConfig,
@@ -34,10 +35,7 @@ GENERATED = [
 
 
 def _hand_made():
-    # the world tests' hand-made scenes (pytest puts this directory on the path)
-    from test_world import SCENARIOS
-
-    return [make() for make in SCENARIOS.values()]
+    return [make() for make in scenes.SCENARIOS.values()]
 
 
 @pytest.fixture(scope="module", params=[g[0] + "-" + "-".join(map(str, g[1:])) for g in GENERATED])

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+import scenes
 import shapely
 
 from parkzero.collision import (
@@ -19,87 +20,13 @@ from parkzero.collision import (
 from parkzero.collision import world as world_module
 from parkzero.collision.distance_field import polygon_signed_distance, wall_signed_distance
 from parkzero.collision.world import FREE, HIT, OUTSIDE
-from parkzero.scenario import (
-    Bounds,
-    Obstacle,
-    ObstacleKind,
-    Pose,
-    Scenario,
-    scenario_from_dict,
-)
-from parkzero.vehicle import VehicleParams, arc_samples, footprint_corners
-
-# ---------------------------------------------------------------------------- scenarios
-
-L_SHAPE = [(0, 0), (4, 0), (4, 1), (1, 1), (1, 3), (0, 3)]
-U_SHAPE = [(8, -6), (14, -6), (14, -1), (12.5, -1), (12.5, -4.5), (9.5, -4.5), (9.5, -1), (8, -1)]
+from parkzero.scenario import Bounds
+from parkzero.vehicle import arc_samples, footprint_corners
 
 
-def _star(cx, cy, r_out, r_in, n):
-    a = np.arange(2 * n) * math.pi / n
-    r = np.where(np.arange(2 * n) % 2 == 0, r_out, r_in)
-    return [(cx + ri * math.cos(ai), cy + ri * math.sin(ai)) for ri, ai in zip(r, a, strict=True)]
-
-
-def _rect(cx, cy, length, width, yaw):
-    c, s = math.cos(yaw), math.sin(yaw)
-    local = [(-length / 2, -width / 2), (length / 2, -width / 2), (length / 2, width / 2),
-             (-length / 2, width / 2)]  # fmt: skip
-    return [(cx + c * x - s * y, cy + s * x + c * y) for x, y in local]
-
-
-def _scenario(name, bounds, polygons, kind=ObstacleKind.GENERIC):
-    obstacles = tuple(Obstacle(kind, tuple((float(x), float(y)) for x, y in p)) for p in polygons)
-    return Scenario(name, VehicleParams(), Pose(0, 0, 0), Pose(0, 0, 0), Bounds(*bounds), obstacles)
-
-
-def _lot():
-    """Open lot: L, U, a star, a tilted parked car and a small pillar."""
-    return _scenario(
-        "lot",
-        (-15, 25, -15, 15),
-        [L_SHAPE, U_SHAPE, _star(-6, -6, 2.5, 1.0, 6), _rect(-8, 7, 4.7, 1.9, 0.4),
-         _rect(18, 8, 0.4, 0.4, 0.0)],
-    )  # fmt: skip
-
-
-def _bays():
-    """Perpendicular bays between parked cars, a notched (non-convex) curb behind them, given as a
-    scenario document so it also goes through the loader."""
-    cars = [_rect(x, -4.0, 1.9, 4.7, 0.0) for x in (-7.5, -5.0, 0.5, 3.0, 5.5)]
-    curb = [(-10, -8), (10, -8), (10, -6.6), (2, -6.6), (2, -7.2), (-2, -7.2), (-2, -6.6),
-            (-10, -6.6)]  # fmt: skip
-    doc = {
-        "format": "parkzero.scenario/1",
-        "name": "bays",
-        "vehicle": VehicleParams().to_dict(),
-        "start": {"x_m": -6.0, "y_m": 2.0, "yaw_rad": 0.0},
-        "goal": {"x_m": -2.2, "y_m": -2.0, "yaw_rad": -math.pi / 2},
-        "bounds": {"x_min_m": -10.0, "x_max_m": 10.0, "y_min_m": -8.0, "y_max_m": 8.0},
-        "obstacles": [{"kind": "vehicle", "polygon": [list(v) for v in c]} for c in cars]
-        + [{"kind": "curb", "polygon": [list(v) for v in curb]},
-           {"kind": "wall", "polygon": [list(v) for v in U_SHAPE]}],
-    }  # fmt: skip
-    return scenario_from_dict(doc)
-
-
-def _corridor():
-    """A deep U enclosing most of a small map, an L inside it: most poses are near something."""
-    big_u = [(-6, -6), (12, -6), (12, 6), (11, 6), (11, -5), (-5, -5), (-5, 6), (-6, 6)]
-    inner_l = [(2, -1), (5, -1), (5, 0), (3, 0), (3, 3), (2, 3)]
-    return _scenario("corridor", (-9, 15, -8, 9), [big_u, inner_l], ObstacleKind.WALL)
-
-
-def _empty():
-    return _scenario("empty", (-10, 10, -6, 6), [])
-
-
-SCENARIOS = {"lot": _lot, "bays": _bays, "corridor": _corridor, "empty": _empty}
-
-
-@pytest.fixture(scope="module", params=list(SCENARIOS))
+@pytest.fixture(scope="module", params=list(scenes.SCENARIOS))
 def world(request) -> CollisionWorld:
-    return CollisionWorld(SCENARIOS[request.param]())
+    return CollisionWorld(scenes.SCENARIOS[request.param]())
 
 
 # ---------------------------------------------------------------------------- references
@@ -257,7 +184,7 @@ def test_collides_matches_shapely_on_random_poses(world, rng):
 
 
 def test_safety_margin_grows_the_footprint(rng):
-    scenario = _lot()
+    scenario = scenes.lot()
     world = CollisionWorld(scenario, CollisionConfig(safety_margin_m=0.3))
     poses = _random_poses(rng, scenario.bounds, 20_000)
     staged = world.collides(poses)
@@ -270,7 +197,7 @@ def test_safety_margin_grows_the_footprint(rng):
 
 def test_triangulation_fallback_world_agrees(monkeypatch, rng):
     """The same world with ear clipping instead of shapely's triangulation answers the same."""
-    scenario = _corridor()
+    scenario = scenes.corridor()
 
     def ear_clip_only(vertices):
         return triangulate_polygon(vertices, use_shapely=False)
@@ -285,7 +212,7 @@ def test_triangulation_fallback_world_agrees(monkeypatch, rng):
 
 
 def test_pose_straddling_the_bounds_collides():
-    scenario = _empty()
+    scenario = scenes.empty()
     world = CollisionWorld(scenario)
     b, v = scenario.bounds, scenario.vehicle
     c = v.centre_offset_m
@@ -316,7 +243,7 @@ def test_pose_wholly_outside_collides(world):
 
 @pytest.mark.parametrize("margin_m", [0.0, 0.25])
 def test_clearance_matches_shapely(margin_m, rng):
-    for make in SCENARIOS.values():
+    for make in scenes.SCENARIOS.values():
         scenario = make()
         world = CollisionWorld(scenario, CollisionConfig(safety_margin_m=margin_m))
         poses = _random_poses(rng, scenario.bounds, 1500, beyond_m=0.5)
@@ -345,7 +272,7 @@ def test_clearance_lower_bound_is_below_clearance_and_not_vacuous(world, rng):
 
 
 def test_motion_collides_equals_any_of_its_poses(rng):
-    world = CollisionWorld(_bays())
+    world = CollisionWorld(scenes.bays())
     motions = _random_motions(rng, world, 3000, 0.5)
     world.stats.reset()
     got = world.motion_collides(motions)
@@ -360,7 +287,7 @@ def test_motion_collides_equals_any_of_its_poses(rng):
 def test_free_prefix_is_the_first_colliding_pose_of_each_motion(rng):
     """The shortened primitive's length: for every motion, the index of its first pose that fcl
     says collides (K when none does); poses after it are never sent to fcl."""
-    for make in (_bays, _corridor):
+    for make in (scenes.bays, scenes.corridor):
         world = CollisionWorld(make())
         motions = _random_motions(rng, world, 3000, 0.3)
         k = motions.shape[1]
@@ -376,7 +303,7 @@ def test_free_prefix_is_the_first_colliding_pose_of_each_motion(rng):
 
 
 def test_batch_shapes(rng):
-    world = CollisionWorld(_lot())
+    world = CollisionWorld(scenes.lot())
     poses = _random_poses(rng, world.scenario.bounds, 24).reshape(2, 3, 4, 3)
     for query in (world.collides, world.collides_fcl, world.clearance, world.clearance_lower_bound):
         out = query(poses)
@@ -394,7 +321,7 @@ def test_batch_shapes(rng):
 
 def test_circles_cover_the_footprint(rng):
     for k in (1, 2, 5, 9):
-        world = CollisionWorld(_empty(), CollisionConfig(num_circles=k, safety_margin_m=0.1))
+        world = CollisionWorld(scenes.empty(), CollisionConfig(num_circles=k, safety_margin_m=0.1))
         local = world._local_corners
         u = rng.uniform(size=(20_000, 2))
         pts = np.column_stack([
@@ -410,7 +337,7 @@ def test_circles_cover_the_footprint(rng):
 
 
 def test_distance_field_equals_scalar_reference_and_shapely(rng):
-    scenario = _lot()
+    scenario = scenes.lot()
     world = CollisionWorld(scenario, CollisionConfig(grid_resolution_m=0.25))
     grid = world.field.signed_distance_yx_m
     assert not grid.flags.writeable
@@ -438,10 +365,10 @@ def test_distance_field_equals_scalar_reference_and_shapely(rng):
             assert grid[j, i] <= 1e-12
 
 
-@pytest.mark.parametrize("name", list(SCENARIOS))
+@pytest.mark.parametrize("name", list(scenes.SCENARIOS))
 def test_windowed_field_build_equals_the_full_computation(name):
     """The build skips nodes too far from a polygon to change; the result must not show it."""
-    scenario = SCENARIOS[name]()
+    scenario = scenes.SCENARIOS[name]()
     field = build_distance_field(scenario.bounds, [o.vertices for o in scenario.obstacles], 0.1)
     xs, ys = field.node_coordinates()
     full = wall_signed_distance(xs, ys, scenario.bounds)
@@ -451,7 +378,7 @@ def test_windowed_field_build_equals_the_full_computation(name):
 
 
 def test_non_finite_poses_collide(rng):
-    world = CollisionWorld(_lot())
+    world = CollisionWorld(scenes.lot())
     poses = np.array([[np.nan, 0.0, 0.0], [0.0, np.inf, 0.0], [1.0, 1.0, np.nan], [-12, -12, 0]])
     assert world.collides(poses)[:3].all()
     assert world.motion_collides(poses[None, :3]).all()
@@ -461,7 +388,7 @@ def test_non_finite_poses_collide(rng):
 
 
 def test_field_bounds_hold_anywhere_even_off_the_grid(rng):
-    scenario = _corridor()
+    scenario = scenes.corridor()
     field = build_distance_field(scenario.bounds, [o.vertices for o in scenario.obstacles], 0.1)
     b = scenario.bounds
     pts = np.column_stack([rng.uniform(b.x_min_m - 5, b.x_max_m + 5, 3000),
@@ -477,7 +404,7 @@ def test_field_bounds_hold_anywhere_even_off_the_grid(rng):
 
 @pytest.mark.parametrize(
     "polygon",
-    [L_SHAPE, U_SHAPE, _star(0, 0, 3, 1, 7), _rect(1, 2, 4.7, 1.9, 0.3),
+    [scenes.L_SHAPE, scenes.U_SHAPE, scenes.star(0, 0, 3, 1, 7), scenes.rect(1, 2, 4.7, 1.9, 0.3),
      [(0, 0), (2, 0), (4, 0), (4, 2), (2, 2), (2, 1), (0, 1)]],  # collinear vertices
 )  # fmt: skip
 @pytest.mark.parametrize("use_shapely", [True, False])
