@@ -9,18 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from parkzero.vehicle import VehicleParams
+
 BIN = Path(sys.executable).parent
 
 BAY = {
     "format": "parkzero.scenario/1",
     "name": "cli-bay",
-    "vehicle": {
-        "wheelbase_m": 2.8,
-        "front_overhang_m": 0.96,
-        "rear_overhang_m": 0.929,
-        "width_m": 1.942,
-        "max_steer_rad": 0.75,
-    },
+    "vehicle": VehicleParams().to_dict(),
     "start": {"x_m": -6.0, "y_m": 4.0, "yaw_rad": 0.0},
     "goal": {"x_m": 0.0, "y_m": -3.5, "yaw_rad": math.pi / 2},
     "bounds": {"x_min_m": -15.0, "x_max_m": 15.0, "y_min_m": -9.0, "y_max_m": 10.0},
@@ -34,6 +30,20 @@ BAY = {
 
 def _run(tool, *args, timeout=240):
     return subprocess.run([str(BIN / tool), *args], capture_output=True, text=True, timeout=timeout)
+
+
+def _ok(tool, *args, timeout=240):
+    """A console script run that must succeed."""
+    proc = _run(tool, *args, timeout=timeout)
+    assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def _plan(*args) -> dict:
+    """parkzero-plan's one line on stdout (it prints nothing else there), parsed."""
+    lines = [ln for ln in _ok("parkzero-plan", *args).stdout.splitlines() if ln.strip()]
+    assert len(lines) == 1, lines
+    return json.loads(lines[0])
 
 
 @pytest.fixture(scope="module")
@@ -52,18 +62,13 @@ def bay_file(tmp_path_factory):
 )
 def test_plan_writes_json_png_and_prints_the_design_line(bay_file, tmp_path, planner, extra):
     out = tmp_path / "out"
-    proc = _run(
-        "parkzero-plan",
+    doc = _plan(
         f"scenario={bay_file}",
         f"planner={planner}",
         "planner.time_limit_s=20",
         f"out={out}",
         *extra,
     )
-    assert proc.returncode == 0, proc.stderr
-    lines = [ln for ln in proc.stdout.splitlines() if ln.strip()]
-    assert len(lines) == 1
-    doc = json.loads(lines[0])
     for key in (
         "found",
         "planner",
@@ -86,8 +91,7 @@ def test_plan_writes_json_png_and_prints_the_design_line(bay_file, tmp_path, pla
 
 
 def test_plan_generated_scenario_by_kind_level_index(tmp_path):
-    proc = _run(
-        "parkzero-plan",
+    doc = _plan(
         "planner=hybrid_astar",
         "scenario.kind=parallel",
         "scenario.level=normal",
@@ -95,8 +99,7 @@ def test_plan_generated_scenario_by_kind_level_index(tmp_path):
         "split=val",
         f"out={tmp_path}",
     )
-    assert proc.returncode == 0, proc.stderr
-    assert json.loads(proc.stdout)["scenario"] == "parallel-normal-val-000001"
+    assert doc["scenario"] == "parallel-normal-val-000001"
 
 
 @pytest.mark.parametrize(
@@ -131,7 +134,7 @@ def test_plan_bad_config_value(bay_file):
 
 
 def test_generate_writes_scenarios_and_overview(tmp_path):
-    proc = _run(
+    _ok(
         "parkzero-generate",
         "split=val",
         "kind=diagonal",
@@ -140,7 +143,6 @@ def test_generate_writes_scenarios_and_overview(tmp_path):
         "seed=0",
         f"out={tmp_path}",
     )
-    assert proc.returncode == 0, proc.stderr
     files = sorted(tmp_path.glob("*.json"))
     assert [f.name for f in files] == [f"diagonal-complex-val-{i:06d}.json" for i in range(3)]
     assert (tmp_path / "overview.png").read_bytes()[:4] == b"\x89PNG"
@@ -155,7 +157,7 @@ def test_generate_rejects_unknown_kind(tmp_path):
 
 
 def test_bench_rows_and_summary(tmp_path):
-    proc = _run(
+    _ok(
         "parkzero-bench",
         "planners=[hybrid_astar,mcts]",
         "n=3",
@@ -168,7 +170,6 @@ def test_bench_rows_and_summary(tmp_path):
         f"out={tmp_path}",
         timeout=400,
     )
-    assert proc.returncode == 0, proc.stderr
     results = json.loads((tmp_path / "results.json").read_text())
     rows = results["scenarios"]
     assert len(rows) == 6 and {r["planner"] for r in rows} == {"hybrid_astar", "mcts"}
@@ -203,15 +204,11 @@ def test_bench_rows_and_summary(tmp_path):
 
 
 def test_a_field_no_yaml_mentions_is_an_override(tmp_path):
-    proc = _run(
-        "parkzero-plan",
-        "scenario.kind=parallel",
-        "planner=hybrid_astar",
-        "planner.heuristic_weight=2.0",
+    doc = _plan(
+        "scenario.kind=parallel", "planner=hybrid_astar", "planner.heuristic_weight=2.0",
         f"out={tmp_path}",
-    )
-    assert proc.returncode == 0, proc.stderr
-    assert json.loads(proc.stdout)["planner"] == "hybrid_astar"
+    )  # fmt: skip
+    assert doc["planner"] == "hybrid_astar"
 
 
 @pytest.mark.parametrize(
@@ -243,7 +240,6 @@ def test_a_bad_key_or_value_is_one_line_naming_it(args, message):
     ],
 )
 def test_cfg_job_prints_the_whole_composed_config(tool, args, keys):
-    proc = _run(tool, "--cfg", "job", *args)
-    assert proc.returncode == 0, proc.stderr
+    proc = _ok(tool, "--cfg", "job", *args)
     for key in keys:  # settings no YAML mentions: their dataclass defaults
         assert key in proc.stdout, key
