@@ -27,12 +27,12 @@ done
 
 # Where a planning iteration's time goes, one leaf and eight per network call
 for lb in 1 8; do
-  $bin/python scripts/profile_mcts.py --n 12 --iterations 60 layouts=[lot] \
+  $bin/python benchmarks/profile_mcts.py --n 12 --iterations 60 layouts=[lot] \
     levels=[complex,extreme] mcts.leaf_batch=$lb | tee "$out/profile-leaf-batch-$lb.txt"
 done
 
 # The distance field (numpy against compiled) and the grid heuristic, by layout and level
-$bin/python scripts/bench_kernels.py --scenes 5 --repeats 2000 --field-scenes 10 | tee "$out/kernels.md"
+$bin/python benchmarks/bench_kernels.py --scenes 5 --repeats 2000 --field-scenes 10 | tee "$out/kernels.md"
 
 # The Fig. 6-style plans of lot scenes, one per planner
 $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot] \
@@ -41,16 +41,16 @@ $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot
 # Per-node speed: Hybrid A* expansions/s and MCTS iterations/s by layout and level, the numpy
 # collision prefilter against the compiled one on the same scenarios, and a per-phase profile of
 # one Hybrid A* expansion (issue 15 item 5; about 10 minutes)
-$bin/python scripts/bench_nodes.py --n 6 --time-limit-s 5 --out "$out/nodes" | tee "$out/nodes.md"
+$bin/python benchmarks/bench_nodes.py --n 6 --time-limit-s 5 --out "$out/nodes" | tee "$out/nodes.md"
 
 # Collision: poses checked per second, fcl alone vs staged (issue 2)
-$bin/python scripts/bench_collision.py --n 100000 --repeats 3 | tee "$out/collision.md"
+$bin/python benchmarks/bench_collision.py --n 100000 --repeats 3 | tee "$out/collision.md"
 
 # Network: parameters and CPU inference time per batch size; replay bytes per row (issue 5)
-$bin/python scripts/bench_net.py --threads 1 | tee "$out/net.md"
-$bin/python scripts/bench_net.py --threads 1 --net small | tee "$out/net-small.md"
-$bin/python scripts/bench_net.py --threads 1 --shipped --repeats 500 | tee "$out/net-shipped.md"
-$bin/python scripts/bench_net.py --replay-bytes | tee "$out/replay-bytes.md"
+$bin/python benchmarks/bench_net.py --threads 1 | tee "$out/net.md"
+$bin/python benchmarks/bench_net.py --threads 1 --net small | tee "$out/net-small.md"
+$bin/python benchmarks/bench_net.py --threads 1 --shipped --repeats 500 | tee "$out/net-shipped.md"
+$bin/python benchmarks/bench_net.py --replay-bytes | tee "$out/replay-bytes.md"
 
 # Self-play and learner throughput with 1 and 2 workers (issue 6)
-$bin/python scripts/bench_selfplay.py --tasks 6 --episodes-per-task 4 | tee "$out/selfplay.jsonl"
+$bin/python benchmarks/bench_selfplay.py --tasks 6 --episodes-per-task 4 | tee "$out/selfplay.jsonl"

@@ -9,7 +9,7 @@ import pytest
 SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
 
 
-def load_script(name: str):
+def _load_script(name: str):
     """scripts/<name>.py as a module."""
     spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
@@ -19,20 +19,10 @@ def load_script(name: str):
 
 
 @pytest.fixture(scope="module")
-def fp():
-    return load_script("fingerprint_search")
-
-
-@pytest.fixture(scope="module")
-def ps():
-    return load_script("profile_shared")
-
-
-@pytest.fixture(scope="module")
 def fc():
-    return load_script("fault_campaign")
+    return _load_script("fault_campaign")
 
 
 @pytest.fixture(scope="module")
-def bn():
-    return load_script("bench_nodes")
+def bt():
+    return _load_script("bench_tables")

@@ -4,13 +4,6 @@ import json
 
 import pytest
 
-from conftest import load_script
-
-
-@pytest.fixture(scope="module")
-def bt():
-    return load_script("bench_tables")
-
 
 def _row(key, planner, layout, level, *, found, t, target=None, ttq=None, its=None, length=None):
     return {

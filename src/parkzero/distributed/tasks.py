@@ -108,8 +108,7 @@ def play(
     elapsed = time.perf_counter() - t0
     sets = [r.samples for r in results if len(r.samples)]
     samples = SampleSet.concat(sets) if sets else None
-    # One line per episode, with its (layout, level) cell: what the curriculum's path rates and
-    # the self-play budget check (scripts/selfplay_cells.py) read.
+    # One line per episode, with its (layout, level) cell: what the curriculum's path rates read.
     per_episode = [
         {
             "cell": cell_key(spec.layout, spec.level),

@@ -144,7 +144,8 @@ def load_evaluator(path: str | os.PathLike, device: str | torch.device = "cpu") 
         except (RuntimeError, ValueError) as err:
             raise CheckpointError(path, f"not a parkzero TorchScript model ({err})") from None
         # For inference only: freezing folds batch norm into the convolutions and inlines the
-        # weights, a sixth off a batch-1 forward pass of the shipped net (scripts/bench_net.py --shipped).
+        # weights, a sixth off a batch-1 forward pass of the shipped net
+        # (benchmarks/bench_net.py --shipped).
         model = torch.jit.freeze(model.eval())
         return NetworkEvaluator(
             model,

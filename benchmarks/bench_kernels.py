@@ -1,6 +1,6 @@
 """Time the per-scene / per-shot kernels of the planners.
 
-    .venv/bin/python scripts/bench_kernels.py [--scenes 5] [--repeats 2000] [--field-scenes 10]
+    .venv/bin/python benchmarks/bench_kernels.py [--scenes 5] [--repeats 2000] [--field-scenes 10]
 
 - the feature raster of a scene (rasterise_scenario at the features' 0.25 m, dilated by one cell),
   built on the network's first call for a scene, inside MCTS's planning time; over --scenes val
@@ -15,10 +15,9 @@
 
 from __future__ import annotations
 
-import argparse
-import time
 from functools import partial
 
+import harness
 import numpy as np
 
 from parkzero.collision import build_distance_field
@@ -29,15 +28,12 @@ from parkzero.scenario.generator import generate
 
 
 def _per_call_ms(fn, calls: int) -> float:
-    fn()
-    t0 = time.perf_counter()
-    for _ in range(calls):
-        fn()
-    return 1e3 * (time.perf_counter() - t0) / calls
+    """Mean ms per call over calls calls, after one untimed."""
+    return 1e3 * float(np.mean(harness.time_calls(fn, calls)))
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = harness.parser(__doc__)
     parser.add_argument("--scenes", type=int, default=5)
     parser.add_argument("--repeats", type=int, default=2000)
     parser.add_argument("--field-scenes", type=int, default=10)
@@ -68,10 +64,7 @@ def main() -> None:
 def _fields(n: int) -> None:
     """Median ms per scene: the field numpy / compiled, and the grid heuristic compiled."""
     kinds = ("parallel", "perpendicular", "diagonal")
-    print(
-        "\n| layout | level | resolution | field, numpy ms | field, compiled ms | grid heuristic ms |"
-    )
-    print("|---|---|---|---|---|---|")
+    rows = []
     for layout in ("aisle", "lot"):
         for level in ("normal", "complex", "extreme"):
             scenes = [generate(kinds[i % 3], level, "val", i // 3, layout=layout) for i in range(n)]
@@ -89,10 +82,10 @@ def _fields(n: int) -> None:
                     grid = partial(build_grid_heuristic, scene, target, res)
                     times["grid"].append(_per_call_ms(grid, 3))
                 med = {k: float(np.median(v)) for k, v in times.items()}
-                print(
-                    f"| {layout} | {level} | {res:g} m | {med['numpy']:.2f} | "
-                    f"{med['compiled']:.2f} | {med['grid']:.2f} |"
-                )
+                rows.append((layout, level, f"{res:g} m", *(f"{med[k]:.2f}" for k in times)))
+    header = ("layout", "level", "resolution", "field, numpy ms", "field, compiled ms",
+              "grid heuristic ms")  # fmt: skip
+    print("\n" + harness.markdown_table(header, rows))
 
 
 if __name__ == "__main__":

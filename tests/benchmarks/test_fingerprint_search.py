@@ -1,4 +1,4 @@
-"""scripts/fingerprint_search.py: the comparison that backs "no search decision changed" claims."""
+"""benchmarks/fingerprint_search.py: the comparison that backs "no search decision changed" claims."""
 
 
 def _run(expansions=7, cost=12.5, stop="found"):

@@ -1,6 +1,6 @@
 """Poses checked per second: python-fcl alone vs the staged checker (bounds, distance field, fcl).
 
-    PYTHONPATH=src python scripts/bench_collision.py [--n 100000] [--repeats 3] [--seed 0]
+    .venv/bin/python benchmarks/bench_collision.py [--n 100000] [--repeats 3] [--seed 0]
 
 Scenarios come from ``parkzero.scenario.generator`` (extreme level, one of each parking kind) when
 it imports, plus two hand-made ones (an open lot with L/U/star obstacles, and a deep U corridor).
@@ -16,10 +16,9 @@ Times are the best of --repeats runs; the staged answer is checked against fcl's
 
 from __future__ import annotations
 
-import argparse
 import math
-import time
 
+import harness
 import numpy as np
 
 from parkzero.collision import CollisionWorld
@@ -119,12 +118,9 @@ def _motions(world: CollisionWorld, rng: np.random.Generator, n_poses: int) -> n
 
 
 def _best_s(fn, repeats: int) -> tuple[float, object]:
-    best, out = math.inf, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+    """The best of repeats timed calls, and the answer."""
+    runs = [harness.timed(fn) for _ in range(repeats)]
+    return min(t for t, _ in runs), runs[-1][1]
 
 
 def _measure(world: CollisionWorld, kind: str, poses: np.ndarray, repeats: int) -> tuple:
@@ -150,7 +146,7 @@ def _measure(world: CollisionWorld, kind: str, poses: np.ndarray, repeats: int) 
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = harness.parser(__doc__)
     parser.add_argument("--n", type=int, default=100_000, help="poses per pose set")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
@@ -159,9 +155,8 @@ def main() -> None:
 
     rows = []
     for scenario in _scenarios():
-        t0 = time.perf_counter()
-        world = CollisionWorld(scenario)
-        build_ms = f"{(time.perf_counter() - t0) * 1e3:.0f}"
+        build_s, world = harness.timed(lambda scenario=scenario: CollisionWorld(scenario))
+        build_ms = f"{build_s * 1e3:.0f}"
         sets = {
             "random": _random_poses(rng, scenario.bounds, args.n),
             "realistic": _realistic_poses(world, rng, args.n),
@@ -174,11 +169,7 @@ def main() -> None:
 
     header = ("scenario", "obstacles", "build ms", "poses", "n", "colliding", "fcl poses/s",
               "staged poses/s", "speed-up", "to fcl", "mismatches")  # fmt: skip
-    print()
-    print("| " + " | ".join(header) + " |")
-    print("|" + "|".join("---" for _ in header) + "|")
-    for row in rows:
-        print("| " + " | ".join(str(v) for v in row) + " |")
+    print("\n" + harness.markdown_table(header, rows))
     print(
         "\n'colliding': share of the poses (motions: of the motions) that collide; 'to fcl': share"
         " of the poses the staged checker sent to fcl; 'mismatches': staged != fcl (must be 0)."

@@ -1,6 +1,6 @@
 """Per-node speed of both planners: Hybrid A* expansions/s and MCTS iterations/s, by layout and level.
 
-    .venv/bin/python scripts/bench_nodes.py [--n 6] [--layouts aisle lot]
+    .venv/bin/python benchmarks/bench_nodes.py [--n 6] [--layouts aisle lot]
         [--levels normal complex extreme] [--kernels numpy compiled] [--checkpoint PATH]
         [--time-limit-s S] [--profile-n 2] [--profile-planner hybrid_astar] [--out DIR]
         [BENCH_OVERRIDE ...]
@@ -38,23 +38,19 @@ prints the tables.
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import statistics
 import sys
-import time
 from collections import defaultdict
 from collections.abc import Callable, Sequence
-from pathlib import Path
 
-from parkzero.cli.config import compose_plain
+import harness
+from harness import PhaseTimer, cell_specs, markdown_table, median
+
 from parkzero.collision import CollisionWorld
 from parkzero.collision.compiled import KERNELS
 from parkzero.composition.evaluator import evaluator_from, model_label, resolve_checkpoint
-from parkzero.composition.jobs import BenchJob, bench_job
+from parkzero.composition.jobs import BenchJob
 from parkzero.composition.protocol import best_reference, run_reference, run_to_quality
-from parkzero.composition.scenarios import ALL_KINDS, ScenarioSet
 from parkzero.planning import hybrid_astar, reeds_shepp
 from parkzero.planning.common import Discretisation
 from parkzero.planning.connection import GoalConnector
@@ -71,17 +67,14 @@ def _job(args) -> BenchJob:
     limits = []
     if args.time_limit_s is not None:
         limits = [f"{p}.time_limit_s={args.time_limit_s}" for p in (*HYBRID, "mcts")]
-    return bench_job(
-        compose_plain(
-            "bench",
-            [
-                "planners=[hybrid_astar,hybrid_astar_tuned,mcts]",
-                "checkpoint=none",
-                f"split={args.split}",
-                *limits,
-                *args.overrides,
-            ],
-        )
+    return harness.job(
+        [
+            "planners=[hybrid_astar,hybrid_astar_tuned,mcts]",
+            "checkpoint=none",
+            f"split={args.split}",
+            *limits,
+            *args.overrides,
+        ]
     )
 
 
@@ -93,14 +86,6 @@ def _evaluators(job: BenchJob, checkpoint: str | None) -> list[tuple[str, object
         model = resolve_checkpoint(checkpoint)
         out.append(("mcts_model", evaluator_from(model, job.mcts_cfg.actions), model_label(model)))
     return out
-
-
-def cell_specs(job: BenchJob, layout: str, level: str, n: int):
-    """The first n scenarios of one layout x level cell, kinds round-robin (the bench's order)."""
-    scenarios = ScenarioSet(
-        ALL_KINDS, (Level(level),), job.options.split, n, 0, (SceneLayout(layout),)
-    )
-    return scenarios.specs()
 
 
 def _node_row(row: dict, kernels: str, model: str | None) -> dict:
@@ -169,10 +154,6 @@ def measure(
 
 
 # ---------------------------------------------------------------------------- the summary
-def _median(values: list[float]) -> float | None:
-    return float(statistics.median(values)) if values else None
-
-
 def summarise(rows: list[dict], min_nodes: int = MIN_NODES) -> list[dict]:
     """One entry per planner, layout, level (and `all` levels) and implementation: the median rate
     over runs with >= min_nodes nodes, the total rate; and, per planner, layout and level, the
@@ -194,7 +175,7 @@ def summarise(rows: list[dict], min_nodes: int = MIN_NODES) -> list[dict]:
             entry["kernels"][k] = {
                 "runs": len(runs),
                 "runs_counted": len(counted),
-                "median_nodes_per_s": _median(counted),
+                "median_nodes_per_s": median(counted),
                 "total_nodes": nodes,
                 "total_time_s": seconds,
                 "total_nodes_per_s": nodes / seconds if seconds > 0 else None,
@@ -207,7 +188,7 @@ def summarise(rows: list[dict], min_nodes: int = MIN_NODES) -> list[dict]:
                 for a, c in pairs
                 if min(a["nodes"], c["nodes"]) >= min_nodes
             ]
-            entry["speedup_compiled_over_numpy"] = _median(ratios)
+            entry["speedup_compiled_over_numpy"] = median(ratios)
             entry["speedup_runs"] = len(ratios)
             entry["decisions_differ"] = sum(_differ(a, c) for a, c in pairs)
         out.append(entry)
@@ -247,7 +228,7 @@ def markdown(summary: list[dict], kernels: Sequence[str]) -> str:
     both = set(kernels) >= {"numpy", "compiled"}
     if both:
         head += ["speed-up (median per scenario)", "decisions differ"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    rows = []
     for e in summary:
         cells = [e["planner"] + f" ({unit.get(e['planner'], 'iterations/s')})", e["layout"]]
         cells.append(f"**{e['level']}**" if e["level"] == "all" else e["level"])
@@ -262,15 +243,14 @@ def markdown(summary: list[dict], kernels: Sequence[str]) -> str:
             x = e.get("speedup_compiled_over_numpy")
             cells.append("–" if x is None else f"{x:.2f}× ({e['speedup_runs']})")
             cells.append(str(e.get("decisions_differ", "–")))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        rows.append(cells)
+    return markdown_table(head, rows)
 
 
 # ---------------------------------------------------------------------------- the profile
-# (label, owner, attribute, top-level): top-level phases are counted only when no other timed
-# phase is running (so they do not overlap and "rest" is what none of them covers); the others,
-# indented, count every call (whoever the caller) and break a phase down.
-PHASES: list[tuple[str, object, str, bool]] = [
+# Top-level phases do not overlap, so "rest" is what none of them covers; the indented ones break
+# a phase down (harness.PhaseTimer).
+PHASES: list[harness.Phase] = [
     ("heuristic: Reeds-Shepp term (lazy, batched)", hybrid_astar, "rs_lengths", True),
     ("heuristic: grid lookup", GridHeuristic, "lookup", True),
     ("goal shots (connect)", GoalConnector, "connect", True),
@@ -288,44 +268,6 @@ PHASES: list[tuple[str, object, str, bool]] = [
     ("open list: cell keys", Discretisation, "cell_keys", True),
     ("open list: admission", hybrid_astar, "admit_children", True),
 ]
-
-
-class PhaseTimer:
-    """Seconds per phase while active (a context manager: the attributes are wrapped on entry,
-    restored on exit)."""
-
-    def __init__(self, phases=PHASES, clock=time.perf_counter) -> None:
-        self.phases = list(phases)
-        self.clock = clock
-        self.seconds: dict[str, float] = defaultdict(float)
-        self._active = 0
-        self._saved: list[tuple[object, str, object]] = []
-
-    def __enter__(self) -> PhaseTimer:
-        for label, owner, name, top in self.phases:
-            inner = vars(owner)[name]  # a class's plain function, or a module's
-            self._saved.append((owner, name, inner))
-            setattr(owner, name, self._wrap(label, inner, top))
-        return self
-
-    def __exit__(self, *exc) -> None:
-        for owner, name, inner in reversed(self._saved):
-            setattr(owner, name, inner)
-        self._saved.clear()
-
-    def _wrap(self, label: str, inner, top: bool):
-        def wrapper(*args, **kwargs):
-            counted = not top or self._active == 0
-            self._active += 1
-            t0 = self.clock()
-            try:
-                return inner(*args, **kwargs)
-            finally:
-                self._active -= 1
-                if counted:
-                    self.seconds[label] += self.clock() - t0
-
-        return wrapper
 
 
 def profile(
@@ -347,7 +289,7 @@ def profile(
                 scenario = generate_spec(spec, job.generator)
                 for k in list(kernels) if j % 2 == 0 else list(reversed(kernels)):
                     world = CollisionWorld(scenario, job.collision, kernels=k)
-                    with PhaseTimer() as timer:
+                    with PhaseTimer(PHASES) as timer:
                         result = hybrid_astar.plan(scenario, world, cfg)
                     t = totals[k]
                     for label, s in timer.seconds.items():
@@ -374,34 +316,26 @@ def profile(
 
 def profile_markdown(prof: dict[str, dict], planner: str) -> str:
     kernels = list(prof)
-    lines = [
-        f"Per-phase profile of one {planner} expansion, µs "
-        + ", ".join(f"({k}: {prof[k]['expansions']} expansions)" for k in kernels),
-        "",
-        "| phase | " + " | ".join(kernels) + " |",
-        "|---|" + "---|" * len(kernels),
-        "| **all of an expansion** | "
-        + " | ".join(f"**{prof[k]['us_per_expansion']:.0f}**" for k in kernels)
-        + " |",
+
+    def row(label: str, key: str, fmt: str = ".0f", phase: bool = False) -> list[str]:
+        values = [prof[k]["phases_us"][key] if phase else prof[k][key] for k in kernels]
+        return [label, *(f"{v:{fmt}}" for v in values)]
+
+    rows = [
+        [f"**{c}**" for c in row("all of an expansion", "us_per_expansion")],
+        *(row(label, label, phase=True) for label, *_ in PHASES),
+        row("rest (heap, bookkeeping, the loop)", "rest_us"),
+        row("poses sent to fcl per expansion", "fcl_poses_per_expansion", ".1f"),
     ]
-    for label, *_ in PHASES:
-        lines.append(
-            f"| {label} | "
-            + " | ".join(f"{prof[k]['phases_us'][label]:.0f}" for k in kernels)
-            + " |"
-        )
-    lines.append("| rest (heap, bookkeeping, the loop) | " + " | ".join(f"{prof[k]['rest_us']:.0f}" for k in kernels) + " |")  # fmt: skip
-    lines.append(
-        "| poses sent to fcl per expansion | "
-        + " | ".join(f"{prof[k]['fcl_poses_per_expansion']:.1f}" for k in kernels)
-        + " |"
+    title = f"Per-phase profile of one {planner} expansion, µs " + ", ".join(
+        f"({k}: {prof[k]['expansions']} expansions)" for k in kernels
     )
-    return "\n".join(lines)
+    return title + "\n\n" + markdown_table(["phase", *kernels], rows)
 
 
 # ---------------------------------------------------------------------------- main
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = harness.parser(__doc__, harness.BENCH_OVERRIDES)
     parser.add_argument("--n", type=int, default=6, help="scenarios per layout x level")
     parser.add_argument("--split", default="val")
     parser.add_argument("--layouts", nargs="+", default=["aisle", "lot"])
@@ -413,19 +347,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--profile-n", type=int, default=2, help="0: no profile")
     parser.add_argument("--profile-planner", default="hybrid_astar", choices=HYBRID)
     parser.add_argument("--out", default="bench-out/nodes")
-    parser.add_argument("overrides", nargs="*", help="overrides of conf/bench.yaml")
     args = parser.parse_args(argv)
-    for name, values, known in (
-        ("layouts", args.layouts, [v.value for v in SceneLayout]),
-        ("levels", args.levels, [v.value for v in Level]),
-    ):
-        bad = [v for v in values if v not in known]
-        if bad:
-            parser.error(f"--{name}: unknown {bad}; known: {known}")
+    harness.check_choices(parser, "layouts", args.layouts, [v.value for v in SceneLayout])
+    harness.check_choices(parser, "levels", args.levels, [v.value for v in Level])
     if args.n < 1 or args.profile_n < 0:
         parser.error("--n must be >= 1 and --profile-n >= 0")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     job = _job(args)
     evaluators = _evaluators(job, args.checkpoint)
 
@@ -459,10 +385,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         "profile_n": args.profile_n,
     }
     doc = {"settings": settings, "summary": summary, "profile": prof, "runs": rows}
-    (out / "nodes.json").write_text(json.dumps(doc, indent=1))
-    text = "\n\n".join(tables) + "\n"
-    (out / "nodes.md").write_text(text)
-    print(text)
+    harness.write_results(args.out, "nodes", doc, "\n\n".join(tables))
 
 
 if __name__ == "__main__":

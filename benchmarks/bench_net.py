@@ -1,8 +1,8 @@
 """Parameter count and CPU inference time of the policy/value net per batch size.
 
-    PYTHONPATH=src python scripts/bench_net.py [--threads 2] [--repeats 20] [--net small]
-    PYTHONPATH=src python scripts/bench_net.py --replay-bytes   # replay row size, both layouts
-    PYTHONPATH=src python scripts/bench_net.py --shipped --threads 1   # the shipped TorchScript
+    .venv/bin/python benchmarks/bench_net.py [--threads 2] [--repeats 20] [--net small]
+    .venv/bin/python benchmarks/bench_net.py --replay-bytes   # replay row size, both layouts
+    .venv/bin/python benchmarks/bench_net.py --shipped --threads 1   # the shipped TorchScript
 
 Times the model alone (features pre-rendered) and the whole NetworkEvaluator (render + model), in
 eval mode under torch.inference_mode, median of --repeats runs after two warm-up runs.
@@ -10,11 +10,9 @@ eval mode under torch.inference_mode, median of --repeats runs after two warm-up
 
 from __future__ import annotations
 
-import argparse
-import statistics
 import tempfile
-import time
 
+import harness
 import numpy as np
 import torch
 
@@ -44,14 +42,8 @@ def _random_batch(scenario, b: int, rng: np.random.Generator) -> NodeBatch:
 
 
 def _median_ms(fn, repeats: int) -> float:
-    for _ in range(2):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times)
+    """Median ms of repeats calls after two warm-up calls."""
+    return 1e3 * float(np.median(harness.time_calls(fn, repeats, warmup=2)))
 
 
 def bench_net(args) -> None:
@@ -215,7 +207,7 @@ def bench_shipped(args) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = harness.parser(__doc__)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--replay-bytes", action="store_true")

@@ -1,6 +1,6 @@
 """A fingerprint of the planners' search decisions, to show that a speed-up changed none of them.
 
-    .venv/bin/python scripts/fingerprint_search.py [--n 40] [--out fp.json] [--compare old.json]
+    .venv/bin/python benchmarks/fingerprint_search.py [--n 40] [--out fp.json] [--compare old.json]
                                                    [BENCH_OVERRIDE ...]
 
 Plans the first --n scenarios of the benchmark (conf/bench.yaml: its round-robin over kinds and
@@ -20,18 +20,17 @@ then --compare: it prints every difference and exits 1 if there is one.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from collections.abc import Sequence
 from dataclasses import replace
 
+import harness
 import torch
 
 from parkzero.cli.config import compose_plain
 from parkzero.collision import CollisionWorld
 from parkzero.composition.evaluator import evaluator_from
-from parkzero.composition.jobs import bench_job
 from parkzero.composition.planners import make_planner, planner_config, shared_settings
 from parkzero.scenario.generator import generate_spec
 
@@ -52,9 +51,7 @@ def _record(result) -> dict:
 def fingerprint(n: int, expansions: int, overrides: Sequence[str] = ()) -> dict[str, dict]:
     torch.set_num_threads(1)
     limits = [f"hybrid_astar.time_limit_s={_TIME_LIMIT_S}", f"mcts.time_limit_s={_TIME_LIMIT_S}"]
-    job = bench_job(
-        compose_plain("bench", ["planners=[hybrid_astar,mcts]", f"n={n}", *limits, *overrides])
-    )
+    job = harness.job(["planners=[hybrid_astar,mcts]", f"n={n}", *limits, *overrides])
     children = replace(job.mcts_cfg, max_expansions=expansions)
     planning = replace(children, connect_children=0)
     train = compose_plain("train")
@@ -93,12 +90,11 @@ def compare(old: dict, new: dict) -> list[str]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = harness.parser(__doc__, harness.BENCH_OVERRIDES)
     parser.add_argument("--n", type=int, default=40)
     parser.add_argument("--expansions", type=int, default=300, help="MCTS expansion budget")
     parser.add_argument("--out", default="fingerprint.json")
     parser.add_argument("--compare", help="a fingerprint of the code before the change")
-    parser.add_argument("overrides", nargs="*", help="overrides of conf/bench.yaml")
     args = parser.parse_args()
     result = fingerprint(args.n, args.expansions, args.overrides)
     with open(args.out, "w") as fh:

@@ -1,35 +1,9 @@
-"""scripts/bench_nodes.py: per-node speed of both planners by layout and level (structure and
+"""benchmarks/bench_nodes.py: per-node speed of both planners by layout and level (structure and
 sanity on a small instance; no timing is asserted)."""
 
 import json
 
 import pytest
-
-_NOW = [0.0]  # a fake clock for the phase timer
-
-
-class _Planner:
-    def outer(self):
-        _NOW[0] += 2.0
-        return self.inner() + 1
-
-    def inner(self):
-        _NOW[0] += 1.0
-        return 1
-
-
-def test_phase_timer_counts_top_level_phases_once_and_restores(bn):
-    original = _Planner.__dict__["outer"], _Planner.__dict__["inner"]
-    for inner_top, inner_s in ((True, 1.0), (False, 2.0)):
-        phases = [("outer", _Planner, "outer", True), ("inner", _Planner, "inner", inner_top)]
-        with bn.PhaseTimer(phases, clock=lambda: _NOW[0]) as timer:
-            assert _Planner().outer() == 2
-            assert _Planner().inner() == 1
-        # outer holds inner's first call: a top-level phase counts only the calls made outside
-        # any other phase, an indented one (not top-level) every call
-        assert timer.seconds["outer"] == 3.0
-        assert timer.seconds["inner"] == inner_s
-        assert (_Planner.__dict__["outer"], _Planner.__dict__["inner"]) == original
 
 
 def _row(planner, kernels, scenario, nodes, time_s, level="normal", stop="found", cost=10.0):

@@ -1,26 +1,28 @@
 """Self-play and learner throughput on this machine: episodes/min and MCTS simulations/s with 1 and 2
 Ray workers, and learner samples/s.
 
-    .venv/bin/python scripts/bench_selfplay.py --tasks 6 --episodes-per-task 4
+    .venv/bin/python benchmarks/bench_selfplay.py --tasks 6 --episodes-per-task 4 [TRAIN_OVERRIDE ...]
+
+Self-play draws the train config's cells (train.layouts x kinds x levels) as its tasks do.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import time
 
+import harness
 import numpy as np
 import ray
 import torch
 
 from parkzero.cli.config import compose_plain
-from parkzero.distributed import local_ray, tasks
+from parkzero.distributed import local_ray
 from parkzero.distributed.actors import SelfPlayWorker
 from parkzero.distributed.setup import training_setup
 from parkzero.learning.learner import Learner
 from parkzero.learning.net import PolicyValueNet
 from parkzero.learning.replay import ReplayReader
+from parkzero.scenario.sets import random_round_robin
 
 
 def selfplay(setup, workers: int, n_tasks: int, per_task: int, replay_dir: str) -> dict:
@@ -32,14 +34,16 @@ def selfplay(setup, workers: int, n_tasks: int, per_task: int, replay_dir: str) 
     actors = [SelfPlayWorker.remote(f"b{i}", replay_dir, ctx) for i in range(workers)]
     ray.get([a.identity.remote() for a in actors])  # started and warm before the clock
     rng = np.random.default_rng(0)
+    train, size = setup.train, ctx.generator.split_size("train")
     specs = [
-        tasks.selfplay_specs(setup.train.kinds, setup.train.levels, per_task, rng, ctx.generator)
+        random_round_robin(train.kinds, train.levels, "train", per_task, size, rng, train.layouts)
         for _ in range(n_tasks)
     ]
-    t0 = time.perf_counter()
-    refs = [actors[i % workers].play.remote(0, box, s, [0, i]) for i, s in enumerate(specs)]
-    stats = ray.get(refs)
-    wall = time.perf_counter() - t0
+    wall, stats = harness.timed(
+        lambda: ray.get(
+            [actors[i % workers].play.remote(0, box, s, [0, i]) for i, s in enumerate(specs)]
+        )
+    )
     for a in actors:
         ray.kill(a)
     episodes = sum(s["episodes"] for s in stats)
@@ -64,9 +68,7 @@ def learner_rate(setup, replay_dir: str, steps: int) -> dict:
     )
     learner = Learner(model, ctx.features, setup.learner)
     learner.train_steps(window, 3)
-    t0 = time.perf_counter()
-    learner.train_steps(window, steps)
-    wall = time.perf_counter() - t0
+    wall, _ = harness.timed(lambda: learner.train_steps(window, steps))
     return {
         "learner_steps": steps,
         "batch": setup.learner.batch_size,
@@ -76,12 +78,11 @@ def learner_rate(setup, replay_dir: str, steps: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = harness.parser(__doc__, "overrides of conf/train.yaml")
     parser.add_argument("--tasks", type=int, default=6)
     parser.add_argument("--episodes-per-task", type=int, default=4)
     parser.add_argument("--learner-steps", type=int, default=60)
     parser.add_argument("--out", default="/tmp/parkzero-bench-selfplay")
-    parser.add_argument("overrides", nargs="*", help="Hydra overrides of the train config")
     args = parser.parse_args()
     setup = training_setup(compose_plain("train", args.overrides))
     local_ray.start(num_cpus=2)  # loopback only
