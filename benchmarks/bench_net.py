@@ -192,9 +192,10 @@ def bench_shipped(args) -> None:
     from parkzero.composition.evaluator import DEFAULT_MODEL
     from parkzero.learning.checkpoint import load_evaluator
 
-    frozen = load_evaluator(DEFAULT_MODEL).model
+    shipped = load_evaluator(DEFAULT_MODEL)
+    frozen, features = shipped.model, shipped.feature_config
     raw = torch.jit.load(str(DEFAULT_MODEL)).eval()
-    x = torch.zeros((1, 17, 32, 32))
+    x = torch.zeros((1, features.num_channels, features.grid_size, features.grid_size))
     for name, model in (("raw TorchScript", raw), ("frozen (load_evaluator)", frozen)):
 
         def call(model=model):
