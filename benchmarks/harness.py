@@ -46,7 +46,7 @@ def check_choices(
         parser.error(f"--{name}: unknown {bad}; known: {known}")
 
 
-# ---------------------------------------------------------------------------- scenarios and settings
+# ---------------------------------------------------------------------------- scenarios, settings
 def job(overrides: Sequence[str]) -> BenchJob:
     """The benchmark's job (conf/bench.yaml with overrides): planner settings, scenarios, model."""
     return bench_job(compose_plain("bench", list(overrides)))
