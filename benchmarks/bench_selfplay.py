@@ -1,7 +1,7 @@
 """Self-play and learner throughput on this machine: episodes/min and MCTS simulations/s with 1 and 2
 Ray workers, and learner samples/s.
 
-    .venv/bin/python benchmarks/bench_selfplay.py --tasks 6 --episodes-per-task 4 \
+    .venv/bin/python benchmarks/bench_selfplay.py [--tasks 6] [--episodes-per-task 4]
         [--learner-steps 60] [--out DIR] [TRAIN_OVERRIDE ...]
 
 Self-play draws the train config's cells (train.layouts x kinds x levels) as its tasks do.
