@@ -4,13 +4,7 @@ import json
 
 import pytest
 
-from conftest import load_script
 from protocol_rows import protocol_row
-
-
-@pytest.fixture(scope="module")
-def bt():
-    return load_script("bench_tables")
 
 
 def _run(mcts_iterations):
