@@ -20,3 +20,11 @@ def rs_shortest_lengths(starts: Any, goals: Any, radius_m: float) -> np.ndarray:
 def sample_paths(
     starts: Any, paths: Sequence[Any], max_spacing_m: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]: ...
+def grid_blocked(
+    xs: Any,
+    ys: Any,
+    bounds: tuple[float, float, float, float],
+    polygons: Sequence[Any],
+    threshold_m: float,
+) -> np.ndarray: ...
+def grid_distances(blocked: Any, target: int, resolution_m: float) -> np.ndarray: ...

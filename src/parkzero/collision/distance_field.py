@@ -147,6 +147,16 @@ def _min_polygons_signed_distance(
         np.minimum(window, polygon_signed_distance(xs[i0:i1], ys[j0:j1], vertices), out=window)
 
 
+def grid_nodes(bounds: Bounds, resolution_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """World x [nx] and y [ny] of the field's nodes: x_min + i * resolution, covering x_max (the
+    grid heuristic's nodes too)."""
+    nx = int(math.ceil(bounds.width_m / resolution_m - 1e-9)) + 1
+    ny = int(math.ceil(bounds.height_m / resolution_m - 1e-9)) + 1
+    xs = bounds.x_min_m + resolution_m * np.arange(nx)
+    ys = bounds.y_min_m + resolution_m * np.arange(ny)
+    return xs, ys
+
+
 def build_distance_field(
     bounds: Bounds,
     polygons: Sequence[np.ndarray],
@@ -162,10 +172,7 @@ def build_distance_field(
     loops over polygons and their edges in Python: a car park of 100 polygons is thousands of small
     numpy calls, and the obstacle-aware grid heuristic builds a field on every plan.
     """
-    nx = int(math.ceil(bounds.width_m / resolution_m - 1e-9)) + 1
-    ny = int(math.ceil(bounds.height_m / resolution_m - 1e-9)) + 1
-    xs = bounds.x_min_m + resolution_m * np.arange(nx)
-    ys = bounds.y_min_m + resolution_m * np.arange(ny)
+    xs, ys = grid_nodes(bounds, resolution_m)
     field = wall_signed_distance(xs, ys, bounds)
     shapes = [np.ascontiguousarray(v, dtype=float) for v in polygons]
     if kernels_choice(kernels) == "compiled":

@@ -7,6 +7,12 @@ bounds, so a node is blocked only when its exact signed distance is below that r
 largest node-to-point gap (``resolution / sqrt(2)``): no node a collision-free rear axle can be
 nearest to is ever blocked, so the grid never cuts off a feasible path (unreachable = infeasible)
 and stays close to admissible (8-connected paths overestimate straight lines by at most 8 %).
+
+Both steps run in the compiled core (src/parkzero/core/grid_heuristic.cpp), built on every plan:
+the mask evaluates each polygon's exact distance only where it can block (its box plus the
+threshold), never the whole distance field, and equals `field < threshold` bit for bit; the
+Dijkstra is a binary-heap one over the same graph scipy's csgraph was given (their results agree
+to rounding: tests/planning/grid_heuristic_reference.py is that oracle).
 """
 
 from __future__ import annotations
@@ -15,13 +21,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
-from parkzero.collision.distance_field import build_distance_field
+from parkzero import _core
+from parkzero.collision.distance_field import grid_nodes
 from parkzero.planning import reeds_shepp
 from parkzero.scenario.model import Scenario
 from parkzero.vehicle import VehicleParams
+
+if not hasattr(_core, "grid_blocked"):  # built from sources older than the grid heuristic's
+    raise ImportError(
+        "parkzero._core is a stale build without grid_blocked / grid_distances: rebuild it with "
+        "`make setup` (pip install -e .) or `python setup.py build_ext --inplace`"
+    )
 
 __all__ = ["GridHeuristic", "build_grid_heuristic", "rear_axle_clearance_m", "rs_lengths"]
 
@@ -49,12 +60,9 @@ class GridHeuristic:
 
     def node_index(self, points_xy: np.ndarray) -> np.ndarray:
         """Flat index [...] of the nearest node (points off the grid clamp to the border)."""
-        p = np.asarray(points_xy, dtype=float)
-        ny, nx = self.shape_yx
-        inv = 1.0 / self.resolution_m
-        ix = np.clip(np.rint((p[..., 0] - self.origin_x_m) * inv), 0, nx - 1).astype(np.intp)
-        iy = np.clip(np.rint((p[..., 1] - self.origin_y_m) * inv), 0, ny - 1).astype(np.intp)
-        return iy * nx + ix
+        return _node_index(
+            self.origin_x_m, self.origin_y_m, self.resolution_m, self.shape_yx, points_xy
+        )
 
     def lookup(self, points_xy: np.ndarray) -> np.ndarray:
         """Heuristic distance [...] (m) of points [..., 2]: node distance less one node spacing.
@@ -64,6 +72,22 @@ class GridHeuristic:
         """
         d = self.distance_yx_m.ravel()[self.node_index(points_xy)]
         return np.maximum(d - self.resolution_m * math.sqrt(2.0), 0.0)
+
+
+def _node_index(
+    origin_x_m: float,
+    origin_y_m: float,
+    resolution_m: float,
+    shape_yx: tuple[int, int],
+    points_xy: np.ndarray,
+) -> np.ndarray:
+    """GridHeuristic.node_index for a grid's geometry (the build needs it before the grid)."""
+    p = np.asarray(points_xy, dtype=float)
+    ny, nx = shape_yx
+    inv = 1.0 / resolution_m
+    ix = np.clip(np.rint((p[..., 0] - origin_x_m) * inv), 0, nx - 1).astype(np.intp)
+    iy = np.clip(np.rint((p[..., 1] - origin_y_m) * inv), 0, ny - 1).astype(np.intp)
+    return iy * nx + ix
 
 
 def build_grid_heuristic(
@@ -78,38 +102,23 @@ def build_grid_heuristic(
     """
     if inflation_m is None:
         inflation_m = rear_axle_clearance_m(scenario.vehicle)
-    field = build_distance_field(
-        scenario.bounds, [o.vertices for o in scenario.obstacles], resolution_m
+    bounds = scenario.bounds
+    xs, ys = grid_nodes(bounds, resolution_m)
+    blocked = _core.grid_blocked(
+        xs,
+        ys,
+        (bounds.x_min_m, bounds.x_max_m, bounds.y_min_m, bounds.y_max_m),
+        [o.vertices for o in scenario.obstacles],
+        inflation_m - resolution_m / math.sqrt(2.0),
     )
-    sd = field.signed_distance_yx_m
-    ny, nx = sd.shape
-    blocked = sd < inflation_m - resolution_m / math.sqrt(2.0)
-    grid = GridHeuristic(field.origin_x_m, field.origin_y_m, resolution_m, sd, blocked)
-    target = int(grid.node_index(np.asarray(target_xy, dtype=float)[:2]))
-    blocked = blocked.copy()
+    shape_yx = (len(ys), len(xs))
+    target_xy = np.asarray(target_xy, dtype=float)[:2]
+    target = int(_node_index(bounds.x_min_m, bounds.y_min_m, resolution_m, shape_yx, target_xy))
     blocked.ravel()[target] = False  # a collision-free target is never blocked; be safe anyway
-    free = ~blocked
-    index = np.arange(ny * nx).reshape(ny, nx)
-    rows, cols, weights = [], [], []
-    diag = resolution_m * math.sqrt(2.0)
-    # Four of the eight neighbours; the graph is undirected, so that covers all eight.
-    for dy, dx, edge_m in (
-        (0, 1, resolution_m), (1, 0, resolution_m), (1, 1, diag), (1, -1, diag)
-    ):  # fmt: skip
-        a_sl = (slice(0, ny - dy), slice(max(0, -dx), nx - max(0, dx)))
-        b_sl = (slice(dy, ny), slice(max(0, dx), nx - max(0, -dx)))
-        both = free[a_sl] & free[b_sl]
-        rows.append(index[a_sl][both])
-        cols.append(index[b_sl][both])
-        weights.append(np.full(int(both.sum()), edge_m))
-    edges = (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols)))
-    graph = coo_matrix(edges, shape=(ny * nx, ny * nx)).tocsr()
-    dist = dijkstra(graph, directed=False, indices=target)
-    dist = np.asarray(dist, dtype=float).reshape(ny, nx)
-    dist[blocked] = np.inf
+    dist = _core.grid_distances(blocked, target, resolution_m)
     dist.setflags(write=False)
     blocked.setflags(write=False)
-    return GridHeuristic(field.origin_x_m, field.origin_y_m, resolution_m, dist, blocked)
+    return GridHeuristic(bounds.x_min_m, bounds.y_min_m, float(resolution_m), dist, blocked)
 
 
 def rs_lengths(
