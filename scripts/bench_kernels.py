@@ -7,10 +7,11 @@
   scenarios per kind x level (normal, complex, extreme);
 - sampling the three shortest Reeds-Shepp words of one goal shot at 0.1 m, word by word
   (sample_path) and in one pass (sample_paths, when this checkout has it);
-- the signed distance field of a scene, numpy reference against compiled, and the whole
-  obstacle-aware grid heuristic (field + Dijkstra) compiled, at the route planes' 1 m and Hybrid
-  A*'s 0.2 m, built on every plan inside planning time; median over --field-scenes val scenarios
-  per layout x level (kinds round-robin), after checking that both fields are equal.
+- the signed distance field of a scene (the collision prefilter's), numpy reference against
+  compiled, and the obstacle-aware grid heuristic (parkzero._core: its blocked mask, which needs no
+  field, then its Dijkstra) whole and by step, at the route planes' 1 m and Hybrid A*'s 0.2 m,
+  built on every plan inside planning time; median over --field-scenes val scenarios per layout x
+  level (kinds round-robin), after checking that both fields are equal.
 """
 
 from __future__ import annotations
@@ -21,10 +22,11 @@ from functools import partial
 
 import numpy as np
 
+from parkzero import _core
 from parkzero.collision import build_distance_field
 from parkzero.learning.features import rasterise_scenario
 from parkzero.planning import reeds_shepp as rs
-from parkzero.planning.heuristics import build_grid_heuristic
+from parkzero.planning.heuristics import build_grid_heuristic, grid_blocked_yx
 from parkzero.scenario.generator import generate
 
 
@@ -66,17 +68,20 @@ def main() -> None:
 
 
 def _fields(n: int) -> None:
-    """Median ms per scene: the field numpy / compiled, and the grid heuristic compiled."""
+    """Median ms per scene: the field numpy / compiled, the grid heuristic and its two steps."""
     kinds = ("parallel", "perpendicular", "diagonal")
     print(
-        "\n| layout | level | resolution | field, numpy ms | field, compiled ms | grid heuristic ms |"
+        "\n| layout | level | resolution | field, numpy ms | field, compiled ms | grid heuristic ms "
+        "| its mask ms | its Dijkstra ms |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for layout in ("aisle", "lot"):
         for level in ("normal", "complex", "extreme"):
             scenes = [generate(kinds[i % 3], level, "val", i // 3, layout=layout) for i in range(n)]
             for res in (1.0, 0.2):
-                times: dict[str, list[float]] = {"numpy": [], "compiled": [], "grid": []}
+                times: dict[str, list[float]] = {
+                    "numpy": [], "compiled": [], "grid": [], "mask": [], "dijkstra": []
+                }  # fmt: skip
                 for scene in scenes:
                     polygons = [o.vertices for o in scene.obstacles]
                     fields = {}
@@ -88,10 +93,16 @@ def _fields(n: int) -> None:
                     target = scene.start.as_array()[:2]
                     grid = partial(build_grid_heuristic, scene, target, res)
                     times["grid"].append(_per_call_ms(grid, 3))
+                    times["mask"].append(_per_call_ms(partial(grid_blocked_yx, scene, res), 3))
+                    built = grid()
+                    source = int(built.node_index(target))
+                    dijkstra = partial(_core.grid_distances, built.blocked_yx, source, res)
+                    times["dijkstra"].append(_per_call_ms(dijkstra, 3))
                 med = {k: float(np.median(v)) for k, v in times.items()}
                 print(
                     f"| {layout} | {level} | {res:g} m | {med['numpy']:.2f} | "
-                    f"{med['compiled']:.2f} | {med['grid']:.2f} |"
+                    f"{med['compiled']:.2f} | {med['grid']:.2f} | {med['mask']:.2f} | "
+                    f"{med['dijkstra']:.2f} |"
                 )
 
 

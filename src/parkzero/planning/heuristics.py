@@ -34,7 +34,13 @@ if not hasattr(_core, "grid_blocked"):  # built from sources older than the grid
         "`make setup` (pip install -e .) or `python setup.py build_ext --inplace`"
     )
 
-__all__ = ["GridHeuristic", "build_grid_heuristic", "rear_axle_clearance_m", "rs_lengths"]
+__all__ = [
+    "GridHeuristic",
+    "build_grid_heuristic",
+    "grid_blocked_yx",
+    "rear_axle_clearance_m",
+    "rs_lengths",
+]
 
 
 def rear_axle_clearance_m(vehicle: VehicleParams) -> float:
@@ -90,6 +96,24 @@ def _node_index(
     return iy * nx + ix
 
 
+def grid_blocked_yx(
+    scenario: Scenario, resolution_m: float, inflation_m: float | None = None
+) -> np.ndarray:
+    """bool [ny, nx]: the nodes of the bounds' grid a rear axle with inflation_m clearance cannot
+    occupy (default `rear_axle_clearance_m(vehicle)`), the grid of `grid_nodes`."""
+    if inflation_m is None:
+        inflation_m = rear_axle_clearance_m(scenario.vehicle)
+    b = scenario.bounds
+    xs, ys = grid_nodes(b, resolution_m)
+    return _core.grid_blocked(
+        xs,
+        ys,
+        (b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m),
+        [o.vertices for o in scenario.obstacles],
+        inflation_m - resolution_m / math.sqrt(2.0),
+    )
+
+
 def build_grid_heuristic(
     scenario: Scenario,
     target_xy: np.ndarray,
@@ -100,25 +124,15 @@ def build_grid_heuristic(
 
     inflation_m: rear-axle clearance a node needs; default `rear_axle_clearance_m(vehicle)`.
     """
-    if inflation_m is None:
-        inflation_m = rear_axle_clearance_m(scenario.vehicle)
-    bounds = scenario.bounds
-    xs, ys = grid_nodes(bounds, resolution_m)
-    blocked = _core.grid_blocked(
-        xs,
-        ys,
-        (bounds.x_min_m, bounds.x_max_m, bounds.y_min_m, bounds.y_max_m),
-        [o.vertices for o in scenario.obstacles],
-        inflation_m - resolution_m / math.sqrt(2.0),
-    )
-    shape_yx = (len(ys), len(xs))
+    blocked = grid_blocked_yx(scenario, resolution_m, inflation_m)
+    b = scenario.bounds
     target_xy = np.asarray(target_xy, dtype=float)[:2]
-    target = int(_node_index(bounds.x_min_m, bounds.y_min_m, resolution_m, shape_yx, target_xy))
+    target = int(_node_index(b.x_min_m, b.y_min_m, resolution_m, blocked.shape, target_xy))
     blocked.ravel()[target] = False  # a collision-free target is never blocked; be safe anyway
     dist = _core.grid_distances(blocked, target, resolution_m)
     dist.setflags(write=False)
     blocked.setflags(write=False)
-    return GridHeuristic(bounds.x_min_m, bounds.y_min_m, float(resolution_m), dist, blocked)
+    return GridHeuristic(b.x_min_m, b.y_min_m, float(resolution_m), dist, blocked)
 
 
 def rs_lengths(
