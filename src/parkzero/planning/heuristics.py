@@ -10,9 +10,10 @@ and stays close to admissible (8-connected paths overestimate straight lines by 
 
 Both steps run in the compiled core (src/parkzero/core/grid_heuristic.cpp), built on every plan:
 the mask evaluates each polygon's exact distance only where it can block (its box plus the
-threshold), never the whole distance field, and equals `field < threshold` bit for bit; the
-Dijkstra is a binary-heap one over the same graph scipy's csgraph was given (their results agree
-to rounding: tests/planning/grid_heuristic_reference.py is that oracle).
+threshold, its nearby edges), never the whole distance field, and equals `field < threshold` bit
+for bit; the Dijkstra runs over the graph scipy's csgraph was given, on two FIFO queues (two edge
+lengths) instead of a heap, to scipy's values exactly (tests/planning/grid_heuristic_reference.py
+is that oracle). About 1 ms on a car park at 0.2 m, where the field and scipy took 20-60 ms.
 """
 
 from __future__ import annotations
