@@ -10,9 +10,9 @@ STAMP   := $(VENV)/.installed
 setup: $(STAMP)
 
 # torch first, pinned: a looser requirement would pull a multi-GB CUDA build.
-# setup.py builds the compiled collision kernel and the planning core: a change to their sources
-# rebuilds them.
-$(STAMP): pyproject.toml setup.py src/parkzero/collision/_kernels.c $(wildcard src/parkzero/core/*.cpp src/parkzero/core/*.hpp)
+# setup.py builds the compiled planning core (paths, collision, distance field): a change to its
+# sources rebuilds it.
+$(STAMP): pyproject.toml setup.py $(wildcard src/parkzero/core/*.cpp src/parkzero/core/*.hpp)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q --find-links $(TORCH_WHEEL_DIR) torch==2.13.0

@@ -1,15 +1,14 @@
-"""The compiled modules; everything else is in pyproject.toml. `pip install -e .` (`make setup`)
-builds them in place.
+"""The compiled module; everything else is in pyproject.toml. `pip install -e .` (`make setup`)
+builds it in place.
 
-parkzero.collision._kernels: plain C on the CPython API and the buffer protocol (no numpy at build
-time). parkzero._core: the C++17 planning core (src/parkzero/core/), bound with pybind11, which
-the build requirements in pyproject.toml bring.
+parkzero._core: the C++17 planning core (src/parkzero/core/: paths, collision, distance field),
+bound with pybind11, which the build requirements in pyproject.toml bring.
 """
 
 from glob import glob
 
 from pybind11.setup_helpers import Pybind11Extension
-from setuptools import Extension, setup
+from setuptools import setup
 from setuptools.command.build_ext import build_ext
 
 # The compiled code must round every step as its Python reference does: no fused multiply-add
@@ -28,7 +27,6 @@ class _BuildExt(build_ext):
 
 setup(
     ext_modules=[
-        Extension("parkzero.collision._kernels", sources=["src/parkzero/collision/_kernels.c"]),
         Pybind11Extension(
             "parkzero._core",
             sources=sorted(glob("src/parkzero/core/*.cpp")),

@@ -20,3 +20,40 @@ def rs_shortest_lengths(starts: Any, goals: Any, radius_m: float) -> np.ndarray:
 def sample_paths(
     starts: Any, paths: Sequence[Any], max_spacing_m: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]: ...
+
+# Collision (core/collision.hpp, core/distance_field.hpp, bound in core/bind_collision.cpp;
+# parkzero.collision.world and .distance_field are the facades). Counts of a query:
+# (free, outside, hit, exact tests, skipped).
+class CollisionCore:
+    shape_yx: tuple[int, int]
+    def __init__(
+        self,
+        grid: Any,
+        origin_x_m: float,
+        origin_y_m: float,
+        resolution_m: float,
+        bounds: tuple[float, float, float, float],
+        length_m: float,
+        width_m: float,
+        centre_offset_m: float,
+        bounding_radius_m: float,
+        circle_radius_m: float,
+        circle_offsets_m: Any,
+        corners: Any,
+        edge_points: Any,
+        tol_m: float,
+        obstacles: Sequence[Any],
+    ) -> None: ...
+    def prefilter(
+        self, poses: Any, poses_per_motion: int = 0, prefix: bool = False
+    ) -> tuple[np.ndarray, tuple[int, int, int, int, int]]: ...
+    def collides(self, poses: Any) -> tuple[np.ndarray, tuple[int, int, int, int, int]]: ...
+    def first_hits(
+        self, poses_nk3: Any, prefix: bool
+    ) -> tuple[np.ndarray, tuple[int, int, int, int, int]]: ...
+    def collides_exact(self, poses: Any) -> np.ndarray: ...
+    def clearance_lower_bound(self, poses: Any, slack_m: float) -> np.ndarray: ...
+
+def min_polygons_signed_distance(
+    field: Any, xs: Any, ys: Any, polygons: Sequence[Any]
+) -> np.ndarray: ...

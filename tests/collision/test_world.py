@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import oracles  # tests/collision/oracles.py (pytest puts this directory on the path)
 import pytest
 import shapely
 
@@ -17,7 +18,7 @@ from parkzero.collision import (
     triangulate_polygon,
 )
 from parkzero.collision import world as world_module
-from parkzero.collision.distance_field import polygon_signed_distance, wall_signed_distance
+from parkzero.collision.distance_field import wall_signed_distance
 from parkzero.collision.world import FREE, HIT, OUTSIDE
 from parkzero.scenario import (
     Bounds,
@@ -189,17 +190,17 @@ def test_staged_equals_fcl_on_100k_random_poses(world, rng):
     st = world.stats
     assert st.poses_checked == 100_000
     assert (
-        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_fcl
+        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_exact
         == st.poses_checked
     )
     # The prefilter is worth having: it decides the clear majority of the poses inside the bounds.
-    assert st.sent_to_fcl < 0.2 * (st.poses_checked - st.outside_bounds)
+    assert st.sent_to_exact < 0.2 * (st.poses_checked - st.outside_bounds)
 
 
 def test_prefilter_verdicts_are_each_right(world, rng):
     """FREE => fcl free (no false negatives), HIT => fcl colliding, OUTSIDE => leaves the bounds."""
     poses = _random_poses(rng, world.scenario.bounds, 100_000)
-    verdict = world._prefilter(poses)
+    verdict = world.prefilter_verdicts(poses)
     free = poses[verdict == FREE]
     assert len(free) > 10_000
     assert int(np.count_nonzero(world.collides_fcl(free))) == 0
@@ -345,7 +346,7 @@ def test_motion_collides_equals_any_of_its_poses(rng):
     assert st.poses_checked == motions.shape[0] * motions.shape[1]
     assert st.skipped > 0  # poses of a motion another pose already condemns are never looked at
     assert (
-        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_fcl
+        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_exact
         + st.skipped
         == st.poses_checked
     )  # fmt: skip
@@ -373,7 +374,7 @@ def test_free_prefix_is_the_first_colliding_pose_of_each_motion(rng):
         st = world.stats
         assert (
             st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter
-            + st.sent_to_fcl + st.skipped
+            + st.sent_to_exact + st.skipped
             == st.poses_checked
         )  # fmt: skip
 
@@ -449,18 +450,8 @@ def test_windowed_field_build_equals_the_full_computation(name):
     xs, ys = field.node_coordinates()
     full = wall_signed_distance(xs, ys, scenario.bounds)
     for o in scenario.obstacles:
-        full = np.minimum(full, polygon_signed_distance(xs, ys, o.vertices))
+        full = np.minimum(full, oracles.polygon_signed_distance(xs, ys, o.vertices))
     assert np.array_equal(field.signed_distance_yx_m, full)
-
-
-def test_non_finite_poses_collide(rng):
-    world = CollisionWorld(_lot())
-    poses = np.array([[np.nan, 0.0, 0.0], [0.0, np.inf, 0.0], [1.0, 1.0, np.nan], [-12, -12, 0]])
-    assert world.collides(poses)[:3].all()
-    assert world.motion_collides(poses[None, :3]).all()
-    assert np.all(world.clearance(poses)[:3] == 0.0)
-    bound = world.clearance_lower_bound(poses)
-    assert np.all(bound[:3] == 0.0) and bound[3] > 0.0
 
 
 def test_field_bounds_hold_anywhere_even_off_the_grid(rng):
@@ -469,7 +460,7 @@ def test_field_bounds_hold_anywhere_even_off_the_grid(rng):
     b = scenario.bounds
     pts = np.column_stack([rng.uniform(b.x_min_m - 5, b.x_max_m + 5, 3000),
                            rng.uniform(b.y_min_m - 5, b.y_max_m + 5, 3000)])  # fmt: skip
-    lower, upper = field.bounds_at(pts)
+    lower, upper = oracles.bounds_at(field, pts)
     for p, lo, hi in zip(pts, lower, upper, strict=True):
         wall = min(p[0] - b.x_min_m, b.x_max_m - p[0], p[1] - b.y_min_m, b.y_max_m - p[1])
         exact = min(

@@ -18,6 +18,7 @@
 #include "sampling.hpp"
 
 namespace py = pybind11;
+void bind_collision(py::module_& m);  // bind_collision.cpp
 using parkzero::core::Pose;
 using parkzero::core::Word;
 namespace sampling = parkzero::core::sampling;
@@ -193,4 +194,5 @@ PYBIND11_MODULE(_core, m) {
           py::arg("radius_m"));
     m.def("sample_paths", &sample_paths, py::arg("starts"), py::arg("paths"),
           py::arg("max_spacing_m"));
+    bind_collision(m);
 }

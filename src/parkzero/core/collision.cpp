@@ -1,0 +1,327 @@
+#include "collision.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+namespace parkzero::core::collision {
+namespace {
+
+// The obstacle boxes are culled against the footprint's box grown by this much, so that rounding
+// in the box never culls an obstacle the exact test would find touching.
+constexpr double kCullPadM = 1e-9;
+
+// The yaws' cosines and sines, once per query.
+struct Trig {
+    std::vector<double> c, s;
+    Trig(const double* poses, std::size_t n) : c(n), s(n) {
+        for (std::size_t i = 0; i < n; ++i) {
+            c[i] = std::cos(poses[3 * i + 2]);
+            s[i] = std::sin(poses[3 * i + 2]);
+        }
+    }
+};
+
+// Which open poses a known hit makes irrelevant: per motion the position of its first known
+// outside or hitting pose (prefix), or -1 once it has one (no prefix: the whole motion collides).
+class Skip {
+public:
+    Skip(std::size_t n, std::size_t per_motion, bool prefix, std::int8_t* verdict)
+        : per_motion_(per_motion), prefix_(prefix), verdict_(verdict),
+          cut_(per_motion ? n / per_motion : 0, static_cast<std::ptrdiff_t>(n)) {}
+
+    void record_hit(std::size_t i) {
+        if (per_motion_ == 0) return;
+        std::ptrdiff_t& cut = cut_[i / per_motion_];
+        if (prefix_) {
+            if (static_cast<std::ptrdiff_t>(i) < cut) cut = static_cast<std::ptrdiff_t>(i);
+        } else {
+            cut = -1;
+        }
+    }
+
+    // The open poses of a stage (idx [n], in order) that stay in play, compacted in place; the
+    // others become kSkipped. Run after every hit of the stage is recorded.
+    std::size_t survivors(std::size_t* idx, std::size_t n) const {
+        std::size_t out = 0;
+        for (std::size_t j = 0; j < n; ++j) {
+            const std::size_t i = idx[j];
+            if (verdict_[i] != kUndecided) continue;
+            bool alive = true;
+            if (per_motion_) {
+                const std::ptrdiff_t cut = cut_[i / per_motion_];
+                alive = prefix_ ? static_cast<std::ptrdiff_t>(i) < cut : cut >= 0;
+            }
+            if (alive) {
+                idx[out++] = i;
+            } else {
+                verdict_[i] = kSkipped;
+            }
+        }
+        return out;
+    }
+
+private:
+    std::size_t per_motion_;
+    bool prefix_;
+    std::int8_t* verdict_;
+    std::vector<std::ptrdiff_t> cut_;
+};
+
+Counts count(const std::int8_t* verdict, std::size_t n) {
+    Counts c;
+    for (std::size_t i = 0; i < n; ++i) {
+        switch (verdict[i]) {
+            case kFree: ++c.free; break;
+            case kOutside: ++c.outside; break;
+            case kHit: ++c.hit; break;
+            case kSkipped: ++c.skipped; break;
+            default: break;  // kUndecided: counted by stage 3
+        }
+    }
+    return c;
+}
+
+}  // namespace
+
+void World::stages(const double* poses, std::size_t n, const double* cs, const double* sn,
+                   std::size_t per_motion, bool prefix, std::int8_t* verdict) const {
+    const distance_field::Field& field = field_;
+    const Footprint& fp = fp_;
+    const double tol = tol_;
+    Skip skip(n, per_motion, prefix, verdict);
+    std::vector<std::size_t> idx(n);
+
+    // 1) bounds, from the footprint's axis-aligned box: the footprint and the bounds are convex,
+    //    so it is inside iff its corners are, i.e. iff this box is (equal up to rounding).
+    std::size_t open = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const bool inside = inside_bounds(poses[3 * i], poses[3 * i + 1], cs[i], sn[i]);
+        if (inside) {
+            verdict[i] = kUndecided;
+        } else {
+            verdict[i] = kOutside;
+            skip.record_hit(i);
+        }
+        idx[open++] = i;
+    }
+    open = skip.survivors(idx.data(), open);
+
+    // 2.1) one circle about the footprint centre holding the whole footprint, or its centre
+    //      certainly inside an obstacle: one lookup decides most poses away from obstacles.
+    const double free_one = fp.bounding_radius + tol, neg_tol = -tol;
+    for (std::size_t j = 0; j < open; ++j) {
+        const std::size_t i = idx[j];
+        double value, gap;
+        field.nearest(poses[3 * i] + fp.centre_offset * cs[i],
+                      poses[3 * i + 1] + fp.centre_offset * sn[i], value, gap);
+        if (value - gap > free_one) {
+            verdict[i] = kFree;
+        } else if (value + gap < neg_tol) {
+            verdict[i] = kHit;
+            skip.record_hit(i);
+        }
+    }
+    open = skip.survivors(idx.data(), open);
+
+    // 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
+    //      radius; hit if a centre is certainly inside an obstacle.
+    const double free_k = fp.circle_radius + tol;
+    for (std::size_t j = 0; j < open; ++j) {
+        const std::size_t i = idx[j];
+        const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
+        bool all_free = true, any_hit = false;
+        for (const double off : fp.circle_offsets) {
+            double value, gap;
+            field.nearest(x + c * off, y + s * off, value, gap);
+            if (value + gap < neg_tol) {
+                any_hit = true;  // then not every circle is clear either
+                break;
+            }
+            if (!(value - gap > free_k)) all_free = false;
+        }
+        if (any_hit) {
+            verdict[i] = kHit;
+            skip.record_hit(i);
+        } else if (all_free) {
+            verdict[i] = kFree;
+        }
+    }
+    open = skip.survivors(idx.data(), open);
+
+    // 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly inside
+    //      means the areas overlap): the corners, then points along the edges, which catch thin
+    //      walls and curbs crossing the car that no axis point or corner is in.
+    for (const std::vector<double>* points : {&fp.corners, &fp.edge_points}) {
+        if (open == 0) break;
+        const std::size_t num_points = points->size() / 2;
+        const double* pts = points->data();
+        for (std::size_t j = 0; j < open; ++j) {
+            const std::size_t i = idx[j];
+            const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
+            for (std::size_t p = 0; p < num_points; ++p) {
+                const double lx = pts[2 * p], ly = pts[2 * p + 1];
+                // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
+                double px = x + c * lx;
+                px = px - s * ly;
+                double py = y + s * lx;
+                py = py + c * ly;
+                double value, gap;
+                field.nearest(px, py, value, gap);
+                if (value + gap < neg_tol) {
+                    verdict[i] = kHit;
+                    skip.record_hit(i);
+                    break;
+                }
+            }
+        }
+        open = skip.survivors(idx.data(), open);
+    }
+    // what is still open stays kUndecided
+}
+
+World::World(distance_field::Field field, Bounds bounds, Footprint footprint, double tol,
+             std::vector<Polygon> obstacles)
+    : field_(std::move(field)), bounds_(bounds), fp_(std::move(footprint)), tol_(tol),
+      obstacles_(std::move(obstacles)) {
+    if (field_.nx < 1 || field_.ny < 1 ||
+        field_.values.size() != static_cast<std::size_t>(field_.nx * field_.ny)) {
+        throw std::invalid_argument("the field must be a non-empty [ny, nx] grid");
+    }
+    if (!(std::isfinite(field_.resolution) && field_.resolution > 0.0)) {
+        throw std::invalid_argument("the field's resolution must be finite and > 0");
+    }
+    if (fp_.circle_offsets.empty()) {
+        throw std::invalid_argument("the footprint needs at least one circle");
+    }
+    if (fp_.corners.size() % 2 != 0 || fp_.edge_points.size() % 2 != 0) {
+        throw std::invalid_argument("corners and edge points are [P, 2]");
+    }
+    field_.inv_resolution = 1.0 / field_.resolution;
+}
+
+bool World::inside_bounds(double x, double y, double c, double s) const {
+    const double ac = std::fabs(c), as = std::fabs(s);
+    const double half_x = 0.5 * (fp_.length * ac + fp_.width * as);
+    const double half_y = 0.5 * (fp_.length * as + fp_.width * ac);
+    const double mid_x = x + fp_.centre_offset * c, mid_y = y + fp_.centre_offset * s;
+    return mid_x - half_x >= bounds_.x_min && mid_x + half_x <= bounds_.x_max &&
+           mid_y - half_y >= bounds_.y_min && mid_y + half_y <= bounds_.y_max;
+}
+
+bool World::meets_obstacle(double x, double y, double c, double s) const {
+    const Rectangle r{x + fp_.centre_offset * c, y + fp_.centre_offset * s, c, s,
+                      0.5 * fp_.length, 0.5 * fp_.width};
+    const double ac = std::fabs(c), as = std::fabs(s);
+    const double half_x = 0.5 * (fp_.length * ac + fp_.width * as) + kCullPadM;
+    const double half_y = 0.5 * (fp_.length * as + fp_.width * ac) + kCullPadM;
+    for (const Polygon& p : obstacles_) {
+        if (p.x1 < r.cx - half_x || p.x0 > r.cx + half_x || p.y1 < r.cy - half_y ||
+            p.y0 > r.cy + half_y) {
+            continue;
+        }
+        if (rectangle_meets_polygon(r, p)) return true;
+    }
+    return false;
+}
+
+Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
+                        std::int8_t* verdict) const {
+    if (per_motion > 0 && n % per_motion != 0) {
+        throw std::invalid_argument("per_motion must divide the number of poses");
+    }
+    const Trig t(poses, n);
+    stages(poses, n, t.c.data(), t.s.data(), per_motion, prefix, verdict);
+    return count(verdict, n);
+}
+
+Counts World::collides(const double* poses, std::size_t n, bool* out) const {
+    const Trig t(poses, n);
+    std::vector<std::int8_t> verdict(n);
+    stages(poses, n, t.c.data(), t.s.data(), 0, false, verdict.data());
+    Counts counts = count(verdict.data(), n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::int8_t v = verdict[i];
+        if (v == kUndecided) {
+            // inside the bounds here, so the walls cannot be met: obstacles only
+            out[i] = meets_obstacle(poses[3 * i], poses[3 * i + 1], t.c[i], t.s[i]);
+            ++counts.exact;
+        } else {
+            out[i] = v == kOutside || v == kHit;
+        }
+    }
+    return counts;
+}
+
+Counts World::first_hits(const double* poses, std::size_t m, std::size_t k, bool prefix,
+                         std::int64_t* first) const {
+    if (k == 0) {
+        for (std::size_t j = 0; j < m; ++j) first[j] = 0;
+        return {};
+    }
+    const std::size_t n = m * k;
+    const Trig t(poses, n);
+    std::vector<std::int8_t> verdict(n);
+    stages(poses, n, t.c.data(), t.s.data(), k, prefix, verdict.data());
+    Counts counts = count(verdict.data(), n);
+    for (std::size_t j = 0; j < m; ++j) {
+        const std::int8_t* v = verdict.data() + j * k;
+        std::size_t known = k;  // the first pose stages 1-2 found outside or hitting
+        for (std::size_t i = 0; i < k; ++i) {
+            if (v[i] == kOutside || v[i] == kHit) {
+                known = i;
+                break;
+            }
+        }
+        // 3) the open poses, all before the first known hit (later ones were skipped; without
+        // prefix a motion with an open pose has no known hit), in order, up to the first hit.
+        std::size_t hit = known;
+        std::int64_t open = 0, tested = 0;
+        for (std::size_t i = 0; i < known; ++i) {
+            if (v[i] != kUndecided) continue;
+            ++open;
+            if (hit != known) continue;  // found: the rest are never tested
+            ++tested;
+            const std::size_t p = j * k + i;
+            if (meets_obstacle(poses[3 * p], poses[3 * p + 1], t.c[p], t.s[p])) hit = i;
+        }
+        counts.exact += tested;
+        counts.skipped += open - tested;
+        first[j] = static_cast<std::int64_t>(hit);
+    }
+    return counts;
+}
+
+void World::collides_exact(const double* poses, std::size_t n, bool* out) const {
+    const Trig t(poses, n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double x = poses[3 * i], y = poses[3 * i + 1];
+        out[i] = !inside_bounds(x, y, t.c[i], t.s[i]) || meets_obstacle(x, y, t.c[i], t.s[i]);
+    }
+}
+
+void World::clearance_lower_bound(const double* poses, std::size_t n, double slack,
+                                  double* out) const {
+    const Trig t(poses, n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double x = poses[3 * i], y = poses[3 * i + 1], c = t.c[i], s = t.s[i];
+        // every footprint point lies in one of the k circles: min over them of f(g) - |c - g|
+        double lower = std::numeric_limits<double>::infinity();
+        double value, gap;
+        for (const double off : fp_.circle_offsets) {
+            field_.nearest(x + c * off, y + s * off, value, gap);
+            const double b = value - gap;
+            if (b < lower) lower = b;
+        }
+        double bound = lower - fp_.circle_radius;
+        // the one circle about the footprint centre holding the whole footprint
+        field_.nearest(x + fp_.centre_offset * c, y + fp_.centre_offset * s, value, gap);
+        const double one = value - gap - fp_.bounding_radius;
+        if (one > bound) bound = one;
+        bound = bound - slack;
+        out[i] = bound > 0.0 ? bound : 0.0;
+    }
+}
+
+}  // namespace parkzero::core::collision

@@ -1,0 +1,102 @@
+// The collision world of one scenario: staged, batched checks of the car's footprint at poses
+// (x_m, y_m, yaw_rad) of the rear-axle centre, and the distance-field clearance bound.
+//
+// Stages, each exact or conservative, so the answer is the exact footprint-against-obstacles one:
+//   1) bounds (exact): the footprint's axis-aligned box outside the bounds is a collision;
+//   2) distance-field prefilter (conservative both ways, decides only with `tol` to spare):
+//      2.1) one circle holding the footprint is certainly clear, or its centre certainly inside;
+//      2.2) k circles covering the footprint are all certainly clear, or a centre certainly inside;
+//      2.3) a corner, then a point along an edge, is certainly inside an obstacle;
+//   3) the exact test (collision_polygon.hpp) against the obstacles whose box meets the
+//      footprint's, for the poses neither stage decided.
+// Stages 1-2 and the clearance bound are tests/collision/oracles.py's numpy reference operation
+// for operation (no contraction: setup.py), so their verdicts and bounds equal it bit for bit.
+// The yaws' cosines and sines are libm's (std::cos, std::sin), as numpy's are where it calls libm.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "collision_polygon.hpp"
+#include "distance_field.hpp"
+
+namespace parkzero::core::collision {
+
+// Verdicts of stages 1-3: certainly free, outside the bounds, certainly colliding (stage 2),
+// left open by stages 1-2, or not looked at because an earlier-known pose of its motion collides.
+enum Verdict : std::int8_t { kFree = 0, kOutside = 1, kHit = 2, kUndecided = 3, kSkipped = 4 };
+
+// Poses per outcome of one query: decided free, outside, hit by stages 1-2; exact tests run
+// (stage 3); skipped (poses of a motion already known to collide, never tested exactly).
+struct Counts {
+    std::int64_t free = 0, outside = 0, hit = 0, exact = 0, skipped = 0;
+};
+
+// The footprint, in the rear-axle frame, and what the prefilter derives from it.
+struct Footprint {
+    double length, width;    // the (margin-grown) rectangle
+    double centre_offset;    // rear axle -> rectangle centre, along the heading
+    double bounding_radius;  // the one circle about the centre holding the rectangle
+    double circle_radius;    // the k circles along the axis, centred at circle_offsets
+    std::vector<double> circle_offsets;  // [k], k >= 1
+    std::vector<double> corners;         // [4, 2]
+    std::vector<double> edge_points;     // [P, 2], points along the edges, corners excluded
+};
+
+struct Bounds {
+    double x_min, x_max, y_min, y_max;
+};
+
+class World {
+public:
+    World(distance_field::Field field, Bounds bounds, Footprint footprint, double tol,
+          std::vector<Polygon> obstacles);
+
+    // Stages 1-2 for poses [n, 3] into verdict [n]. per_motion K > 0: the poses are n / K
+    // motions of K consecutive poses in driving order, and a pose whose motion already has an
+    // outside or hitting pose is dropped from the later stages (kSkipped); with prefix, only the
+    // poses after the motion's first known one. K = 0: independent poses. Returns the counts.
+    Counts prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
+                     std::int8_t* verdict) const;
+
+    // Does the footprint at each pose [n, 3] leave the bounds or meet an obstacle (stages 1-3).
+    Counts collides(const double* poses, std::size_t n, bool* out) const;
+
+    // For motions [m, k, 3]: per motion, with prefix, the index of its first colliding pose (k:
+    // none); without, the index of some colliding pose, or k (whether it collides, found with the
+    // fewest tests). Stage 3 runs, in driving order, only for a motion's open poses before its
+    // first known hit, and stops at its first hit.
+    Counts first_hits(const double* poses, std::size_t m, std::size_t k, bool prefix,
+                      std::int64_t* first) const;
+
+    // Stage 1 and stage 3 alone, for every pose [n, 3]: the exact answer without the prefilter
+    // (what the tests set against fcl).
+    void collides_exact(const double* poses, std::size_t n, bool* out) const;
+
+    // A lower bound (m, >= 0) of the footprint's distance to the obstacles and bound walls: the
+    // better of the k circles' and the one circle's field bound, less `slack`.
+    void clearance_lower_bound(const double* poses, std::size_t n, double slack,
+                               double* out) const;
+
+    const distance_field::Field& field() const { return field_; }
+
+private:
+    // Stages 1-2 on the yaws' cosines cs [n] and sines sn [n]; verdict [n] ends kFree, kOutside,
+    // kHit, kSkipped or kUndecided (the poses left open).
+    void stages(const double* poses, std::size_t n, const double* cs, const double* sn,
+                std::size_t per_motion, bool prefix, std::int8_t* verdict) const;
+    // Stage 1 for one pose: is its footprint's axis-aligned box inside the bounds.
+    bool inside_bounds(double x, double y, double c, double s) const;
+    // Stage 3 for one pose inside the bounds: does the footprint meet an obstacle.
+    bool meets_obstacle(double x, double y, double c, double s) const;
+
+    distance_field::Field field_;
+    Bounds bounds_;
+    Footprint fp_;
+    double tol_;
+    std::vector<Polygon> obstacles_;
+};
+
+}  // namespace parkzero::core::collision

@@ -1,0 +1,68 @@
+#include "collision_polygon.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+namespace parkzero::core::collision {
+
+Polygon::Polygon(std::vector<double> vertices_xy) : xy(std::move(vertices_xy)) {
+    if (xy.size() < 2 || xy.size() % 2 != 0) {
+        throw std::invalid_argument("a polygon needs at least one vertex (x, y)");
+    }
+    x0 = x1 = xy[0];
+    y0 = y1 = xy[1];
+    for (std::size_t e = 1; e < size(); ++e) {
+        x0 = std::fmin(x0, xy[2 * e]);
+        x1 = std::fmax(x1, xy[2 * e]);
+        y0 = std::fmin(y0, xy[2 * e + 1]);
+        y1 = std::fmax(y1, xy[2 * e + 1]);
+    }
+}
+
+bool Polygon::contains(double x, double y) const {
+    bool inside = false;
+    const std::size_t n = size();
+    for (std::size_t j = 0, i = n - 1; j < n; i = j++) {
+        const double ax = xy[2 * i], ay = xy[2 * i + 1], bx = xy[2 * j], by = xy[2 * j + 1];
+        if ((ay > y) != (by > y)) {
+            const double x_cross = ax + (y - ay) * ((bx - ax) / (by - ay));
+            if (x < x_cross) inside = !inside;
+        }
+    }
+    return inside;
+}
+
+bool rectangle_meets_polygon(const Rectangle& r, const Polygon& p) {
+    const double hl = r.half_length, hw = r.half_width;
+    const std::size_t n = p.size();
+    // Vertices in the rectangle's frame: centred on it, its heading along +x.
+    auto local = [&r, &p](std::size_t k, double& u, double& v) {
+        const double dx = p.xy[2 * k] - r.cx, dy = p.xy[2 * k + 1] - r.cy;
+        u = r.c * dx + r.s * dy;
+        v = r.c * dy - r.s * dx;
+    };
+    double au, av;
+    local(n - 1, au, av);
+    for (std::size_t k = 0; k < n; ++k) {
+        double bu, bv;
+        local(k, bu, bv);
+        // The rectangle's axes: the edge's extent against the half extents.
+        const bool overlaps = std::fmax(au, bu) >= -hl && std::fmin(au, bu) <= hl &&
+                              std::fmax(av, bv) >= -hw && std::fmin(av, bv) <= hw;
+        if (overlaps) {
+            // The edge's normal (-dv, du): the edge projects to one point there, the rectangle
+            // to +-(hl |dv| + hw |du|). A zero-length edge passes (it is a point in the box).
+            const double du = bu - au, dv = bv - av;
+            if (std::fabs(du * av - dv * au) <= hl * std::fabs(dv) + hw * std::fabs(du)) {
+                return true;
+            }
+        }
+        au = bu;
+        av = bv;
+    }
+    // No edge meets it: the rectangle is wholly inside the polygon or wholly outside.
+    return p.contains(r.cx, r.cy);
+}
+
+}  // namespace parkzero::core::collision

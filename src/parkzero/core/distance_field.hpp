@@ -1,0 +1,59 @@
+// The signed distance field of a scenario's free space on a regular grid: its construction from
+// the obstacle polygons, and the one lookup the collision prefilter and clearance bound make.
+//
+// The field holds at every node g the exact f(g) = min(min_i sd_i(g), wall(g)) (sd_i: signed
+// distance to polygon i, negative inside; wall: distance to the nearest bound line, negative
+// outside). f is 1-Lipschitz, so f(g) - |p - g| <= f(p) <= f(g) + |p - g| for any point p and
+// node g: all the prefilter needs (parkzero/collision/distance_field.py says more).
+//
+// The arithmetic is tests/collision/oracles.py's numpy reference, operation for operation and in
+// its order (no contraction: setup.py), so the values and lookups equal it bit for bit.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+#include "collision_polygon.hpp"
+
+namespace parkzero::core::distance_field {
+
+// The field's nodes: node [iy, ix] sits at (origin_x + ix * resolution, origin_y + iy * resolution)
+// and holds values[iy * nx + ix].
+struct Field {
+    std::vector<double> values;
+    std::ptrdiff_t nx = 0, ny = 0;
+    double origin_x = 0.0, origin_y = 0.0, resolution = 1.0, inv_resolution = 1.0;
+
+    // f at the nearest (clamped) node and the distance |p - g| to it: the reference's
+    // `nearest_node_xy` step for step (grid units, rint, clip, squared offsets summed, sqrt,
+    // times the spacing). x and y must be finite.
+    void nearest(double x, double y, double& value, double& gap) const {
+        double u = (x - origin_x) * inv_resolution;
+        double v = (y - origin_y) * inv_resolution;
+        double iu = std::rint(u), iv = std::rint(v);
+        const double u_max = static_cast<double>(nx - 1), v_max = static_cast<double>(ny - 1);
+        // np.clip(a, 0, hi) = minimum(maximum(a, 0), hi)
+        if (iu < 0.0) iu = 0.0;
+        if (iu > u_max) iu = u_max;
+        if (iv < 0.0) iv = 0.0;
+        if (iv > v_max) iv = v_max;
+        u -= iu;
+        v -= iv;
+        u *= u;
+        v *= v;
+        u += v;
+        gap = std::sqrt(u) * resolution;
+        value = values[static_cast<std::ptrdiff_t>(iv * static_cast<double>(nx) + iu)];
+    }
+};
+
+// field [ny, nx] (row = y, holding the walls' distance) becomes, in place, the minimum of itself
+// and every polygon's exact signed distance at the nodes xs [nx] x ys [ny] (even-odd rule inside).
+// Largest polygon box first, each over the window of nodes within the field's current maximum of
+// its box: a node farther than that from the box cannot change (exact, not an approximation).
+void min_polygons_signed_distance(double* field, std::ptrdiff_t nx, std::ptrdiff_t ny,
+                                  const double* xs, const double* ys,
+                                  const std::vector<collision::Polygon>& polygons);
+
+}  // namespace parkzero::core::distance_field
