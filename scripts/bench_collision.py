@@ -1,4 +1,5 @@
-"""Poses checked per second: python-fcl alone vs the staged checker (bounds, distance field, fcl).
+"""Poses checked per second: python-fcl alone vs the staged checker (bounds, distance field, the
+exact footprint-polygon test; all in the compiled core).
 
     PYTHONPATH=src python scripts/bench_collision.py [--n 100000] [--repeats 3] [--seed 0]
 
@@ -11,7 +12,8 @@ Pose sets, n poses each:
                N(0, 0.3 rad), as a planner's children are; about half of them collide
     motions    arcs of 1-3 m (0.1 m apart) from free poses, checked with ``motion_collides``
 
-Times are the best of --repeats runs; the staged answer is checked against fcl's on every pose.
+Times are the best of --repeats runs (fcl's objects are built before, outside the timing); the
+staged answer is checked against fcl's on every pose.
 """
 
 from __future__ import annotations
@@ -144,7 +146,7 @@ def _measure(world: CollisionWorld, kind: str, poses: np.ndarray, repeats: int) 
         f"{n_poses / fcl_s:,.0f}",
         f"{n_poses / staged_s:,.0f}",
         f"{fcl_s / staged_s:.1f}x",
-        f"{st.sent_to_fcl / st.poses_checked:.3f}",
+        f"{st.sent_to_exact / st.poses_checked:.3f}",
         int(np.count_nonzero(staged != reference)),
     )
 
@@ -162,6 +164,7 @@ def main() -> None:
         t0 = time.perf_counter()
         world = CollisionWorld(scenario)
         build_ms = f"{(time.perf_counter() - t0) * 1e3:.0f}"
+        world.collides_fcl(np.zeros((1, 3)))  # builds fcl's objects (on first use)
         sets = {
             "random": _random_poses(rng, scenario.bounds, args.n),
             "realistic": _realistic_poses(world, rng, args.n),
@@ -173,15 +176,16 @@ def main() -> None:
             print(f"  {scenario.name} / {kind}: done", flush=True)
 
     header = ("scenario", "obstacles", "build ms", "poses", "n", "colliding", "fcl poses/s",
-              "staged poses/s", "speed-up", "to fcl", "mismatches")  # fmt: skip
+              "staged poses/s", "speed-up", "to exact", "mismatches")  # fmt: skip
     print()
     print("| " + " | ".join(header) + " |")
     print("|" + "|".join("---" for _ in header) + "|")
     for row in rows:
         print("| " + " | ".join(str(v) for v in row) + " |")
     print(
-        "\n'colliding': share of the poses (motions: of the motions) that collide; 'to fcl': share"
-        " of the poses the staged checker sent to fcl; 'mismatches': staged != fcl (must be 0)."
+        "\n'colliding': share of the poses (motions: of the motions) that collide; 'to exact':"
+        " share of the poses the prefilter left to the exact test; 'mismatches': staged != fcl"
+        " (0 but for poses touching an obstacle to within fcl's tolerance)."
     )
 
 

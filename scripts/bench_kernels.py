@@ -7,10 +7,9 @@
   scenarios per kind x level (normal, complex, extreme);
 - sampling the three shortest Reeds-Shepp words of one goal shot at 0.1 m, word by word
   (sample_path) and in one pass (sample_paths, when this checkout has it);
-- the signed distance field of a scene, numpy reference against compiled, and the whole
-  obstacle-aware grid heuristic (field + Dijkstra) compiled, at the route planes' 1 m and Hybrid
-  A*'s 0.2 m, built on every plan inside planning time; median over --field-scenes val scenarios
-  per layout x level (kinds round-robin), after checking that both fields are equal.
+- the signed distance field of a scene (compiled), and the whole obstacle-aware grid heuristic
+  (field + Dijkstra), at the route planes' 1 m and Hybrid A*'s 0.2 m, built on every plan inside
+  planning time; median over --field-scenes val scenarios per layout x level (kinds round-robin).
 """
 
 from __future__ import annotations
@@ -66,32 +65,25 @@ def main() -> None:
 
 
 def _fields(n: int) -> None:
-    """Median ms per scene: the field numpy / compiled, and the grid heuristic compiled."""
+    """Median ms per scene: the field, and the grid heuristic."""
     kinds = ("parallel", "perpendicular", "diagonal")
-    print(
-        "\n| layout | level | resolution | field, numpy ms | field, compiled ms | grid heuristic ms |"
-    )
-    print("|---|---|---|---|---|---|")
+    print("\n| layout | level | resolution | field ms | grid heuristic ms |")
+    print("|---|---|---|---|---|")
     for layout in ("aisle", "lot"):
         for level in ("normal", "complex", "extreme"):
             scenes = [generate(kinds[i % 3], level, "val", i // 3, layout=layout) for i in range(n)]
             for res in (1.0, 0.2):
-                times: dict[str, list[float]] = {"numpy": [], "compiled": [], "grid": []}
+                times: dict[str, list[float]] = {"field": [], "grid": []}
                 for scene in scenes:
                     polygons = [o.vertices for o in scene.obstacles]
-                    fields = {}
-                    for kernels in ("numpy", "compiled"):
-                        build = partial(build_distance_field, scene.bounds, polygons, res)
-                        fields[kernels] = build(kernels=kernels).signed_distance_yx_m
-                        times[kernels].append(_per_call_ms(partial(build, kernels=kernels), 3))
-                    assert np.array_equal(fields["numpy"], fields["compiled"]), scene.name
+                    build = partial(build_distance_field, scene.bounds, polygons, res)
+                    times["field"].append(_per_call_ms(build, 3))
                     target = scene.start.as_array()[:2]
                     grid = partial(build_grid_heuristic, scene, target, res)
                     times["grid"].append(_per_call_ms(grid, 3))
                 med = {k: float(np.median(v)) for k, v in times.items()}
                 print(
-                    f"| {layout} | {level} | {res:g} m | {med['numpy']:.2f} | "
-                    f"{med['compiled']:.2f} | {med['grid']:.2f} |"
+                    f"| {layout} | {level} | {res:g} m | {med['field']:.2f} | {med['grid']:.2f} |"
                 )
 
 

@@ -50,7 +50,6 @@ from pathlib import Path
 
 from parkzero.cli.config import compose_plain
 from parkzero.collision import CollisionWorld
-from parkzero.collision.compiled import KERNELS
 from parkzero.composition.evaluator import evaluator_from, model_label, resolve_checkpoint
 from parkzero.composition.jobs import BenchJob, bench_job
 from parkzero.composition.protocol import best_reference, run_reference, run_to_quality
@@ -134,7 +133,7 @@ def measure(
         for level in levels:
             for j, spec in enumerate(cell_specs(job, layout, level, n)):
                 scenario = generate_spec(spec, job.generator)
-                worlds = {k: CollisionWorld(scenario, job.collision, kernels=k) for k in kernels}
+                worlds = {k: CollisionWorld(scenario, job.collision) for k in kernels}
                 for _, evaluator, _ in evaluators:
                     renderer = getattr(evaluator, "renderer", None)
                     if renderer is not None:
@@ -346,7 +345,7 @@ def profile(
             for j, spec in enumerate(cell_specs(job, layout, level, n)):
                 scenario = generate_spec(spec, job.generator)
                 for k in list(kernels) if j % 2 == 0 else list(reversed(kernels)):
-                    world = CollisionWorld(scenario, job.collision, kernels=k)
+                    world = CollisionWorld(scenario, job.collision)
                     with PhaseTimer() as timer:
                         result = hybrid_astar.plan(scenario, world, cfg)
                     t = totals[k]
@@ -354,7 +353,7 @@ def profile(
                         t["seconds"][label] += s
                     t["time_s"] += result.planning_time_s
                     t["expansions"] += result.expansions
-                    t["fcl"] += world.stats.sent_to_fcl
+                    t["fcl"] += world.stats.sent_to_exact
     out = {}
     for k, t in totals.items():
         per = 1e6 / max(t["expansions"], 1)
@@ -406,7 +405,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--split", default="val")
     parser.add_argument("--layouts", nargs="+", default=["aisle", "lot"])
     parser.add_argument("--levels", nargs="+", default=["normal", "complex", "extreme"])
-    parser.add_argument("--kernels", nargs="+", default=["numpy", "compiled"], choices=KERNELS)
+    parser.add_argument("--kernels", nargs="+", default=["compiled"], choices=["compiled"])
     parser.add_argument("--checkpoint", default=None, help="also MCTS with this model")
     parser.add_argument("--time-limit-s", type=float, default=None, help="default: conf's")
     parser.add_argument("--min-nodes", type=int, default=MIN_NODES)

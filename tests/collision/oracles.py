@@ -203,7 +203,9 @@ def clearance_lower_bound(world: CollisionWorld, poses: np.ndarray) -> np.ndarra
     flat = np.asarray(poses, dtype=float)
     c, s = libm_cos_sin(flat[:, 2])
     k_m = world.circle_offsets_m
-    centres = np.stack([flat[:, 0, None] + c[:, None] * k_m, flat[:, 1, None] + s[:, None] * k_m], -1)
+    centres = np.stack(
+        [flat[:, 0, None] + c[:, None] * k_m, flat[:, 1, None] + s[:, None] * k_m], -1
+    )
     lower, _ = bounds_at(world.field, centres)
     bound = lower.min(axis=1) - world.circle_radius_m
     mid_x = flat[:, 0] + world.centre_offset_m * c

@@ -222,7 +222,9 @@ def test_every_query_answers_as_the_exact_test_with_the_oracle_counts(world, rng
     assert world.motion_collides(np.zeros((0, 5, 3))).shape == (0,)
     assert world.free_prefix(np.zeros((3, 0, 3))).tolist() == [0, 0, 0]
     strided = poses[::3]  # not contiguous: the facade hands the core a copy
-    assert np.array_equal(world.clearance_lower_bound(strided), oracles.clearance_lower_bound(world, strided))
+    assert np.array_equal(
+        world.clearance_lower_bound(strided), oracles.clearance_lower_bound(world, strided)
+    )
 
 
 # ---------------------------------------------------------------------------- bad input
@@ -232,14 +234,20 @@ def test_bad_poses_are_errors_naming_the_argument():
     world = CollisionWorld(generate("parallel", "normal", "val", 0, layout="lot"))
     nan = np.array([[0.0, 0.0, 0.0], [1.0, np.nan, 0.0]])
     for query in (world.collides, world.clearance_lower_bound, world.collides_fcl, world.clearance):
-        with pytest.raises(ValueError, match=r"^poses must be finite poses .*pose 1 is \(1\.0*, nan"):
+        with pytest.raises(
+            ValueError, match=r"^poses must be finite poses .*pose 1 is \(1\.0*, nan"
+        ):
             query(nan)
         with pytest.raises(ValueError, match=r"^poses must have shape \[\.\.\., 3\], got \(4, 2\)"):
             query(np.zeros((4, 2)))
     for query in (world.motion_collides, world.free_prefix):
-        with pytest.raises(ValueError, match=r"^poses_nk3 must be finite poses .*pose 3 is \(0.0*, 0.0*, inf"):
+        with pytest.raises(
+            ValueError, match=r"^poses_nk3 must be finite poses .*pose 3 is \(0.0*, 0.0*, inf"
+        ):
             query(np.array([[[0.0, 0.0, 0.0]] * 2, [[0.0, 0.0, 0.0], [0.0, 0.0, np.inf]]]))
-        with pytest.raises(ValueError, match=r"^poses_nk3 must have shape \[N, K, 3\], got \(4, 3\)"):
+        with pytest.raises(
+            ValueError, match=r"^poses_nk3 must have shape \[N, K, 3\], got \(4, 3\)"
+        ):
             query(np.zeros((4, 3)))
     with pytest.raises(TypeError, match="^poses must be a float array"):
         world._core.collides([["a", "b", "c"]])

@@ -75,6 +75,8 @@ def build_distance_field(
     ny = int(math.ceil(bounds.height_m / resolution_m - 1e-9)) + 1
     xs = bounds.x_min_m + resolution_m * np.arange(nx)
     ys = bounds.y_min_m + resolution_m * np.arange(ny)
-    field = _core.min_polygons_signed_distance(wall_signed_distance(xs, ys, bounds), xs, ys, polygons)
+    field = _core.min_polygons_signed_distance(
+        wall_signed_distance(xs, ys, bounds), xs, ys, polygons
+    )
     field.setflags(write=False)
     return DistanceField(bounds.x_min_m, bounds.y_min_m, float(resolution_m), field)
