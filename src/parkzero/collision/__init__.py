@@ -1,4 +1,5 @@
-"""Collision checking: a python-fcl world per scenario, batched staged pose checks, clearance."""
+"""Collision checking: a compiled staged checker per scenario (parkzero._core), clearance, and
+python-fcl as the independent reference."""
 
 from parkzero.collision.config import CollisionConfig
 from parkzero.collision.distance_field import DistanceField, build_distance_field

@@ -52,8 +52,9 @@ _DECISION_TOL_M = 1e-5
 # Keeps the field's lower bound below fcl's clearance despite rounding in either computation.
 _LOWER_BOUND_SLACK_M = 1e-9
 
-# Spacing of the outline points of stage 2.3: on cramped generated scenarios 0.5 m halves the
-# poses left for fcl at a quarter of an fcl call's cost; closer points gain little more.
+# Spacing of the outline points of stage 2.3: on cramped generated scenarios 0.5 m halved the poses
+# left to stage 3 when that was python-fcl, at a quarter of an fcl call's cost; closer points gained
+# little more. Kept so that the verdicts (and the planners' decisions) stay what they were.
 _EDGE_POINT_SPACING_M = 0.5
 
 # Verdicts of stages 1-2 (core/collision.hpp's Verdict): certainly free (0), outside the bounds
@@ -228,10 +229,10 @@ class CollisionWorld:
 
     # ----------------------------------------------------------------- input
     @staticmethod
-    def _flatten(poses, name: str = "poses") -> tuple[np.ndarray, tuple[int, ...]]:
+    def _flatten(poses) -> tuple[np.ndarray, tuple[int, ...]]:
         p = np.asarray(poses, dtype=float)
         if p.shape[-1:] != (3,):
-            raise ValueError(f"{name} must have shape [..., 3], got {p.shape}")
+            raise ValueError(f"poses must have shape [..., 3], got {p.shape}")
         return p.reshape(-1, 3), p.shape[:-1]
 
     @staticmethod

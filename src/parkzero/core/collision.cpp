@@ -184,7 +184,7 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
 World::World(distance_field::Field field, Bounds bounds, Footprint footprint, double tol,
              std::vector<Polygon> obstacles)
     : field_(std::move(field)), bounds_(bounds), fp_(std::move(footprint)), tol_(tol),
-      obstacles_(std::move(obstacles)) {
+      obstacles_(std::move(obstacles), 2.0 * fp_.bounding_radius) {
     if (field_.nx < 1 || field_.ny < 1 ||
         field_.values.size() != static_cast<std::size_t>(field_.nx * field_.ny)) {
         throw std::invalid_argument("the field must be a non-empty [ny, nx] grid");
@@ -216,14 +216,8 @@ bool World::meets_obstacle(double x, double y, double c, double s) const {
     const double ac = std::fabs(c), as = std::fabs(s);
     const double half_x = 0.5 * (fp_.length * ac + fp_.width * as) + kCullPadM;
     const double half_y = 0.5 * (fp_.length * as + fp_.width * ac) + kCullPadM;
-    for (const Polygon& p : obstacles_) {
-        if (p.x1 < r.cx - half_x || p.x0 > r.cx + half_x || p.y1 < r.cy - half_y ||
-            p.y0 > r.cy + half_y) {
-            continue;
-        }
-        if (rectangle_meets_polygon(r, p)) return true;
-    }
-    return false;
+    return obstacles_.any(r.cx - half_x, r.cx + half_x, r.cy - half_y, r.cy + half_y,
+                          [&r](const Polygon& p) { return rectangle_meets_polygon(r, p); });
 }
 
 Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,

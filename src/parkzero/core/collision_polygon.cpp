@@ -33,6 +33,47 @@ bool Polygon::contains(double x, double y) const {
     return inside;
 }
 
+PolygonIndex::PolygonIndex(std::vector<Polygon> polygons, double cell_m)
+    : polygons_(std::move(polygons)) {
+    if (!(std::isfinite(cell_m) && cell_m > 0.0)) {
+        throw std::invalid_argument("the index's cell size must be finite and > 0");
+    }
+    if (polygons_.empty()) return;
+    gx0_ = gx1_ = polygons_[0].x0;
+    gy0_ = gy1_ = polygons_[0].y0;
+    for (const Polygon& p : polygons_) {
+        gx0_ = std::fmin(gx0_, p.x0);
+        gx1_ = std::fmax(gx1_, p.x1);
+        gy0_ = std::fmin(gy0_, p.y0);
+        gy1_ = std::fmax(gy1_, p.y1);
+    }
+    inv_cell_ = 1.0 / cell_m;
+    nx_ = static_cast<std::ptrdiff_t>((gx1_ - gx0_) * inv_cell_) + 1;
+    ny_ = static_cast<std::ptrdiff_t>((gy1_ - gy0_) * inv_cell_) + 1;
+    cells_.resize(static_cast<std::size_t>(nx_ * ny_));
+    for (std::size_t k = 0; k < polygons_.size(); ++k) {
+        const Polygon& p = polygons_[k];
+        first_col_.push_back(col(p.x0));
+        first_row_.push_back(row(p.y0));
+        for (std::ptrdiff_t j = row(p.y0); j <= row(p.y1); ++j) {
+            for (std::ptrdiff_t i = col(p.x0); i <= col(p.x1); ++i) {
+                cells_[j * nx_ + i].push_back(static_cast<std::uint32_t>(k));
+            }
+        }
+    }
+}
+
+// The cell of a coordinate, clamped to the grid: monotonic, so a box's cells are a range.
+std::ptrdiff_t PolygonIndex::col(double x) const {
+    const double u = std::floor((x - gx0_) * inv_cell_);
+    return u <= 0.0 ? 0 : u >= static_cast<double>(nx_ - 1) ? nx_ - 1 : static_cast<std::ptrdiff_t>(u);
+}
+
+std::ptrdiff_t PolygonIndex::row(double y) const {
+    const double v = std::floor((y - gy0_) * inv_cell_);
+    return v <= 0.0 ? 0 : v >= static_cast<double>(ny_ - 1) ? ny_ - 1 : static_cast<std::ptrdiff_t>(v);
+}
+
 bool rectangle_meets_polygon(const Rectangle& r, const Polygon& p) {
     const double hl = r.half_length, hw = r.half_width;
     const std::size_t n = p.size();

@@ -2,7 +2,9 @@
 // one: the collision world's last stage, for the poses its distance-field prefilter leaves open.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace parkzero::core::collision {
@@ -21,6 +23,46 @@ struct Polygon {
 
     // Crossing-number test of a point (a point on the boundary may go either way).
     bool contains(double x, double y) const;
+};
+
+// The polygons on a coarse uniform grid of their boxes: a query box visits only the polygons
+// listed in the cells it covers, each once, instead of all of them (a car park has ~100).
+class PolygonIndex {
+public:
+    // cell_m > 0: about the query boxes' size, so that a query covers a few cells.
+    PolygonIndex(std::vector<Polygon> polygons, double cell_m);
+
+    // Calls hit(polygon) for each polygon whose box meets the closed box [x0, x1] x [y0, y1],
+    // until one returns true; returns whether one did.
+    template <class Hit>
+    bool any(double x0, double x1, double y0, double y1, Hit&& hit) const {
+        if (polygons_.empty() || x1 < gx0_ || y1 < gy0_ || x0 > gx1_ || y0 > gy1_) return false;
+        const std::ptrdiff_t i0 = col(x0), i1 = col(x1), j0 = row(y0), j1 = row(y1);
+        for (std::ptrdiff_t j = j0; j <= j1; ++j) {
+            for (std::ptrdiff_t i = i0; i <= i1; ++i) {
+                for (const std::uint32_t k : cells_[j * nx_ + i]) {
+                    const Polygon& p = polygons_[k];
+                    // Once per query: in the first cell of the query the polygon's box is in.
+                    if (i != std::max(i0, first_col_[k]) || j != std::max(j0, first_row_[k])) continue;
+                    if (p.x1 < x0 || p.x0 > x1 || p.y1 < y0 || p.y0 > y1) continue;
+                    if (hit(p)) return true;
+                }
+            }
+        }
+        return false;
+    }
+
+    const std::vector<Polygon>& polygons() const { return polygons_; }
+
+private:
+    std::ptrdiff_t col(double x) const;
+    std::ptrdiff_t row(double y) const;
+
+    std::vector<Polygon> polygons_;
+    double gx0_ = 0.0, gy0_ = 0.0, gx1_ = 0.0, gy1_ = 0.0, inv_cell_ = 1.0;
+    std::ptrdiff_t nx_ = 0, ny_ = 0;
+    std::vector<std::vector<std::uint32_t>> cells_;  // [ny * nx]: polygons whose box meets it
+    std::vector<std::ptrdiff_t> first_col_, first_row_;  // per polygon: its box's first cell
 };
 
 // An oriented rectangle: centre, unit heading (c, s) and half extents along and across it.
