@@ -1,7 +1,7 @@
 """Per-node speed of both planners: Hybrid A* expansions/s and MCTS iterations/s, by layout and level.
 
     .venv/bin/python scripts/bench_nodes.py [--n 6] [--layouts aisle lot]
-        [--levels normal complex extreme] [--kernels numpy compiled] [--checkpoint PATH]
+        [--levels normal complex extreme] [--kernels compiled] [--checkpoint PATH]
         [--time-limit-s S] [--profile-n 2] [--profile-planner hybrid_astar] [--out DIR]
         [BENCH_OVERRIDE ...]
 
@@ -12,9 +12,10 @@ from conf/bench.yaml and conf/planner/ plus the overrides): the paper's Hybrid A
 and, with --checkpoint, MCTS with that model, each to the quality of the better baseline path.
 Each run counts its nodes: expansions for Hybrid A*, iterations for MCTS.
 
-Every scenario is planned once per collision implementation of --kernels (CollisionWorld's
-`kernels`: the compiled prefilter, or its numpy reference), planner by planner and back to back, in
-alternating order: the same scenarios, the same commit, the same load, so the two compare.
+Every scenario is planned once per collision implementation of --kernels, planner by planner and
+back to back, in alternating order: the same scenarios, the same commit, the same load, so two
+compare. Since the collision checks run only in the compiled core (the numpy reference is a test
+oracle now) there is one, `compiled`; the comparison columns below need two.
 A model's per-scene feature raster is built before the runs (it is cached per scene): the figures
 are per node.
 
@@ -279,8 +280,6 @@ PHASES: list[tuple[str, object, str, bool]] = [
     ("motions: collision + cut refinement (expand)", hybrid_astar, "expand", True),
     ("  free_prefix", CollisionWorld, "free_prefix", False),
     ("  collides (bisection of cut motions)", CollisionWorld, "collides", False),
-    ("  fcl, motions (any caller)", CollisionWorld, "_fcl_first_hit_per_motion", False),
-    ("  fcl, poses (any caller)", CollisionWorld, "_fcl_collides", False),
     ("clearance bound", CollisionWorld, "clearance_lower_bound", True),
     ("cost: safety rate", hybrid_astar, "safety_rate", True),
     ("cost: driven mean", hybrid_astar, "driven_mean", True),
@@ -339,7 +338,7 @@ def profile(
     the first n scenarios of each cell, per implementation (interleaved by scenario)."""
     cfg = job.hybrid_cfg if planner == "hybrid_astar" else job.tuned_cfg
     assert cfg is not None
-    totals = {k: {"seconds": defaultdict(float), "time_s": 0.0, "expansions": 0, "fcl": 0} for k in kernels}  # fmt: skip
+    totals = {k: {"seconds": defaultdict(float), "time_s": 0.0, "expansions": 0, "exact": 0} for k in kernels}  # fmt: skip
     for layout in layouts:
         for level in levels:
             for j, spec in enumerate(cell_specs(job, layout, level, n)):
@@ -353,7 +352,7 @@ def profile(
                         t["seconds"][label] += s
                     t["time_s"] += result.planning_time_s
                     t["expansions"] += result.expansions
-                    t["fcl"] += world.stats.sent_to_exact
+                    t["exact"] += world.stats.sent_to_exact
     out = {}
     for k, t in totals.items():
         per = 1e6 / max(t["expansions"], 1)
@@ -366,7 +365,7 @@ def profile(
             "us_per_expansion": total,
             "phases_us": phases,
             "rest_us": total - top,
-            "fcl_poses_per_expansion": t["fcl"] / max(t["expansions"], 1),
+            "exact_poses_per_expansion": t["exact"] / max(t["expansions"], 1),
         }
     return out
 
@@ -391,8 +390,8 @@ def profile_markdown(prof: dict[str, dict], planner: str) -> str:
         )
     lines.append("| rest (heap, bookkeeping, the loop) | " + " | ".join(f"{prof[k]['rest_us']:.0f}" for k in kernels) + " |")  # fmt: skip
     lines.append(
-        "| poses sent to fcl per expansion | "
-        + " | ".join(f"{prof[k]['fcl_poses_per_expansion']:.1f}" for k in kernels)
+        "| poses sent to the exact test per expansion | "
+        + " | ".join(f"{prof[k]['exact_poses_per_expansion']:.1f}" for k in kernels)
         + " |"
     )
     return "\n".join(lines)

@@ -84,13 +84,12 @@ def test_small_run_writes_runs_summary_tables_and_profile(bn, tmp_path, capsys):
         "hybrid_astar": 0.5, "hybrid_astar_tuned": 0.5, "mcts": 0.5
     }  # fmt: skip
     runs = doc["runs"]
-    # 2 layouts x 1 scenario x (2 Hybrid A* + untrained MCTS) x 2 collision implementations
-    assert len(runs) == 12
+    # 2 layouts x 1 scenario x (2 Hybrid A* + untrained MCTS) x the one collision implementation
+    assert len(runs) == 6
     assert {(r["layout"], r["planner"], r["kernels"]) for r in runs} == {
-        (lay, p, k)
+        (lay, p, "compiled")
         for lay in ("aisle", "lot")
         for p in ("hybrid_astar", "hybrid_astar_tuned", "mcts_untrained")
-        for k in ("numpy", "compiled")
     }
     for r in runs:
         assert r["nodes"] >= 0 and r["planning_time_s"] > 0
@@ -100,12 +99,11 @@ def test_small_run_writes_runs_summary_tables_and_profile(bn, tmp_path, capsys):
     summary = doc["summary"]
     assert len(summary) == 3 * 2 * 2  # planners x layouts x (normal, all)
     for e in summary:
-        assert set(e["kernels"]) == {"numpy", "compiled"}
-        assert e["decisions_differ"] == 0  # the two implementations decide alike
+        assert set(e["kernels"]) == {"compiled"}
         for s in e["kernels"].values():
             assert s["runs"] == 1 and s["total_nodes"] >= 0
     prof = doc["profile"]
-    assert set(prof) == {"numpy", "compiled"}
+    assert set(prof) == {"compiled"}
     for p in prof.values():
         assert p["expansions"] > 0
         assert set(p["phases_us"]) == {label for label, *_ in bn.PHASES}
