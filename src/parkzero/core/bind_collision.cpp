@@ -58,8 +58,9 @@ Doubles poses_of(py::handle obj, const char* name, py::ssize_t ndim, const char*
     for (py::ssize_t i = 0; i < n; ++i) {
         if (!(std::isfinite(p[3 * i]) && std::isfinite(p[3 * i + 1]) &&
               std::isfinite(p[3 * i + 2]))) {
-            throw py::value_error(std::string(name) + " must be finite poses (x_m, y_m, yaw_rad); " +
-                                  "pose " + std::to_string(i) + " is (" +
+            throw py::value_error(std::string(name) +
+                                  " must be finite poses (x_m, y_m, yaw_rad); pose " +
+                                  std::to_string(i) + " is (" +
                                   std::to_string(p[3 * i]) + ", " + std::to_string(p[3 * i + 1]) +
                                   ", " + std::to_string(p[3 * i + 2]) + ")");
         }
@@ -184,7 +185,8 @@ py::array_t<double> min_polygons_signed_distance(py::handle field, py::handle xs
                                                  py::handle polygons) {
     const Doubles x = float_array(xs, "xs", 1, {}, "[nx]");
     const Doubles y = float_array(ys, "ys", 1, {}, "[ny]");
-    const Doubles f = float_array(field, "field", 2, {y.shape(0), x.shape(0)}, "[len(ys), len(xs)]");
+    const Doubles f =
+        float_array(field, "field", 2, {y.shape(0), x.shape(0)}, "[len(ys), len(xs)]");
     const std::vector<collision::Polygon> polys = polygons_of(polygons, "polygons");
     py::array_t<double> out({f.shape(0), f.shape(1)});
     double* o = out.mutable_data();

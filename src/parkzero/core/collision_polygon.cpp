@@ -63,15 +63,12 @@ PolygonIndex::PolygonIndex(std::vector<Polygon> polygons, double cell_m)
     }
 }
 
-// The cell of a coordinate, clamped to the grid: monotonic, so a box's cells are a range.
-std::ptrdiff_t PolygonIndex::col(double x) const {
-    const double u = std::floor((x - gx0_) * inv_cell_);
-    return u <= 0.0 ? 0 : u >= static_cast<double>(nx_ - 1) ? nx_ - 1 : static_cast<std::ptrdiff_t>(u);
-}
-
-std::ptrdiff_t PolygonIndex::row(double y) const {
-    const double v = std::floor((y - gy0_) * inv_cell_);
-    return v <= 0.0 ? 0 : v >= static_cast<double>(ny_ - 1) ? ny_ - 1 : static_cast<std::ptrdiff_t>(v);
+// The cell of a coordinate along one axis of n cells from `origin`, clamped to the grid: monotonic,
+// so a box's cells are a range.
+std::ptrdiff_t PolygonIndex::cell(double v, double origin, std::ptrdiff_t n) const {
+    const double u = std::floor((v - origin) * inv_cell_);
+    if (u <= 0.0) return 0;
+    return u >= static_cast<double>(n - 1) ? n - 1 : static_cast<std::ptrdiff_t>(u);
 }
 
 bool rectangle_meets_polygon(const Rectangle& r, const Polygon& p) {

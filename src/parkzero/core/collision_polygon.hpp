@@ -43,7 +43,9 @@ public:
                 for (const std::uint32_t k : cells_[j * nx_ + i]) {
                     const Polygon& p = polygons_[k];
                     // Once per query: in the first cell of the query the polygon's box is in.
-                    if (i != std::max(i0, first_col_[k]) || j != std::max(j0, first_row_[k])) continue;
+                    const bool first = i == std::max(i0, first_col_[k]) &&
+                                       j == std::max(j0, first_row_[k]);
+                    if (!first) continue;
                     if (p.x1 < x0 || p.x0 > x1 || p.y1 < y0 || p.y0 > y1) continue;
                     if (hit(p)) return true;
                 }
@@ -55,8 +57,9 @@ public:
     const std::vector<Polygon>& polygons() const { return polygons_; }
 
 private:
-    std::ptrdiff_t col(double x) const;
-    std::ptrdiff_t row(double y) const;
+    std::ptrdiff_t cell(double v, double origin, std::ptrdiff_t n) const;
+    std::ptrdiff_t col(double x) const { return cell(x, gx0_, nx_); }
+    std::ptrdiff_t row(double y) const { return cell(y, gy0_, ny_); }
 
     std::vector<Polygon> polygons_;
     double gx0_ = 0.0, gy0_ = 0.0, gx1_ = 0.0, gy1_ = 0.0, inv_cell_ = 1.0;
