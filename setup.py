@@ -4,16 +4,15 @@ The layout: the code under src/, and the Hydra configs, which stay at the reposi
 conf/, as the package parkzero.conf. A wheel carries them inside parkzero/, an editable install
 maps the import to conf/ itself, and both find them by importing it (cli.config.conf_dir).
 
-The compiled modules: parkzero.collision._kernels, plain C on the CPython API and the buffer
-protocol (no numpy at build time), and parkzero._core, the C++17 planning core
-(src/parkzero/core/), bound with pybind11, which the build requirements in pyproject.toml bring.
-`pip install -e .` (`make setup`) builds them in place, `pip install .` into the wheel.
+The compiled module, parkzero._core: the C++17 planning core (src/parkzero/core/), bound with
+pybind11, which the build requirements in pyproject.toml bring. `pip install -e .` (`make setup`)
+builds it in place, `pip install .` into the wheel.
 """
 
 from glob import glob
 
 from pybind11.setup_helpers import Pybind11Extension
-from setuptools import Extension, find_namespace_packages, setup
+from setuptools import find_namespace_packages, setup
 from setuptools.command.build_ext import build_ext
 
 # The compiled code must round every step as its Python reference does: no fused multiply-add
@@ -47,7 +46,6 @@ setup(
         **{package: ["*.yaml"] for package in CONF_PACKAGES},
     },
     ext_modules=[
-        Extension("parkzero.collision._kernels", sources=["src/parkzero/collision/_kernels.c"]),
         Pybind11Extension(
             "parkzero._core",
             sources=sorted(glob("src/parkzero/core/*.cpp")),

@@ -7,11 +7,10 @@
   scenarios per kind x level (normal, complex, extreme);
 - sampling the three shortest Reeds-Shepp words of one goal shot at 0.1 m, word by word
   (sample_path) and in one pass (sample_paths, when this checkout has it);
-- the signed distance field of a scene (the collision prefilter's), numpy reference against
-  compiled, and the obstacle-aware grid heuristic (parkzero._core: its blocked mask, which needs no
-  field, then its Dijkstra) whole and by step, at the route planes' 1 m and Hybrid A*'s 0.2 m,
-  built on every plan inside planning time; median over --field-scenes val scenarios per layout x
-  level (kinds round-robin), after checking that both fields are equal.
+- the signed distance field of a scene (the collision prefilter's), and the obstacle-aware grid
+  heuristic (parkzero._core: its blocked mask, which needs no field, then its Dijkstra) whole and
+  by step, at the route planes' 1 m and Hybrid A*'s 0.2 m, built on every plan inside planning
+  time; median over --field-scenes val scenarios per layout x level (kinds round-robin).
 """
 
 from __future__ import annotations
@@ -64,7 +63,7 @@ def main() -> None:
 
 
 def _fields(n: int) -> None:
-    """Median ms per scene: the field numpy / compiled, the grid heuristic and its two steps."""
+    """Median ms per scene: the field, the grid heuristic and its two steps."""
     kinds = ("parallel", "perpendicular", "diagonal")
     rows = []
     for layout in ("aisle", "lot"):
@@ -72,16 +71,15 @@ def _fields(n: int) -> None:
             scenes = [generate(kinds[i % 3], level, "val", i // 3, layout=layout) for i in range(n)]
             for res in (1.0, 0.2):
                 times: dict[str, list[float]] = {
-                    "numpy": [], "compiled": [], "grid": [], "mask": [], "dijkstra": []
-                }  # fmt: skip
+                    "field": [],
+                    "grid": [],
+                    "mask": [],
+                    "dijkstra": [],
+                }
                 for scene in scenes:
                     polygons = [o.vertices for o in scene.obstacles]
-                    fields = {}
-                    for kernels in ("numpy", "compiled"):
-                        build = partial(build_distance_field, scene.bounds, polygons, res)
-                        fields[kernels] = build(kernels=kernels).signed_distance_yx_m
-                        times[kernels].append(_per_call_ms(partial(build, kernels=kernels), 3))
-                    assert np.array_equal(fields["numpy"], fields["compiled"]), scene.name
+                    build = partial(build_distance_field, scene.bounds, polygons, res)
+                    times["field"].append(_per_call_ms(build, 3))
                     target = scene.start.as_array()[:2]
                     grid = partial(build_grid_heuristic, scene, target, res)
                     times["grid"].append(_per_call_ms(grid, 3))
@@ -92,8 +90,8 @@ def _fields(n: int) -> None:
                     times["dijkstra"].append(_per_call_ms(dijkstra, 3))
                 med = {k: float(np.median(v)) for k, v in times.items()}
                 rows.append((layout, level, f"{res:g} m", *(f"{med[k]:.2f}" for k in times)))
-    header = ("layout", "level", "resolution", "field, numpy ms", "field, compiled ms",
-              "grid heuristic ms", "its mask ms", "its Dijkstra ms")  # fmt: skip
+    header = ("layout", "level", "resolution", "field ms", "grid heuristic ms", "its mask ms",
+              "its Dijkstra ms")  # fmt: skip
     print("\n" + harness.markdown_table(header, rows))
 
 

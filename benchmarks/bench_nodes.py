@@ -1,7 +1,7 @@
 """Per-node speed of both planners: Hybrid A* expansions/s and MCTS iterations/s, by layout and level.
 
     .venv/bin/python benchmarks/bench_nodes.py [--n 6] [--layouts aisle lot]
-        [--levels normal complex extreme] [--kernels numpy compiled] [--checkpoint PATH]
+        [--levels normal complex extreme] [--kernels compiled] [--checkpoint PATH]
         [--time-limit-s S] [--profile-n 2] [--profile-planner hybrid_astar] [--out DIR]
         [BENCH_OVERRIDE ...]
 
@@ -12,9 +12,10 @@ from conf/bench.yaml and conf/planner/ plus the overrides): the paper's Hybrid A
 and, with --checkpoint, MCTS with that model, each to the quality of the better baseline path.
 Each run counts its nodes: expansions for Hybrid A*, iterations for MCTS.
 
-Every scenario is planned once per collision implementation of --kernels (CollisionWorld's
-`kernels`: the compiled prefilter, or its numpy reference), planner by planner and back to back, in
-alternating order: the same scenarios, the same commit, the same load, so the two compare.
+Every scenario is planned once per collision implementation of --kernels, planner by planner and
+back to back, in alternating order: the same scenarios, the same commit, the same load, so two
+compare. Since the collision checks run only in the compiled core (the numpy reference is a test
+oracle now) there is one, `compiled`; the comparison columns below need two.
 A model's per-scene feature raster is built before the runs (it is cached per scene): the figures
 are per node.
 
@@ -47,7 +48,6 @@ import harness
 from harness import PhaseTimer, cell_specs, markdown_table, median
 
 from parkzero.collision import CollisionWorld
-from parkzero.collision.compiled import KERNELS
 from parkzero.composition.evaluator import evaluator_from, model_label, resolve_checkpoint
 from parkzero.composition.jobs import BenchJob
 from parkzero.composition.protocol import best_reference, run_reference, run_to_quality
@@ -119,7 +119,7 @@ def measure(
         for level in levels:
             for j, spec in enumerate(cell_specs(job, layout, level, n)):
                 scenario = generate_spec(spec, job.generator)
-                worlds = {k: CollisionWorld(scenario, job.collision, kernels=k) for k in kernels}
+                worlds = {k: CollisionWorld(scenario, job.collision) for k in kernels}
                 for _, evaluator, _ in evaluators:
                     renderer = getattr(evaluator, "renderer", None)
                     if renderer is not None:
@@ -260,8 +260,6 @@ PHASES: list[harness.Phase] = [
     ("motions: collision + cut refinement (expand)", hybrid_astar, "expand", True),
     ("  free_prefix", CollisionWorld, "free_prefix", False),
     ("  collides (bisection of cut motions)", CollisionWorld, "collides", False),
-    ("  fcl, motions (any caller)", CollisionWorld, "_fcl_first_hit_per_motion", False),
-    ("  fcl, poses (any caller)", CollisionWorld, "_fcl_collides", False),
     ("clearance bound", CollisionWorld, "clearance_lower_bound", True),
     ("cost: safety rate", hybrid_astar, "safety_rate", True),
     ("cost: driven mean", hybrid_astar, "driven_mean", True),
@@ -282,13 +280,13 @@ def profile(
     the first n scenarios of each cell, per implementation (interleaved by scenario)."""
     cfg = job.hybrid_cfg if planner == "hybrid_astar" else job.tuned_cfg
     assert cfg is not None
-    totals = {k: {"seconds": defaultdict(float), "time_s": 0.0, "expansions": 0, "fcl": 0} for k in kernels}  # fmt: skip
+    totals = {k: {"seconds": defaultdict(float), "time_s": 0.0, "expansions": 0, "exact": 0} for k in kernels}  # fmt: skip
     for layout in layouts:
         for level in levels:
             for j, spec in enumerate(cell_specs(job, layout, level, n)):
                 scenario = generate_spec(spec, job.generator)
                 for k in list(kernels) if j % 2 == 0 else list(reversed(kernels)):
-                    world = CollisionWorld(scenario, job.collision, kernels=k)
+                    world = CollisionWorld(scenario, job.collision)
                     with PhaseTimer(PHASES) as timer:
                         result = hybrid_astar.plan(scenario, world, cfg)
                     t = totals[k]
@@ -296,7 +294,7 @@ def profile(
                         t["seconds"][label] += s
                     t["time_s"] += result.planning_time_s
                     t["expansions"] += result.expansions
-                    t["fcl"] += world.stats.sent_to_fcl
+                    t["exact"] += world.stats.sent_to_exact
     out = {}
     for k, t in totals.items():
         per = 1e6 / max(t["expansions"], 1)
@@ -309,7 +307,7 @@ def profile(
             "us_per_expansion": total,
             "phases_us": phases,
             "rest_us": total - top,
-            "fcl_poses_per_expansion": t["fcl"] / max(t["expansions"], 1),
+            "exact_poses_per_expansion": t["exact"] / max(t["expansions"], 1),
         }
     return out
 
@@ -325,7 +323,7 @@ def profile_markdown(prof: dict[str, dict], planner: str) -> str:
         [f"**{c}**" for c in row("all of an expansion", "us_per_expansion")],
         *(row(label, label, phase=True) for label, *_ in PHASES),
         row("rest (heap, bookkeeping, the loop)", "rest_us"),
-        row("poses sent to fcl per expansion", "fcl_poses_per_expansion", ".1f"),
+        row("poses sent to the exact test per expansion", "exact_poses_per_expansion", ".1f"),
     ]
     title = f"Per-phase profile of one {planner} expansion, µs " + ", ".join(
         f"({k}: {prof[k]['expansions']} expansions)" for k in kernels
@@ -340,7 +338,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--split", default="val")
     parser.add_argument("--layouts", nargs="+", default=["aisle", "lot"])
     parser.add_argument("--levels", nargs="+", default=["normal", "complex", "extreme"])
-    parser.add_argument("--kernels", nargs="+", default=["numpy", "compiled"], choices=KERNELS)
+    parser.add_argument("--kernels", nargs="+", default=["compiled"], choices=["compiled"])
     parser.add_argument("--checkpoint", default=None, help="also MCTS with this model")
     parser.add_argument("--time-limit-s", type=float, default=None, help="default: conf's")
     parser.add_argument("--min-nodes", type=int, default=MIN_NODES)

@@ -1,7 +1,7 @@
 """The package as a user installs it: a wheel built from this checkout, installed (not editable)
 into a fresh virtual environment, runs its console scripts from a directory outside the checkout.
 An editable install finds the checkout's files wherever they lie, so it cannot show that the wheel
-carries its configs, shipped models and compiled kernel."""
+carries its configs, shipped models and compiled core."""
 
 import json
 import os
@@ -37,7 +37,7 @@ def _check(*cmd, cwd: Path) -> str:
 
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
-    """The wheel, built (the kernel compiled) from a copy of the checkout's sources."""
+    """The wheel, built (the core compiled) from a copy of the checkout's sources."""
     tmp = tmp_path_factory.mktemp("wheel")
     tree = tmp / "tree"
     tree.mkdir()
@@ -76,7 +76,7 @@ def venv(wheel, tmp_path_factory) -> Path:
     return env
 
 
-def test_wheel_carries_the_configs_the_models_and_the_kernel(wheel):
+def test_wheel_carries_the_configs_the_models_and_the_core(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     configs = {
         f"parkzero/conf/{p.relative_to(ROOT / 'conf')}" for p in (ROOT / "conf").rglob("*.yaml")
@@ -85,19 +85,19 @@ def test_wheel_carries_the_configs_the_models_and_the_kernel(wheel):
     assert configs <= names, sorted(configs - names)
     models = {f"parkzero/models/{p.name}" for p in (ROOT / "src/parkzero/models").iterdir()}
     assert "parkzero/models/parkzero-default.pt" in models and models <= names
-    assert any(n.startswith("parkzero/collision/_kernels.") for n in names), "no compiled kernel"
+    assert any(n.startswith("parkzero/_core.") for n in names), "no compiled core"
 
 
-def test_installed_package_is_the_wheel_and_its_kernel_imports(venv, tmp_path):
+def test_installed_package_is_the_wheel_and_its_core_imports(venv, tmp_path):
     out = _check(
         venv / "bin" / "python",
         "-c",
-        "import parkzero.collision._kernels as k; from parkzero.cli.config import conf_dir; "
+        "import parkzero._core as k; from parkzero.cli.config import conf_dir; "
         "print(k.__file__); print(conf_dir())",
         cwd=tmp_path,
     )
-    kernel, conf = (Path(line) for line in out.splitlines())
-    assert kernel.is_relative_to(venv) and conf.is_relative_to(venv)
+    core, conf = (Path(line) for line in out.splitlines())
+    assert core.is_relative_to(venv) and conf.is_relative_to(venv)
     assert (conf / "plan.yaml").is_file()
 
 

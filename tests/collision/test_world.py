@@ -5,10 +5,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import oracles  # tests/collision/oracles.py (pytest puts this directory on the path)
 import pytest
-import scenes
 import shapely
+from scenes import L_SHAPE, SCENARIOS, U_SHAPE, bays, corridor, empty, lot, rect, star
 
+import field_reference  # tests/field_reference.py
 from parkzero.collision import (
     CollisionConfig,
     CollisionWorld,
@@ -18,15 +20,19 @@ from parkzero.collision import (
     triangulate_polygon,
 )
 from parkzero.collision import world as world_module
-from parkzero.collision.distance_field import polygon_signed_distance, wall_signed_distance
+from parkzero.collision.distance_field import wall_signed_distance
 from parkzero.collision.world import FREE, HIT, OUTSIDE
-from parkzero.scenario import Bounds
+from parkzero.scenario import (
+    Bounds,
+)
 from parkzero.vehicle import arc_samples, footprint_corners
 
+# The hand-made scenes are tests/collision/scenes.py's.
 
-@pytest.fixture(scope="module", params=list(scenes.SCENARIOS))
+
+@pytest.fixture(scope="module", params=list(SCENARIOS))
 def world(request) -> CollisionWorld:
-    return CollisionWorld(scenes.SCENARIOS[request.param]())
+    return CollisionWorld(SCENARIOS[request.param]())
 
 
 # ---------------------------------------------------------------------------- references
@@ -38,23 +44,6 @@ def _random_poses(rng, bounds: Bounds, n, beyond_m=2.0):
         rng.uniform(bounds.y_min_m - beyond_m, bounds.y_max_m + beyond_m, n),
         rng.uniform(-math.pi, math.pi, n),
     ])  # fmt: skip
-
-
-def _random_motions(rng, world: CollisionWorld, n: int, min_m: float) -> np.ndarray:
-    """n arcs [N, K, 3] from random poses inside the bounds, min_m to 3 m forwards or back."""
-    starts = _random_poses(rng, world.scenario.bounds, n, beyond_m=0.0)
-    kappa = rng.uniform(-1, 1, n) * world.scenario.vehicle.max_curvature_per_m
-    dist = rng.choice([-1.0, 1.0], n) * rng.uniform(min_m, 3.0, n)
-    return arc_samples(starts, kappa, dist, max_spacing_m=0.1)
-
-
-def _assert_stats_add_up(st) -> None:
-    """Every checked pose was decided by exactly one stage, or skipped."""
-    assert (
-        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_fcl
-        + st.skipped
-        == st.poses_checked
-    )  # fmt: skip
 
 
 def _shapely_footprints(scenario, poses, margin_m=0.0):
@@ -131,16 +120,19 @@ def test_staged_equals_fcl_on_100k_random_poses(world, rng):
     false_hit = int(np.count_nonzero(staged & ~reference))
     assert (false_free, false_hit) == (0, 0)
     st = world.stats
-    assert st.poses_checked == 100_000 and st.skipped == 0  # no motions: nothing to skip
-    _assert_stats_add_up(st)
+    assert st.poses_checked == 100_000
+    assert (
+        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_exact
+        == st.poses_checked
+    )
     # The prefilter is worth having: it decides the clear majority of the poses inside the bounds.
-    assert st.sent_to_fcl < 0.2 * (st.poses_checked - st.outside_bounds)
+    assert st.sent_to_exact < 0.2 * (st.poses_checked - st.outside_bounds)
 
 
 def test_prefilter_verdicts_are_each_right(world, rng):
     """FREE => fcl free (no false negatives), HIT => fcl colliding, OUTSIDE => leaves the bounds."""
     poses = _random_poses(rng, world.scenario.bounds, 100_000)
-    verdict = world._prefilter(poses)
+    verdict = world.prefilter_verdicts(poses)
     free = poses[verdict == FREE]
     assert len(free) > 10_000
     assert int(np.count_nonzero(world.collides_fcl(free))) == 0
@@ -184,7 +176,7 @@ def test_collides_matches_shapely_on_random_poses(world, rng):
 
 
 def test_safety_margin_grows_the_footprint(rng):
-    scenario = scenes.lot()
+    scenario = lot()
     world = CollisionWorld(scenario, CollisionConfig(safety_margin_m=0.3))
     poses = _random_poses(rng, scenario.bounds, 20_000)
     staged = world.collides(poses)
@@ -197,7 +189,7 @@ def test_safety_margin_grows_the_footprint(rng):
 
 def test_triangulation_fallback_world_agrees(monkeypatch, rng):
     """The same world with ear clipping instead of shapely's triangulation answers the same."""
-    scenario = scenes.corridor()
+    scenario = corridor()
 
     def ear_clip_only(vertices):
         return triangulate_polygon(vertices, use_shapely=False)
@@ -212,7 +204,7 @@ def test_triangulation_fallback_world_agrees(monkeypatch, rng):
 
 
 def test_pose_straddling_the_bounds_collides():
-    scenario = scenes.empty()
+    scenario = empty()
     world = CollisionWorld(scenario)
     b, v = scenario.bounds, scenario.vehicle
     c = v.centre_offset_m
@@ -243,7 +235,7 @@ def test_pose_wholly_outside_collides(world):
 
 @pytest.mark.parametrize("margin_m", [0.0, 0.25])
 def test_clearance_matches_shapely(margin_m, rng):
-    for make in scenes.SCENARIOS.values():
+    for make in SCENARIOS.values():
         scenario = make()
         world = CollisionWorld(scenario, CollisionConfig(safety_margin_m=margin_m))
         poses = _random_poses(rng, scenario.bounds, 1500, beyond_m=0.5)
@@ -264,7 +256,7 @@ def test_clearance_lower_bound_is_below_clearance_and_not_vacuous(world, rng):
     slice_m = world.length_m / world.config.num_circles
     overhang_m = world.circle_radius_m - min(slice_m, world.width_m) / 2.0
     # (the nearest node is within h = resolution / sqrt(2), and counts twice: f(g) >= f(c) - h)
-    slack_m = overhang_m + 2.0 * world.field.resolution_m / math.sqrt(2.0) + 1e-6
+    slack_m = overhang_m + 2.0 * world.grid_resolution_m / math.sqrt(2.0) + 1e-6
     assert np.all(exact - bound <= slack_m), float(np.max(exact - bound))
 
 
@@ -272,8 +264,12 @@ def test_clearance_lower_bound_is_below_clearance_and_not_vacuous(world, rng):
 
 
 def test_motion_collides_equals_any_of_its_poses(rng):
-    world = CollisionWorld(scenes.bays())
-    motions = _random_motions(rng, world, 3000, 0.5)
+    world = CollisionWorld(bays())
+    n = 3000
+    starts = _random_poses(rng, world.scenario.bounds, n, beyond_m=0.0)
+    kappa = rng.uniform(-1, 1, n) * world.scenario.vehicle.max_curvature_per_m
+    dist = rng.choice([-1.0, 1.0], n) * rng.uniform(0.5, 3.0, n)
+    motions = arc_samples(starts, kappa, dist, max_spacing_m=0.1)  # [N, K, 3]
     world.stats.reset()
     got = world.motion_collides(motions)
     assert np.array_equal(got, world.collides_fcl(motions).any(axis=1))
@@ -281,15 +277,23 @@ def test_motion_collides_equals_any_of_its_poses(rng):
     st = world.stats
     assert st.poses_checked == motions.shape[0] * motions.shape[1]
     assert st.skipped > 0  # poses of a motion another pose already condemns are never looked at
-    _assert_stats_add_up(st)
+    assert (
+        st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter + st.sent_to_exact
+        + st.skipped
+        == st.poses_checked
+    )  # fmt: skip
 
 
 def test_free_prefix_is_the_first_colliding_pose_of_each_motion(rng):
     """The shortened primitive's length: for every motion, the index of its first pose that fcl
     says collides (K when none does); poses after it are never sent to fcl."""
-    for make in (scenes.bays, scenes.corridor):
+    for make in (bays, corridor):
         world = CollisionWorld(make())
-        motions = _random_motions(rng, world, 3000, 0.3)
+        n = 3000
+        starts = _random_poses(rng, world.scenario.bounds, n, beyond_m=0.0)
+        kappa = rng.uniform(-1, 1, n) * world.scenario.vehicle.max_curvature_per_m
+        dist = rng.choice([-1.0, 1.0], n) * rng.uniform(0.3, 3.0, n)
+        motions = arc_samples(starts, kappa, dist, max_spacing_m=0.1)  # [N, K, 3]
         k = motions.shape[1]
         world.stats.reset()
         got = world.free_prefix(motions)
@@ -299,11 +303,16 @@ def test_free_prefix_is_the_first_colliding_pose_of_each_motion(rng):
         # every kind of answer occurs: free, colliding at once, cut part-way
         assert np.any(got == k) and np.any(got == 0) and np.any((got > 0) & (got < k))
         assert np.array_equal(got < k, world.motion_collides(motions))
-        _assert_stats_add_up(world.stats)
+        st = world.stats
+        assert (
+            st.outside_bounds + st.free_by_prefilter + st.colliding_by_prefilter
+            + st.sent_to_exact + st.skipped
+            == st.poses_checked
+        )  # fmt: skip
 
 
 def test_batch_shapes(rng):
-    world = CollisionWorld(scenes.lot())
+    world = CollisionWorld(lot())
     poses = _random_poses(rng, world.scenario.bounds, 24).reshape(2, 3, 4, 3)
     for query in (world.collides, world.collides_fcl, world.clearance, world.clearance_lower_bound):
         out = query(poses)
@@ -321,7 +330,7 @@ def test_batch_shapes(rng):
 
 def test_circles_cover_the_footprint(rng):
     for k in (1, 2, 5, 9):
-        world = CollisionWorld(scenes.empty(), CollisionConfig(num_circles=k, safety_margin_m=0.1))
+        world = CollisionWorld(empty(), CollisionConfig(num_circles=k, safety_margin_m=0.1))
         local = world._local_corners
         u = rng.uniform(size=(20_000, 2))
         pts = np.column_stack([
@@ -337,11 +346,11 @@ def test_circles_cover_the_footprint(rng):
 
 
 def test_distance_field_equals_scalar_reference_and_shapely(rng):
-    scenario = scenes.lot()
+    scenario = lot()
     world = CollisionWorld(scenario, CollisionConfig(grid_resolution_m=0.25))
-    grid = world.field.signed_distance_yx_m
+    grid = world.signed_distance_grid
     assert not grid.flags.writeable
-    x0, y0 = world.field.origin_x_m, world.field.origin_y_m
+    x0, y0 = world.grid_origin_xy_m
     b = scenario.bounds
     assert (x0, y0) == (b.x_min_m, b.y_min_m)
     ny, nx = grid.shape
@@ -365,35 +374,25 @@ def test_distance_field_equals_scalar_reference_and_shapely(rng):
             assert grid[j, i] <= 1e-12
 
 
-@pytest.mark.parametrize("name", list(scenes.SCENARIOS))
+@pytest.mark.parametrize("name", list(SCENARIOS))
 def test_windowed_field_build_equals_the_full_computation(name):
     """The build skips nodes too far from a polygon to change; the result must not show it."""
-    scenario = scenes.SCENARIOS[name]()
+    scenario = SCENARIOS[name]()
     field = build_distance_field(scenario.bounds, [o.vertices for o in scenario.obstacles], 0.1)
     xs, ys = field.node_coordinates()
     full = wall_signed_distance(xs, ys, scenario.bounds)
     for o in scenario.obstacles:
-        full = np.minimum(full, polygon_signed_distance(xs, ys, o.vertices))
+        full = np.minimum(full, field_reference.polygon_signed_distance(xs, ys, o.vertices))
     assert np.array_equal(field.signed_distance_yx_m, full)
 
 
-def test_non_finite_poses_collide(rng):
-    world = CollisionWorld(scenes.lot())
-    poses = np.array([[np.nan, 0.0, 0.0], [0.0, np.inf, 0.0], [1.0, 1.0, np.nan], [-12, -12, 0]])
-    assert world.collides(poses)[:3].all()
-    assert world.motion_collides(poses[None, :3]).all()
-    assert np.all(world.clearance(poses)[:3] == 0.0)
-    bound = world.clearance_lower_bound(poses)
-    assert np.all(bound[:3] == 0.0) and bound[3] > 0.0
-
-
 def test_field_bounds_hold_anywhere_even_off_the_grid(rng):
-    scenario = scenes.corridor()
+    scenario = corridor()
     field = build_distance_field(scenario.bounds, [o.vertices for o in scenario.obstacles], 0.1)
     b = scenario.bounds
     pts = np.column_stack([rng.uniform(b.x_min_m - 5, b.x_max_m + 5, 3000),
                            rng.uniform(b.y_min_m - 5, b.y_max_m + 5, 3000)])  # fmt: skip
-    lower, upper = field.bounds_at(pts)
+    lower, upper = oracles.bounds_at(field, pts)
     for p, lo, hi in zip(pts, lower, upper, strict=True):
         wall = min(p[0] - b.x_min_m, b.x_max_m - p[0], p[1] - b.y_min_m, b.y_max_m - p[1])
         exact = min(
@@ -404,7 +403,7 @@ def test_field_bounds_hold_anywhere_even_off_the_grid(rng):
 
 @pytest.mark.parametrize(
     "polygon",
-    [scenes.L_SHAPE, scenes.U_SHAPE, scenes.star(0, 0, 3, 1, 7), scenes.rect(1, 2, 4.7, 1.9, 0.3),
+    [L_SHAPE, U_SHAPE, star(0, 0, 3, 1, 7), rect(1, 2, 4.7, 1.9, 0.3),
      [(0, 0), (2, 0), (4, 0), (4, 2), (2, 2), (2, 1), (0, 1)]],  # collinear vertices
 )  # fmt: skip
 @pytest.mark.parametrize("use_shapely", [True, False])

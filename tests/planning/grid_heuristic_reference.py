@@ -10,17 +10,14 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from parkzero.collision.distance_field import build_distance_field
+from field_reference import build_distance_field  # tests/field_reference.py
 from parkzero.scenario.model import Scenario
 
 
-def reference_blocked(
-    scenario: Scenario, resolution_m: float, threshold_m: float, kernels: str = "numpy"
-) -> np.ndarray:
+def reference_blocked(scenario: Scenario, resolution_m: float, threshold_m: float) -> np.ndarray:
     """bool [ny, nx]: nodes whose exact signed distance is below threshold_m."""
     polygons = [o.vertices for o in scenario.obstacles]
-    field = build_distance_field(scenario.bounds, polygons, resolution_m, kernels=kernels)
-    return field.signed_distance_yx_m < threshold_m
+    return build_distance_field(scenario.bounds, polygons, resolution_m) < threshold_m
 
 
 def reference_distances(blocked: np.ndarray, target: int, resolution_m: float) -> np.ndarray:

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from grid_heuristic_reference import reference_blocked, reference_distances
 
+from field_reference import build_distance_field  # tests/field_reference.py
 from parkzero import _core
-from parkzero.collision.distance_field import build_distance_field, grid_nodes
+from parkzero.collision.distance_field import grid_nodes
 from parkzero.planning.heuristics import build_grid_heuristic, rear_axle_clearance_m
 from parkzero.scenario.generator import generate
 from parkzero.scenario.model import Bounds
@@ -37,8 +38,7 @@ def _blocked(bounds: Bounds, polygons, resolution_m: float, threshold_m: float) 
 
 
 def _field_blocked(bounds: Bounds, polygons, resolution_m: float, threshold_m: float):
-    field = build_distance_field(bounds, polygons, resolution_m, kernels="numpy")
-    return field.signed_distance_yx_m < threshold_m
+    return build_distance_field(bounds, polygons, resolution_m) < threshold_m
 
 
 @pytest.mark.parametrize("layout", ["aisle", "lot"])
@@ -48,7 +48,7 @@ def test_grid_heuristic_equals_the_field_and_scipy_build(layout, resolution_m):
         target_xy = scene.start.as_array()[:2]
         grid = build_grid_heuristic(scene, target_xy, resolution_m)
         threshold_m = rear_axle_clearance_m(scene.vehicle) - resolution_m / math.sqrt(2.0)
-        blocked = reference_blocked(scene, resolution_m, threshold_m, kernels="compiled")
+        blocked = reference_blocked(scene, resolution_m, threshold_m)
         target = int(grid.node_index(target_xy))
         blocked.ravel()[target] = False
         # The mask is bit-identical to the field's, obstacles and walls both present.
