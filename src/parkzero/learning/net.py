@@ -144,7 +144,8 @@ class NetworkEvaluator:
         self.renderer = FeatureRenderer(feature_config)
         self.feature_config = self.renderer.config
         if num_actions is None:
-            num_actions = int(model.num_actions)
+            # An eager PolicyValueNet and its TorchScript export both carry it as an int attribute.
+            num_actions = int(model.num_actions)  # type: ignore[arg-type]
         self.num_actions = int(num_actions)
         # The action set (ActionSet.to_dict) the model was trained with; None if not recorded.
         self.actions = actions
