@@ -1,389 +1,489 @@
-"""Per-node speed of both planners: Hybrid A* expansions/s and MCTS iterations/s, by layout and level.
+"""Per-node speed, old -> new: Hybrid A* expansions/s and MCTS iterations/s, by layout and level.
 
-    .venv/bin/python benchmarks/bench_nodes.py [--n 6] [--layouts aisle lot]
-        [--levels normal complex extreme] [--kernels compiled] [--checkpoint PATH]
-        [--time-limit-s S] [--profile-n 2] [--profile-planner hybrid_astar] [--out DIR]
-        [BENCH_OVERRIDE ...]
+    .venv/bin/python benchmarks/bench_nodes.py [--baseline REV] [--n 6] [--layouts aisle lot]
+        [--levels normal complex extreme] [--split val] [--time-limit-s S] [--min-nodes 20]
+        [--selfplay] [--out DIR] [BENCH_OVERRIDE ...]
 
-Plans --n generated scenarios (--split, val by default) of every layout x level cell, kinds in the
-round-robin order of the benchmark, by the benchmark's protocol (composition.protocol, settings
-from conf/bench.yaml and conf/planner/ plus the overrides): the paper's Hybrid A*
-(`hybrid_astar`), the tuned one (`hybrid_astar_tuned`), then untrained MCTS (`checkpoint=none`)
-and, with --checkpoint, MCTS with that model, each to the quality of the better baseline path.
-Each run counts its nodes: expansions for Hybrid A*, iterations for MCTS.
+Measures this tree ("new") and, with --baseline, the git revision REV ("old", e.g. 31dc5aa, the
+commit before the compiled planning core) in the same run, on the same scenarios, through the one
+interface both have: each tree's own benchmark, `python -m parkzero.cli.bench
+planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[L] levels=[V] split=S n=N workers=1
+figures=0 checkpoint=C out=DIR` (plus the time limits and the overrides), run with PYTHONPATH on
+that tree's src/, from a scratch folder outside both trees, without PARKZERO_* variables. REV is
+checked out into a temporary git worktree (`git worktree add --detach`) whose compiled modules are
+built in place with this interpreter (`setup.py build_ext --inplace`: an old tree needs only
+setuptools, a newer one pybind11 as well, which `make setup` installs); the worktree is removed
+afterwards, also on an error.
 
-Every scenario is planned once per collision implementation of --kernels, planner by planner and
-back to back, in alternating order: the same scenarios, the same commit, the same load, so two
-compare. Since the collision checks run only in the compiled core (the numpy reference is a test
-oracle now) there is one, `compiled`; the comparison columns below need two.
-A model's per-scene feature raster is built before the runs (it is cached per scene): the figures
-are per node.
+Every layout x level cell runs twice per tree: with `checkpoint=none` (MCTS on the uniform
+evaluator: no network forward pass) and with `checkpoint=default` (the shipped model); Hybrid A*
+plans in both (MCTS's quality target comes from its paths), so each Hybrid A* cell has two plans
+per scenario. Run order: cell by cell (first every cell with checkpoint=none, then with
+checkpoint=default), both trees back to back, the tree that goes first alternating from one cell
+to the next, so that load drift hits both alike.
 
-Reported per planner, collision implementation, layout and level:
-- median over scenarios of nodes / planning time, over runs with >= --min-nodes nodes (fewer
-  nodes measure set-up, not nodes), and how many runs that is;
-- the total: all nodes over all planning time, every run counted;
-- the speed-up: the median over scenarios of one implementation's per-run rate over the other's
-  (runs where both reached --min-nodes);
-- runs whose search decisions differ between the implementations (found, nodes, cost; searches
-  that ended on the time limit excluded): 0 expected, `fingerprint_search.py` is the full check.
+From the rows (`expansions` / `planning_time_s` of each plan, the planner's own clock, set-up
+included), per planner, layout and level (and all levels):
+- the median over plans of nodes per second, over the plans counted, and how many that is of how
+  many: a plan counts when it has >= --min-nodes nodes (fewer measure set-up, not nodes) or when
+  the clock stopped it (a miss searched for its whole time limit: its rate is a rate of nodes,
+  and dropping it would favour the slower tree);
+- the speed-up new / old: the median over the scenario's plans of the new tree's rate over the
+  old one's (pairs where both counted), and how many pairs;
+- how many plans found a path, old and new (the searches should be alike, not the same: both
+  trees' defaults may differ).
 
-Then a per-phase profile of one Hybrid A* expansion (--profile-planner) on the first --profile-n
-scenarios of every cell, per implementation: microseconds per expansion in the heuristic, the goal
-shots, the motion samples, the motions' collision checks and cut refinement, the clearance bound,
-the cost, the open list, and the rest. The timers add about a microsecond per timed call.
+With --selfplay also each tree's `python -m parkzero.cli.train train=smoke run_dir=TMP` (local Ray
+on 127.0.0.1; a few minutes each, old first): episodes and replay rows of its summary.json, per
+CPU-second of its self-play workers (user + system time of the Ray actor processes titled
+SelfPlayWorker, sampled every 0.5 s; they also run the evaluation rounds) and per second of the
+driver's loop (elapsed_s).
 
-Writes DIR/nodes.json (every run, the summary, the profile) and DIR/nodes.md (the tables), and
-prints the tables.
+Writes DIR/nodes.json (settings, the summary, every plan's row, the self-play figures), DIR/nodes.md
+(the tables), each benchmark's own output under DIR/bench/TREE/CHECKPOINT/LAYOUT-LEVEL/ (its
+results.json) and each smoke run's summary.json under DIR/selfplay/TREE/; prints the tables.
 """
 
 from __future__ import annotations
 
-import math
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import subprocess
 import sys
+import tempfile
+import time
 from collections import defaultdict
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
 
 import harness
-from harness import PhaseTimer, cell_specs, markdown_table, median
+import psutil
+from harness import markdown_table, median
 
-from parkzero.collision import CollisionWorld
-from parkzero.composition.evaluator import evaluator_from, model_label, resolve_checkpoint
-from parkzero.composition.jobs import BenchJob
-from parkzero.composition.protocol import best_reference, run_reference, run_to_quality
-from parkzero.planning import hybrid_astar, reeds_shepp
-from parkzero.planning.common import Discretisation
-from parkzero.planning.connection import GoalConnector
-from parkzero.planning.heuristics import GridHeuristic
 from parkzero.scenario import Level, SceneLayout
-from parkzero.scenario.generator import generate_spec
 
+REPO = Path(__file__).resolve().parents[1]
 HYBRID = ("hybrid_astar", "hybrid_astar_tuned")
+# MCTS's rows by the benchmark's checkpoint setting: without and with the network's forward pass.
+MCTS_LABELS = {"none": "mcts_uniform", "default": "mcts_model"}
+PLANNER_NAMES = {
+    "hybrid_astar": "hybrid_astar (expansions/s)",
+    "hybrid_astar_tuned": "hybrid_astar_tuned (expansions/s)",
+    "mcts_uniform": "mcts, uniform evaluator (iterations/s)",
+    "mcts_model": "mcts, shipped model (iterations/s)",
+}
 MIN_NODES = 20
+TREES = ("old", "new")
+
+Log = Callable[[str], None]
+
+
+# ---------------------------------------------------------------------------- the two trees
+@dataclass(frozen=True)
+class Tree:
+    """A source tree the benchmark runs: `old` (the baseline revision) or `new` (this one)."""
+
+    label: str
+    revision: str  # what the tables call it
+    root: Path
+
+    def env(self) -> dict[str, str]:
+        """The environment of its runs: its own src/ first, no PARKZERO_* setting of ours."""
+        env = {k: v for k, v in os.environ.items() if not k.startswith("PARKZERO_")}
+        env["PYTHONPATH"] = str(self.root / "src")
+        return env
+
+
+def _run(cmd: Sequence[str], what: str, **kwargs) -> str:
+    """stdout of cmd; a RuntimeError naming what failed and the end of its output otherwise."""
+    proc = subprocess.run(list(cmd), capture_output=True, text=True, **kwargs)
+    if proc.returncode != 0:
+        tail = (proc.stdout + proc.stderr)[-3000:]
+        raise RuntimeError(f"{what} failed (exit {proc.returncode}): {' '.join(cmd)}\n{tail}")
+    return proc.stdout
+
+
+def resolve_revision(rev: str, repo: Path = REPO) -> str:
+    """The commit rev names in repo; ValueError naming it when it names none."""
+    proc = subprocess.run(
+        ["git", "-C", str(repo), "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"],
+        capture_output=True,
+        text=True,
+    )
+    if proc.returncode != 0 or not proc.stdout.strip():
+        raise ValueError(f"--baseline: {rev!r} is not a commit of the repository at {repo}")
+    return proc.stdout.strip()
+
+
+@contextlib.contextmanager
+def baseline_tree(rev: str, scratch: Path, log: Log, repo: Path = REPO) -> Iterator[Tree]:
+    """REV checked out into a worktree under scratch, its compiled modules built in place; the
+    worktree removed on exit, whatever happened."""
+    sha = resolve_revision(rev, repo)
+    path = scratch / f"baseline-{sha[:12]}"
+    try:
+        _run(["git", "-C", str(repo), "worktree", "add", "--detach", str(path), sha], "git worktree add")  # fmt: skip
+        log(f"building {rev} ({sha[:12]}) in {path}")
+        build_env = {k: v for k, v in os.environ.items() if not k.startswith("PARKZERO_")}
+        seconds, _ = harness.timed(
+            lambda: _run(
+                [sys.executable, "setup.py", "build_ext", "--inplace"],
+                f"building {rev}'s compiled modules",
+                cwd=path,
+                env=build_env,
+            )
+        )
+        log(f"built in {seconds:.0f} s")
+        yield Tree("old", f"{rev} ({sha[:12]})", path)
+    finally:
+        subprocess.run(
+            ["git", "-C", str(repo), "worktree", "remove", "--force", str(path)],
+            capture_output=True,
+        )
+        subprocess.run(["git", "-C", str(repo), "worktree", "prune"], capture_output=True)
+
+
+def check_tree(tree: Tree, scratch: Path) -> None:
+    """The tree's runs import its own package (not an installed one that would shadow it)."""
+    out = _run(
+        [sys.executable, "-c", "import parkzero; print(parkzero.__file__)"],
+        f"importing parkzero from {tree.root}",
+        cwd=scratch,
+        env=tree.env(),
+    )
+    found = Path(out.strip()).resolve()
+    if not found.is_relative_to((tree.root / "src").resolve()):
+        raise RuntimeError(f"the {tree.label} tree's runs import {found}, not {tree.root}/src")
 
 
 # ---------------------------------------------------------------------------- the runs
-def _job(args) -> BenchJob:
+def schedule(
+    trees: Sequence[Tree], layouts: Sequence[str], levels: Sequence[str]
+) -> list[tuple[str, str, str, Tree]]:
+    """(checkpoint, layout, level, tree) in run order: every cell with checkpoint=none, then with
+    checkpoint=default, both trees back to back, the first alternating from cell to cell."""
+    out = []
+    cells = [(c, lay, lv) for c in MCTS_LABELS for lay in layouts for lv in levels]
+    for i, (checkpoint, layout, level) in enumerate(cells):
+        for tree in trees if i % 2 == 0 else list(reversed(trees)):
+            out.append((checkpoint, layout, level, tree))
+    return out
+
+
+def bench_command(args, checkpoint: str, layout: str, level: str, out: Path) -> list[str]:
+    """One tree's benchmark on one cell (options both revisions' conf/bench.yaml have)."""
     limits = []
     if args.time_limit_s is not None:
         limits = [f"{p}.time_limit_s={args.time_limit_s}" for p in (*HYBRID, "mcts")]
-    return harness.job(
-        [
-            "planners=[hybrid_astar,hybrid_astar_tuned,mcts]",
-            "checkpoint=none",
-            f"split={args.split}",
-            *limits,
-            *args.overrides,
-        ]
-    )
+    return [
+        sys.executable, "-m", "parkzero.cli.bench",
+        "planners=[hybrid_astar,hybrid_astar_tuned,mcts]",
+        f"layouts=[{layout}]", f"levels=[{level}]", f"split={args.split}", f"n={args.n}",
+        "workers=1", "figures=0", f"checkpoint={checkpoint}", f"out={out}",
+        *limits, *args.overrides,
+    ]  # fmt: skip
 
 
-def _evaluators(job: BenchJob, checkpoint: str | None) -> list[tuple[str, object, str]]:
-    """(planner label, evaluator, model label): untrained MCTS, and MCTS with the given model."""
-    assert job.mcts_cfg is not None
-    out = [("mcts_untrained", evaluator_from(None, job.mcts_cfg.actions), model_label(None))]
-    if checkpoint is not None:
-        model = resolve_checkpoint(checkpoint)
-        out.append(("mcts_model", evaluator_from(model, job.mcts_cfg.actions), model_label(model)))
+def node_rows(results: dict, tree: str, checkpoint: str) -> list[dict]:
+    """The rows of one benchmark's results.json as this one tabulates them: planner (MCTS by its
+    evaluator), nodes and their rate per second of planning time."""
+    out = []
+    for r in results["scenarios"]:
+        planner = MCTS_LABELS[checkpoint] if r["planner"] == "mcts" else r["planner"]
+        seconds = r["planning_time_s"]
+        out.append(
+            {
+                "tree": tree,
+                "checkpoint": checkpoint,
+                "scenario": r["scenario"],
+                "layout": r["layout"],
+                "level": r["level"],
+                "planner": planner,
+                "found": bool(r["found"]),
+                "stop_reason": r["stop_reason"],
+                "nodes": int(r["expansions"]),
+                "planning_time_s": seconds,
+                "nodes_per_s": r["expansions"] / seconds if seconds else None,
+            }
+        )
     return out
 
 
-def _node_row(row: dict, kernels: str, model: str | None) -> dict:
-    keep = ("scenario", "layout", "kind", "level", "index", "planner", "found", "planning_time_s")
-    out = {k: row[k] for k in keep}
-    out.update(
-        kernels=kernels,
-        model=model,
-        nodes=int(row["expansions"]),
-        stop_reason=row["stop_reason"],
-        cost=row["cost"],
-        target_cost=row["target_cost"],
-        nodes_per_s=row["expansions"] / row["planning_time_s"] if row["planning_time_s"] else None,
-    )
-    return out
+def _sha256(path: str) -> str | None:
+    p = Path(path)
+    return hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else None
 
 
 def measure(
-    job: BenchJob,
-    layouts: Sequence[str],
-    levels: Sequence[str],
-    n: int,
-    kernels: Sequence[str],
-    evaluators: list[tuple[str, object, str]],
-    log: Callable[[str], None] = lambda line: None,
-) -> list[dict]:
-    """One row per scenario, planner and collision implementation (see the module docstring)."""
-    assert job.hybrid_cfg is not None and job.tuned_cfg is not None and job.mcts_cfg is not None
+    args, trees: Sequence[Tree], scratch: Path, out: Path, log: Log
+) -> tuple[list[dict], list[dict]]:
+    """Every (checkpoint, cell, tree) of the schedule: the plans' rows, and one entry per
+    benchmark run (its command, wall time, the model it used)."""
     rows: list[dict] = []
-    for layout in layouts:
-        for level in levels:
-            for j, spec in enumerate(cell_specs(job, layout, level, n)):
-                scenario = generate_spec(spec, job.generator)
-                worlds = {k: CollisionWorld(scenario, job.collision) for k in kernels}
-                for _, evaluator, _ in evaluators:
-                    renderer = getattr(evaluator, "renderer", None)
-                    if renderer is not None:
-                        renderer.static_raster(scenario)  # per scene, not per node
-                order = list(kernels) if j % 2 == 0 else list(reversed(kernels))
-                refs: dict[str, list[dict]] = defaultdict(list)
-                for name, cfg in (("hybrid_astar", job.hybrid_cfg), ("hybrid_astar_tuned", job.tuned_cfg)):  # fmt: skip
-                    for k in order:
-                        run = run_reference(spec, scenario, worlds[k], cfg, name)
-                        refs[k].append(run.row)
-                        rows.append(_node_row(run.row, k, None))
-                for label, evaluator, model in evaluators:
-                    for k in order:
-                        run = run_to_quality(
-                            spec,
-                            scenario,
-                            worlds[k],
-                            job.mcts_cfg,
-                            evaluator,  # type: ignore[arg-type]
-                            best_reference(refs[k]),
-                            job.epsilon,
-                        )
-                        row = _node_row(run.row, k, model)
-                        row["planner"] = label
-                        rows.append(row)
-                done = [r for r in rows if r["scenario"] == scenario.name]
-                log(
-                    f"{scenario.name}: "
-                    + ", ".join(f"{r['planner']}/{r['kernels']} {r['nodes']}" for r in done)
-                )
-    return rows
+    runs: list[dict] = []
+    for checkpoint, layout, level, tree in schedule(trees, args.layouts, args.levels):
+        cell_out = out / "bench" / tree.label / checkpoint / f"{layout}-{level}"
+        cmd = bench_command(args, checkpoint, layout, level, cell_out)
+        what = f"the {tree.label} tree's benchmark ({layout}, {level}, checkpoint={checkpoint})"
+        seconds, _ = harness.timed(lambda: _run(cmd, what, cwd=scratch, env=tree.env()))  # noqa: B023
+        results = json.loads((cell_out / "results.json").read_text())
+        model = results["meta"]["checkpoint"]
+        runs.append(
+            {
+                "tree": tree.label,
+                "checkpoint": checkpoint,
+                "layout": layout,
+                "level": level,
+                "command": cmd[1:],
+                "wall_s": seconds,
+                "model": model,
+                "model_sha256": _sha256(model),
+            }
+        )
+        got = node_rows(results, tree.label, checkpoint)
+        rows += got
+        log(
+            f"{tree.label} {layout}/{level} checkpoint={checkpoint}: {seconds:.0f} s, "
+            + ", ".join(f"{r['planner']} {r['nodes']}" for r in got)
+        )
+    return rows, runs
 
 
 # ---------------------------------------------------------------------------- the summary
+def counted(row: dict, min_nodes: int = MIN_NODES) -> bool:
+    """A plan whose rate measures nodes: min_nodes or more of them, or stopped by the clock."""
+    if row["nodes_per_s"] is None:
+        return False
+    return row["nodes"] >= min_nodes or row["stop_reason"] == "time_limit"
+
+
 def summarise(rows: list[dict], min_nodes: int = MIN_NODES) -> list[dict]:
-    """One entry per planner, layout, level (and `all` levels) and implementation: the median rate
-    over runs with >= min_nodes nodes, the total rate; and, per planner, layout and level, the
-    speed-up between the implementations and the runs whose decisions differ."""
-    cells: dict[tuple, list[dict]] = defaultdict(list)
+    """One entry per planner, layout and level (and `all` levels): per tree the median rate over
+    its counted plans; the median speed-up new / old over the plans both trees counted."""
+    cells: dict[tuple[str, str, str], list[dict]] = defaultdict(list)
     for r in rows:
         for level in (r["level"], "all"):
             cells[(r["planner"], r["layout"], level)].append(r)
     out = []
     for (planner, layout, level), group in cells.items():
-        by_kernels: dict[str, list[dict]] = defaultdict(list)
+        by_tree: dict[str, list[dict]] = defaultdict(list)
         for r in group:
-            by_kernels[r["kernels"]].append(r)
-        entry: dict = {"planner": planner, "layout": layout, "level": level, "kernels": {}}
-        for k, runs in by_kernels.items():
-            counted = [r["nodes_per_s"] for r in runs if r["nodes"] >= min_nodes]
-            nodes = sum(r["nodes"] for r in runs)
-            seconds = sum(r["planning_time_s"] for r in runs)
-            entry["kernels"][k] = {
-                "runs": len(runs),
-                "runs_counted": len(counted),
-                "median_nodes_per_s": median(counted),
-                "total_nodes": nodes,
-                "total_time_s": seconds,
-                "total_nodes_per_s": nodes / seconds if seconds > 0 else None,
-                "found": sum(bool(r["found"]) for r in runs),
+            by_tree[r["tree"]].append(r)
+        entry: dict = {"planner": planner, "layout": layout, "level": level, "trees": {}}
+        for tree, plans in by_tree.items():
+            rates = [r["nodes_per_s"] for r in plans if counted(r, min_nodes)]
+            entry["trees"][tree] = {
+                "plans": len(plans),
+                "counted": len(rates),
+                "median_nodes_per_s": median(rates),
+                "found": sum(r["found"] for r in plans),
+                "time_limited": sum(r["stop_reason"] == "time_limit" for r in plans),
             }
-        if set(by_kernels) >= {"numpy", "compiled"}:
-            pairs = _pairs(by_kernels["numpy"], by_kernels["compiled"])
-            ratios = [
-                c["nodes_per_s"] / a["nodes_per_s"]
-                for a, c in pairs
-                if min(a["nodes"], c["nodes"]) >= min_nodes
-            ]
-            entry["speedup_compiled_over_numpy"] = median(ratios)
-            entry["speedup_runs"] = len(ratios)
-            entry["decisions_differ"] = sum(_differ(a, c) for a, c in pairs)
+        if set(by_tree) >= set(TREES):
+            old = {(r["checkpoint"], r["scenario"]): r for r in by_tree["old"]}
+            ratios = []
+            for new in by_tree["new"]:
+                before = old.get((new["checkpoint"], new["scenario"]))
+                if before is not None and counted(before, min_nodes) and counted(new, min_nodes):
+                    ratios.append(new["nodes_per_s"] / before["nodes_per_s"])
+            entry["speedup"] = median(ratios)
+            entry["speedup_pairs"] = len(ratios)
         out.append(entry)
-    order = {name: i for i, name in enumerate((*HYBRID, "mcts_untrained", "mcts_model"))}
+    order = {name: i for i, name in enumerate(PLANNER_NAMES)}
     levels = {lv.value: i for i, lv in enumerate(Level)} | {"all": len(Level)}
     out.sort(key=lambda e: (order.get(e["planner"], 99), e["layout"], levels.get(e["level"], 99)))
     return out
 
 
-def _pairs(a: list[dict], b: list[dict]) -> list[tuple[dict, dict]]:
-    index = {r["scenario"]: r for r in b}
-    return [(r, index[r["scenario"]]) for r in a if r["scenario"] in index]
-
-
-def _differ(a: dict, b: dict) -> bool:
-    """The two runs of one scenario decided differently (where neither ended on the clock)."""
-    if "time_limit" in (a["stop_reason"], b["stop_reason"]):
-        return False
-    key = ("found", "nodes", "stop_reason")
-    if any(a[k] != b[k] for k in key):
-        return True
-    return (a["cost"] is None) != (b["cost"] is None) or (
-        a["cost"] is not None and not math.isclose(a["cost"], b["cost"], rel_tol=1e-12)
-    )
-
-
-def _fmt_rate(value: float | None) -> str:
+def _rate(value: float | None) -> str:
     return "–" if value is None else f"{value:,.0f}"
 
 
-def markdown(summary: list[dict], kernels: Sequence[str]) -> str:
-    """The summary as a table: one row per planner, layout and level."""
-    unit = {"hybrid_astar": "expansions/s", "hybrid_astar_tuned": "expansions/s"}
+def markdown(summary: list[dict], revisions: dict[str, str]) -> str:
+    """The summary as a table: one row per planner, layout and level; old and new columns."""
+    trees = [t for t in TREES if t in revisions]
     head = ["planner", "layout", "level"]
-    for k in kernels:
-        head += [f"{k}: median/s (runs)", f"{k}: total/s"]
-    both = set(kernels) >= {"numpy", "compiled"}
+    head += [f"{t} ({revisions[t]}): median/s (counted/plans)" for t in trees]
+    both = len(trees) == 2
     if both:
-        head += ["speed-up (median per scenario)", "decisions differ"]
+        head += ["speed-up new/old (pairs)"]
+    head += ["found " + "/".join(trees)]
     rows = []
     for e in summary:
-        cells = [e["planner"] + f" ({unit.get(e['planner'], 'iterations/s')})", e["layout"]]
+        cells = [PLANNER_NAMES.get(e["planner"], e["planner"]), e["layout"]]
         cells.append(f"**{e['level']}**" if e["level"] == "all" else e["level"])
-        for k in kernels:
-            s = e["kernels"].get(k)
-            if s is None:
-                cells += ["–", "–"]
-                continue
-            cells.append(f"{_fmt_rate(s['median_nodes_per_s'])} ({s['runs_counted']}/{s['runs']})")
-            cells.append(_fmt_rate(s["total_nodes_per_s"]))
+        for t in trees:
+            s = e["trees"].get(t)
+            cells.append(
+                "–"
+                if s is None
+                else f"{_rate(s['median_nodes_per_s'])} ({s['counted']}/{s['plans']})"
+            )
         if both:
-            x = e.get("speedup_compiled_over_numpy")
-            cells.append("–" if x is None else f"{x:.2f}× ({e['speedup_runs']})")
-            cells.append(str(e.get("decisions_differ", "–")))
+            x = e.get("speedup")
+            cells.append("–" if x is None else f"{x:.2f}× ({e['speedup_pairs']})")
+        cells.append("/".join(str(e["trees"][t]["found"]) if t in e["trees"] else "–" for t in trees))  # fmt: skip
         rows.append(cells)
     return markdown_table(head, rows)
 
 
-# ---------------------------------------------------------------------------- the profile
-# Top-level phases do not overlap, so "rest" is what none of them covers; the indented ones break
-# a phase down (harness.PhaseTimer).
-PHASES: list[harness.Phase] = [
-    ("heuristic: Reeds-Shepp term (lazy, batched)", hybrid_astar, "rs_lengths", True),
-    ("heuristic: grid lookup", GridHeuristic, "lookup", True),
-    ("goal shots (connect)", GoalConnector, "connect", True),
-    ("  Reeds-Shepp sampling", reeds_shepp, "sample_paths", False),
-    ("  motion_collides", CollisionWorld, "motion_collides", False),
-    ("motion samples (14 arcs)", hybrid_astar.Primitives, "child_samples", True),
-    ("motions: collision + cut refinement (expand)", hybrid_astar, "expand", True),
-    ("  free_prefix", CollisionWorld, "free_prefix", False),
-    ("  collides (bisection of cut motions)", CollisionWorld, "collides", False),
-    ("clearance bound", CollisionWorld, "clearance_lower_bound", True),
-    ("cost: safety rate", hybrid_astar, "safety_rate", True),
-    ("cost: driven mean", hybrid_astar, "driven_mean", True),
-    ("open list: cell keys", Discretisation, "cell_keys", True),
-    ("open list: admission", hybrid_astar, "admit_children", True),
-]
+# ---------------------------------------------------------------------------- self-play
+def _worker_cpu_s(root: psutil.Process, seen: dict[int, float]) -> None:
+    """Record the user + system seconds of every self-play actor process under root."""
+    for p in root.children(recursive=True):
+        with contextlib.suppress(psutil.Error):
+            if "SelfPlayWorker" in " ".join(p.cmdline()):
+                t = p.cpu_times()
+                seen[p.pid] = t.user + t.system
 
 
-def profile(
-    job: BenchJob,
-    planner: str,
-    layouts: Sequence[str],
-    levels: Sequence[str],
-    n: int,
-    kernels: Sequence[str],
-) -> dict[str, dict]:
-    """Microseconds per expansion per phase of `planner` (hybrid_astar or hybrid_astar_tuned) on
-    the first n scenarios of each cell, per implementation (interleaved by scenario)."""
-    cfg = job.hybrid_cfg if planner == "hybrid_astar" else job.tuned_cfg
-    assert cfg is not None
-    totals = {k: {"seconds": defaultdict(float), "time_s": 0.0, "expansions": 0, "exact": 0} for k in kernels}  # fmt: skip
-    for layout in layouts:
-        for level in levels:
-            for j, spec in enumerate(cell_specs(job, layout, level, n)):
-                scenario = generate_spec(spec, job.generator)
-                for k in list(kernels) if j % 2 == 0 else list(reversed(kernels)):
-                    world = CollisionWorld(scenario, job.collision)
-                    with PhaseTimer(PHASES) as timer:
-                        result = hybrid_astar.plan(scenario, world, cfg)
-                    t = totals[k]
-                    for label, s in timer.seconds.items():
-                        t["seconds"][label] += s
-                    t["time_s"] += result.planning_time_s
-                    t["expansions"] += result.expansions
-                    t["exact"] += world.stats.sent_to_exact
-    out = {}
-    for k, t in totals.items():
-        per = 1e6 / max(t["expansions"], 1)
-        phases = {label: per * t["seconds"].get(label, 0.0) for label, *_ in PHASES}
-        top = sum(phases[label] for label, _, _, is_top in PHASES if is_top)
-        total = per * t["time_s"]
-        out[k] = {
-            "expansions": t["expansions"],
-            "planning_time_s": t["time_s"],
-            "us_per_expansion": total,
-            "phases_us": phases,
-            "rest_us": total - top,
-            "exact_poses_per_expansion": t["exact"] / max(t["expansions"], 1),
-        }
-    return out
+def selfplay(tree: Tree, scratch: Path, out: Path, log: Log) -> dict:
+    """One smoke training of the tree: its episodes and replay rows, per self-play worker
+    CPU-second and per second of the driver's loop."""
+    run_dir = scratch / f"selfplay-{tree.label}"
+    cmd = [sys.executable, "-m", "parkzero.cli.train", "train=smoke", f"run_dir={run_dir}"]
+    log_path = scratch / f"selfplay-{tree.label}.log"
+    cpu: dict[int, float] = {}
+    t0 = time.perf_counter()
+    with log_path.open("w") as sink:
+        proc = subprocess.Popen(cmd, cwd=scratch, env=tree.env(), stdout=sink, stderr=subprocess.STDOUT)  # fmt: skip
+        root = psutil.Process(proc.pid)
+        while proc.poll() is None:
+            with contextlib.suppress(psutil.Error):
+                _worker_cpu_s(root, cpu)
+            time.sleep(0.5)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(
+            f"the {tree.label} tree's smoke training failed (exit {proc.returncode}): "
+            f"{' '.join(cmd)}\n{log_path.read_text()[-3000:]}"
+        )
+    dest = out / "selfplay" / tree.label
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(run_dir / "summary.json", dest / "summary.json")
+    summary = json.loads((run_dir / "summary.json").read_text())
+    entry = selfplay_rates(summary, sum(cpu.values()) if cpu else None, len(cpu))
+    entry.update(tree=tree.label, command=cmd[1:], wall_s=wall)
+    log(f"{tree.label} smoke training: {wall:.0f} s, {entry['episodes']} episodes")
+    return entry
 
 
-def profile_markdown(prof: dict[str, dict], planner: str) -> str:
-    kernels = list(prof)
+def selfplay_rates(summary: dict, worker_cpu_s: float | None, workers: int) -> dict:
+    """Episodes and replay rows of a training's summary.json, per worker CPU-second and per
+    second of its loop."""
+    episodes, rows, loop_s = summary["episodes"], summary["rows_produced"], summary["elapsed_s"]
 
-    def row(label: str, key: str, fmt: str = ".0f", phase: bool = False) -> list[str]:
-        values = [prof[k]["phases_us"][key] if phase else prof[k][key] for k in kernels]
-        return [label, *(f"{v:{fmt}}" for v in values)]
+    def per(n: float, s: float | None) -> float | None:
+        return n / s if s else None
 
+    return {
+        "episodes": episodes,
+        "replay_rows": rows,
+        "learner_steps": summary.get("step"),
+        "loop_s": loop_s,
+        "workers_seen": workers,
+        "worker_cpu_s": worker_cpu_s,
+        "episodes_per_cpu_s": per(episodes, worker_cpu_s),
+        "rows_per_cpu_s": per(rows, worker_cpu_s),
+        "episodes_per_s": per(episodes, loop_s),
+        "rows_per_s": per(rows, loop_s),
+    }
+
+
+def selfplay_markdown(entries: list[dict], revisions: dict[str, str]) -> str:
+    def fmt(v: float | None, spec: str) -> str:
+        return "–" if v is None else format(v, spec)
+
+    keys = ("episodes_per_cpu_s", "rows_per_cpu_s", "episodes_per_s", "rows_per_s")
     rows = [
-        [f"**{c}**" for c in row("all of an expansion", "us_per_expansion")],
-        *(row(label, label, phase=True) for label, *_ in PHASES),
-        row("rest (heap, bookkeeping, the loop)", "rest_us"),
-        row("poses sent to the exact test per expansion", "exact_poses_per_expansion", ".1f"),
+        [
+            f"{e['tree']} ({revisions[e['tree']]})",
+            e["episodes"],
+            e["replay_rows"],
+            fmt(e["loop_s"], ".0f"),
+            f"{fmt(e['worker_cpu_s'], '.0f')} ({e['workers_seen']})",
+            *(fmt(e[k], ".3f") for k in keys),
+        ]
+        for e in entries
     ]
-    title = f"Per-phase profile of one {planner} expansion, µs " + ", ".join(
-        f"({k}: {prof[k]['expansions']} expansions)" for k in kernels
-    )
-    return title + "\n\n" + markdown_table(["phase", *kernels], rows)
+    by = {e["tree"]: e for e in entries}
+    if set(by) >= set(TREES):
+        ratios = [
+            fmt(by["new"][k] / by["old"][k] if by["new"][k] and by["old"][k] else None, ".2f") + "×"
+            for k in keys
+        ]
+        rows.append(["speed-up new/old", "", "", "", "", *ratios])
+    head = ["train=smoke", "episodes", "replay rows", "loop s", "worker CPU s (workers)",
+            "episodes/CPU-s", "rows/CPU-s", "episodes/s", "rows/s"]  # fmt: skip
+    return "Self-play throughput\n\n" + markdown_table(head, rows)
 
 
 # ---------------------------------------------------------------------------- main
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = harness.parser(__doc__, harness.BENCH_OVERRIDES)
+    parser = harness.parser(__doc__, harness.BENCH_OVERRIDES + ", for both trees")
+    parser.add_argument("--baseline", default=None, help="git revision to compare with (old)")
     parser.add_argument("--n", type=int, default=6, help="scenarios per layout x level")
     parser.add_argument("--split", default="val")
     parser.add_argument("--layouts", nargs="+", default=["aisle", "lot"])
     parser.add_argument("--levels", nargs="+", default=["normal", "complex", "extreme"])
-    parser.add_argument("--kernels", nargs="+", default=["compiled"], choices=["compiled"])
-    parser.add_argument("--checkpoint", default=None, help="also MCTS with this model")
     parser.add_argument("--time-limit-s", type=float, default=None, help="default: conf's")
     parser.add_argument("--min-nodes", type=int, default=MIN_NODES)
-    parser.add_argument("--profile-n", type=int, default=2, help="0: no profile")
-    parser.add_argument("--profile-planner", default="hybrid_astar", choices=HYBRID)
+    parser.add_argument("--selfplay", action="store_true", help="also train=smoke per tree")
     parser.add_argument("--out", default="bench-out/nodes")
     args = parser.parse_args(argv)
     harness.check_choices(parser, "layouts", args.layouts, [v.value for v in SceneLayout])
     harness.check_choices(parser, "levels", args.levels, [v.value for v in Level])
-    if args.n < 1 or args.profile_n < 0:
-        parser.error("--n must be >= 1 and --profile-n >= 0")
-    job = _job(args)
-    evaluators = _evaluators(job, args.checkpoint)
+    if args.n < 1 or args.min_nodes < 0:
+        parser.error(f"--n must be >= 1 and --min-nodes >= 0, got {args.n}, {args.min_nodes}")
+    if args.time_limit_s is not None and not args.time_limit_s > 0:
+        parser.error(f"--time-limit-s must be > 0, got {args.time_limit_s}")
+    if args.baseline is not None:
+        try:
+            resolve_revision(args.baseline)
+        except ValueError as err:
+            parser.error(str(err))
+    out = Path(args.out).resolve()
 
     def log(line: str) -> None:
         print(line, file=sys.stderr, flush=True)
 
-    rows = measure(job, args.layouts, args.levels, args.n, args.kernels, evaluators, log)
+    new = Tree("new", "this tree", REPO)
+    with tempfile.TemporaryDirectory(prefix="bench-nodes-") as tmp, contextlib.ExitStack() as stack:
+        scratch = Path(tmp)
+        trees = [new]
+        if args.baseline is not None:
+            trees.insert(0, stack.enter_context(baseline_tree(args.baseline, scratch, log)))
+        for tree in trees:
+            check_tree(tree, scratch)
+        rows, runs = measure(args, trees, scratch, out, log)
+        played = [selfplay(t, scratch, out, log) for t in trees] if args.selfplay else []
+    revisions = {t.label: t.revision for t in trees}
     summary = summarise(rows, args.min_nodes)
-    tables = [markdown(summary, args.kernels)]
-    prof = None
-    if args.profile_n:
-        prof = profile(
-            job, args.profile_planner, args.layouts, args.levels, args.profile_n, args.kernels
-        )
-        tables.append(profile_markdown(prof, args.profile_planner))
+    order = "cell by cell (checkpoint=none, then default), the trees alternating which goes first"
+    tables = [f"Run order: {order}.", markdown(summary, revisions)]
+    models = {(r["tree"], r["model_sha256"]) for r in runs if r["checkpoint"] == "default"}
+    if len({sha for _, sha in models}) > 1:
+        tables.append(f"**The trees' shipped models differ**: {sorted(models)}")
+    if played:
+        tables.append(selfplay_markdown(played, revisions))
     settings = {
+        "baseline": args.baseline,
+        "revisions": revisions,
         "n": args.n,
         "split": args.split,
         "layouts": args.layouts,
         "levels": args.levels,
-        "kernels": args.kernels,
+        "time_limit_s": args.time_limit_s,
         "min_nodes": args.min_nodes,
-        "time_limit_s": {
-            "hybrid_astar": job.hybrid_cfg.time_limit_s,  # type: ignore[union-attr]
-            "hybrid_astar_tuned": job.tuned_cfg.time_limit_s,  # type: ignore[union-attr]
-            "mcts": job.mcts_cfg.time_limit_s,  # type: ignore[union-attr]
-        },
-        "models": {label: model for label, _, model in evaluators},
         "overrides": args.overrides,
-        "profile_planner": args.profile_planner if prof else None,
-        "profile_n": args.profile_n,
+        "order": order,
     }
-    doc = {"settings": settings, "summary": summary, "profile": prof, "runs": rows}
-    harness.write_results(args.out, "nodes", doc, "\n\n".join(tables))
+    doc = {"settings": settings, "summary": summary, "selfplay": played, "runs": runs, "rows": rows}
+    harness.write_results(out, "nodes", doc, "\n\n".join(tables))
 
 
 if __name__ == "__main__":

@@ -2,27 +2,28 @@
 parkzero.planning.reeds_shepp) against the pure-Python code it replaced (tests/core/
 reeds_shepp_reference.py, the tests' oracle), and OMPL's distance where ompl is installed.
 
-    .venv/bin/python scripts/bench_reeds_shepp.py [--pairs 300] [--repeats 3]
+    .venv/bin/python benchmarks/bench_reeds_shepp.py [--pairs 300] [--repeats 3] [--out DIR]
 
 On --pairs random pairs as the planners pose them (goal 0-40 m away, any headings, radius 4.5 m):
 µs per all_words / dubins_all_words / shortest_length call; per pair of one shortest_lengths call
 on batches of 32 (a node's children) and of all pairs; per sample_paths call on the three
 cheapest words of a pair at 0.1 m (a goal shot's max_connect_words), and a whole goal shot's
-enumeration (all_words, RSPath of the three shortest, sample_paths). Best of --repeats passes.
-Also checks that both give the same words, lengths and poses (the tests do so at length).
+enumeration (all_words, RSPath of the three shortest, sample_paths). Best of --repeats passes
+after one untimed pass (harness.time_calls). Also checks that both give the same words, lengths and
+poses (the tests do so at length). Writes DIR/reeds_shepp.json and DIR/reeds_shepp.md, and prints
+the table.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
-import time
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 from types import ModuleType
 
+import harness
 import numpy as np
 
 from parkzero.planning import reeds_shepp as core
@@ -46,13 +47,8 @@ def _pairs(n: int, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _best_us(fn: Callable[[], object], calls: int, repeats: int) -> float:
-    """µs per call: best of `repeats` passes of `fn` (which makes `calls` calls)."""
-    best = math.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return 1e6 * best / calls
+    """µs per call: the best of `repeats` timed passes of `fn` (which makes `calls` calls)."""
+    return 1e6 * min(harness.time_calls(fn, repeats)) / calls
 
 
 def _shot(rs, start: np.ndarray, goal: np.ndarray) -> list:
@@ -93,11 +89,14 @@ def _ompl_us(starts: np.ndarray, goals: np.ndarray, repeats: int) -> float | Non
     return _best_us(run, len(pairs), repeats)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> None:
+    parser = harness.parser(__doc__)
     parser.add_argument("--pairs", type=int, default=300)
     parser.add_argument("--repeats", type=int, default=3)
-    args = parser.parse_args()
+    parser.add_argument("--out", default="bench-out/reeds_shepp")
+    args = parser.parse_args(argv)
+    if args.pairs < 1 or args.repeats < 1:
+        parser.error(f"--pairs and --repeats must be >= 1, got {args.pairs}, {args.repeats}")
     starts, goals = _pairs(args.pairs)
     n = len(starts)
     _check_equal(starts, goals)
@@ -129,16 +128,32 @@ def main() -> None:
             _shot(rs, s, g) for s, g in pairs
         ],
     }
-    print(f"{n} pairs, 0-40 m, radius {RADIUS_M} m; best of {args.repeats}; identical results\n")
-    print("| call | Python µs | core µs | speed-up |")
-    print("|---|---|---|---|")
+    title = f"{n} pairs, 0-40 m, radius {RADIUS_M} m; best of {args.repeats}; identical results"
+    timings = []
     for label, one_pass in passes.items():
         py_us = _best_us(partial(one_pass, oracle), n, args.repeats)
         core_us = _best_us(partial(one_pass, core), n, args.repeats)
-        print(f"| {label} | {py_us:.2f} | {core_us:.2f} | {py_us / core_us:.0f}x |")
+        timings.append({"call": label, "python_us": py_us, "core_us": core_us})
+    rows = [
+        [
+            t["call"],
+            f"{t['python_us']:.2f}",
+            f"{t['core_us']:.2f}",
+            f"{t['python_us'] / t['core_us']:.0f}x",
+        ]
+        for t in timings
+    ]
+    text = (
+        title + "\n\n" + harness.markdown_table(["call", "Python µs", "core µs", "speed-up"], rows)
+    )
     ompl = _ompl_us(starts, goals, args.repeats)
     if ompl is not None:
-        print(f"\nOMPL ReedsSheppStateSpace.distance (called from Python), per pair: {ompl:.2f} µs")
+        text += (
+            f"\n\nOMPL ReedsSheppStateSpace.distance (called from Python), per pair: {ompl:.2f} µs"
+        )
+    settings = {"pairs": n, "repeats": args.repeats, "radius_m": RADIUS_M, "spacing_m": SPACING_M}
+    doc = {"settings": settings, "timings": timings, "ompl_distance_us": ompl}
+    harness.write_results(args.out, "reeds_shepp", doc, text)
 
 
 if __name__ == "__main__":
