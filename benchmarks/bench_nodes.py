@@ -98,13 +98,23 @@ class Tree:
         return env
 
 
-def _run(cmd: Sequence[str], what: str, **kwargs) -> str:
-    """stdout of cmd; a RuntimeError naming what failed and the end of its output otherwise."""
+def _run(
+    cmd: Sequence[str], what: str, check: bool = True, **kwargs
+) -> subprocess.CompletedProcess:
+    """cmd run to its end, its output captured; with check a RuntimeError naming what failed and
+    the end of its output when it fails."""
     proc = subprocess.run(list(cmd), capture_output=True, text=True, **kwargs)
-    if proc.returncode != 0:
-        tail = (proc.stdout + proc.stderr)[-3000:]
-        raise RuntimeError(f"{what} failed (exit {proc.returncode}): {' '.join(cmd)}\n{tail}")
-    return proc.stdout
+    if check and proc.returncode != 0:
+        raise _failure(what, cmd, proc)
+    return proc
+
+
+def _tail(proc: subprocess.CompletedProcess, chars: int = 3000) -> str:
+    return (proc.stdout + proc.stderr)[-chars:]
+
+
+def _failure(what: str, cmd: Sequence[str], proc: subprocess.CompletedProcess) -> RuntimeError:
+    return RuntimeError(f"{what} failed (exit {proc.returncode}): {' '.join(cmd)}\n{_tail(proc)}")
 
 
 def resolve_revision(rev: str, repo: Path = REPO) -> str:
@@ -155,7 +165,7 @@ def check_tree(tree: Tree, scratch: Path) -> None:
         cwd=scratch,
         env=tree.env(),
     )
-    found = Path(out.strip()).resolve()
+    found = Path(out.stdout.strip()).resolve()
     if not found.is_relative_to((tree.root / "src").resolve()):
         raise RuntimeError(f"the {tree.label} tree's runs import {found}, not {tree.root}/src")
 
@@ -229,8 +239,20 @@ def measure(
         cell_out = out / "bench" / tree.label / checkpoint / f"{layout}-{level}"
         cmd = bench_command(args, checkpoint, layout, level, cell_out)
         what = f"the {tree.label} tree's benchmark ({layout}, {level}, checkpoint={checkpoint})"
-        seconds, _ = harness.timed(lambda: _run(cmd, what, cwd=scratch, env=tree.env()))  # noqa: B023
-        results = json.loads((cell_out / "results.json").read_text())
+        written = cell_out / "results.json"
+        written.unlink(missing_ok=True)  # only this run's rows are read
+        seconds, proc = harness.timed(
+            lambda: _run(cmd, what, check=False, cwd=scratch, env=tree.env())  # noqa: B023
+        )
+        # parkzero-bench writes its rows before it draws its figure: a figure that fails (its
+        # log-scaled planning-time plot of a cell where no plan found a path, in both
+        # revisions) leaves them whole, and they are what is measured here.
+        if proc.returncode != 0 and not written.exists():
+            raise _failure(what, cmd, proc)
+        error = _tail(proc, 300).strip().splitlines()[-1] if proc.returncode != 0 else None
+        if error:
+            log(f"{what} exited {proc.returncode} after writing its rows: {error}")
+        results = json.loads(written.read_text())
         model = results["meta"]["checkpoint"]
         runs.append(
             {
@@ -240,6 +262,8 @@ def measure(
                 "level": level,
                 "command": cmd[1:],
                 "wall_s": seconds,
+                "exit": proc.returncode,
+                "error_after_rows": error,
                 "model": model,
                 "model_sha256": _sha256(model),
             }

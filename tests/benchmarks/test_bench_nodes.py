@@ -1,98 +1,195 @@
-"""benchmarks/bench_nodes.py: per-node speed of both planners by layout and level (structure and
-sanity on a small instance; no timing is asserted)."""
+"""benchmarks/bench_nodes.py: per-node speed old -> new (the table's arithmetic from hand-made rows,
+the run order, the self-play rates, argument validation and the baseline worktree's clean-up; no
+timing is asserted)."""
 
+import argparse
 import json
+import subprocess
+from pathlib import Path
 
 import pytest
 
 from protocol_rows import protocol_row
 
 
-def _row(planner, kernels, scenario, nodes, time_s, level="normal", stop="found", cost=10.0):
-    """A protocol row of a lot scene as bench_nodes extends it (its kernels, nodes, speed)."""
-    return protocol_row(
-        scenario, planner, layout="lot", level=level, time_s=time_s, cost=cost, stop_reason=stop,
-        kernels=kernels, model=None, nodes=nodes, nodes_per_s=nodes / time_s,
-    )  # fmt: skip
+def _node(bn, tree, scenario, nodes, time_s, planner="hybrid_astar", checkpoint="none", **kw):
+    """One plan's row as bench_nodes tabulates it, from a protocol row of a lot scene."""
+    row = protocol_row(scenario, planner, layout="lot", expansions=nodes, time_s=time_s, **kw)
+    return bn.node_rows({"scenarios": [row]}, tree, checkpoint)[0]
 
 
-def test_summary_medians_totals_speedup_and_differing_decisions(bn):
+def test_rows_take_rate_from_expansions_and_planning_time_and_name_mcts_by_evaluator(bn):
+    ha = _node(bn, "old", "a", 300, 1.5)
+    assert ha["nodes_per_s"] == pytest.approx(200.0) and ha["planner"] == "hybrid_astar"
+    assert _node(bn, "new", "a", 50, 0.5, "mcts", "none")["planner"] == "mcts_uniform"
+    assert _node(bn, "new", "a", 50, 0.5, "mcts", "default")["planner"] == "mcts_model"
+    assert _node(bn, "new", "a", 0, 0.0)["nodes_per_s"] is None  # no time: no rate
+
+
+def test_summary_medians_filter_misses_and_speedups(bn):
     rows = [
-        _row("hybrid_astar", "numpy", "a", 100, 1.0),
-        _row("hybrid_astar", "compiled", "a", 100, 0.5),
-        _row("hybrid_astar", "numpy", "b", 300, 1.0),
-        _row("hybrid_astar", "compiled", "b", 300, 0.25),
-        # too few nodes for the median, but in the total; and a different decision
-        _row("hybrid_astar", "numpy", "c", 5, 0.1),
-        _row("hybrid_astar", "compiled", "c", 6, 0.1),
-        # on the clock: where it stopped depends on speed, not a differing decision
-        _row("hybrid_astar", "numpy", "d", 1000, 2.0, level="complex", stop="time_limit"),
-        _row("hybrid_astar", "compiled", "d", 3000, 2.0, level="complex", stop="time_limit"),
+        _node(bn, "old", "a", 100, 1.0),
+        _node(bn, "new", "a", 100, 0.5),  # 2x
+        _node(bn, "old", "b", 300, 1.0),
+        _node(bn, "new", "b", 300, 0.25),  # 4x
+        # too few nodes: set-up, not nodes; in neither median nor a pair
+        _node(bn, "old", "c", 5, 0.001),
+        _node(bn, "new", "c", 6, 0.001),
+        # a miss the clock stopped with few nodes: a real rate, counted (dropping it would
+        # favour the slower tree)
+        _node(bn, "old", "d", 10, 2.0, level="complex", found=False),
+        _node(bn, "new", "d", 40, 2.0, level="complex", found=False),
+        # the same scenario planned again in the checkpoint=default benchmark: its own pair
+        _node(bn, "old", "a", 100, 1.0, checkpoint="default"),
+        _node(bn, "new", "a", 100, 0.125, checkpoint="default"),  # 8x
     ]
     summary = bn.summarise(rows, min_nodes=20)
     cells = {(e["layout"], e["level"]): e for e in summary}
     assert set(cells) == {("lot", "normal"), ("lot", "complex"), ("lot", "all")}
     normal = cells[("lot", "normal")]
-    assert normal["kernels"]["numpy"]["runs"] == 3
-    assert normal["kernels"]["numpy"]["runs_counted"] == 2
-    assert normal["kernels"]["numpy"]["median_nodes_per_s"] == pytest.approx(200.0)
-    assert normal["kernels"]["compiled"]["median_nodes_per_s"] == pytest.approx(700.0)
-    assert normal["kernels"]["numpy"]["total_nodes_per_s"] == pytest.approx(405 / 2.1)
-    assert normal["speedup_compiled_over_numpy"] == pytest.approx(3.0)  # median of 2x and 4x
-    assert normal["speedup_runs"] == 2
-    assert normal["decisions_differ"] == 1  # c: 5 against 6 expansions
-    assert cells[("lot", "complex")]["decisions_differ"] == 0
-    assert cells[("lot", "all")]["kernels"]["compiled"]["runs"] == 4
-    table = bn.markdown(summary, ["numpy", "compiled"])
-    assert table.count("\n") == 1 + len(summary)
-    assert "| hybrid_astar (expansions/s) | lot | normal | 200 (2/3) |" in table
-
-
-def test_small_run_writes_runs_summary_tables_and_profile(bn, tmp_path, capsys):
-    out = tmp_path / "nodes"
-    bn.main([
-        "--n", "1", "--layouts", "aisle", "lot", "--levels", "normal", "--time-limit-s", "0.5",
-        "--profile-n", "1", "--out", str(out),
-    ])  # fmt: skip
-    doc = json.loads((out / "nodes.json").read_text())
-    assert doc["settings"]["time_limit_s"] == {
-        "hybrid_astar": 0.5, "hybrid_astar_tuned": 0.5, "mcts": 0.5
+    assert normal["trees"]["old"] == {
+        "plans": 4, "counted": 3, "median_nodes_per_s": pytest.approx(100.0), "found": 4,
+        "time_limited": 0,
     }  # fmt: skip
-    runs = doc["runs"]
-    # 2 layouts x 1 scenario x (2 Hybrid A* + untrained MCTS) x the one collision implementation
-    assert len(runs) == 6
-    assert {(r["layout"], r["planner"], r["kernels"]) for r in runs} == {
-        (lay, p, "compiled")
-        for lay in ("aisle", "lot")
-        for p in ("hybrid_astar", "hybrid_astar_tuned", "mcts_untrained")
-    }
-    for r in runs:
-        assert r["nodes"] >= 0 and r["planning_time_s"] > 0
-        assert r["nodes_per_s"] == pytest.approx(r["nodes"] / r["planning_time_s"])
-        assert r["level"] == "normal"
-        assert r["scenario"].startswith("lot-") == (r["layout"] == "lot")
-    summary = doc["summary"]
-    assert len(summary) == 3 * 2 * 2  # planners x layouts x (normal, all)
-    for e in summary:
-        assert set(e["kernels"]) == {"compiled"}
-        for s in e["kernels"].values():
-            assert s["runs"] == 1 and s["total_nodes"] >= 0
-    prof = doc["profile"]
-    assert set(prof) == {"compiled"}
-    for p in prof.values():
-        assert p["expansions"] > 0
-        assert set(p["phases_us"]) == {label for label, *_ in bn.PHASES}
-        assert all(v >= 0 for v in p["phases_us"].values())
-        # the timed phases lie inside the planning time; the rest is what none of them covers
-        assert p["rest_us"] >= 0
-    md = (out / "nodes.md").read_text()
-    assert md.startswith("| planner | layout | level |")
-    assert "Per-phase profile of one hybrid_astar expansion" in md
-    assert md in capsys.readouterr().out
+    assert normal["trees"]["new"]["median_nodes_per_s"] == pytest.approx(800.0)  # 200, 800, 1200
+    assert normal["speedup"] == pytest.approx(4.0) and normal["speedup_pairs"] == 3
+    complex_ = cells[("lot", "complex")]
+    assert complex_["trees"]["old"]["counted"] == 1
+    assert complex_["trees"]["old"]["time_limited"] == 1
+    assert complex_["trees"]["old"]["found"] == 0
+    assert complex_["trees"]["old"]["median_nodes_per_s"] == pytest.approx(5.0)
+    assert complex_["speedup"] == pytest.approx(4.0)
+    everything = cells[("lot", "all")]
+    assert everything["trees"]["new"]["plans"] == 5 and everything["speedup_pairs"] == 4
+    assert everything["speedup"] == pytest.approx(4.0)  # 2, 4, 4, 8
+
+    table = bn.markdown(summary, {"old": "31dc5aa (31dc5aa0)", "new": "this tree"})
+    assert table.count("\n") == 1 + len(summary)
+    assert "| old (31dc5aa (31dc5aa0)): median/s (counted/plans) |" in table
+    assert "| hybrid_astar (expansions/s) | lot | normal | 100 (3/4) | 800 (3/4) | 4.00× (3) | 4/4 |" in table  # fmt: skip
 
 
-def test_bad_arguments_are_refused(bn, tmp_path):
+def test_one_tree_alone_has_no_speedup(bn):
+    summary = bn.summarise([_node(bn, "new", "a", 100, 1.0)])
+    assert all("speedup" not in e for e in summary)
+    table = bn.markdown(summary, {"new": "this tree"})
+    assert "speed-up" not in table and "| 100 (1/1) | 1 |" in table
+
+
+def test_schedule_runs_every_cell_on_both_trees_alternating_which_first(bn):
+    old, new = bn.Tree("old", "r", bn.REPO), bn.Tree("new", "this", bn.REPO)
+    plan = bn.schedule([old, new], ["aisle", "lot"], ["normal", "complex"])
+    assert len(plan) == 2 * 2 * 2 * 2  # checkpoints x layouts x levels x trees
+    cells = [plan[i][:3] for i in range(0, len(plan), 2)]
+    assert [plan[i + 1][:3] for i in range(0, len(plan), 2)] == cells  # back to back
+    assert len(set(cells)) == len(cells) == 8
+    firsts = [plan[i][3].label for i in range(0, len(plan), 2)]
+    assert firsts == ["old", "new"] * 4
+    assert [c[0] for c in cells] == ["none"] * 4 + ["default"] * 4
+
+
+def test_bench_command_uses_options_both_revisions_have(bn):
+    args = argparse.Namespace(n=3, split="val", time_limit_s=2.0, overrides=["seed=1"])
+    cmd = bn.bench_command(args, "none", "lot", "extreme", bn.REPO / "x")
+    assert cmd[1:3] == ["-m", "parkzero.cli.bench"]
+    for option in ("layouts=[lot]", "levels=[extreme]", "n=3", "workers=1", "figures=0",
+                   "checkpoint=none", "mcts.time_limit_s=2.0", "hybrid_astar_tuned.time_limit_s=2.0"):  # fmt: skip
+        assert option in cmd
+    assert cmd[-1] == "seed=1"
+
+
+def test_selfplay_rates_per_worker_cpu_second_and_loop_second(bn):
+    summary = {"episodes": 30, "rows_produced": 600, "elapsed_s": 60.0, "step": 40}
+    e = bn.selfplay_rates(summary, worker_cpu_s=100.0, workers=2)
+    assert e["episodes_per_cpu_s"] == pytest.approx(0.3)
+    assert e["rows_per_cpu_s"] == pytest.approx(6.0)
+    assert e["episodes_per_s"] == pytest.approx(0.5) and e["rows_per_s"] == pytest.approx(10.0)
+    assert bn.selfplay_rates(summary, None, 0)["rows_per_cpu_s"] is None  # no worker seen
+    faster = bn.selfplay_rates({**summary, "rows_produced": 1200}, 100.0, 2)
+    table = bn.selfplay_markdown(
+        [{**e, "tree": "old"}, {**faster, "tree": "new"}], {"old": "r", "new": "this"}
+    )
+    assert "| speed-up new/old |  |  |  |  | 1.00× | 2.00× | 1.00× | 2.00× |" in table
+
+
+def _fake_bench(rc: int, write: bool):
+    """A stand-in for running a tree's parkzero-bench: exit rc, its results.json written or not."""
+
+    def run(cmd, what, check=True, **kwargs):
+        out = Path(next(a for a in cmd if a.startswith("out="))[4:])
+        if write:
+            out.mkdir(parents=True, exist_ok=True)
+            rows = [protocol_row("s", p, expansions=50) for p in ("hybrid_astar", "mcts")]
+            meta = {"checkpoint": "uniform"}
+            (out / "results.json").write_text(json.dumps({"meta": meta, "scenarios": rows}))
+        return subprocess.CompletedProcess(cmd, rc, "", "Traceback\nValueError: log-scaled")
+
+    return run
+
+
+def test_rows_written_before_a_failing_figure_are_measured_and_the_failure_recorded(
+    bn, tmp_path, monkeypatch
+):
+    args = argparse.Namespace(
+        n=1, split="val", time_limit_s=None, overrides=[], layouts=["aisle"], levels=["normal"]
+    )
+    trees = [bn.Tree("new", "this", bn.REPO)]
+    monkeypatch.setattr(bn, "_run", _fake_bench(1, write=True))
+    lines = []
+    rows, runs = bn.measure(args, trees, tmp_path, tmp_path / "out", lines.append)
+    assert [r["planner"] for r in rows] == [
+        "hybrid_astar",
+        "mcts_uniform",
+        "hybrid_astar",
+        "mcts_model",
+    ]
+    assert [(r["checkpoint"], r["exit"], r["error_after_rows"]) for r in runs] == [
+        ("none", 1, "ValueError: log-scaled"), ("default", 1, "ValueError: log-scaled")
+    ]  # fmt: skip
+    assert any("after writing its rows" in line for line in lines)
+    # no rows: the failure is the run's, and stale rows of an earlier run are not read instead
+    monkeypatch.setattr(bn, "_run", _fake_bench(1, write=False))
+    with pytest.raises(RuntimeError, match=r"the new tree's benchmark \(aisle, normal"):
+        bn.measure(args, trees, tmp_path, tmp_path / "out", lines.append)
+
+
+def _worktrees() -> str:
+    return subprocess.run(
+        ["git", "worktree", "list", "--porcelain"], capture_output=True, text=True, check=True
+    ).stdout
+
+
+def test_bad_arguments_are_refused_naming_them(bn, tmp_path, capsys):
+    before = _worktrees()
     with pytest.raises(SystemExit):
-        bn.main(["--layouts", "garage", "--out", str(tmp_path)])
-    with pytest.raises(SystemExit):
-        bn.main(["--kernels", "fortran", "--out", str(tmp_path)])
+        bn.main(["--baseline", "no-such-rev-x", "--out", str(tmp_path)])
+    assert "'no-such-rev-x' is not a commit" in capsys.readouterr().err
+    assert _worktrees() == before
+    for argv, named in (
+        (["--layouts", "garage"], "--layouts"),
+        (["--n", "0"], "--n"),
+        (["--time-limit-s", "0"], "--time-limit-s"),
+    ):
+        with pytest.raises(SystemExit):
+            bn.main([*argv, "--out", str(tmp_path)])
+        assert named in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())  # refused before anything ran
+
+
+def test_baseline_worktree_is_removed_when_its_build_fails(bn, tmp_path, monkeypatch):
+    before = _worktrees()
+    real = bn._run
+
+    def failing_build(cmd, what, **kwargs):
+        if "setup.py" in cmd:
+            raise RuntimeError(f"{what} failed")
+        return real(cmd, what, **kwargs)
+
+    monkeypatch.setattr(bn, "_run", failing_build)
+    with (
+        pytest.raises(RuntimeError, match="building HEAD"),
+        bn.baseline_tree("HEAD", tmp_path, lambda line: None),
+    ):
+        pass  # pragma: no cover - the build fails first
+    assert _worktrees() == before and str(tmp_path) not in _worktrees()
+    assert not list(tmp_path.iterdir())
