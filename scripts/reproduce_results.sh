@@ -38,10 +38,12 @@ $bin/python benchmarks/bench_kernels.py --scenes 5 --repeats 2000 --field-scenes
 $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot] \
   levels=[complex] split=val n=3 workers=1 figures=3 out="$out/lot-figures"
 
-# Per-node speed: Hybrid A* expansions/s and MCTS iterations/s by layout and level, the numpy
-# collision prefilter against the compiled one on the same scenarios, and a per-phase profile of
-# one Hybrid A* expansion (issue 15 item 5; about 10 minutes)
-$bin/python benchmarks/bench_nodes.py --n 6 --time-limit-s 5 --out "$out/nodes" | tee "$out/nodes.md"
+# Per-node speed old -> new: Hybrid A* expansions/s and MCTS iterations/s (uniform evaluator and
+# shipped model) by layout and level, 31dc5aa (the commit before the compiled core, built in a
+# temporary worktree) against this tree on the same scenarios, and self-play throughput at
+# train=smoke (issue 21; about 30 minutes on 2 cores)
+$bin/python benchmarks/bench_nodes.py --baseline 31dc5aa --n 6 --time-limit-s 5 --selfplay \
+  --out "$out/nodes" | tee "$out/nodes.md"
 
 # Collision: poses checked per second, fcl alone vs staged (issue 2)
 $bin/python benchmarks/bench_collision.py --n 100000 --repeats 3 | tee "$out/collision.md"
