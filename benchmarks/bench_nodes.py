@@ -50,6 +50,7 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -111,6 +112,13 @@ def _run(
 
 def _tail(proc: subprocess.CompletedProcess, chars: int = 3000) -> str:
     return (proc.stdout + proc.stderr)[-chars:]
+
+
+def _error_line(output: str) -> str:
+    """The exception a failed run ended on (its last `...Error: ...` line), else its last line."""
+    lines = [line.strip() for line in output.strip().splitlines()] or [""]
+    errors = [line for line in lines if re.match(r"^[\w.]+(Error|Exception)\b", line)]
+    return (errors or lines)[-1]
 
 
 def _failure(what: str, cmd: Sequence[str], proc: subprocess.CompletedProcess) -> RuntimeError:
@@ -249,7 +257,7 @@ def measure(
         # revisions) leaves them whole, and they are what is measured here.
         if proc.returncode != 0 and not written.exists():
             raise _failure(what, cmd, proc)
-        error = _tail(proc, 300).strip().splitlines()[-1] if proc.returncode != 0 else None
+        error = _error_line(_tail(proc)) if proc.returncode != 0 else None
         if error:
             log(f"{what} exited {proc.returncode} after writing its rows: {error}")
         results = json.loads(written.read_text())
@@ -286,11 +294,12 @@ def counted(row: dict, min_nodes: int = MIN_NODES) -> bool:
 
 
 def summarise(rows: list[dict], min_nodes: int = MIN_NODES) -> list[dict]:
-    """One entry per planner, layout and level (and `all` levels): per tree the median rate over
+    """One entry per planner, layout and level (and `all` levels, where there are several): per tree the median rate over
     its counted plans; the median speed-up new / old over the plans both trees counted."""
     cells: dict[tuple[str, str, str], list[dict]] = defaultdict(list)
+    several = len({r["level"] for r in rows}) > 1  # else `all` repeats the one level
     for r in rows:
-        for level in (r["level"], "all"):
+        for level in (r["level"], "all") if several else (r["level"],):
             cells[(r["planner"], r["layout"], level)].append(r)
     out = []
     for (planner, layout, level), group in cells.items():

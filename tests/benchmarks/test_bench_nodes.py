@@ -69,9 +69,10 @@ def test_summary_medians_filter_misses_and_speedups(bn):
     assert "| hybrid_astar (expansions/s) | lot | normal | 100 (3/4) | 800 (3/4) | 4.00× (3) | 4/4 |" in table  # fmt: skip
 
 
-def test_one_tree_alone_has_no_speedup(bn):
+def test_one_tree_alone_has_no_speedup_and_one_level_no_all_row(bn):
     summary = bn.summarise([_node(bn, "new", "a", 100, 1.0)])
     assert all("speedup" not in e for e in summary)
+    assert [e["level"] for e in summary] == ["normal"]
     table = bn.markdown(summary, {"new": "this tree"})
     assert "speed-up" not in table and "| 100 (1/1) | 1 |" in table
 
@@ -122,7 +123,8 @@ def _fake_bench(rc: int, write: bool):
             rows = [protocol_row("s", p, expansions=50) for p in ("hybrid_astar", "mcts")]
             meta = {"checkpoint": "uniform"}
             (out / "results.json").write_text(json.dumps({"meta": meta, "scenarios": rows}))
-        return subprocess.CompletedProcess(cmd, rc, "", "Traceback\nValueError: log-scaled")
+        err = "Traceback\nValueError: log-scaled\n\nSet HYDRA_FULL_ERROR=1 for a complete trace.\n"
+        return subprocess.CompletedProcess(cmd, rc, "", err)
 
     return run
 
