@@ -195,3 +195,41 @@ def test_baseline_worktree_is_removed_when_its_build_fails(bn, tmp_path, monkeyp
         pass  # pragma: no cover - the build fails first
     assert _worktrees() == before and str(tmp_path) not in _worktrees()
     assert not list(tmp_path.iterdir())
+
+
+def _check_run(bn, out, trees):
+    """What a real run leaves: each benchmark's rows, and a summary recomputed from them."""
+    doc = json.loads((out / "nodes.json").read_text())
+    assert set(doc["settings"]["revisions"]) == set(trees)
+    for run in doc["runs"]:
+        written = out / "bench" / run["tree"] / run["checkpoint"] / "aisle-normal"
+        results = json.loads((written / "results.json").read_text())
+        # parkzero-bench's figure fails where a planner solved nothing (0.5 s limits)
+        assert (run["exit"] == 0) == (run["error_after_rows"] is None)
+        assert (run["model_sha256"] is None) == (run["checkpoint"] == "none")
+        rows = bn.node_rows(results, run["tree"], run["checkpoint"])
+        assert rows and all(r in doc["rows"] for r in rows)
+    assert len(doc["rows"]) == len(trees) * 2 * 3  # trees x checkpoints x planners
+    assert doc["summary"] == bn.summarise(doc["rows"], 20)
+    assert {e["planner"] for e in doc["summary"]} == set(bn.PLANNER_NAMES)
+    return doc
+
+
+def test_this_tree_alone_end_to_end(bn, tmp_path):
+    out = tmp_path / "nodes"
+    bn.main(["--n", "1", "--layouts", "aisle", "--levels", "normal", "--time-limit-s", "0.5",
+             "--out", str(out)])  # fmt: skip
+    doc = _check_run(bn, out, ["new"])
+    assert doc["selfplay"] == [] and "speedup" not in doc["summary"][0]
+
+
+@pytest.mark.slow
+def test_against_the_commit_before_the_compiled_core_end_to_end(bn, tmp_path):
+    out = tmp_path / "nodes"
+    before = _worktrees()
+    bn.main(["--baseline", "31dc5aa", "--n", "1", "--layouts", "aisle", "--levels", "normal",
+             "--time-limit-s", "0.5", "--out", str(out)])  # fmt: skip
+    doc = _check_run(bn, out, ["old", "new"])
+    assert all(e["speedup_pairs"] >= 1 for e in doc["summary"])
+    assert "speed-up new/old" in (out / "nodes.md").read_text()
+    assert _worktrees() == before
