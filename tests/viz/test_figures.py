@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 
 from parkzero.scenario.generator import GeneratorConfig, generate
 from parkzero.viz import draw_scenario, plot_overview, plot_plan, write_figure
+from parkzero.viz.bench_figures import plot_bench
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 CONFIG = GeneratorConfig(size_per_cell=20, seed=3)
@@ -173,3 +174,18 @@ def test_library_never_imports_pyplot() -> None:
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=60)
     assert done.returncode == 0, done.stderr.decode()
+
+
+def _bench_row(planner: str, kind: str, found: bool, time_s: float) -> dict:
+    return {"planner": planner, "kind": kind, "found": found, "planning_time_s": time_s,
+            "time_to_quality_s": None, "discretisation": "0.1 m / 0.01 rad"}  # fmt: skip
+
+
+@pytest.mark.parametrize("found", [True, False])
+def test_bench_figure_is_drawn_whether_or_not_anything_was_solved(tmp_path: Path, found) -> None:
+    # A benchmark where no planner solved a scenario (a hard cell at a short limit) still gets its
+    # figure: the log axis needs a positive time, so without one the panel stays linear and empty.
+    rows = [_bench_row(p, "parallel", found, 0.25) for p in ("hybrid_astar", "mcts")]
+    out = tmp_path / "planning_times.png"
+    plot_bench(rows, out)
+    assert _png_size(out)[0] > 0 and _no_temp_files(tmp_path)

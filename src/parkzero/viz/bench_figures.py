@@ -20,6 +20,7 @@ def plot_bench(rows: list[dict], out_png) -> None:
     fig = Figure(figsize=(11, 4.2))
     ax = fig.add_subplot(1, 2, 1)
     width = 0.8 / max(1, len(planners))
+    solved_any = False
     for j, planner in enumerate(planners):
         data = []
         for kind in kinds:
@@ -34,6 +35,7 @@ def plot_bench(rows: list[dict], out_png) -> None:
                 and r["discretisation"] == discs[0]
             ]
             data.append(times or [np.nan])
+            solved_any = solved_any or any(t > 0 for t in times)
         positions = np.arange(len(kinds)) + (j - (len(planners) - 1) / 2) * width
         parts = ax.boxplot(
             data,
@@ -48,7 +50,11 @@ def plot_bench(rows: list[dict], out_png) -> None:
             box.set_alpha(0.6)
         ax.plot([], [], color=PLANNER_COLOURS.get(planner, "grey"), lw=6, alpha=0.6, label=planner)
     ax.set_xticks(np.arange(len(kinds)), kinds)
-    ax.set_yscale("log")
+    # A log axis needs a positive value: with nothing solved the panel stays empty, and says so.
+    if solved_any:
+        ax.set_yscale("log")
+    else:
+        ax.text(0.5, 0.5, "no scenario solved", transform=ax.transAxes, ha="center")
     ax.set_ylabel("planning time s (MCTS: to Hybrid A*'s quality)")
     ax.set_title(f"solved scenarios, {discs[0]}")
     ax.legend()
