@@ -1,6 +1,6 @@
 """Parameter count and CPU inference time of the policy/value net per batch size.
 
-    .venv/bin/python benchmarks/bench_net.py [--threads 2] [--repeats 20] [--net small]
+    .venv/bin/python benchmarks/bench_net.py [--threads 2] [--repeats 20] [--net wide]
     .venv/bin/python benchmarks/bench_net.py --replay-bytes   # replay row size, both layouts
     .venv/bin/python benchmarks/bench_net.py --shipped --threads 1   # the shipped TorchScript
 
@@ -48,10 +48,10 @@ def _median_ms(fn, repeats: int) -> float:
 
 def bench_net(args) -> None:
     torch.manual_seed(0)
-    if args.net == "small":  # conf/net/small.yaml with the training features: the shipped model
-        fcfg = FeatureConfig(grid_size=32, resolution_m=1.0)
-        ncfg = NetConfig(channels=16, blocks=2, hidden=64)
-    else:
+    if args.net == "wide":  # conf/net/wide.yaml on a 64 x 64 crop at 0.5 m
+        fcfg = FeatureConfig(grid_size=64, resolution_m=0.5)
+        ncfg = NetConfig(channels=32, blocks=4, hidden=128)
+    else:  # the defaults: the shipped model's size and input
         fcfg = FeatureConfig()
         ncfg = NetConfig()
     print(f"net={args.net}: features {fcfg.grid_size}x{fcfg.grid_size} at {fcfg.resolution_m} m")
@@ -212,7 +212,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--replay-bytes", action="store_true")
-    parser.add_argument("--net", choices=["default", "small"], default="default")
+    parser.add_argument("--net", choices=["default", "wide"], default="default")
     parser.add_argument("--shipped", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)

@@ -13,7 +13,7 @@ defaults:
   - planner@selfplay: mcts               # MCTS in training mode, for self-play
   - planner@demonstrator: hybrid_astar_tuned  # completes self-play searches that find no path
   - _self_
-  - net: small
+  - net: default
   - train: default
   - cluster: local
   - tracking: local
@@ -31,6 +31,3 @@ selfplay:
   time_limit_s: 60.0    # only a guard: in lockstep every search's clock includes the others' work
   connect_children: 0   # self-play tests only the selected leaf, as the shipped model was trained
 
-# The small net's input (net: small): a coarser, smaller crop keeps a node's evaluation cheap, and
-# planning time is the metric.
-features: {grid_size: 32, resolution_m: 1.0}

@@ -50,7 +50,7 @@ $bin/python benchmarks/bench_collision.py --n 100000 --repeats 3 | tee "$out/col
 
 # Network: parameters and CPU inference time per batch size; replay bytes per row (issue 5)
 $bin/python benchmarks/bench_net.py --threads 1 | tee "$out/net.md"
-$bin/python benchmarks/bench_net.py --threads 1 --net small | tee "$out/net-small.md"
+$bin/python benchmarks/bench_net.py --threads 1 --net wide | tee "$out/net-wide.md"
 $bin/python benchmarks/bench_net.py --threads 1 --shipped --repeats 500 | tee "$out/net-shipped.md"
 $bin/python benchmarks/bench_net.py --replay-bytes | tee "$out/replay-bytes.md"
 

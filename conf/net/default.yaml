@@ -1,1 +1,2 @@
-# NetConfig's defaults (learning/net.py): 32 channels, 4 residual blocks, a 128-wide head.
+# NetConfig's defaults (learning/net.py): the shipped model's size, 16 channels, 2 residual blocks,
+# a 64-wide head. `net=wide` is the wider net measured beside it (benchmarks/bench_net.py).

@@ -44,7 +44,7 @@ def test_bench_and_generate_compose():
 
 @pytest.mark.parametrize(
     "overrides",
-    [[], ["train=smoke"], ["train=long"], ["net=small"], ["train=smoke", "net=default"]],
+    [[], ["train=smoke"], ["train=long"], ["net=wide"], ["train=smoke", "net=default"]],
 )
 def test_train_configs_build(overrides):
     setup = training_setup(compose_plain("train", overrides))
@@ -136,7 +136,7 @@ def test_group_yaml_keeps_only_what_differs_from_the_dataclass_defaults():
         ("planner/mcts", MCTSConfig()),
         ("planner/mcts_paper", MCTSConfig()),
         ("net/default", NetConfig()),
-        ("net/small", NetConfig()),
+        ("net/wide", NetConfig()),
         ("train/default", TrainConfig()),
         ("train/long", TrainConfig()),
         ("cluster/local", ClusterConfig()),

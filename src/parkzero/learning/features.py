@@ -77,8 +77,9 @@ _CH = {name: i for i, name in enumerate(CHANNEL_NAMES + ROUTE_CHANNELS)}
 class FeatureConfig:
     """How node states become grid tensors (``features.*``)."""
 
-    grid_size: int = 64  # H = W cells
-    resolution_m: float = 0.5  # cell size of the crop
+    # The shipped model's input: a coarse 32 m crop keeps a leaf's evaluation cheap.
+    grid_size: int = 32  # H = W cells
+    resolution_m: float = 1.0  # cell size of the crop
     static_resolution_m: float = 0.25  # cell size of the cached scene raster (<= resolution_m)
     dilate_cells: int = 1  # the cached raster is grown by this many of its cells (conservative)
     supersample: int = 1  # static layers: s x s sample points per crop cell, OR-ed

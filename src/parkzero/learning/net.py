@@ -26,12 +26,14 @@ from parkzero.planning.mcts.evaluators import Evaluation, NodeBatch
 class NetConfig:
     """Network size (``net.*``)."""
 
-    channels: int = 32  # backbone width
+    # The shipped model's size (conf/net/wide.yaml: the wider net measured beside it): a small net
+    # keeps each leaf's evaluation cheap, and planning time is the metric.
+    channels: int = 16  # backbone width
     stem_stride: int = 2  # the stem conv's stride (2: the costly full-resolution layers go)
-    blocks: int = 4  # residual blocks
+    blocks: int = 2  # residual blocks
     downsample: int = 2  # the first this many blocks halve the resolution (stride 2)
     pool_size: int = 4  # the backbone output is pooled to pool_size x pool_size before flattening
-    hidden: int = 128  # the 1-D feature and the heads' hidden width
+    hidden: int = 64  # the 1-D feature and the heads' hidden width
 
     def __post_init__(self) -> None:
         for name, minimum in (
