@@ -19,6 +19,7 @@
 
 namespace py = pybind11;
 void bind_grid(py::module_& m);  // bind_grid.cpp
+void bind_features(py::module_& m);  // bind_features.cpp
 using parkzero::core::Pose;
 using parkzero::core::Word;
 namespace sampling = parkzero::core::sampling;
@@ -195,4 +196,5 @@ PYBIND11_MODULE(_core, m) {
     m.def("sample_paths", &sample_paths, py::arg("starts"), py::arg("paths"),
           py::arg("max_spacing_m"));
     bind_grid(m);
+    bind_features(m);
 }

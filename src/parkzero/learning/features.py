@@ -47,10 +47,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from parkzero import _core
 from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic
 from parkzero.planning.mcts.evaluators import NodeBatch
 from parkzero.scenario import ObstacleKind, Scenario
-from parkzero.vehicle import VehicleParams
 
 OBSTACLE_KINDS: tuple[ObstacleKind, ...] = tuple(ObstacleKind)
 
@@ -259,58 +259,15 @@ def rasterise_scenario(
     return StaticRaster(padded, b.x_min_m, b.y_min_m, resolution_m)
 
 
-# ---------------------------------------------------------------------------- footprints
-def _rect_mask(
-    gx: np.ndarray, gy: np.ndarray, rel: np.ndarray, vehicle: VehicleParams
-) -> np.ndarray:
-    """bool [B, P]: which ego points (gx, gy) [P] lie in the car's rectangle at ego poses rel."""
-    c, s = np.cos(rel[:, 2:3]), np.sin(rel[:, 2:3])
-    # Into the footprint's own frame, centred on the rectangle's middle: |u| <= L/2, |v| <= W/2.
-    front = vehicle.wheelbase_m + vehicle.front_overhang_m
-    mid = 0.5 * (front - vehicle.rear_overhang_m)
-    u0 = (c * rel[:, 0:1] + s * rel[:, 1:2] + mid).astype(np.float32)
-    v0 = (-s * rel[:, 0:1] + c * rel[:, 1:2]).astype(np.float32)
-    c, s = c.astype(np.float32), s.astype(np.float32)
-    u = c * gx + s * gy
-    u -= u0
-    inside = np.abs(u, out=u) <= np.float32(0.5 * vehicle.length_m)
-    v = c * gy - s * gx
-    v -= v0
-    inside &= np.abs(v, out=v) <= np.float32(0.5 * vehicle.width_m)
-    return inside
-
-
-def to_ego(pose: np.ndarray, other: np.ndarray) -> np.ndarray:
-    """Poses other [B, 3] expressed in the frames of poses pose [B, 3] (x ahead, y left)."""
-    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-    dx, dy = other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1]
-    dyaw = np.mod(other[:, 2] - pose[:, 2] + np.pi, 2 * np.pi) - np.pi
-    return np.stack([c * dx + s * dy, -s * dx + c * dy, dyaw], axis=1)
-
-
 class FeatureRenderer:
-    """Renders NodeBatches to [B, C, H, W] float32; holds the per-scenario static raster cache."""
+    """Renders NodeBatches to [B, C, H, W] float32 (parkzero._core.render_features); holds the
+    per-scenario static raster and per-(scene, target) route grid caches it renders from."""
 
     def __init__(self, config: FeatureConfig | None = None) -> None:
         self.config = config if config is not None else FeatureConfig()
-        cfg = self.config
-        n, r = cfg.grid_size, cfg.resolution_m
-        # Cell centres in the ego frame, row-major [H * W]: row 0 ahead, column 0 on the left.
-        ex = (n / 2 - np.arange(n) - 0.5) * r
-        ey = (n / 2 - np.arange(n) - 0.5) * r
-        gx, gy = np.meshgrid(ex, ey, indexing="ij")
-        self.cell_x_m, self.cell_y_m = gx.ravel(), gy.ravel()
-        # Supersample points [H * W * s * s] for the static layers.
-        s = cfg.supersample
-        sub = ((np.arange(s) + 0.5) / s - 0.5) * r
-        ox, oy = np.meshgrid(sub, sub, indexing="ij")
-        self._sub_x = (self.cell_x_m[:, None] + ox.ravel()[None, :]).ravel().astype(np.float32)
-        self._sub_y = (self.cell_y_m[:, None] + oy.ravel()[None, :]).ravel().astype(np.float32)
-        self._cell_x32 = self.cell_x_m.astype(np.float32)
-        self._cell_y32 = self.cell_y_m.astype(np.float32)
-        self._cache: OrderedDict[str, tuple[Scenario, StaticRaster]] = OrderedDict()
-        self._routes: OrderedDict[tuple, tuple[Scenario, GridHeuristic]] = OrderedDict()
-        self._own_footprints: dict[VehicleParams, np.ndarray] = {}
+        # name -> (scene, raster, the core's scene tuple); (name, x, y) -> (scene, grid, tuple)
+        self._cache: OrderedDict[str, tuple[Scenario, StaticRaster, tuple]] = OrderedDict()
+        self._routes: OrderedDict[tuple, tuple[Scenario, GridHeuristic, tuple]] = OrderedDict()
         self.cache_misses = 0
 
     @property
@@ -329,147 +286,107 @@ class FeatureRenderer:
     # ------------------------------------------------------------------ cache
     def static_raster(self, scenario: Scenario) -> StaticRaster:
         """The scene's cached raster, (re)built when its name is new or names another scene."""
+        return self._scene_entry(scenario)[1]
+
+    def _scene_entry(self, scenario: Scenario) -> tuple[Scenario, StaticRaster, tuple]:
         hit = self._cache.get(scenario.name)
         if hit is not None and (hit[0] is scenario or hit[0] == scenario):
             self._cache.move_to_end(scenario.name)
-            return hit[1]
+            return hit
         raster = rasterise_scenario(
             scenario, self.config.static_resolution_m, self.config.dilate_cells
         )
         self.cache_misses += 1
-        self._cache[scenario.name] = (scenario, raster)
-        self._cache.move_to_end(scenario.name)
+        b, v = scenario.bounds, scenario.vehicle
+        core_scene = (
+            raster.padded_yx,
+            raster.x0_m,
+            raster.y0_m,
+            raster.resolution_m,
+            (b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m),
+            (v.wheelbase_m, v.front_overhang_m, v.rear_overhang_m, v.width_m, v.max_steer_rad),
+        )
+        entry = (scenario, raster, core_scene)
+        self._cache[scenario.name] = entry
         while len(self._cache) > self.config.cache_size:
             self._cache.popitem(last=False)
-        return raster
+        return entry
 
     def route_grid(self, scenario: Scenario, target_xy: np.ndarray) -> GridHeuristic:
         """The scene's obstacle-aware distance grid to target_xy, cached per scene and target."""
+        return self._route_entry(scenario, target_xy)[1]
+
+    def _route_entry(
+        self, scenario: Scenario, target_xy: np.ndarray
+    ) -> tuple[Scenario, GridHeuristic, tuple]:
         key = (scenario.name, round(float(target_xy[0]), 4), round(float(target_xy[1]), 4))
         hit = self._routes.get(key)
         if hit is not None and (hit[0] is scenario or hit[0] == scenario):
             self._routes.move_to_end(key)
-            return hit[1]
+            return hit
         grid = build_grid_heuristic(scenario, target_xy, self.config.route_resolution_m)
-        self._routes[key] = (scenario, grid)
+        core_grid = (grid.distance_yx_m, grid.origin_x_m, grid.origin_y_m, grid.resolution_m)
+        entry = (scenario, grid, core_grid)
+        self._routes[key] = entry
         while len(self._routes) > self.config.route_cache_size:
             self._routes.popitem(last=False)
-        return grid
+        return entry
 
-    def _route_layers(self, scene: Scenario, pose: np.ndarray, target: np.ndarray, out, rows):
-        """route_delta and route_to_go of nodes `rows` (poses [m, 3], targets [m, 3]) of a scene."""
-        scale = self.config.route_scale_m
-        c, s = np.cos(pose[:, 2:3]), np.sin(pose[:, 2:3])
-        gx, gy = self.cell_x_m, self.cell_y_m
-        cells = np.stack(
-            [pose[:, 0:1] + c * gx - s * gy, pose[:, 1:2] + s * gx + c * gy], axis=-1
-        )  # [m, H * W, 2]
-        # In lockstep batches nodes of one scene share a target; group them by it all the same.
+    def _route_grids(
+        self, scenes: list[Scenario], scene_index: np.ndarray, target: np.ndarray
+    ) -> tuple[list[tuple], np.ndarray]:
+        """The core's route grids of a batch and each node's index into them: one grid per scene
+        and target, the target rounded to 0.1 mm (the cache's key)."""
         keys = np.round(target[:, :2], 4)
-        # One target is the rule (a planning search, a lockstep scene): np.unique over rows costs
-        # more than the rest of the layer for a single node.
-        one = bool(np.all(keys == keys[0]))
-        for key in keys[:1] if one else np.unique(keys, axis=0):
-            sel = np.arange(len(keys)) if one else np.flatnonzero(np.all(keys == key, axis=1))
-            grid = self.route_grid(scene, key)
-            d_node = grid.lookup(pose[sel, :2])  # [k]
-            d_cell = grid.lookup(cells[sel])  # [k, H * W]
-            with np.errstate(invalid="ignore"):
-                delta = np.where(
-                    np.isfinite(d_cell) & np.isfinite(d_node[:, None]),
-                    (d_cell - d_node[:, None]) / scale,
-                    1.0,
-                )
-            out[rows[sel], _CH["route_delta"]] = np.clip(delta, -1.0, 1.0)
-            to_go = np.where(np.isfinite(d_node), d_node / (2.0 * scale), 1.0)
-            out[rows[sel], _CH["route_to_go"]] = np.clip(to_go, 0.0, 1.0)[:, None]
-
-    def _own_footprint(self, vehicle: VehicleParams) -> np.ndarray:
-        """footprint_current: the car at the crop's centre, the same image at every node."""
-        mask = self._own_footprints.get(vehicle)
-        if mask is None:
-            mask = _rect_mask(self._cell_x32, self._cell_y32, np.zeros((1, 3)), vehicle)
-            self._own_footprints[vehicle] = mask
-        return mask
+        # One scene and one target is the rule (a planning search, a lockstep scene): np.unique
+        # over rows would cost more than rendering a single node.
+        if len(scenes) == 1 and bool(np.all(keys == keys[0])):
+            return [self._route_entry(scenes[0], keys[0])[2]], np.zeros(len(keys), np.int64)
+        rows = np.column_stack([scene_index, keys])
+        unique, index = np.unique(rows, axis=0, return_inverse=True)
+        grids = [self._route_entry(scenes[int(k)], key)[2] for k, *key in unique]
+        return grids, index.reshape(-1)
 
     # ------------------------------------------------------------------ render
     def render(self, batch: NodeBatch) -> np.ndarray:
         """features_nchw [B, C, H, W] float32 of the batch's nodes."""
-        cfg = self.config
-        b, n, channels = len(batch), cfg.grid_size, cfg.num_channels
-        out = np.zeros((b, channels, n * n), dtype=np.float32)
-        if b == 0:
-            return out.reshape(b, channels, n, n)
-        pose = np.asarray(batch.pose, dtype=float)
-        scene_index = np.asarray(batch.scene_index)
-        rel_parent = to_ego(pose, np.asarray(batch.parent_pose, dtype=float))
-        rel_target = to_ego(pose, np.asarray(batch.target_pose, dtype=float))
-        max_steer = np.empty(b)
-        for k, scene in enumerate(batch.scenes):
-            rows = np.flatnonzero(scene_index == k)
-            if rows.size == 0:
-                continue
-            vehicle = scene.vehicle
-            max_steer[rows] = vehicle.max_steer_rad
-            self._static_layers(scene, pose[rows], out, rows)
-            gx, gy = self._cell_x32, self._cell_y32
-            out[rows, _CH["footprint_current"]] = self._own_footprint(vehicle)
-            out[rows, _CH["footprint_parent"]] = _rect_mask(gx, gy, rel_parent[rows], vehicle)
-            out[rows, _CH["footprint_target"]] = _rect_mask(gx, gy, rel_target[rows], vehicle)
-            if cfg.route:
-                target = np.asarray(batch.target_pose, dtype=float)[rows]
-                self._route_layers(scene, pose[rows], target, out, rows)
-        scale = cfg.target_scale_m
-        planes = {
-            "gear": np.clip(np.asarray(batch.gear, dtype=float), -1, 1),
-            "steer": np.clip(np.asarray(batch.steer_rad, dtype=float) / max_steer, -1, 1),
-            "parent_gear": np.clip(np.asarray(batch.parent_gear, dtype=float), -1, 1),
-            "parent_steer": np.clip(
-                np.asarray(batch.parent_steer_rad, dtype=float) / max_steer, -1, 1
-            ),
-            "target_dx": np.clip(rel_target[:, 0] / scale, -1, 1),
-            "target_dy": np.clip(rel_target[:, 1] / scale, -1, 1),
-            "target_cos": np.cos(rel_target[:, 2]),
-            "target_sin": np.sin(rel_target[:, 2]),
-        }
-        for name, value in planes.items():
-            out[:, _CH[name]] = value[:, None]
-        return out.reshape(b, channels, n, n)
+        out = np.empty((len(batch), *self.shape), dtype=np.float32)
+        self.render_into(batch, out)
+        return out
 
-    def _static_layers(self, scene: Scenario, pose: np.ndarray, out: np.ndarray, rows) -> None:
-        """Obstacle and out-of-bounds layers of nodes `rows` (poses [m, 3]) of one scene."""
-        raster = self.static_raster(scene)
-        padded = raster.padded_yx
-        ny, nx = padded.shape[0] - 2, padded.shape[1] - 2
-        inv_r = 1.0 / raster.resolution_m
-        c, s = np.cos(pose[:, 2:3]), np.sin(pose[:, 2:3])
-        # Fractional raster column / row of every sample point: affine in the ego coordinates.
-        col0 = ((pose[:, 0:1] - raster.x0_m) * inv_r).astype(np.float32)
-        row0 = ((pose[:, 1:2] - raster.y0_m) * inv_r).astype(np.float32)
-        cr, sr = (c * inv_r).astype(np.float32), (s * inv_r).astype(np.float32)
-        sx, sy = self._sub_x, self._sub_y
-        fx = col0 + cr * sx - sr * sy
-        fy = row0 + sr * sx + cr * sy
-        # +1 for the zero border of the padded mask; clipping to the border and truncating = floor
-        # for every value >= -1, and everything below lands on the border anyway.
-        jj = np.clip(fx + 1.0, 0.0, nx + 1.0, out=fx).astype(np.int32)
-        ii = np.clip(fy + 1.0, 0.0, ny + 1.0, out=fy).astype(np.int32)
-        bits = padded[ii, jj]  # [m, P * s * s]
-        ss = self.config.supersample**2
-        if ss > 1:
-            bits = np.bitwise_or.reduce(bits.reshape(len(pose), -1, ss), axis=2)
-        for k in range(len(OBSTACLE_KINDS)):
-            out[rows, k] = (bits >> k) & 1
-        # Out of bounds: exact test of the cell centres.
-        bnd = scene.bounds
-        gx, gy = self._cell_x32, self._cell_y32
-        c32, s32 = c.astype(np.float32), s.astype(np.float32)
-        px, py = pose[:, 0:1].astype(np.float32), pose[:, 1:2].astype(np.float32)
-        cx = px + c32 * gx - s32 * gy
-        inside = (cx >= bnd.x_min_m) & (cx <= bnd.x_max_m)
-        cy = py + s32 * gx + c32 * gy
-        inside &= (cy >= bnd.y_min_m) & (cy <= bnd.y_max_m)
-        out[rows, _CH["out_of_bounds"]] = ~inside
+    def render_into(self, batch: NodeBatch, out: np.ndarray) -> None:
+        """Writes the batch's planes into out: float32 [B, C, H, W], C-contiguous (a caller's
+        buffer, reused from call to call; anything else is refused with an error naming it)."""
+        cfg = self.config
+        scene_index = np.asarray(batch.scene_index)
+        # Only the scenes the batch's nodes use are rasterised (and counted as cache misses).
+        if len(batch.scenes) == 1 and len(scene_index):
+            used, local = [0], scene_index
+        else:
+            used, local = np.unique(scene_index, return_inverse=True)
+        scenes = [batch.scenes[int(k)] for k in used]
+        routes = route_index = None
+        if cfg.route:
+            target = np.asarray(batch.target_pose, dtype=float).reshape(-1, 3)
+            routes, route_index = self._route_grids(scenes, local, target) if scenes else ([], local)
+        _core.render_features(
+            out,
+            [self._scene_entry(scene)[2] for scene in scenes],
+            local,
+            batch.pose,
+            batch.parent_pose,
+            batch.target_pose,
+            batch.gear,
+            batch.steer_rad,
+            batch.parent_gear,
+            batch.parent_steer_rad,
+            resolution_m=cfg.resolution_m,
+            supersample=cfg.supersample,
+            target_scale_m=cfg.target_scale_m,
+            routes=routes,
+            route_index=route_index,
+            route_scale_m=cfg.route_scale_m,
+        )
 
 
 __all__ = [
@@ -480,5 +397,4 @@ __all__ = [
     "FeatureRenderer",
     "StaticRaster",
     "rasterise_scenario",
-    "to_ego",
 ]

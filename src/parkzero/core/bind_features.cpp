@@ -1,0 +1,243 @@
+// parkzero._core's feature rendering (features.hpp): render_features, which
+// parkzero.learning.features.FeatureRenderer.render_into calls with its cached scene rasters and
+// route grids. Arguments are checked here, with errors that name them; the planes are written
+// without the GIL into the caller's buffer, which is never reallocated or copied.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "features.hpp"
+
+namespace py = pybind11;
+namespace features = parkzero::core::features;
+
+namespace {
+
+using Floats = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using Indices = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+using Bits = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>;
+
+std::string shape_of(const py::array& a) {
+    std::string s = "(";
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
+    return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+double finite(double v, const std::string& name) {
+    if (!std::isfinite(v)) throw py::value_error(name + " must be finite, got " + std::to_string(v));
+    return v;
+}
+
+double positive(double v, const std::string& name) {
+    if (!(std::isfinite(v) && v > 0.0)) {
+        throw py::value_error(name + " must be positive and finite, got " + std::to_string(v));
+    }
+    return v;
+}
+
+// A per-node array of float64: shape [count] (columns 0) or [count, columns], all finite.
+Floats node_floats(const py::handle& obj, const char* name, py::ssize_t count, py::ssize_t columns) {
+    Floats a = Floats::ensure(obj);
+    if (!a) {
+        PyErr_Clear();
+        throw py::type_error(std::string(name) + " must be an array of floats");
+    }
+    const bool ok = columns == 0 ? (a.ndim() == 1 && a.shape(0) == count)
+                                 : (a.ndim() == 2 && a.shape(0) == count && a.shape(1) == columns);
+    if (!ok) {
+        const std::string want = columns == 0 ? "[" + std::to_string(count) + "]"
+                                              : "[" + std::to_string(count) + ", " +
+                                                    std::to_string(columns) + "]";
+        throw py::value_error(std::string(name) + " must have shape " + want + ", got " +
+                              shape_of(a));
+    }
+    const double* v = a.data();
+    for (py::ssize_t i = 0; i < a.size(); ++i) {
+        if (!std::isfinite(v[i])) {
+            throw py::value_error(std::string(name) + " must be finite; element " +
+                                  std::to_string(i) + " holds " + std::to_string(v[i]));
+        }
+    }
+    return a;
+}
+
+// Indices [count], each in [0, size): which scene / route grid a node uses.
+Indices node_indices(const py::handle& obj, const char* name, py::ssize_t count, std::size_t size) {
+    Indices a = Indices::ensure(obj);
+    if (!a || a.ndim() != 1 || a.shape(0) != count) {
+        PyErr_Clear();
+        throw py::value_error(std::string(name) + " must be an integer array of shape [" +
+                              std::to_string(count) + "]");
+    }
+    const std::int64_t* v = a.data();
+    for (py::ssize_t i = 0; i < count; ++i) {
+        if (v[i] < 0 || static_cast<std::size_t>(v[i]) >= size) {
+            throw py::value_error(std::string(name) + "[" + std::to_string(i) + "] = " +
+                                  std::to_string(v[i]) + " is not in [0, " +
+                                  std::to_string(size) + ")");
+        }
+    }
+    return a;
+}
+
+// (padded_yx uint8 [ny + 2, nx + 2], x0_m, y0_m, resolution_m,
+//  (x_min_m, x_max_m, y_min_m, y_max_m),
+//  (wheelbase_m, front_overhang_m, rear_overhang_m, width_m, max_steer_rad))
+features::Scene scene_of(const py::handle& obj, const std::string& name, std::vector<Bits>& held) {
+    const auto t = py::reinterpret_borrow<py::tuple>(obj);
+    if (!py::isinstance<py::tuple>(obj) || t.size() != 6) {
+        throw py::value_error(name + " must be a tuple (padded_yx, x0_m, y0_m, resolution_m, "
+                                     "bounds, vehicle)");
+    }
+    Bits padded = Bits::ensure(t[0]);
+    if (!padded || padded.ndim() != 2 || padded.shape(0) < 3 || padded.shape(1) < 3) {
+        PyErr_Clear();
+        throw py::value_error(name + " padded_yx must be a uint8 array [ny + 2, nx + 2], "
+                                     "ny, nx >= 1");
+    }
+    const auto b = t[4].cast<std::vector<double>>();
+    const auto v = t[5].cast<std::vector<double>>();
+    if (b.size() != 4 || v.size() != 5) {
+        throw py::value_error(name + " bounds must hold 4 floats and vehicle 5");
+    }
+    const features::Bounds bounds{finite(b[0], name + " x_min_m"), finite(b[1], name + " x_max_m"),
+                                  finite(b[2], name + " y_min_m"), finite(b[3], name + " y_max_m")};
+    const features::Vehicle vehicle{
+        positive(v[0], name + " wheelbase_m"), finite(v[1], name + " front_overhang_m"),
+        finite(v[2], name + " rear_overhang_m"), positive(v[3], name + " width_m"),
+        positive(v[4], name + " max_steer_rad")};
+    const features::Raster raster{padded.data(),
+                                  static_cast<std::size_t>(padded.shape(0)),
+                                  static_cast<std::size_t>(padded.shape(1)),
+                                  finite(t[1].cast<double>(), name + " x0_m"),
+                                  finite(t[2].cast<double>(), name + " y0_m"),
+                                  positive(t[3].cast<double>(), name + " resolution_m")};
+    held.push_back(std::move(padded));
+    return {raster, bounds, vehicle};
+}
+
+// (distance_yx_m float64 [ny, nx], origin_x_m, origin_y_m, resolution_m)
+features::RouteGrid route_of(const py::handle& obj, const std::string& name,
+                             std::vector<Floats>& held) {
+    const auto t = py::reinterpret_borrow<py::tuple>(obj);
+    if (!py::isinstance<py::tuple>(obj) || t.size() != 4) {
+        throw py::value_error(name + " must be a tuple (distance_yx_m, origin_x_m, origin_y_m, "
+                                     "resolution_m)");
+    }
+    Floats d = Floats::ensure(t[0]);
+    if (!d || d.ndim() != 2 || d.size() < 1) {
+        PyErr_Clear();
+        throw py::value_error(name + " distance_yx_m must be a non-empty float array [ny, nx]");
+    }
+    const features::RouteGrid grid{d.data(),
+                                   static_cast<std::size_t>(d.shape(0)),
+                                   static_cast<std::size_t>(d.shape(1)),
+                                   finite(t[1].cast<double>(), name + " origin_x_m"),
+                                   finite(t[2].cast<double>(), name + " origin_y_m"),
+                                   positive(t[3].cast<double>(), name + " resolution_m")};
+    held.push_back(std::move(d));
+    return grid;
+}
+
+void render_features(py::array out, const py::list& scenes, const py::handle& scene_index,
+                     const py::handle& pose, const py::handle& parent_pose,
+                     const py::handle& target_pose, const py::handle& gear,
+                     const py::handle& steer_rad, const py::handle& parent_gear,
+                     const py::handle& parent_steer_rad, double resolution_m,
+                     py::ssize_t supersample, double target_scale_m,
+                     const std::optional<py::list>& routes, const py::handle& route_index,
+                     double route_scale_m) {
+    const bool route = routes.has_value();
+    const std::size_t channels = route ? features::kRouteChannels : features::kChannels;
+    // The buffer is written in place: no conversion, so a wrong one is an error, not a copy.
+    if (!out.dtype().is(py::dtype::of<float>())) {
+        throw py::type_error("out must be a float32 array, got dtype " +
+                             py::str(out.dtype()).cast<std::string>());
+    }
+    if (out.ndim() != 4 || out.shape(1) != static_cast<py::ssize_t>(channels) ||
+        out.shape(2) != out.shape(3) || out.shape(2) < 4 || out.shape(2) % 2) {
+        throw py::value_error("out must have shape [N, " + std::to_string(channels) +
+                              ", H, H] with H even and >= 4, got " + shape_of(out));
+    }
+    if (!(out.flags() & py::array::c_style)) {
+        throw py::value_error("out must be C-contiguous");
+    }
+    if (!out.writeable()) throw py::value_error("out must be writeable");
+    const py::ssize_t count = out.shape(0);
+    positive(resolution_m, "resolution_m");
+    positive(target_scale_m, "target_scale_m");
+    if (supersample < 1) {
+        throw py::value_error("supersample must be >= 1, got " + std::to_string(supersample));
+    }
+    if (route) positive(route_scale_m, "route_scale_m");
+
+    std::vector<Bits> held_rasters;
+    std::vector<features::Scene> scene_list;
+    for (std::size_t k = 0; k < scenes.size(); ++k) {
+        scene_list.push_back(scene_of(scenes[k], "scenes[" + std::to_string(k) + "]", held_rasters));
+    }
+    std::vector<Floats> held_routes;
+    std::vector<features::RouteGrid> route_list;
+    Indices route_rows;
+    if (route) {
+        for (std::size_t k = 0; k < routes->size(); ++k) {
+            route_list.push_back(
+                route_of((*routes)[k], "routes[" + std::to_string(k) + "]", held_routes));
+        }
+        route_rows = node_indices(route_index, "route_index", count, route_list.size());
+    }
+    const Indices scene_rows = node_indices(scene_index, "scene_index", count, scene_list.size());
+    const Floats p = node_floats(pose, "pose", count, 3);
+    const Floats pp = node_floats(parent_pose, "parent_pose", count, 3);
+    const Floats tp = node_floats(target_pose, "target_pose", count, 3);
+    const Floats g = node_floats(gear, "gear", count, 0);
+    const Floats st = node_floats(steer_rad, "steer_rad", count, 0);
+    const Floats pg = node_floats(parent_gear, "parent_gear", count, 0);
+    const Floats ps = node_floats(parent_steer_rad, "parent_steer_rad", count, 0);
+
+    const features::Config config{static_cast<std::size_t>(out.shape(2)), resolution_m,
+                                  static_cast<std::size_t>(supersample), target_scale_m, route,
+                                  route_scale_m};
+    const features::Nodes nodes{static_cast<std::size_t>(count),
+                                scene_rows.data(),
+                                route ? route_rows.data() : nullptr,
+                                p.data(),
+                                pp.data(),
+                                tp.data(),
+                                g.data(),
+                                st.data(),
+                                pg.data(),
+                                ps.data()};
+    auto* buffer = static_cast<float*>(out.mutable_data());
+    py::gil_scoped_release release;
+    features::render(config, scene_list.data(), route_list.data(), nodes, buffer);
+}
+
+}  // namespace
+
+void bind_features(py::module_& m) {
+    m.def("render_features", &render_features, py::arg("out"), py::arg("scenes"),
+          py::arg("scene_index"), py::arg("pose"), py::arg("parent_pose"), py::arg("target_pose"),
+          py::arg("gear"), py::arg("steer_rad"), py::arg("parent_gear"),
+          py::arg("parent_steer_rad"), py::kw_only(), py::arg("resolution_m"),
+          py::arg("supersample"), py::arg("target_scale_m"), py::arg("routes") = py::none(),
+          py::arg("route_index") = py::none(), py::arg("route_scale_m") = 1.0,
+          "Writes the input planes of N nodes into out (float32 [N, C, H, H], C-contiguous; "
+          "C = 19 with routes, 17 without), as parkzero.learning.features defines them.");
+    py::list names;
+    for (const char* name :
+         {"obstacle_vehicle", "obstacle_curb", "obstacle_wall", "obstacle_pillar",
+          "obstacle_generic", "out_of_bounds", "footprint_current", "footprint_parent",
+          "footprint_target", "gear", "steer", "parent_gear", "parent_steer", "target_dx",
+          "target_dy", "target_cos", "target_sin", "route_delta", "route_to_go"}) {
+        names.append(name);
+    }
+    m.attr("FEATURE_CHANNELS") = py::tuple(names);
+}

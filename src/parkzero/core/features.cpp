@@ -1,0 +1,192 @@
+// The network's input planes (features.hpp). Comments name the numpy expression each step
+// reproduces; the crop's geometry is float32 where numpy's is, so a sample point lands in the
+// raster cell, and a cell centre on the side of a bound or footprint edge, that it lands on there.
+
+#include "features.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "angles.hpp"
+#include "paths.hpp"
+
+namespace parkzero::core::features {
+
+namespace {
+
+// Channel indices (features.hpp lists the order).
+constexpr std::size_t kOutOfBounds = 5, kFootprintCurrent = 6, kFootprintParent = 7,
+                      kFootprintTarget = 8, kGear = 9, kSteer = 10, kParentGear = 11,
+                      kParentSteer = 12, kTargetDx = 13, kTargetDy = 14, kTargetCos = 15,
+                      kTargetSin = 16, kRouteDelta = 17, kRouteToGo = 18;
+
+// np.clip(v, lo, hi) of a float64 (NaN stays NaN, as there).
+double clip(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+float clip(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+// The crop's points in the ego frame: cell centres (float64, and as float32) and the supersample
+// points (float32), row-major; row 0 ahead (x), column 0 on the left (y).
+struct Cells {
+    std::vector<double> x, y;
+    std::vector<float> x32, y32, sub_x, sub_y;
+
+    Cells(std::size_t n, double r, std::size_t s) {
+        const std::size_t count = n * n;
+        std::vector<double> e(n), sub(s);
+        // (n / 2 - np.arange(n) - 0.5) * r and ((np.arange(s) + 0.5) / s - 0.5) * r
+        for (std::size_t i = 0; i < n; ++i) e[i] = (static_cast<double>(n) / 2.0 - i - 0.5) * r;
+        for (std::size_t a = 0; a < s; ++a) sub[a] = ((a + 0.5) / static_cast<double>(s) - 0.5) * r;
+        x.resize(count), y.resize(count), x32.resize(count), y32.resize(count);
+        sub_x.resize(count * s * s), sub_y.resize(count * s * s);
+        for (std::size_t i = 0; i < n; ++i) {
+            for (std::size_t j = 0; j < n; ++j) {
+                const std::size_t p = i * n + j;
+                x[p] = e[i], y[p] = e[j];
+                x32[p] = static_cast<float>(e[i]), y32[p] = static_cast<float>(e[j]);
+                for (std::size_t a = 0; a < s; ++a) {
+                    for (std::size_t b = 0; b < s; ++b) {
+                        sub_x[(p * s + a) * s + b] = static_cast<float>(e[i] + sub[a]);
+                        sub_y[(p * s + a) * s + b] = static_cast<float>(e[j] + sub[b]);
+                    }
+                }
+            }
+        }
+    }
+};
+
+// to_ego: `other` in the frame of a pose with cos c, sin s.
+Pose to_ego(const double* pose, double c, double s, const double* other) {
+    const double dx = other[0] - pose[0], dy = other[1] - pose[1];
+    return {c * dx + s * dy, -s * dx + c * dy, py_mod(other[2] - pose[2] + kPi, kTwoPi) - kPi};
+}
+
+void fill(float* plane, std::size_t count, float value) { std::fill(plane, plane + count, value); }
+
+// _rect_mask: 1 where a cell centre lies in the car's rectangle at the ego pose rel.
+void footprint(const Cells& cells, const Vehicle& v, const Pose& rel, float* plane) {
+    const double c = std::cos(rel.yaw), s = std::sin(rel.yaw);
+    const double front = v.wheelbase_m + v.front_overhang_m;
+    const double mid = 0.5 * (front - v.rear_overhang_m);
+    const auto u0 = static_cast<float>(c * rel.x + s * rel.y + mid);
+    const auto v0 = static_cast<float>(-s * rel.x + c * rel.y);
+    const auto c32 = static_cast<float>(c), s32 = static_cast<float>(s);
+    const double length = v.wheelbase_m + v.front_overhang_m + v.rear_overhang_m;
+    const auto half_length = static_cast<float>(0.5 * length);
+    const auto half_width = static_cast<float>(0.5 * v.width_m);
+    for (std::size_t p = 0; p < cells.x32.size(); ++p) {
+        const float gx = cells.x32[p], gy = cells.y32[p];
+        const float u = c32 * gx + s32 * gy - u0;
+        const float w = c32 * gy - s32 * gx - v0;
+        plane[p] = (std::fabs(u) <= half_length && std::fabs(w) <= half_width) ? 1.0f : 0.0f;
+    }
+}
+
+// _static_layers: the five obstacle planes (nearest raster cell of each sample point, OR-ed over
+// a cell's samples) and out_of_bounds (exact test of the cell centres, in float32).
+void static_layers(const Cells& cells, std::size_t ss, const Scene& scene, const double* pose,
+                   double c, double s, float* out) {
+    const Raster& r = scene.raster;
+    const double inv_r = 1.0 / r.resolution_m;
+    const auto col0 = static_cast<float>((pose[0] - r.x0_m) * inv_r);
+    const auto row0 = static_cast<float>((pose[1] - r.y0_m) * inv_r);
+    const auto cr = static_cast<float>(c * inv_r), sr = static_cast<float>(s * inv_r);
+    // np.clip(f + 1.0, 0.0, n + 1.0).astype(np.int32): the padded cell, the border beyond.
+    const auto col_max = static_cast<float>(static_cast<double>(r.cols - 2) + 1.0);
+    const auto row_max = static_cast<float>(static_cast<double>(r.rows - 2) + 1.0);
+    const std::size_t count = cells.x32.size();
+    for (std::size_t p = 0; p < count; ++p) {
+        std::uint8_t bits = 0;
+        for (std::size_t q = p * ss; q < (p + 1) * ss; ++q) {
+            const float sx = cells.sub_x[q], sy = cells.sub_y[q];
+            const float fx = col0 + cr * sx - sr * sy;
+            const float fy = row0 + sr * sx + cr * sy;
+            const auto jj = static_cast<std::size_t>(clip(fx + 1.0f, 0.0f, col_max));
+            const auto ii = static_cast<std::size_t>(clip(fy + 1.0f, 0.0f, row_max));
+            bits |= r.padded[ii * r.cols + jj];
+        }
+        for (std::size_t k = 0; k < kObstacleKinds; ++k) {
+            out[k * count + p] = static_cast<float>((bits >> k) & 1u);
+        }
+    }
+    const Bounds& b = scene.bounds;
+    const auto x_min = static_cast<float>(b.x_min_m), x_max = static_cast<float>(b.x_max_m);
+    const auto y_min = static_cast<float>(b.y_min_m), y_max = static_cast<float>(b.y_max_m);
+    const auto c32 = static_cast<float>(c), s32 = static_cast<float>(s);
+    const auto px = static_cast<float>(pose[0]), py = static_cast<float>(pose[1]);
+    float* oob = out + kOutOfBounds * count;
+    for (std::size_t p = 0; p < count; ++p) {
+        const float gx = cells.x32[p], gy = cells.y32[p];
+        const float cx = px + c32 * gx - s32 * gy;
+        const float cy = py + s32 * gx + c32 * gy;
+        const bool inside = cx >= x_min && cx <= x_max && cy >= y_min && cy <= y_max;
+        oob[p] = inside ? 0.0f : 1.0f;
+    }
+}
+
+// GridHeuristic.lookup: the nearest node's distance less one diagonal spacing, at least 0.
+double route_lookup(const RouteGrid& g, double x, double y) {
+    const double inv = 1.0 / g.resolution_m;
+    const double ix = clip(std::nearbyint((x - g.origin_x_m) * inv), 0.0, g.nx - 1.0);
+    const double iy = clip(std::nearbyint((y - g.origin_y_m) * inv), 0.0, g.ny - 1.0);
+    const double d = g.distance_yx_m[static_cast<std::size_t>(iy) * g.nx +
+                                     static_cast<std::size_t>(ix)];
+    return std::max(d - g.resolution_m * std::sqrt(2.0), 0.0);
+}
+
+// _route_layers: route_delta at every cell centre (float64 world points), route_to_go constant.
+void route_layers(const Cells& cells, const RouteGrid& grid, double scale, const double* pose,
+                  double c, double s, float* out) {
+    const std::size_t count = cells.x.size();
+    const double d_node = route_lookup(grid, pose[0], pose[1]);
+    float* delta = out + kRouteDelta * count;
+    for (std::size_t p = 0; p < count; ++p) {
+        const double gx = cells.x[p], gy = cells.y[p];
+        const double d = route_lookup(grid, pose[0] + c * gx - s * gy, pose[1] + s * gx + c * gy);
+        const double v = std::isfinite(d) && std::isfinite(d_node) ? (d - d_node) / scale : 1.0;
+        delta[p] = static_cast<float>(clip(v, -1.0, 1.0));
+    }
+    const double to_go = std::isfinite(d_node) ? d_node / (2.0 * scale) : 1.0;
+    fill(out + kRouteToGo * count, count, static_cast<float>(clip(to_go, 0.0, 1.0)));
+}
+
+}  // namespace
+
+void render(const Config& config, const Scene* scenes, const RouteGrid* routes, const Nodes& nodes,
+            float* out) {
+    const Cells cells(config.grid_size, config.resolution_m, config.supersample);
+    const std::size_t count = cells.x.size();
+    const std::size_t ss = config.supersample * config.supersample;
+    const std::size_t stride = (config.route ? kRouteChannels : kChannels) * count;
+    const double scale = config.target_scale_m;
+    for (std::size_t n = 0; n < nodes.count; ++n) {
+        const Scene& scene = scenes[nodes.scene[n]];
+        const double* pose = nodes.pose + 3 * n;
+        const double c = std::cos(pose[2]), s = std::sin(pose[2]);
+        float* planes = out + n * stride;
+        static_layers(cells, ss, scene, pose, c, s, planes);
+        const Vehicle& v = scene.vehicle;
+        footprint(cells, v, {0.0, 0.0, 0.0}, planes + kFootprintCurrent * count);
+        footprint(cells, v, to_ego(pose, c, s, nodes.parent_pose + 3 * n),
+                  planes + kFootprintParent * count);
+        const Pose target = to_ego(pose, c, s, nodes.target_pose + 3 * n);
+        footprint(cells, v, target, planes + kFootprintTarget * count);
+        const double max_steer = v.max_steer_rad;
+        const auto constant = [&](std::size_t channel, double value) {
+            fill(planes + channel * count, count, static_cast<float>(value));
+        };
+        constant(kGear, clip(nodes.gear[n], -1.0, 1.0));
+        constant(kSteer, clip(nodes.steer_rad[n] / max_steer, -1.0, 1.0));
+        constant(kParentGear, clip(nodes.parent_gear[n], -1.0, 1.0));
+        constant(kParentSteer, clip(nodes.parent_steer_rad[n] / max_steer, -1.0, 1.0));
+        constant(kTargetDx, clip(target.x / scale, -1.0, 1.0));
+        constant(kTargetDy, clip(target.y / scale, -1.0, 1.0));
+        constant(kTargetCos, std::cos(target.yaw));
+        constant(kTargetSin, std::sin(target.yaw));
+        if (config.route) {
+            route_layers(cells, routes[nodes.route[n]], config.route_scale_m, pose, c, s, planes);
+        }
+    }
+}
+
+}  // namespace parkzero::core::features
