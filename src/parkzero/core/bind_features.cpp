@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -30,14 +31,27 @@ std::string shape_of(const py::array& a) {
     return s + (a.ndim() == 1 ? ",)" : ")");
 }
 
-double finite(double v, const std::string& name) {
-    if (!std::isfinite(v)) throw py::value_error(name + " must be finite, got " + std::to_string(v));
+// Messages are built only on failure: a render of one node is a few microseconds.
+[[noreturn]] void fail(const char* group, std::size_t k, const char* field, const char* must,
+                       double v) {
+    throw py::value_error(std::string(group) + "[" + std::to_string(k) + "] " + field + " must be " +
+                          must + ", got " + std::to_string(v));
+}
+
+double finite(double v, const char* group, std::size_t k, const char* field) {
+    if (!std::isfinite(v)) fail(group, k, field, "finite", v);
     return v;
 }
 
-double positive(double v, const std::string& name) {
+double positive(double v, const char* group, std::size_t k, const char* field) {
+    if (!(std::isfinite(v) && v > 0.0)) fail(group, k, field, "positive and finite", v);
+    return v;
+}
+
+double positive(double v, const char* name) {
     if (!(std::isfinite(v) && v > 0.0)) {
-        throw py::value_error(name + " must be positive and finite, got " + std::to_string(v));
+        throw py::value_error(std::string(name) + " must be positive and finite, got " +
+                              std::to_string(v));
     }
     return v;
 }
@@ -87,61 +101,62 @@ Indices node_indices(const py::handle& obj, const char* name, py::ssize_t count,
     return a;
 }
 
-// (padded_yx uint8 [ny + 2, nx + 2], x0_m, y0_m, resolution_m,
+// scenes[k]: (padded_yx uint8 [ny + 2, nx + 2], x0_m, y0_m, resolution_m,
 //  (x_min_m, x_max_m, y_min_m, y_max_m),
 //  (wheelbase_m, front_overhang_m, rear_overhang_m, width_m, max_steer_rad))
-features::Scene scene_of(const py::handle& obj, const std::string& name, std::vector<Bits>& held) {
-    const auto t = py::reinterpret_borrow<py::tuple>(obj);
-    if (!py::isinstance<py::tuple>(obj) || t.size() != 6) {
-        throw py::value_error(name + " must be a tuple (padded_yx, x0_m, y0_m, resolution_m, "
-                                     "bounds, vehicle)");
+features::Scene scene_of(const py::handle& obj, std::size_t k, std::vector<Bits>& held) {
+    constexpr const char* g = "scenes";
+    if (!py::isinstance<py::tuple>(obj) || py::len(obj) != 6) {
+        throw py::value_error("scenes[" + std::to_string(k) +
+                              "] must be a tuple (padded_yx, x0_m, y0_m, resolution_m, bounds, "
+                              "vehicle)");
     }
+    const auto t = py::reinterpret_borrow<py::tuple>(obj);
     Bits padded = Bits::ensure(t[0]);
     if (!padded || padded.ndim() != 2 || padded.shape(0) < 3 || padded.shape(1) < 3) {
         PyErr_Clear();
-        throw py::value_error(name + " padded_yx must be a uint8 array [ny + 2, nx + 2], "
-                                     "ny, nx >= 1");
+        throw py::value_error("scenes[" + std::to_string(k) +
+                              "] padded_yx must be a uint8 array [ny + 2, nx + 2], ny, nx >= 1");
     }
-    const auto b = t[4].cast<std::vector<double>>();
-    const auto v = t[5].cast<std::vector<double>>();
-    if (b.size() != 4 || v.size() != 5) {
-        throw py::value_error(name + " bounds must hold 4 floats and vehicle 5");
-    }
-    const features::Bounds bounds{finite(b[0], name + " x_min_m"), finite(b[1], name + " x_max_m"),
-                                  finite(b[2], name + " y_min_m"), finite(b[3], name + " y_max_m")};
+    const auto b = t[4].cast<std::array<double, 4>>();
+    const auto v = t[5].cast<std::array<double, 5>>();
+    const features::Bounds bounds{finite(b[0], g, k, "x_min_m"), finite(b[1], g, k, "x_max_m"),
+                                  finite(b[2], g, k, "y_min_m"), finite(b[3], g, k, "y_max_m")};
     const features::Vehicle vehicle{
-        positive(v[0], name + " wheelbase_m"), finite(v[1], name + " front_overhang_m"),
-        finite(v[2], name + " rear_overhang_m"), positive(v[3], name + " width_m"),
-        positive(v[4], name + " max_steer_rad")};
+        positive(v[0], g, k, "wheelbase_m"), finite(v[1], g, k, "front_overhang_m"),
+        finite(v[2], g, k, "rear_overhang_m"), positive(v[3], g, k, "width_m"),
+        positive(v[4], g, k, "max_steer_rad")};
     const features::Raster raster{padded.data(),
                                   static_cast<std::size_t>(padded.shape(0)),
                                   static_cast<std::size_t>(padded.shape(1)),
-                                  finite(t[1].cast<double>(), name + " x0_m"),
-                                  finite(t[2].cast<double>(), name + " y0_m"),
-                                  positive(t[3].cast<double>(), name + " resolution_m")};
+                                  finite(t[1].cast<double>(), g, k, "x0_m"),
+                                  finite(t[2].cast<double>(), g, k, "y0_m"),
+                                  positive(t[3].cast<double>(), g, k, "resolution_m")};
     held.push_back(std::move(padded));
     return {raster, bounds, vehicle};
 }
 
-// (distance_yx_m float64 [ny, nx], origin_x_m, origin_y_m, resolution_m)
-features::RouteGrid route_of(const py::handle& obj, const std::string& name,
-                             std::vector<Floats>& held) {
-    const auto t = py::reinterpret_borrow<py::tuple>(obj);
-    if (!py::isinstance<py::tuple>(obj) || t.size() != 4) {
-        throw py::value_error(name + " must be a tuple (distance_yx_m, origin_x_m, origin_y_m, "
-                                     "resolution_m)");
+// routes[k]: (distance_yx_m float64 [ny, nx], origin_x_m, origin_y_m, resolution_m)
+features::RouteGrid route_of(const py::handle& obj, std::size_t k, std::vector<Floats>& held) {
+    constexpr const char* g = "routes";
+    if (!py::isinstance<py::tuple>(obj) || py::len(obj) != 4) {
+        throw py::value_error("routes[" + std::to_string(k) +
+                              "] must be a tuple (distance_yx_m, origin_x_m, origin_y_m, "
+                              "resolution_m)");
     }
+    const auto t = py::reinterpret_borrow<py::tuple>(obj);
     Floats d = Floats::ensure(t[0]);
     if (!d || d.ndim() != 2 || d.size() < 1) {
         PyErr_Clear();
-        throw py::value_error(name + " distance_yx_m must be a non-empty float array [ny, nx]");
+        throw py::value_error("routes[" + std::to_string(k) +
+                              "] distance_yx_m must be a non-empty float array [ny, nx]");
     }
     const features::RouteGrid grid{d.data(),
                                    static_cast<std::size_t>(d.shape(0)),
                                    static_cast<std::size_t>(d.shape(1)),
-                                   finite(t[1].cast<double>(), name + " origin_x_m"),
-                                   finite(t[2].cast<double>(), name + " origin_y_m"),
-                                   positive(t[3].cast<double>(), name + " resolution_m")};
+                                   finite(t[1].cast<double>(), g, k, "origin_x_m"),
+                                   finite(t[2].cast<double>(), g, k, "origin_y_m"),
+                                   positive(t[3].cast<double>(), g, k, "resolution_m")};
     held.push_back(std::move(d));
     return grid;
 }
@@ -181,15 +196,14 @@ void render_features(py::array out, const py::list& scenes, const py::handle& sc
     std::vector<Bits> held_rasters;
     std::vector<features::Scene> scene_list;
     for (std::size_t k = 0; k < scenes.size(); ++k) {
-        scene_list.push_back(scene_of(scenes[k], "scenes[" + std::to_string(k) + "]", held_rasters));
+        scene_list.push_back(scene_of(scenes[k], k, held_rasters));
     }
     std::vector<Floats> held_routes;
     std::vector<features::RouteGrid> route_list;
     Indices route_rows;
     if (route) {
         for (std::size_t k = 0; k < routes->size(); ++k) {
-            route_list.push_back(
-                route_of((*routes)[k], "routes[" + std::to_string(k) + "]", held_routes));
+            route_list.push_back(route_of((*routes)[k], k, held_routes));
         }
         route_rows = node_indices(route_index, "route_index", count, route_list.size());
     }

@@ -21,23 +21,33 @@ constexpr std::size_t kOutOfBounds = 5, kFootprintCurrent = 6, kFootprintParent 
                       kParentSteer = 12, kTargetDx = 13, kTargetDy = 14, kTargetCos = 15,
                       kTargetSin = 16, kRouteDelta = 17, kRouteToGo = 18;
 
-// np.clip(v, lo, hi) of a float64 (NaN stays NaN, as there).
-double clip(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
-float clip(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
+// np.clip(v, lo, hi) = min(max(v, lo), hi) with numpy's max (a > b ? a : b) and min, so a zero
+// keeps the sign numpy gives it; branch-free (maxsd / minsd). Values are never NaN here: the
+// binding refuses non-finite input.
+template <typename T>
+T clip(T v, T lo, T hi) {
+    const T lower = v > lo ? v : lo;
+    return lower < hi ? lower : hi;
+}
 
 // The crop's points in the ego frame: cell centres (float64, and as float32) and the supersample
-// points (float32), row-major; row 0 ahead (x), column 0 on the left (y).
+// points (float32), row-major; row 0 ahead (x), column 0 on the left (y); and a scratch row of
+// the cells' obstacle bits.
 struct Cells {
+    std::size_t n = 0, s = 0;
+    double r = 0.0;
     std::vector<double> x, y;
     std::vector<float> x32, y32, sub_x, sub_y;
+    std::vector<std::uint8_t> bits;
 
-    Cells(std::size_t n, double r, std::size_t s) {
+    void build(std::size_t n_, double r_, std::size_t s_) {
+        n = n_, r = r_, s = s_;
         const std::size_t count = n * n;
         std::vector<double> e(n), sub(s);
         // (n / 2 - np.arange(n) - 0.5) * r and ((np.arange(s) + 0.5) / s - 0.5) * r
         for (std::size_t i = 0; i < n; ++i) e[i] = (static_cast<double>(n) / 2.0 - i - 0.5) * r;
         for (std::size_t a = 0; a < s; ++a) sub[a] = ((a + 0.5) / static_cast<double>(s) - 0.5) * r;
-        x.resize(count), y.resize(count), x32.resize(count), y32.resize(count);
+        x.resize(count), y.resize(count), x32.resize(count), y32.resize(count), bits.resize(count);
         sub_x.resize(count * s * s), sub_y.resize(count * s * s);
         for (std::size_t i = 0; i < n; ++i) {
             for (std::size_t j = 0; j < n; ++j) {
@@ -54,6 +64,16 @@ struct Cells {
         }
     }
 };
+
+// The calling thread's cells, rebuilt only when the crop changes: a render allocates nothing.
+Cells& cells_for(const Config& config) {
+    thread_local Cells cells;
+    if (cells.n != config.grid_size || cells.r != config.resolution_m ||
+        cells.s != config.supersample) {
+        cells.build(config.grid_size, config.resolution_m, config.supersample);
+    }
+    return cells;
+}
 
 // to_ego: `other` in the frame of a pose with cos c, sin s.
 Pose to_ego(const double* pose, double c, double s, const double* other) {
@@ -78,14 +98,14 @@ void footprint(const Cells& cells, const Vehicle& v, const Pose& rel, float* pla
         const float gx = cells.x32[p], gy = cells.y32[p];
         const float u = c32 * gx + s32 * gy - u0;
         const float w = c32 * gy - s32 * gx - v0;
-        plane[p] = (std::fabs(u) <= half_length && std::fabs(w) <= half_width) ? 1.0f : 0.0f;
+        plane[p] = static_cast<float>((std::fabs(u) <= half_length) & (std::fabs(w) <= half_width));
     }
 }
 
 // _static_layers: the five obstacle planes (nearest raster cell of each sample point, OR-ed over
 // a cell's samples) and out_of_bounds (exact test of the cell centres, in float32).
-void static_layers(const Cells& cells, std::size_t ss, const Scene& scene, const double* pose,
-                   double c, double s, float* out) {
+void static_layers(Cells& cells, std::size_t ss, const Scene& scene, const double* pose, double c,
+                   double s, float* out) {
     const Raster& r = scene.raster;
     const double inv_r = 1.0 / r.resolution_m;
     const auto col0 = static_cast<float>((pose[0] - r.x0_m) * inv_r);
@@ -94,20 +114,24 @@ void static_layers(const Cells& cells, std::size_t ss, const Scene& scene, const
     // np.clip(f + 1.0, 0.0, n + 1.0).astype(np.int32): the padded cell, the border beyond.
     const auto col_max = static_cast<float>(static_cast<double>(r.cols - 2) + 1.0);
     const auto row_max = static_cast<float>(static_cast<double>(r.rows - 2) + 1.0);
+    const auto cols = static_cast<std::int32_t>(r.cols);
     const std::size_t count = cells.x32.size();
+    std::uint8_t* bits = cells.bits.data();
     for (std::size_t p = 0; p < count; ++p) {
-        std::uint8_t bits = 0;
+        std::uint8_t cell = 0;
         for (std::size_t q = p * ss; q < (p + 1) * ss; ++q) {
             const float sx = cells.sub_x[q], sy = cells.sub_y[q];
             const float fx = col0 + cr * sx - sr * sy;
             const float fy = row0 + sr * sx + cr * sy;
-            const auto jj = static_cast<std::size_t>(clip(fx + 1.0f, 0.0f, col_max));
-            const auto ii = static_cast<std::size_t>(clip(fy + 1.0f, 0.0f, row_max));
-            bits |= r.padded[ii * r.cols + jj];
+            const auto jj = static_cast<std::int32_t>(clip(fx + 1.0f, 0.0f, col_max));
+            const auto ii = static_cast<std::int32_t>(clip(fy + 1.0f, 0.0f, row_max));
+            cell |= r.padded[ii * cols + jj];
         }
-        for (std::size_t k = 0; k < kObstacleKinds; ++k) {
-            out[k * count + p] = static_cast<float>((bits >> k) & 1u);
-        }
+        bits[p] = cell;
+    }
+    for (std::size_t k = 0; k < kObstacleKinds; ++k) {
+        float* plane = out + k * count;
+        for (std::size_t p = 0; p < count; ++p) plane[p] = static_cast<float>((bits[p] >> k) & 1u);
     }
     const Bounds& b = scene.bounds;
     const auto x_min = static_cast<float>(b.x_min_m), x_max = static_cast<float>(b.x_max_m);
@@ -119,32 +143,50 @@ void static_layers(const Cells& cells, std::size_t ss, const Scene& scene, const
         const float gx = cells.x32[p], gy = cells.y32[p];
         const float cx = px + c32 * gx - s32 * gy;
         const float cy = py + s32 * gx + c32 * gy;
-        const bool inside = cx >= x_min && cx <= x_max && cy >= y_min && cy <= y_max;
-        oob[p] = inside ? 0.0f : 1.0f;
+        oob[p] = static_cast<float>(!((cx >= x_min) & (cx <= x_max) & (cy >= y_min) & (cy <= y_max)));
     }
 }
 
-// GridHeuristic.lookup: the nearest node's distance less one diagonal spacing, at least 0.
-double route_lookup(const RouteGrid& g, double x, double y) {
-    const double inv = 1.0 / g.resolution_m;
-    const double ix = clip(std::nearbyint((x - g.origin_x_m) * inv), 0.0, g.nx - 1.0);
-    const double iy = clip(std::nearbyint((y - g.origin_y_m) * inv), 0.0, g.ny - 1.0);
-    const double d = g.distance_yx_m[static_cast<std::size_t>(iy) * g.nx +
-                                     static_cast<std::size_t>(ix)];
-    return std::max(d - g.resolution_m * std::sqrt(2.0), 0.0);
+// np.clip(np.rint(v), 0, hi) for an integer hi < 2**52, without a libm call: v + 2**52 rounds
+// to the nearest integer, ties to even, as rint does; anything below 1/2 clips to 0.
+double node(double v, double hi) {
+    if (!(v > 0.0)) return 0.0;
+    if (v >= hi) return hi;
+    constexpr double kShift = 4503599627370496.0;  // 2**52
+    return (v + kShift) - kShift;
 }
+
+// GridHeuristic.lookup: the nearest node's distance less one diagonal spacing, at least 0; its
+// constants worked out once per node, not per cell.
+struct RouteLookup {
+    const RouteGrid& g;
+    const double inv = 1.0 / g.resolution_m;
+    const double x_max = g.nx - 1.0, y_max = g.ny - 1.0;
+    const double spacing = g.resolution_m * std::sqrt(2.0);
+
+    double operator()(double x, double y) const {
+        const auto ix = static_cast<std::size_t>(node((x - g.origin_x_m) * inv, x_max));
+        const auto iy = static_cast<std::size_t>(node((y - g.origin_y_m) * inv, y_max));
+        return std::max(g.distance_yx_m[iy * g.nx + ix] - spacing, 0.0);
+    }
+};
 
 // _route_layers: route_delta at every cell centre (float64 world points), route_to_go constant.
 void route_layers(const Cells& cells, const RouteGrid& grid, double scale, const double* pose,
                   double c, double s, float* out) {
     const std::size_t count = cells.x.size();
-    const double d_node = route_lookup(grid, pose[0], pose[1]);
+    const RouteLookup lookup{grid};
+    const double d_node = lookup(pose[0], pose[1]);
     float* delta = out + kRouteDelta * count;
-    for (std::size_t p = 0; p < count; ++p) {
-        const double gx = cells.x[p], gy = cells.y[p];
-        const double d = route_lookup(grid, pose[0] + c * gx - s * gy, pose[1] + s * gx + c * gy);
-        const double v = std::isfinite(d) && std::isfinite(d_node) ? (d - d_node) / scale : 1.0;
-        delta[p] = static_cast<float>(clip(v, -1.0, 1.0));
+    if (std::isfinite(d_node)) {
+        for (std::size_t p = 0; p < count; ++p) {
+            const double gx = cells.x[p], gy = cells.y[p];
+            const double d = lookup(pose[0] + c * gx - s * gy, pose[1] + s * gx + c * gy);
+            const double v = std::isfinite(d) ? (d - d_node) / scale : 1.0;
+            delta[p] = static_cast<float>(clip(v, -1.0, 1.0));
+        }
+    } else {
+        fill(delta, count, 1.0f);  // no route from the node: 1 everywhere
     }
     const double to_go = std::isfinite(d_node) ? d_node / (2.0 * scale) : 1.0;
     fill(out + kRouteToGo * count, count, static_cast<float>(clip(to_go, 0.0, 1.0)));
@@ -154,7 +196,7 @@ void route_layers(const Cells& cells, const RouteGrid& grid, double scale, const
 
 void render(const Config& config, const Scene* scenes, const RouteGrid* routes, const Nodes& nodes,
             float* out) {
-    const Cells cells(config.grid_size, config.resolution_m, config.supersample);
+    Cells& cells = cells_for(config);
     const std::size_t count = cells.x.size();
     const std::size_t ss = config.supersample * config.supersample;
     const std::size_t stride = (config.route ? kRouteChannels : kChannels) * count;

@@ -73,8 +73,8 @@ struct Nodes {
     const double* parent_steer_rad;
 };
 
-// Writes every element of out [count, C, grid_size, grid_size]; allocates only the crop's cell
-// coordinates (H * W * s * s floats), once per call.
+// Writes every element of out [count, C, grid_size, grid_size]. The crop's cell coordinates are
+// kept per thread from call to call (rebuilt when the crop changes), so a render allocates nothing.
 void render(const Config& config, const Scene* scenes, const RouteGrid* routes, const Nodes& nodes,
             float* out);
 

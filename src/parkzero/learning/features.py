@@ -324,7 +324,10 @@ class FeatureRenderer:
         if hit is not None and (hit[0] is scenario or hit[0] == scenario):
             self._routes.move_to_end(key)
             return hit
-        grid = build_grid_heuristic(scenario, target_xy, self.config.route_resolution_m)
+        # Built for the target rounded to the key's 0.1 mm, so every target under one key gets
+        # the same grid (np.round, as the key's grid was always built).
+        target = np.round(np.asarray(target_xy, dtype=float)[:2], 4)
+        grid = build_grid_heuristic(scenario, target, self.config.route_resolution_m)
         core_grid = (grid.distance_yx_m, grid.origin_x_m, grid.origin_y_m, grid.resolution_m)
         entry = (scenario, grid, core_grid)
         self._routes[key] = entry
@@ -337,12 +340,12 @@ class FeatureRenderer:
     ) -> tuple[list[tuple], np.ndarray]:
         """The core's route grids of a batch and each node's index into them: one grid per scene
         and target, the target rounded to 0.1 mm (the cache's key)."""
-        keys = np.round(target[:, :2], 4)
-        # One scene and one target is the rule (a planning search, a lockstep scene): np.unique
-        # over rows would cost more than rendering a single node.
-        if len(scenes) == 1 and bool(np.all(keys == keys[0])):
-            return [self._route_entry(scenes[0], keys[0])[2]], np.zeros(len(keys), np.int64)
-        rows = np.column_stack([scene_index, keys])
+        xy = target[:, :2]
+        # One scene and one target is the rule (a planning search, a lockstep scene): rounding
+        # and np.unique over rows would cost more than rendering a single node.
+        if len(scenes) == 1 and (len(xy) == 1 or bool((xy == xy[0]).all())):
+            return [self._route_entry(scenes[0], xy[0])[2]], np.zeros(len(xy), np.int64)
+        rows = np.column_stack([scene_index, np.round(xy, 4)])
         unique, index = np.unique(rows, axis=0, return_inverse=True)
         grids = [self._route_entry(scenes[int(k)], key)[2] for k, *key in unique]
         return grids, index.reshape(-1)
