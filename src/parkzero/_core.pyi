@@ -28,3 +28,34 @@ def grid_blocked(
     threshold_m: float,
 ) -> np.ndarray: ...
 def grid_distances(blocked: Any, target: int, resolution_m: float) -> np.ndarray: ...
+
+FEATURE_CHANNELS: tuple[str, ...]
+
+def render_features(
+    out: np.ndarray,
+    scenes: Sequence[
+        tuple[
+            np.ndarray,
+            float,
+            float,
+            float,
+            tuple[float, float, float, float],
+            tuple[float, float, float, float, float],
+        ]
+    ],
+    scene_index: Any,
+    pose: Any,
+    parent_pose: Any,
+    target_pose: Any,
+    gear: Any,
+    steer_rad: Any,
+    parent_gear: Any,
+    parent_steer_rad: Any,
+    *,
+    resolution_m: float,
+    supersample: int,
+    target_scale_m: float,
+    routes: Sequence[tuple[np.ndarray, float, float, float]] | None = None,
+    route_index: Any = None,
+    route_scale_m: float = 1.0,
+) -> None: ...

@@ -10,7 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from parkzero.learning.features import CHANNEL_NAMES, OBSTACLE_KINDS, ROUTE_CHANNELS, FeatureRenderer
+from parkzero.learning.features import (
+    CHANNEL_NAMES,
+    OBSTACLE_KINDS,
+    ROUTE_CHANNELS,
+    FeatureRenderer,
+)
 from parkzero.planning.mcts.evaluators import NodeBatch
 from parkzero.scenario import Scenario
 from parkzero.vehicle import VehicleParams

@@ -1,9 +1,12 @@
+import dataclasses
 import math
 
 import numpy as np
 import pytest
+from features_reference import ReferenceRenderer
 from learning_helpers import make_scenario, square
 
+from parkzero import _core
 from parkzero.learning.features import (
     CHANNEL_NAMES,
     ROUTE_CHANNELS,
@@ -12,7 +15,8 @@ from parkzero.learning.features import (
     rasterise_scenario,
 )
 from parkzero.planning.mcts.evaluators import NodeBatch
-from parkzero.scenario import Bounds, Obstacle, ObstacleKind, Pose, Scenario
+from parkzero.scenario import Bounds, Obstacle, ObstacleKind, ParkingKind, Pose, Scenario
+from parkzero.scenario.generator import generate
 from parkzero.vehicle import VehicleParams, footprint_corners
 
 CH = {name: i for i, name in enumerate(CHANNEL_NAMES + ROUTE_CHANNELS)}
@@ -306,3 +310,160 @@ def test_route_planes_point_downhill_round_obstacles_to_the_target():
     assert delta[16 - 6, 4] < -0.1 and delta[16 - 6, 27] < -0.1  # (5.5, +-11.5) m
     # Cached: the same scene and target build one grid.
     assert renderer.route_grid(scene, target[:2]) is grid
+
+
+# ---------------------------------------------------------------------------- the compiled render
+# The shipped model's input (conf/train.yaml: 32 x 32 at 1 m), the default one (64 x 64 at 0.5 m),
+# and one with supersampling, no dilation and no route planes.
+CONFIGS = {
+    "shipped": FeatureConfig(grid_size=32, resolution_m=1.0),
+    "default": FeatureConfig(),
+    "supersampled": FeatureConfig(
+        grid_size=16, resolution_m=0.75, supersample=3, dilate_cells=0, route=False
+    ),
+}
+
+
+def _scene_nodes(scenes, n: int, rng) -> NodeBatch:
+    """n nodes over scenes: poses anywhere in and up to 4 m beyond the bounds (crops that leave
+    them), parents near them, targets the goal or the start (often off the crop), roots (gear 0,
+    the parent the node itself) among them."""
+    index = rng.integers(0, len(scenes), n)
+    pose, target = np.empty((n, 3)), np.empty((n, 3))
+    for i, k in enumerate(index):
+        sc = scenes[k]
+        b = sc.bounds
+        pose[i] = (
+            rng.uniform(b.x_min_m - 4, b.x_max_m + 4),
+            rng.uniform(b.y_min_m - 4, b.y_max_m + 4),
+            rng.uniform(-4, 4),
+        )
+        end = sc.goal if rng.random() < 0.6 else sc.start
+        target[i] = (end.x_m, end.y_m, end.yaw_rad)
+    parent = pose + rng.normal(0, 1.0, pose.shape)
+    gear = rng.choice([-1, 0, 1], n)
+    parent[gear == 0] = pose[gear == 0]
+    return NodeBatch(
+        tuple(scenes),
+        index,
+        pose,
+        parent,
+        target,
+        gear.astype(np.int8),
+        rng.uniform(-1.0, 1.0, n).astype(np.float32),  # beyond max_steer: clipped
+        rng.choice([-1, 1], n).astype(np.int8),
+        rng.uniform(-0.75, 0.75, n),
+    )
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and np.array_equal(a.view(np.uint32), b.view(np.uint32))
+
+
+def test_core_channel_order_is_the_python_one():
+    assert _core.FEATURE_CHANNELS == CHANNEL_NAMES + ROUTE_CHANNELS
+
+
+@pytest.mark.parametrize("layout", ["aisle", "lot"])
+@pytest.mark.parametrize("config", list(CONFIGS))
+def test_compiled_render_equals_the_numpy_oracle_bit_for_bit(layout, config):
+    cfg = CONFIGS[config]
+    scenes = [
+        generate(kind, level, "val", 0, layout=layout)
+        for kind in ParkingKind
+        for level in ("normal", "complex", "extreme")
+    ]
+    rng = np.random.default_rng(7)
+    renderer, oracle = FeatureRenderer(cfg), ReferenceRenderer(cfg)
+    batch = _scene_nodes(scenes, 48, rng)
+    x, y = renderer.render(batch), oracle.render(batch)
+    assert _same_bits(x, y)
+    # The nodes cover what the planes must get right: obstacles, both sides of the bounds,
+    # roots, distinct targets per scene (several route grids), and targets off the crop.
+    assert x[:, : len(ObstacleKind)].any() and x[:, CH["out_of_bounds"]].any()
+    assert not x[:, CH["out_of_bounds"]].all()
+    assert (np.asarray(batch.gear) == 0).any()
+    assert not x[:, CH["footprint_target"]].any(axis=(1, 2)).all()
+    # One node at a time (the planning search's batch) gives the same planes.
+    per_node = [f.name for f in dataclasses.fields(NodeBatch)][1:]  # all but scenes
+    for i in range(3):
+        one = NodeBatch(batch.scenes, *(getattr(batch, name)[i : i + 1] for name in per_node))
+        assert _same_bits(renderer.render(one), x[i : i + 1])
+
+
+def test_route_planes_of_a_scene_with_several_targets_use_each_target_grid(cluttered_scenario):
+    cfg = CONFIGS["shipped"]
+    renderer, oracle = FeatureRenderer(cfg), ReferenceRenderer(cfg)
+    pose = np.array([[0.0, 0.0, 0.0]] * 3)
+    target = np.array([[8.0, 0.0, 0.0], [-8.0, 6.0, 0.0], [8.00001, 0.0, 0.0]])
+    batch = _batch([cluttered_scenario], [0, 0, 0], pose, target=target)
+    x = renderer.render(batch)
+    assert _same_bits(x, oracle.render(batch))
+    delta = x[:, CH["route_delta"]]
+    assert not np.array_equal(delta[0], delta[1])  # another target, another slope
+    assert np.array_equal(delta[0], delta[2])  # within the 0.1 mm key: the same grid
+
+
+def test_render_into_fills_the_callers_buffer_in_place(open_scenario, cluttered_scenario):
+    renderer = FeatureRenderer(CONFIGS["shipped"])
+    batch = _batch(
+        [open_scenario, cluttered_scenario], [1, 0, 1], [[0, 0, 0], [1, 2, 0.5], [3, -1, 2]]
+    )
+    out = np.full((3, *renderer.shape), np.nan, dtype=np.float32)
+    address = out.ctypes.data
+    renderer.render_into(batch, out)
+    assert out.ctypes.data == address and not np.isnan(out).any()
+    assert _same_bits(out, renderer.render(batch))
+    assert _same_bits(out, ReferenceRenderer(CONFIGS["shipped"]).render(batch))
+    empty = renderer.render(_batch([open_scenario], [], np.zeros((0, 3))))
+    assert empty.shape == (0, *renderer.shape)
+
+
+@pytest.mark.parametrize(
+    ("make", "error", "message"),
+    [
+        (lambda s: np.zeros(s, np.float64), TypeError, "out must be a float32 array, got dtype float64"),
+        (lambda s: np.zeros((s[0], 17, *s[2:]), np.float32), ValueError, r"out must have shape \[N, 19, H, H\]"),
+        (lambda s: np.zeros((*s[:3], s[3] + 2), np.float32), ValueError, "out must have shape"),
+        (lambda s: np.zeros(s[1:], np.float32), ValueError, "out must have shape"),
+        (lambda s: np.zeros((*s[:3], 2 * s[3]), np.float32)[..., ::2], ValueError, "out must be C-contiguous"),
+        (lambda s: np.asfortranarray(np.zeros(s, np.float32)), ValueError, "out must be C-contiguous"),
+    ],
+)  # fmt: skip
+def test_malformed_buffers_are_refused_with_the_reason(open_scenario, make, error, message):
+    renderer = FeatureRenderer(CONFIGS["shipped"])
+    batch = _batch([open_scenario], [0, 0], [[0, 0, 0], [1, 0, 0]])
+    out = make((2, *renderer.shape))
+    with pytest.raises(error, match=message):
+        renderer.render_into(batch, out)
+    # More rows than nodes is a shape error too, and a read-only buffer is refused.
+    with pytest.raises(ValueError, match=r"out must have shape \[N, 19, H, H\] with N = 2 nodes"):
+        renderer.render_into(batch, np.zeros((3, *renderer.shape), np.float32))
+    read_only = np.zeros((2, *renderer.shape), np.float32)
+    read_only.flags.writeable = False
+    with pytest.raises(ValueError, match="out must be writeable"):
+        renderer.render_into(batch, read_only)
+
+
+def test_bad_node_and_scene_inputs_name_the_field(open_scenario):
+    renderer = FeatureRenderer(CONFIGS["shipped"])
+    out = np.zeros((1, *renderer.shape), np.float32)
+    with pytest.raises(ValueError, match=r"pose must be finite; element 1 holds nan"):
+        renderer.render_into(_batch([open_scenario], [0], [0, np.nan, 0], target=[8, 0, 0]), out)
+    with pytest.raises(ValueError, match=r"target_pose must have shape \[1, 3\]"):
+        renderer.render_into(
+            NodeBatch((open_scenario,), np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)),
+                      np.zeros((2, 3)), np.ones(1), np.zeros(1), np.ones(1), np.zeros(1)),
+            out,
+        )  # fmt: skip
+    scene = renderer._scene_entry(open_scenario)[2]
+    nodes = [np.zeros((1, 3))] * 3 + [np.zeros(1)] * 4
+    keywords = dict(resolution_m=1.0, supersample=1, target_scale_m=20.0)
+    small = np.zeros((1, 17, 32, 32), np.float32)
+    with pytest.raises(ValueError, match=r"scene_index\[0\] = 1 is not in \[0, 1\)"):
+        _core.render_features(small, [scene], np.ones(1), *nodes, **keywords)
+    bad = (*scene[:4], (0.0, 1.0, 0.0, np.inf), scene[5])
+    with pytest.raises(ValueError, match=r"scenes\[0\] y_max_m must be finite"):
+        _core.render_features(small, [bad], np.zeros(1), *nodes, **keywords)
+    with pytest.raises(ValueError, match="supersample must be >= 1"):
+        _core.render_features(small, [scene], np.zeros(1), *nodes, **{**keywords, "supersample": 0})

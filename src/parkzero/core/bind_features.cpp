@@ -34,8 +34,8 @@ std::string shape_of(const py::array& a) {
 // Messages are built only on failure: a render of one node is a few microseconds.
 [[noreturn]] void fail(const char* group, std::size_t k, const char* field, const char* must,
                        double v) {
-    throw py::value_error(std::string(group) + "[" + std::to_string(k) + "] " + field + " must be " +
-                          must + ", got " + std::to_string(v));
+    throw py::value_error(std::string(group) + "[" + std::to_string(k) + "] " + field +
+                          " must be " + must + ", got " + std::to_string(v));
 }
 
 double finite(double v, const char* group, std::size_t k, const char* field) {
@@ -57,7 +57,8 @@ double positive(double v, const char* name) {
 }
 
 // A per-node array of float64: shape [count] (columns 0) or [count, columns], all finite.
-Floats node_floats(const py::handle& obj, const char* name, py::ssize_t count, py::ssize_t columns) {
+Floats node_floats(const py::handle& obj, const char* name, py::ssize_t count,
+                   py::ssize_t columns) {
     Floats a = Floats::ensure(obj);
     if (!a) {
         PyErr_Clear();
@@ -101,23 +102,50 @@ Indices node_indices(const py::handle& obj, const char* name, py::ssize_t count,
     return a;
 }
 
+// group[k] as a tuple of `size` items, laid out as `layout` says.
+py::tuple tuple_of(const py::handle& obj, std::size_t size, const char* group, std::size_t k,
+                   const char* layout) {
+    if (!py::isinstance<py::tuple>(obj) || py::len(obj) != size) {
+        throw py::value_error(std::string(group) + "[" + std::to_string(k) +
+                              "] must be a tuple " + layout);
+    }
+    return py::reinterpret_borrow<py::tuple>(obj);
+}
+
+// group[k]'s array item: 2-D, at least min_side on each side, else `what` is the message.
+template <typename Array>
+Array grid_of(const py::handle& obj, py::ssize_t min_side, const char* group, std::size_t k,
+              const char* what) {
+    Array a = Array::ensure(obj);
+    if (!a || a.ndim() != 2 || a.shape(0) < min_side || a.shape(1) < min_side) {
+        PyErr_Clear();
+        throw py::value_error(std::string(group) + "[" + std::to_string(k) + "] " + what);
+    }
+    return a;
+}
+
+// A scene-aligned array's shape and where it lies: items 1-3 of its tuple, (x0, y0, resolution).
+struct Placed {
+    std::size_t rows, cols;
+    double x0, y0, resolution;
+};
+
+Placed placed(const py::array& a, const py::tuple& t, const char* group, std::size_t k,
+              const char* x0, const char* y0) {
+    return {static_cast<std::size_t>(a.shape(0)), static_cast<std::size_t>(a.shape(1)),
+            finite(t[1].cast<double>(), group, k, x0), finite(t[2].cast<double>(), group, k, y0),
+            positive(t[3].cast<double>(), group, k, "resolution_m")};
+}
+
 // scenes[k]: (padded_yx uint8 [ny + 2, nx + 2], x0_m, y0_m, resolution_m,
 //  (x_min_m, x_max_m, y_min_m, y_max_m),
 //  (wheelbase_m, front_overhang_m, rear_overhang_m, width_m, max_steer_rad))
 features::Scene scene_of(const py::handle& obj, std::size_t k, std::vector<Bits>& held) {
     constexpr const char* g = "scenes";
-    if (!py::isinstance<py::tuple>(obj) || py::len(obj) != 6) {
-        throw py::value_error("scenes[" + std::to_string(k) +
-                              "] must be a tuple (padded_yx, x0_m, y0_m, resolution_m, bounds, "
-                              "vehicle)");
-    }
-    const auto t = py::reinterpret_borrow<py::tuple>(obj);
-    Bits padded = Bits::ensure(t[0]);
-    if (!padded || padded.ndim() != 2 || padded.shape(0) < 3 || padded.shape(1) < 3) {
-        PyErr_Clear();
-        throw py::value_error("scenes[" + std::to_string(k) +
-                              "] padded_yx must be a uint8 array [ny + 2, nx + 2], ny, nx >= 1");
-    }
+    const py::tuple t =
+        tuple_of(obj, 6, g, k, "(padded_yx, x0_m, y0_m, resolution_m, bounds, vehicle)");
+    Bits padded = grid_of<Bits>(t[0], 3, g, k,
+                                "padded_yx must be a uint8 array [ny + 2, nx + 2], ny, nx >= 1");
     const auto b = t[4].cast<std::array<double, 4>>();
     const auto v = t[5].cast<std::array<double, 5>>();
     const features::Bounds bounds{finite(b[0], g, k, "x_min_m"), finite(b[1], g, k, "x_max_m"),
@@ -126,12 +154,8 @@ features::Scene scene_of(const py::handle& obj, std::size_t k, std::vector<Bits>
         positive(v[0], g, k, "wheelbase_m"), finite(v[1], g, k, "front_overhang_m"),
         finite(v[2], g, k, "rear_overhang_m"), positive(v[3], g, k, "width_m"),
         positive(v[4], g, k, "max_steer_rad")};
-    const features::Raster raster{padded.data(),
-                                  static_cast<std::size_t>(padded.shape(0)),
-                                  static_cast<std::size_t>(padded.shape(1)),
-                                  finite(t[1].cast<double>(), g, k, "x0_m"),
-                                  finite(t[2].cast<double>(), g, k, "y0_m"),
-                                  positive(t[3].cast<double>(), g, k, "resolution_m")};
+    const Placed at = placed(padded, t, g, k, "x0_m", "y0_m");
+    const features::Raster raster{padded.data(), at.rows, at.cols, at.x0, at.y0, at.resolution};
     held.push_back(std::move(padded));
     return {raster, bounds, vehicle};
 }
@@ -139,24 +163,12 @@ features::Scene scene_of(const py::handle& obj, std::size_t k, std::vector<Bits>
 // routes[k]: (distance_yx_m float64 [ny, nx], origin_x_m, origin_y_m, resolution_m)
 features::RouteGrid route_of(const py::handle& obj, std::size_t k, std::vector<Floats>& held) {
     constexpr const char* g = "routes";
-    if (!py::isinstance<py::tuple>(obj) || py::len(obj) != 4) {
-        throw py::value_error("routes[" + std::to_string(k) +
-                              "] must be a tuple (distance_yx_m, origin_x_m, origin_y_m, "
-                              "resolution_m)");
-    }
-    const auto t = py::reinterpret_borrow<py::tuple>(obj);
-    Floats d = Floats::ensure(t[0]);
-    if (!d || d.ndim() != 2 || d.size() < 1) {
-        PyErr_Clear();
-        throw py::value_error("routes[" + std::to_string(k) +
-                              "] distance_yx_m must be a non-empty float array [ny, nx]");
-    }
-    const features::RouteGrid grid{d.data(),
-                                   static_cast<std::size_t>(d.shape(0)),
-                                   static_cast<std::size_t>(d.shape(1)),
-                                   finite(t[1].cast<double>(), g, k, "origin_x_m"),
-                                   finite(t[2].cast<double>(), g, k, "origin_y_m"),
-                                   positive(t[3].cast<double>(), g, k, "resolution_m")};
+    const py::tuple t =
+        tuple_of(obj, 4, g, k, "(distance_yx_m, origin_x_m, origin_y_m, resolution_m)");
+    Floats d =
+        grid_of<Floats>(t[0], 1, g, k, "distance_yx_m must be a non-empty float array [ny, nx]");
+    const Placed at = placed(d, t, g, k, "origin_x_m", "origin_y_m");
+    const features::RouteGrid grid{d.data(), at.rows, at.cols, at.x0, at.y0, at.resolution};
     held.push_back(std::move(d));
     return grid;
 }
@@ -176,16 +188,24 @@ void render_features(py::array out, const py::list& scenes, const py::handle& sc
         throw py::type_error("out must be a float32 array, got dtype " +
                              py::str(out.dtype()).cast<std::string>());
     }
-    if (out.ndim() != 4 || out.shape(1) != static_cast<py::ssize_t>(channels) ||
-        out.shape(2) != out.shape(3) || out.shape(2) < 4 || out.shape(2) % 2) {
+    // N, the node count, is pose's: the other per-node arrays and out's rows must match it.
+    const Floats probe = Floats::ensure(pose);
+    if (!probe || probe.ndim() != 2 || probe.shape(1) != 3) {
+        PyErr_Clear();
+        throw py::value_error("pose must be an array of poses [N, 3] (x_m, y_m, yaw_rad)");
+    }
+    const py::ssize_t count = probe.shape(0);
+    if (out.ndim() != 4 || out.shape(0) != count ||
+        out.shape(1) != static_cast<py::ssize_t>(channels) || out.shape(2) != out.shape(3) ||
+        out.shape(2) < 4 || out.shape(2) % 2) {
         throw py::value_error("out must have shape [N, " + std::to_string(channels) +
-                              ", H, H] with H even and >= 4, got " + shape_of(out));
+                              ", H, H] with N = " + std::to_string(count) +
+                              " nodes and H even and >= 4, got " + shape_of(out));
     }
     if (!(out.flags() & py::array::c_style)) {
         throw py::value_error("out must be C-contiguous");
     }
     if (!out.writeable()) throw py::value_error("out must be writeable");
-    const py::ssize_t count = out.shape(0);
     positive(resolution_m, "resolution_m");
     positive(target_scale_m, "target_scale_m");
     if (supersample < 1) {
@@ -198,6 +218,15 @@ void render_features(py::array out, const py::list& scenes, const py::handle& sc
     for (std::size_t k = 0; k < scenes.size(); ++k) {
         scene_list.push_back(scene_of(scenes[k], k, held_rasters));
     }
+    const Indices scene_rows = node_indices(scene_index, "scene_index", count, scene_list.size());
+    const Floats p = node_floats(probe, "pose", count, 3);
+    const Floats pp = node_floats(parent_pose, "parent_pose", count, 3);
+    const Floats tp = node_floats(target_pose, "target_pose", count, 3);
+    const Floats g = node_floats(gear, "gear", count, 0);
+    const Floats st = node_floats(steer_rad, "steer_rad", count, 0);
+    const Floats pg = node_floats(parent_gear, "parent_gear", count, 0);
+    const Floats ps = node_floats(parent_steer_rad, "parent_steer_rad", count, 0);
+
     std::vector<Floats> held_routes;
     std::vector<features::RouteGrid> route_list;
     Indices route_rows;
@@ -207,15 +236,6 @@ void render_features(py::array out, const py::list& scenes, const py::handle& sc
         }
         route_rows = node_indices(route_index, "route_index", count, route_list.size());
     }
-    const Indices scene_rows = node_indices(scene_index, "scene_index", count, scene_list.size());
-    const Floats p = node_floats(pose, "pose", count, 3);
-    const Floats pp = node_floats(parent_pose, "parent_pose", count, 3);
-    const Floats tp = node_floats(target_pose, "target_pose", count, 3);
-    const Floats g = node_floats(gear, "gear", count, 0);
-    const Floats st = node_floats(steer_rad, "steer_rad", count, 0);
-    const Floats pg = node_floats(parent_gear, "parent_gear", count, 0);
-    const Floats ps = node_floats(parent_steer_rad, "parent_steer_rad", count, 0);
-
     const features::Config config{static_cast<std::size_t>(out.shape(2)), resolution_m,
                                   static_cast<std::size_t>(supersample), target_scale_m, route,
                                   route_scale_m};

@@ -143,7 +143,8 @@ void static_layers(Cells& cells, std::size_t ss, const Scene& scene, const doubl
         const float gx = cells.x32[p], gy = cells.y32[p];
         const float cx = px + c32 * gx - s32 * gy;
         const float cy = py + s32 * gx + c32 * gy;
-        oob[p] = static_cast<float>(!((cx >= x_min) & (cx <= x_max) & (cy >= y_min) & (cy <= y_max)));
+        const bool inside = (cx >= x_min) & (cx <= x_max) & (cy >= y_min) & (cy <= y_max);
+        oob[p] = static_cast<float>(!inside);
     }
 }
 

@@ -371,7 +371,9 @@ class FeatureRenderer:
         routes = route_index = None
         if cfg.route:
             target = np.asarray(batch.target_pose, dtype=float).reshape(-1, 3)
-            routes, route_index = self._route_grids(scenes, local, target) if scenes else ([], local)
+            routes, route_index = (
+                self._route_grids(scenes, local, target) if scenes else ([], local)
+            )
         _core.render_features(
             out,
             [self._scene_entry(scene)[2] for scene in scenes],
