@@ -59,3 +59,10 @@ def render_features(
     route_index: Any = None,
     route_scale_m: float = 1.0,
 ) -> None: ...
+def rasterise_obstacles(
+    bounds: tuple[float, float, float, float],
+    resolution_m: float,
+    polygons: Sequence[Any],
+    bits: Sequence[int],
+    dilate_cells: int,
+) -> np.ndarray: ...

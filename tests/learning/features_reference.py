@@ -8,6 +8,8 @@ float64 cast to float32 at the end, exactly as the core computes them.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from parkzero.learning.features import (
@@ -15,6 +17,7 @@ from parkzero.learning.features import (
     OBSTACLE_KINDS,
     ROUTE_CHANNELS,
     FeatureRenderer,
+    StaticRaster,
 )
 from parkzero.planning.mcts.evaluators import NodeBatch
 from parkzero.scenario import Scenario
@@ -49,6 +52,98 @@ def to_ego(pose: np.ndarray, other: np.ndarray) -> np.ndarray:
     dx, dy = other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1]
     dyaw = np.mod(other[:, 2] - pose[:, 2] + np.pi, 2 * np.pi) - np.pi
     return np.stack([c * dx + s * dy, -s * dx + c * dy, dyaw], axis=1)
+
+
+def _edges(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every edge of every polygon: start points [E, 2], end points [E, 2], polygon index [E]."""
+    a = np.concatenate(polygons)
+    sizes = np.array([len(v) for v in polygons])
+    first = np.cumsum(sizes) - sizes
+    following = np.arange(1, len(a) + 1)
+    following[first + sizes - 1] = first  # each polygon's last vertex closes onto its first
+    return a, a[following], np.repeat(np.arange(len(polygons)), sizes)
+
+
+def _inside_words(cx: np.ndarray, cy: np.ndarray, a, b, owner) -> np.ndarray:
+    """uint64 [ny, nx]: bit p set where cell centre (cx[j], cy[i]) lies inside polygon p, for the
+    edges a -> b of polygons owner (0 .. 63; the even-odd rule, any winding).
+
+    A scanline fill, vectorised over every edge of every polygon at once: an edge of polygon p
+    crossing row i at x toggles bit p of the cells whose centre lies strictly left of x, i.e. of
+    the first searchsorted(cx, x) cells of the row; a suffix XOR over columns applies the toggles.
+    """
+    toggles = np.zeros((len(cy), len(cx) + 1), dtype=np.uint64)
+    crosses = (a[:, 1:2] > cy) != (b[:, 1:2] > cy)  # [E, ny]; a horizontal edge crosses no row
+    edge, row = np.nonzero(crosses)
+    ax, ay, bx, by = a[edge, 0], a[edge, 1], b[edge, 0], b[edge, 1]
+    x_at = ax + (cy[row] - ay) * (bx - ax) / (by - ay)
+    col = np.searchsorted(cx, x_at, side="left")
+    np.bitwise_xor.at(
+        toggles, (row, col), np.left_shift(np.uint64(1), owner[edge].astype(np.uint64))
+    )
+    # Cell j is toggled by every crossing whose column index is > j.
+    return np.bitwise_xor.accumulate(toggles[:, :0:-1], axis=1)[:, ::-1]
+
+
+def _edge_points(a, b, owner, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points [N, 2] along the edges a -> b, <= spacing_m apart, ends included, and the polygon
+    index (owner) of each [N]."""
+    lengths = np.linalg.norm(b - a, axis=1)
+    steps = np.maximum(2, np.ceil(lengths / spacing_m).astype(np.int64) + 1)
+    rep = np.repeat(np.arange(len(a)), steps)
+    # t = i / (n - 1) as np.linspace(0, 1, n) computes it, the last point exactly 1.
+    first = np.cumsum(steps) - steps
+    i = np.arange(len(rep)) - first[rep]
+    t = i * (1.0 / (steps[rep] - 1))
+    t[first + steps - 1] = 1.0
+    return a[rep] + t[:, None] * (b - a)[rep], owner[rep]
+
+
+def reference_rasterise(
+    scenario: Scenario, resolution_m: float, dilate_cells: int = 0
+) -> StaticRaster:
+    """features.rasterise_scenario in numpy, vectorised over all polygons: the compiled
+    rasteriser's oracle."""
+    b = scenario.bounds
+    nx = max(1, math.ceil(b.width_m / resolution_m))
+    ny = max(1, math.ceil(b.height_m / resolution_m))
+    mask = np.zeros((ny, nx), dtype=np.uint8)
+    if scenario.obstacles:
+        polygons = [np.asarray(o.vertices, dtype=float) for o in scenario.obstacles]
+        bits = np.array(
+            [1 << OBSTACLE_KINDS.index(o.kind) for o in scenario.obstacles], dtype=np.uint8
+        )
+        cx = b.x_min_m + (np.arange(nx) + 0.5) * resolution_m
+        cy = b.y_min_m + (np.arange(ny) + 0.5) * resolution_m
+        a, e, owner = _edges(polygons)
+        for lo in range(0, len(polygons), 64):
+            sel = (owner >= lo) & (owner < lo + 64)
+            words = _inside_words(cx, cy, a[sel], e[sel], owner[sel] - lo)
+            chunk = bits[lo : lo + 64]
+            for bit in np.unique(chunk):
+                members = np.flatnonzero(chunk == bit).astype(np.uint64)
+                of_kind = np.bitwise_or.reduce(np.left_shift(np.uint64(1), members))
+                mask[(words & of_kind) != 0] |= bit
+        # Edges, sampled at half a cell, mark the cells they pass through.
+        pts, owner = _edge_points(a, e, owner, 0.5 * resolution_m)
+        jj = np.floor((pts[:, 0] - b.x_min_m) / resolution_m).astype(np.int64)
+        ii = np.floor((pts[:, 1] - b.y_min_m) / resolution_m).astype(np.int64)
+        ok = (jj >= 0) & (jj < nx) & (ii >= 0) & (ii < ny)
+        np.bitwise_or.at(mask, (ii[ok], jj[ok]), bits[owner[ok]])
+    padded = np.pad(mask, dilate_cells + 1)
+    if dilate_cells:
+        # Square max filter, per bit: OR of the shifted masks.
+        grown = np.zeros_like(padded)
+        d, (h, w) = dilate_cells, padded.shape
+        for di in range(-d, d + 1):
+            for dj in range(-d, d + 1):
+                grown[d + di : h - d + di, d + dj : w - d + dj] |= padded[d : h - d, d : w - d]
+        padded = grown[d:-d, d:-d]
+        # Lookups beyond the raster are clipped onto its border, so the border must stay empty
+        # (what lies outside the bounds is the out_of_bounds layer's business).
+        padded[[0, -1], :] = 0
+        padded[:, [0, -1]] = 0
+    return StaticRaster(padded, b.x_min_m, b.y_min_m, resolution_m)
 
 
 class ReferenceRenderer(FeatureRenderer):

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 import pytest
-from features_reference import ReferenceRenderer
+from features_reference import ReferenceRenderer, reference_rasterise
 from learning_helpers import make_scenario, square
 
 from parkzero import _core
@@ -278,6 +278,32 @@ def test_rasteriser_equals_the_cell_by_cell_reference_with_overlaps_and_many_pol
     sc = make_scenario("many", obstacles=obstacles)
     for r in (0.25, 0.5):
         assert np.array_equal(rasterise_scenario(sc, r).mask_yx, _reference_raster(sc, r))
+
+
+@pytest.mark.parametrize("layout", ["aisle", "lot"])
+def test_compiled_rasteriser_equals_the_numpy_one_on_generated_scenes(layout):
+    """Every level and kind, at the raster's default 0.25 m and at cells that do not divide the
+    bounds, with and without growth."""
+    for level in ("normal", "complex", "extreme"):
+        for kind in ParkingKind:
+            sc = generate(kind, level, "val", 1, layout=layout)
+            for r, grow in ((0.25, 1), (0.3, 0), (0.5, 2)):
+                got, want = rasterise_scenario(sc, r, grow), reference_rasterise(sc, r, grow)
+                assert got.padded_yx.dtype == np.uint8
+                assert np.array_equal(got.padded_yx, want.padded_yx), (sc.name, r, grow)
+                assert got.mask_yx.any()  # the scene's obstacles show
+
+
+def test_rasteriser_refuses_bad_polygons_with_the_field_named():
+    b = (0.0, 10.0, 0.0, 5.0)
+    with pytest.raises(ValueError, match=r"polygons\[1\] must be an array of vertices"):
+        _core.rasterise_obstacles(b, 0.25, [np.zeros((3, 2)), np.zeros((3, 3))], [1, 2], 1)
+    with pytest.raises(ValueError, match=r"bits\[0\] must be in \[1, 255\], got 0"):
+        _core.rasterise_obstacles(b, 0.25, [np.zeros((3, 2))], [0], 1)
+    with pytest.raises(ValueError, match="bits must hold one bit per polygon"):
+        _core.rasterise_obstacles(b, 0.25, [np.zeros((3, 2))], [], 1)
+    with pytest.raises(ValueError, match="bounds must be finite"):
+        _core.rasterise_obstacles((0.0, -1.0, 0.0, 5.0), 0.25, [], [], 1)
 
 
 def test_route_planes_point_downhill_round_obstacles_to_the_target():

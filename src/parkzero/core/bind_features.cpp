@@ -254,9 +254,64 @@ void render_features(py::array out, const py::list& scenes, const py::handle& sc
     features::render(config, scene_list.data(), route_list.data(), nodes, buffer);
 }
 
+py::array_t<std::uint8_t> rasterise_obstacles(const std::array<double, 4>& bounds,
+                                              double resolution_m, const py::list& polygons,
+                                              const std::vector<int>& bits,
+                                              py::ssize_t dilate_cells) {
+    const features::Bounds box{bounds[0], bounds[1], bounds[2], bounds[3]};
+    if (!(std::isfinite(box.x_min_m) && std::isfinite(box.x_max_m) &&
+          std::isfinite(box.y_min_m) && std::isfinite(box.y_max_m) &&
+          box.x_min_m < box.x_max_m && box.y_min_m < box.y_max_m)) {
+        throw py::value_error("bounds must be finite (x_min_m, x_max_m, y_min_m, y_max_m) with "
+                              "x_min_m < x_max_m and y_min_m < y_max_m");
+    }
+    positive(resolution_m, "resolution_m");
+    if (dilate_cells < 0) {
+        throw py::value_error("dilate_cells must be >= 0, got " + std::to_string(dilate_cells));
+    }
+    if (bits.size() != polygons.size()) {
+        throw py::value_error("bits must hold one bit per polygon: " + std::to_string(bits.size()) +
+                              " for " + std::to_string(polygons.size()));
+    }
+    for (std::size_t k = 0; k < bits.size(); ++k) {
+        if (bits[k] < 1 || bits[k] > 255) {
+            throw py::value_error("bits[" + std::to_string(k) + "] must be in [1, 255], got " +
+                                  std::to_string(bits[k]));
+        }
+    }
+    std::vector<Floats> held;  // keeps converted vertex arrays alive while the core reads them
+    std::vector<features::Polygon> shapes;
+    constexpr const char* vertices = "must be an array of vertices of shape [V, 2], V >= 1";
+    for (std::size_t k = 0; k < polygons.size(); ++k) {
+        Floats v = grid_of<Floats>(polygons[k], 1, "polygons", k, vertices);
+        if (v.shape(1) != 2) {
+            throw py::value_error("polygons[" + std::to_string(k) + "] " + vertices);
+        }
+        for (py::ssize_t n = 0; n < v.size(); ++n) finite(v.data()[n], "polygons", k, "vertex");
+        const auto bit = static_cast<std::uint8_t>(bits[k]);
+        shapes.push_back({v.data(), static_cast<std::size_t>(v.shape(0)), bit});
+        held.push_back(std::move(v));
+    }
+    const std::size_t nx = features::raster_cells(box.x_max_m - box.x_min_m, resolution_m);
+    const std::size_t ny = features::raster_cells(box.y_max_m - box.y_min_m, resolution_m);
+    py::array_t<std::uint8_t> padded(
+        {static_cast<py::ssize_t>(ny + 2), static_cast<py::ssize_t>(nx + 2)});
+    std::uint8_t* out = padded.mutable_data();
+    {
+        py::gil_scoped_release release;
+        features::rasterise(box, resolution_m, shapes.data(), shapes.size(),
+                            static_cast<std::size_t>(dilate_cells), out);
+    }
+    return padded;
+}
+
 }  // namespace
 
 void bind_features(py::module_& m) {
+    m.def("rasterise_obstacles", &rasterise_obstacles, py::arg("bounds"), py::arg("resolution_m"),
+          py::arg("polygons"), py::arg("bits"), py::arg("dilate_cells"),
+          "uint8 [ny + 2, nx + 2]: the scene's obstacle bitmask with its zero border, as "
+          "parkzero.learning.features.rasterise_scenario defines it.");
     m.def("render_features", &render_features, py::arg("out"), py::arg("scenes"),
           py::arg("scene_index"), py::arg("pose"), py::arg("parent_pose"), py::arg("target_pose"),
           py::arg("gear"), py::arg("steer_rad"), py::arg("parent_gear"),

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <vector>
 
 #include "angles.hpp"
@@ -194,6 +195,96 @@ void route_layers(const Cells& cells, const RouteGrid& grid, double scale, const
 }
 
 }  // namespace
+
+std::size_t raster_cells(double extent_m, double resolution_m) {
+    return std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(extent_m / resolution_m)));
+}
+
+void rasterise(const Bounds& bounds, double resolution_m, const Polygon* polygons,
+               std::size_t count, std::size_t dilate_cells, std::uint8_t* padded) {
+    const double r = resolution_m;
+    const std::size_t nx = raster_cells(bounds.x_max_m - bounds.x_min_m, r);
+    const std::size_t ny = raster_cells(bounds.y_max_m - bounds.y_min_m, r);
+    // The mask with a zero margin of d cells on every side, so the growth needs no bounds tests:
+    // scene cell [i, j] is mask[(i + d) * stride + j + d].
+    const std::size_t d = dilate_cells, stride = nx + 2 * d;
+    std::vector<std::uint8_t> mask((ny + 2 * d) * stride, 0);
+    const auto cell = [&](std::size_t i, std::size_t j) -> std::uint8_t& {
+        return mask[(i + d) * stride + j + d];
+    };
+    // Cell centres: b.x_min_m + (np.arange(nx) + 0.5) * resolution_m.
+    std::vector<double> cx(nx), cy(ny);
+    for (std::size_t j = 0; j < nx; ++j) cx[j] = bounds.x_min_m + (j + 0.5) * r;
+    for (std::size_t i = 0; i < ny; ++i) cy[i] = bounds.y_min_m + (i + 0.5) * r;
+    std::vector<std::size_t> cols;
+    for (std::size_t k = 0; k < count; ++k) {
+        const Polygon& poly = polygons[k];
+        const double* v = poly.xy;
+        double y_lo = v[1], y_hi = v[1];
+        for (std::size_t e = 1; e < poly.count; ++e) {
+            y_lo = std::min(y_lo, v[2 * e + 1]), y_hi = std::max(y_hi, v[2 * e + 1]);
+        }
+        // Inside: an edge crossing row i at x_at toggles the cells whose centre lies left of
+        // x_at, i.e. the first searchsorted(cx, x_at) of them; a closed polygon crosses a row an
+        // even number of times, so with the columns sorted the odd spans [c0, c1), [c2, c3) ...
+        // are the cells toggled an odd number of times. Edges cross only the rows with
+        // y_lo <= cy < y_hi.
+        const std::size_t first = std::lower_bound(cy.begin(), cy.end(), y_lo) - cy.begin();
+        const std::size_t last = std::lower_bound(cy.begin(), cy.end(), y_hi) - cy.begin();
+        for (std::size_t i = first; i < last; ++i) {
+            cols.clear();
+            for (std::size_t e = 0; e < poly.count; ++e) {
+                const double* a = v + 2 * e;
+                const double* b = v + 2 * ((e + 1) % poly.count);
+                if ((a[1] > cy[i]) == (b[1] > cy[i])) continue;
+                const double x_at = a[0] + (cy[i] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+                cols.push_back(std::lower_bound(cx.begin(), cx.end(), x_at) - cx.begin());
+            }
+            std::sort(cols.begin(), cols.end());
+            for (std::size_t c = 0; c + 1 < cols.size(); c += 2) {
+                for (std::size_t j = cols[c]; j < cols[c + 1]; ++j) cell(i, j) |= poly.bit;
+            }
+        }
+        // Edges: n = max(2, ceil(length / (r / 2)) + 1) points t = i / (n - 1), the last 1.
+        for (std::size_t e = 0; e < poly.count; ++e) {
+            const double* a = v + 2 * e;
+            const double* b = v + 2 * ((e + 1) % poly.count);
+            const double dx = b[0] - a[0], dy = b[1] - a[1];
+            const double length = std::sqrt(dx * dx + dy * dy);
+            const auto spans = static_cast<std::int64_t>(std::ceil(length / (0.5 * r)));
+            const std::int64_t steps = std::max<std::int64_t>(2, spans + 1);
+            const double step = 1.0 / static_cast<double>(steps - 1);
+            for (std::int64_t n = 0; n < steps; ++n) {
+                const double t = n == steps - 1 ? 1.0 : n * step;
+                const double jj = std::floor((a[0] + t * dx - bounds.x_min_m) / r);
+                const double ii = std::floor((a[1] + t * dy - bounds.y_min_m) / r);
+                if (jj >= 0 && jj < static_cast<double>(nx) && ii >= 0 &&
+                    ii < static_cast<double>(ny)) {
+                    cell(static_cast<std::size_t>(ii), static_cast<std::size_t>(jj)) |= poly.bit;
+                }
+            }
+        }
+    }
+    // Grown by a (2 d + 1)^2 square: the OR along rows (into wide, margin rows kept), then along
+    // columns, into the interior of the padded raster; its border stays 0.
+    std::vector<std::uint8_t> wide((ny + 2 * d) * nx, 0);
+    for (std::size_t i = 0; i < ny + 2 * d; ++i) {
+        const std::uint8_t* src = mask.data() + i * stride;
+        std::uint8_t* dst = wide.data() + i * nx;
+        for (std::size_t q = 0; q <= 2 * d; ++q) {
+            for (std::size_t j = 0; j < nx; ++j) dst[j] |= src[j + q];
+        }
+    }
+    const std::size_t cols_padded = nx + 2;
+    std::fill(padded, padded + (ny + 2) * cols_padded, std::uint8_t{0});
+    for (std::size_t i = 0; i < ny; ++i) {
+        std::uint8_t* dst = padded + (i + 1) * cols_padded + 1;
+        for (std::size_t q = 0; q <= 2 * d; ++q) {
+            const std::uint8_t* src = wide.data() + (i + q) * nx;
+            for (std::size_t j = 0; j < nx; ++j) dst[j] |= src[j];
+        }
+    }
+}
 
 void render(const Config& config, const Scene* scenes, const RouteGrid* routes, const Nodes& nodes,
             float* out) {

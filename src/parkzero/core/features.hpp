@@ -73,6 +73,24 @@ struct Nodes {
     const double* parent_steer_rad;
 };
 
+// A polygon of the scene (count >= 1 vertices [count, 2] (x, y), closed implicitly) and its
+// kind's bit in the raster.
+struct Polygon {
+    const double* xy;
+    std::size_t count;
+    std::uint8_t bit;
+};
+
+// The raster's cell counts over the bounds at resolution_m: max(1, ceil(extent / resolution_m)).
+std::size_t raster_cells(double extent_m, double resolution_m);
+
+// features.rasterise_scenario: padded [(ny + 2) * (nx + 2)] (ny, nx: raster_cells of the bounds'
+// height and width) gets, in its interior, the OR of the bits of the polygons that cover a cell's
+// centre (even-odd rule, per polygon) or whose edge, sampled every half cell, has a point in the
+// cell; then grown by a square of dilate_cells on each side; the one-cell border stays 0.
+void rasterise(const Bounds& bounds, double resolution_m, const Polygon* polygons,
+               std::size_t count, std::size_t dilate_cells, std::uint8_t* padded);
+
 // Writes every element of out [count, C, grid_size, grid_size]. The crop's cell coordinates are
 // kept per thread from call to call (rebuilt when the crop changes), so a render allocates nothing.
 void render(const Config& config, const Scene* scenes, const RouteGrid* routes, const Nodes& nodes,
