@@ -194,6 +194,37 @@ void route_layers(const Cells& cells, const RouteGrid& grid, double scale, const
     fill(out + kRouteToGo * count, count, static_cast<float>(clip(to_go, 0.0, 1.0)));
 }
 
+// One node's planes into planes [C, H, W].
+void render_node(const Config& config, Cells& cells, const Scene& scene,
+                 const RouteGrid* routes, const Nodes& nodes, std::size_t n, float* planes) {
+    const std::size_t count = cells.x.size();
+    const double scale = config.target_scale_m;
+    const double* pose = nodes.pose + 3 * n;
+    const double c = std::cos(pose[2]), s = std::sin(pose[2]);
+    static_layers(cells, config.supersample * config.supersample, scene, pose, c, s, planes);
+    const Vehicle& v = scene.vehicle;
+    footprint(cells, v, {0.0, 0.0, 0.0}, planes + kFootprintCurrent * count);
+    footprint(cells, v, to_ego(pose, c, s, nodes.parent_pose + 3 * n),
+              planes + kFootprintParent * count);
+    const Pose target = to_ego(pose, c, s, nodes.target_pose + 3 * n);
+    footprint(cells, v, target, planes + kFootprintTarget * count);
+    const double max_steer = v.max_steer_rad;
+    const auto constant = [&](std::size_t channel, double value) {
+        fill(planes + channel * count, count, static_cast<float>(value));
+    };
+    constant(kGear, clip(nodes.gear[n], -1.0, 1.0));
+    constant(kSteer, clip(nodes.steer_rad[n] / max_steer, -1.0, 1.0));
+    constant(kParentGear, clip(nodes.parent_gear[n], -1.0, 1.0));
+    constant(kParentSteer, clip(nodes.parent_steer_rad[n] / max_steer, -1.0, 1.0));
+    constant(kTargetDx, clip(target.x / scale, -1.0, 1.0));
+    constant(kTargetDy, clip(target.y / scale, -1.0, 1.0));
+    constant(kTargetCos, std::cos(target.yaw));
+    constant(kTargetSin, std::sin(target.yaw));
+    if (config.route) {
+        route_layers(cells, routes[nodes.route[n]], config.route_scale_m, pose, c, s, planes);
+    }
+}
+
 }  // namespace
 
 std::size_t raster_cells(double extent_m, double resolution_m) {
@@ -289,37 +320,9 @@ void rasterise(const Bounds& bounds, double resolution_m, const Polygon* polygon
 void render(const Config& config, const Scene* scenes, const RouteGrid* routes, const Nodes& nodes,
             float* out) {
     Cells& cells = cells_for(config);
-    const std::size_t count = cells.x.size();
-    const std::size_t ss = config.supersample * config.supersample;
-    const std::size_t stride = (config.route ? kRouteChannels : kChannels) * count;
-    const double scale = config.target_scale_m;
+    const std::size_t stride = (config.route ? kRouteChannels : kChannels) * cells.x.size();
     for (std::size_t n = 0; n < nodes.count; ++n) {
-        const Scene& scene = scenes[nodes.scene[n]];
-        const double* pose = nodes.pose + 3 * n;
-        const double c = std::cos(pose[2]), s = std::sin(pose[2]);
-        float* planes = out + n * stride;
-        static_layers(cells, ss, scene, pose, c, s, planes);
-        const Vehicle& v = scene.vehicle;
-        footprint(cells, v, {0.0, 0.0, 0.0}, planes + kFootprintCurrent * count);
-        footprint(cells, v, to_ego(pose, c, s, nodes.parent_pose + 3 * n),
-                  planes + kFootprintParent * count);
-        const Pose target = to_ego(pose, c, s, nodes.target_pose + 3 * n);
-        footprint(cells, v, target, planes + kFootprintTarget * count);
-        const double max_steer = v.max_steer_rad;
-        const auto constant = [&](std::size_t channel, double value) {
-            fill(planes + channel * count, count, static_cast<float>(value));
-        };
-        constant(kGear, clip(nodes.gear[n], -1.0, 1.0));
-        constant(kSteer, clip(nodes.steer_rad[n] / max_steer, -1.0, 1.0));
-        constant(kParentGear, clip(nodes.parent_gear[n], -1.0, 1.0));
-        constant(kParentSteer, clip(nodes.parent_steer_rad[n] / max_steer, -1.0, 1.0));
-        constant(kTargetDx, clip(target.x / scale, -1.0, 1.0));
-        constant(kTargetDy, clip(target.y / scale, -1.0, 1.0));
-        constant(kTargetCos, std::cos(target.yaw));
-        constant(kTargetSin, std::sin(target.yaw));
-        if (config.route) {
-            route_layers(cells, routes[nodes.route[n]], config.route_scale_m, pose, c, s, planes);
-        }
+        render_node(config, cells, scenes[nodes.scene[n]], routes, nodes, n, out + n * stride);
     }
 }
 
