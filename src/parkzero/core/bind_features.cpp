@@ -1,7 +1,8 @@
-// parkzero._core's feature rendering (features.hpp): render_features, which
-// parkzero.learning.features.FeatureRenderer.render_into calls with its cached scene rasters and
-// route grids. Arguments are checked here, with errors that name them; the planes are written
-// without the GIL into the caller's buffer, which is never reallocated or copied.
+// parkzero._core's feature rendering (features.hpp): rasterise_obstacles, which
+// parkzero.learning.features.rasterise_scenario calls once per scene, and render_features, which
+// FeatureRenderer.render_into calls with its cached scene rasters and route grids. Arguments are
+// checked here, with errors that name them; the planes are written without the GIL into the
+// caller's buffer, which is never reallocated or copied.
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>

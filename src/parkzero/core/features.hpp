@@ -8,7 +8,8 @@
 // Every value is computed with the operations, in the order and at the precision (float32 for the
 // crop's geometry, float64 for the constant and route planes, cast at the end) of the numpy
 // renderer this replaces (tests/learning/features_reference.py), with the same libm calls and no
-// floating-point contraction: the planes equal that renderer's bit for bit.
+// floating-point contraction: the planes equal that renderer's bit for bit, and the raster that
+// renderer's numpy rasteriser's.
 #pragma once
 
 #include <cstddef>
