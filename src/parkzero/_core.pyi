@@ -64,4 +64,40 @@ class CollisionCore:
 
 def min_polygons_signed_distance(
     field: Any, xs: Any, ys: Any, polygons: Sequence[Any]
+FEATURE_CHANNELS: tuple[str, ...]
+
+def render_features(
+    out: np.ndarray,
+    scenes: Sequence[
+        tuple[
+            np.ndarray,
+            float,
+            float,
+            float,
+            tuple[float, float, float, float],
+            tuple[float, float, float, float, float],
+        ]
+    ],
+    scene_index: Any,
+    pose: Any,
+    parent_pose: Any,
+    target_pose: Any,
+    gear: Any,
+    steer_rad: Any,
+    parent_gear: Any,
+    parent_steer_rad: Any,
+    *,
+    resolution_m: float,
+    supersample: int,
+    target_scale_m: float,
+    routes: Sequence[tuple[np.ndarray, float, float, float]] | None = None,
+    route_index: Any = None,
+    route_scale_m: float = 1.0,
+) -> None: ...
+def rasterise_obstacles(
+    bounds: tuple[float, float, float, float],
+    resolution_m: float,
+    polygons: Sequence[Any],
+    bits: Sequence[int],
+    dilate_cells: int,
 ) -> np.ndarray: ...
