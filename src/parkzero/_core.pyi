@@ -65,3 +65,66 @@ class CollisionCore:
 def min_polygons_signed_distance(
     field: Any, xs: Any, ys: Any, polygons: Sequence[Any]
 ) -> np.ndarray: ...
+
+# Planning (core/expansion.hpp, core/analytic_expansion.hpp, core/hybrid_astar.hpp, bound in
+# core/bind_planning.cpp; parkzero.planning.motions, .connection and .hybrid_astar are the
+# facades). Counts as CollisionCore's.
+def expand_motions(
+    world: CollisionCore,
+    start: Any,
+    samples: Any,
+    curvature_per_m: Any,
+    distance_m: Any,
+    shortens: bool,
+    cut_levels: int,
+    step_m: float,
+    min_step_m: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[int, int, int, int, int]]: ...
+
+class GoalConnectorCore:
+    def __init__(
+        self,
+        forward: bool,
+        dubins: bool,
+        radius_m: float,
+        max_steer_rad: float,
+        drive_gear: Any,
+        steer_rad: Any,
+        weights: tuple[float, float, float, float, float, float],
+        max_words: int,
+        spacing_m: float,
+        max_length_m: float,
+        slack_m: float,
+    ) -> None: ...
+    def connect(
+        self, world: CollisionCore, pose: Any, node_action: int, target: Any, budget: float
+    ) -> tuple[np.ndarray | None, float, tuple[int, int, int, int, int]]: ...
+    def base_cost(self, word: tuple[str, tuple[float, ...], float], node_action: int) -> float: ...
+
+def hybrid_astar_search(
+    world: CollisionCore,
+    connector: GoalConnectorCore,
+    local_samples: Any,
+    curvature_per_m: Any,
+    distance_m: Any,
+    search_gear: Any,
+    base_cost: Any,
+    length_m: Any,
+    per_m: Any,
+    cut: tuple[bool, int, float, float],
+    cells: tuple[float, int, int, bool],
+    grid: tuple[Any, float, float, float, float],
+    forward: bool,
+    h_scale: float,
+    heuristic_batch: int,
+    analytic_every: int,
+    analytic_near_goal_m: float,
+    stop_at_first_connection: bool,
+    max_expansions: int,
+    time_limit_s: float,
+    root: Any,
+    g0: float,
+    h0: float,
+    root_key: int,
+    target: Any,
+) -> dict[str, Any]: ...

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from connection_reference import GoalConnectorReference
 
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Connector, Direction
@@ -15,11 +16,11 @@ from parkzero.planning.reeds_shepp import all_words, sample_path, word_path
 from parkzero.scenario.generator import generate
 
 
-def _connector(world, direction, max_words=6, max_length_m=math.inf):
+def _connector(world, direction, max_words=6, max_length_m=math.inf, cls=GoalConnector):
     vehicle = world.scenario.vehicle
     actions = ActionSet()
     gear = np.sign(actions.distance_m()).astype(int)
-    return GoalConnector(
+    return cls(
         world=world,
         vehicle=vehicle,
         cost=CostWeights(),
@@ -48,6 +49,7 @@ def test_connect_equals_the_cheapest_of_every_candidate_checked_alone(direction)
     scenario = generate("perpendicular", "complex", "val", 3)
     world = CollisionWorld(scenario)
     conn = _connector(world, direction)
+    ref = _connector(world, direction, cls=GoalConnectorReference)  # its internals, word by word
     rng = np.random.default_rng(5)
     found = 0
     poses = _free_poses(world, rng, 120)
@@ -55,11 +57,9 @@ def test_connect_equals_the_cheapest_of_every_candidate_checked_alone(direction)
         action = int(rng.integers(-1, 14))  # ROOT_ACTION or an arriving action
         shot = conn.connect(pose, action, target)
         start, goal = (pose, target) if direction == Direction.FORWARD else (target, pose)
-        words = conn.words(start, goal, conn.radius_m)
+        words = ref.words(start, goal, ref.radius_m)
         ranked = sorted((conn.base_cost(w, action), i) for i, w in enumerate(words))[:6]
-        alone = [
-            conn._check([(0, start, word_path(words[i], conn.radius_m), c)]) for c, i in ranked
-        ]
+        alone = [ref._check([(0, start, word_path(words[i], ref.radius_m), c)]) for c, i in ranked]
         alone = [a[0][1] if a else None for a in alone]
         costs = [s.cost for s in alone if s is not None]
         if shot is None:
@@ -99,22 +99,20 @@ def test_nodes_beyond_the_length_limit_skip_the_words_and_lose_no_shot(direction
     distance = np.hypot(*(poses[:, :2] - target[:2]).T)
     limit = float(np.median(distance))  # half the nodes beyond it
     limited = _connector(world, direction, max_words=3, max_length_m=limit)
-    asked = []
-    words = limited.words
-
-    def counted(start, goal, radius_m):
-        asked.append(1)
-        return words(start, goal, radius_m)
-
-    limited.words = counted
+    reference = _connector(
+        world, direction, max_words=3, max_length_m=limit, cls=GoalConnectorReference
+    )
     actions = rng.integers(-1, 14, size=len(poses)).tolist()
     shots = limited.connect_many(poses, actions, target)
-    assert len(asked) == int((distance <= limit).sum()) < len(poses)
     assert all(s is None for s, d in zip(shots, distance, strict=True) if d > limit)
     # what the skipped nodes would have had: not one word within the limit
     for pose in poses[distance > limit]:
         start, goal = (pose, target) if direction == Direction.FORWARD else (target, pose)
-        assert min(w[2] for w in words(start, goal, limited.radius_m)) > limit
+        assert min(w[2] for w in all_words(start, goal, reference.radius_m)) > limit
+    for shot, expected in zip(shots, reference.connect_many(poses, actions, target), strict=True):
+        assert (shot is None) == (expected is None)
+        if shot is not None:
+            assert shot.cost == expected.cost and np.array_equal(shot.path, expected.path)
     assert any(s is not None for s in shots)
 
 
@@ -147,8 +145,9 @@ def test_base_cost_is_the_cost_of_the_sampled_word_at_full_clearance():
     for _ in range(25):
         start = np.array([0.0, 0.0, rng.uniform(-math.pi, math.pi)])
         goal = np.array([rng.uniform(-8, 8), rng.uniform(-8, 8), rng.uniform(-math.pi, math.pi)])
-        for word in all_words(start, goal, conn.radius_m):
-            sampled = sample_path(start, word_path(word, conn.radius_m), 0.05)
+        radius = vehicle.min_turning_radius_m
+        for word in all_words(start, goal, radius):
+            sampled = sample_path(start, word_path(word, radius), 0.05)
             path = np.column_stack([sampled.poses, sampled.gears.astype(float)])
             ref = path_cost(path, lambda p: np.full(len(p), 10.0), vehicle.wheelbase_m, weights)
             # Chords of the 5 cm samples make the reference a hair short on arcs.
@@ -157,3 +156,43 @@ def test_base_cost_is_the_cost_of_the_sampled_word_at_full_clearance():
             )
             checked += 1
     assert checked > 100
+
+
+@pytest.mark.parametrize("direction", [Direction.FORWARD, Direction.FROM_GOAL])
+def test_core_shots_and_ranking_equal_the_numpy_reference_bit_for_bit(direction):
+    scenario = generate("parallel", "extreme", "val", 1, layout="lot")
+    world = CollisionWorld(scenario)
+    conn = _connector(world, direction)
+    ref = _connector(world, direction, cls=GoalConnectorReference)
+    rng = np.random.default_rng(8)
+    poses = _free_poses(world, rng, 60)
+    found = 0
+    for pose, target in zip(poses[::2], poses[1::2], strict=True):
+        action = int(rng.integers(-1, 14))
+        for word in all_words(pose, target, ref.radius_m):
+            assert conn.base_cost(word, action) == ref.base_cost(word, action)
+        shot, expected = conn.connect(pose, action, target), ref.connect(pose, action, target)
+        assert (shot is None) == (expected is None)
+        if shot is not None:
+            found += 1
+            assert shot.cost == expected.cost and np.array_equal(shot.path, expected.path)
+    assert found >= 3
+
+
+def test_malformed_input_is_refused_with_the_argument_named():
+    scenario = generate("perpendicular", "normal", "val", 0)
+    world = CollisionWorld(scenario)
+    conn = _connector(world, Direction.FROM_GOAL)
+    goal, start = scenario.goal.as_array(), scenario.start.as_array()
+    with pytest.raises(ValueError, match="pose"):
+        conn.connect(np.array([0.0, np.nan, 0.0]), ROOT_ACTION, start)
+    with pytest.raises(ValueError, match="target"):
+        conn.connect(goal, ROOT_ACTION, np.zeros(2))
+    with pytest.raises(ValueError, match="node_action"):
+        conn.connect(goal, 14, start)
+    with pytest.raises(ValueError, match="drive_gear"):
+        _connector(world, Direction.FROM_GOAL).__class__(
+            world=world, vehicle=scenario.vehicle, cost=CostWeights(),
+            direction=Direction.FROM_GOAL, connector=Connector.REEDS_SHEPP,
+            drive_gear=np.zeros(14), steer_rad=np.zeros(14), max_words=6,
+        )  # fmt: skip

@@ -4,15 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from motions_reference import expand as reference_expand
 
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Direction, Discretisation
 from parkzero.planning.costs import CostWeights, driven_mean, motion_cost, safety_rate
-from parkzero.planning.hybrid_astar import HybridAStarConfig
+from parkzero.planning.hybrid_astar import HybridAStarConfig, Primitives
 from parkzero.planning.hybrid_astar import plan as hybrid_plan
 from parkzero.planning.mcts import MCTSConfig, Search, UniformEvaluator
+from parkzero.planning.motions import expand
 from parkzero.planning.paths import check_path, cost_of, gears_from_geometry
 from parkzero.scenario import Bounds, Obstacle, ObstacleKind, Pose, Scenario
+from parkzero.scenario.generator import generate
 from parkzero.vehicle import VehicleParams
 
 V = VehicleParams()
@@ -190,3 +193,42 @@ def test_fixed_steps_trim_what_shortening_keeps():
         counts[actions.min_step_m] = len(search.tree.living_actions(0))
     assert counts[0.5] == 0  # boxed in: every whole step collides
     assert counts[0.1] >= 4  # forward and back up to the bumpers, at several steers
+
+
+@pytest.mark.parametrize("actions", [ActionSet(), FIXED, SHORTENING])
+@pytest.mark.parametrize("layout", ["aisle", "lot"])
+def test_core_expansion_equals_the_numpy_reference_bit_for_bit(actions, layout):
+    """The compiled expansion's motions, cut lengths and poses are the numpy oracle's, near the
+    goal (cut motions) and anywhere in the scene (mostly whole or dead ones)."""
+    scenario = generate("parallel", "complex", "val", 2, layout=layout)
+    world = CollisionWorld(scenario)
+    prims = Primitives.build(HybridAStarConfig(actions=actions), scenario.vehicle)
+    rng = np.random.default_rng(4)
+    b = scenario.bounds
+    cut = 0
+    for i in range(60):
+        if i % 2:
+            pose = scenario.goal.as_array() + rng.normal(0.0, [0.4, 0.2, 0.1])
+        else:
+            pose = rng.uniform([b.x_min_m, b.y_min_m, -np.pi], [b.x_max_m, b.y_max_m, np.pi])
+        samples = prims.child_samples(pose)
+        args = (world, pose, samples, prims.curvature_per_m, prims.dist_m, actions)
+        got, want = expand(*args), reference_expand(*args)
+        np.testing.assert_array_equal(got.actions, want.actions)
+        np.testing.assert_array_equal(got.driven, want.driven)
+        np.testing.assert_array_equal(got.num_poses, want.num_poses)
+        np.testing.assert_array_equal(got.poses, want.poses)
+        cut += int((got.driven < samples.shape[1]).sum())
+    assert cut > 0 if actions.shortens else cut == 0
+
+
+def test_core_expansion_refuses_malformed_samples():
+    world = CollisionWorld(tight_parallel_slot())
+    pose = np.zeros(3)
+    with pytest.raises(ValueError, match="samples"):
+        expand(world, pose, np.zeros((14, 5, 2)), np.zeros(14), np.ones(14), SHORTENING)
+    with pytest.raises(ValueError, match="curvature_per_m"):
+        expand(world, pose, np.zeros((14, 5, 3)), np.zeros(13), np.ones(14), SHORTENING)
+    with pytest.raises(ValueError, match="start"):
+        expand(world, np.array([np.inf, 0, 0]), np.zeros((14, 5, 3)), np.zeros(14),
+               np.ones(14), SHORTENING)  # fmt: skip

@@ -212,6 +212,15 @@ class CollisionWorld:
             self._polygons,
         )
 
+    # ----------------------------------------------------------------- for the planning core
+    @property
+    def core(self) -> _core.CollisionCore:
+        """The compiled collision world, which the planning core's expansion and goal shots query
+        without a round trip through Python."""
+        return self._core
+
+    clearance_slack_m = _LOWER_BOUND_SLACK_M  # what `clearance_lower_bound` takes off
+
     # ----------------------------------------------------------------- grid for other modules
     @property
     def signed_distance_grid(self) -> np.ndarray:

@@ -12,6 +12,9 @@ A motion is identified by how many sample pieces of the whole step it drives (`d
 K for a whole step, 2.5 for a quarter of a 0.5 m step sampled every 0.1 m). Its poses are the
 first floor(driven) samples of the whole step, plus the pose at `driven` itself when that is not
 a sample: exactly the poses that were checked, whoever rebuilds them (`motion_poses`).
+
+The expansion runs in the compiled core (core/expansion.cpp, shared with its Hybrid A* loop);
+tests/planning/motions_reference.py is the numpy oracle it equals bit for bit.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from parkzero import _core
 from parkzero.planning.common import ActionSet
 from parkzero.vehicle import advance
 
@@ -54,38 +58,26 @@ def expand(
     actions: ActionSet,
 ) -> Motions:
     """The living motions of every action from `start` [3], given the whole steps' samples
-    [A, K, 3] (end included, start excluded) and each action's curvature and signed distance [A]."""
-    a, k = samples.shape[:2]
-    if not actions.shortens:
-        free = np.flatnonzero(~world.motion_collides(samples))
-        return Motions(free, np.full(len(free), float(k)), samples[free], np.full(len(free), k))
-    whole = world.free_prefix(samples)  # [A] leading free samples
-    driven = whole.astype(float)
-    poses = samples.copy()
-    # Bisect each cut motion between its last free sample and its first colliding one.
-    cut = np.flatnonzero(whole < k)
-    lo, hi = driven[cut], driven[cut] + 1.0
-    for _ in range(actions.cut_levels(k)):
-        mid = 0.5 * (lo + hi)
-        probe = advance(start, curvature_per_m[cut], distance_m[cut] * (mid / k))
-        ok = ~world.collides(probe)
-        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-    driven[cut] = lo
-    refined = cut[lo > whole[cut] + _EPS]
-    if refined.size:
-        # The refined end replaces the first colliding sample, so the poses stay <= spacing apart.
-        poses[refined, whole[refined]] = advance(
-            start, curvature_per_m[refined], distance_m[refined] * (driven[refined] / k)
-        )
-    num_poses = whole + (driven > whole + _EPS)
-    alive = np.flatnonzero(driven * (actions.step_m / k) >= actions.min_step_m - _EPS)
-    poses = poses[alive]
-    num = num_poses[alive]
-    # Pad after each motion's end with the end pose: later batched queries see no stray poses.
-    after = np.arange(k) >= num[:, None]
-    if after.any():
-        poses[after] = np.repeat(poses[np.arange(len(alive)), num - 1], k - num, axis=0)
-    return Motions(alive, driven[alive], poses, num)
+    [A, K, 3] (end included, start excluded) and each action's curvature and signed distance [A].
+
+    Runs in the compiled core (core/expansion.cpp), against the world's collision core; the
+    world's stats count its queries."""
+    samples = np.asarray(samples, dtype=float)
+    if samples.ndim != 3 or samples.shape[1] < 1:
+        raise ValueError(f"samples must have shape [A, K >= 1, 3], got {samples.shape}")
+    alive, driven, poses, num_poses, counts = _core.expand_motions(
+        world.core,
+        start,
+        samples,
+        curvature_per_m,
+        distance_m,
+        actions.shortens,
+        actions.cut_levels(samples.shape[1]),
+        actions.step_m,
+        actions.min_step_m,
+    )
+    world.stats.add(counts)
+    return Motions(alive, driven, poses, num_poses)
 
 
 def motion_poses(

@@ -1,0 +1,164 @@
+#include "analytic_expansion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numeric>
+
+#include "dubins.hpp"
+#include "reeds_shepp.hpp"
+#include "sampling.hpp"
+
+namespace parkzero::core::analytic {
+namespace {
+
+constexpr std::size_t kCoarseStride = 5;  // the coarse pass checks every this-many-th pose
+constexpr double kSteerChangeEps = 1e-3;  // costs.STEER_CHANGE_EPS_RAD
+
+double steer_of(const Connector& c, char kind) {
+    return kind == 'L' ? c.max_steer_rad : kind == 'R' ? -c.max_steer_rad : 0.0;
+}
+
+// One candidate: its word, sampled from its start, and its ranked (safety-free) cost.
+struct Candidate {
+    double base;
+    std::vector<double> poses;  // [n, 3]
+    std::vector<std::int8_t> gears;
+    std::size_t n() const { return gears.size(); }
+};
+
+// Whether one motion of n poses [n, 3] collides: first is its first known hit, or n.
+void accumulate_hits(const collision::World& world, const double* poses, std::size_t n,
+                     std::int64_t& first, collision::Counts& counts) {
+    expansion::accumulate(counts, world.first_hits(poses, 1, n, false, &first));
+}
+
+}  // namespace
+
+double base_cost(const Connector& c, const Word& word, int node_action) {
+    const Weights& w = c.weights;
+    double eff = 0.0;
+    // Junction included: at most one state before and one after the word's segments.
+    int gears[Word::kMaxSegments + 2];
+    double steers[Word::kMaxSegments + 2];
+    std::size_t ng = 0, ns = 0;
+    const bool node = node_action != kRootAction;
+    if (c.forward) {
+        // node (its arriving motion) -> word -> goal
+        gears[ng++] = node ? c.drive_gear[node_action] : 0;
+        steers[ns++] = node ? c.steer_rad[node_action] : 0.0;
+    } else {
+        // start (straight wheels) -> word -> node -> the motion the car drives out of it
+        steers[ns++] = 0.0;
+    }
+    const std::size_t first_gear = ng;
+    for (std::size_t i = 0; i < word.size; ++i) {
+        const double ln = word.lengths_m[i];
+        if (ln > sampling::kGearEpsM) {
+            eff += w.forward_per_m * ln;
+            gears[ng++] = 1;
+        } else if (ln < -sampling::kGearEpsM) {
+            eff += w.reverse_per_m * -ln;
+            gears[ng++] = -1;
+        } else {
+            continue;  // formula noise: no segment
+        }
+        steers[ns++] = steer_of(c, word.kinds[i]);
+    }
+    if (ng == first_gear) return std::numeric_limits<double>::infinity();
+    if (!c.forward && node) {
+        gears[ng++] = c.drive_gear[node_action];
+        steers[ns++] = c.steer_rad[node_action];
+    }
+    int changes = 0;
+    for (std::size_t i = 1; i < ng; ++i) {
+        if (gears[i - 1] && gears[i] && gears[i - 1] != gears[i]) ++changes;
+    }
+    double steer = 0.0;
+    for (std::size_t i = 1; i < ns; ++i) {
+        if (std::fabs(steers[i] - steers[i - 1]) > kSteerChangeEps) {
+            steer += std::fabs(steers[i] - steers[i - 1]);
+        }
+    }
+    return eff + w.gear_change * changes + w.steer_change_per_rad * steer;
+}
+
+bool connect(const collision::World& world, const Connector& c, const Pose& pose,
+             int node_action, const Pose& target, double budget, Shot& out,
+             collision::Counts& counts) {
+    // A word is at least as long as the straight line: from farther than max_length_m none
+    // qualifies, and enumerating them is skipped.
+    if (!(std::hypot(pose.x - target.x, pose.y - target.y) <= c.max_length_m + 1e-6)) {
+        return false;
+    }
+    const Pose& start = c.forward ? pose : target;
+    const Pose& goal = c.forward ? target : pose;
+    std::vector<Word> words = c.dubins ? dubins::all_words(start, goal, c.radius_m)
+                                       : reeds_shepp::all_words(start, goal, c.radius_m);
+    words.erase(std::remove_if(words.begin(), words.end(),
+                               [&](const Word& w) { return !(w.length_m <= c.max_length_m); }),
+                words.end());
+    // Ranked by cost without safety (ties: enumeration order), the best few under the budget.
+    std::vector<double> ranked_cost(words.size());
+    for (std::size_t i = 0; i < words.size(); ++i) {
+        ranked_cost[i] = base_cost(c, words[i], node_action);
+    }
+    std::vector<std::size_t> order(words.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return ranked_cost[a] < ranked_cost[b];
+    });
+    order.resize(std::min(order.size(), c.max_words));
+    std::vector<Candidate> cands;
+    for (std::size_t i : order) {
+        if (!(ranked_cost[i] < budget)) continue;
+        const Word& w = words[i];
+        sampling::Segment segs[Word::kMaxSegments];
+        for (std::size_t s = 0; s < w.size; ++s) segs[s] = {w.kinds[s], w.lengths_m[s]};
+        const std::size_t n = sampling::rows(segs, w.size, c.radius_m, c.spacing_m);
+        Candidate cand{ranked_cost[i], std::vector<double>(3 * n), std::vector<std::int8_t>(n)};
+        std::vector<double> curvature(n);
+        sampling::sample(start, segs, w.size, c.radius_m, c.spacing_m, cand.poses.data(),
+                         cand.gears.data(), curvature.data());
+        cands.push_back(std::move(cand));
+    }
+    bool found = false;
+    std::vector<double> coarse, clear, rate;
+    for (const Candidate& cand : cands) {
+        // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
+        const std::size_t n = cand.n();
+        coarse.clear();
+        for (std::size_t q = 0; q < n; q += kCoarseStride) {
+            coarse.insert(coarse.end(), &cand.poses[3 * q], &cand.poses[3 * q + 3]);
+        }
+        std::int64_t first = 0;
+        const std::size_t nc = coarse.size() / 3;
+        accumulate_hits(world, coarse.data(), nc, first, counts);
+        if (first < static_cast<std::int64_t>(nc)) continue;
+        accumulate_hits(world, cand.poses.data(), n, first, counts);
+        if (first < static_cast<std::int64_t>(n)) continue;
+        // Safety: each pose after the start charges the step arriving at it; from the goal the
+        // last pose is the node, which the tree already charged.
+        clear.assign(n - 1, 0.0);
+        world.clearance_lower_bound(&cand.poses[3], n - 1, c.slack_m, clear.data());
+        const std::size_t charged = c.forward ? n - 1 : (n >= 2 ? n - 2 : 0);
+        rate.assign(charged, 0.0);
+        for (std::size_t q = 0; q < charged; ++q) {
+            const double* p0 = &cand.poses[3 * q];
+            const double step = std::hypot(p0[3] - p0[0], p0[4] - p0[1]);
+            rate[q] = expansion::safety_rate(clear[q], c.weights.safety) * step;
+        }
+        const double cost = cand.base + expansion::numpy_sum(rate.data(), charged);
+        if (found && !(cost < out.cost)) continue;  // ties: the better-ranked word
+        found = true;
+        out.cost = cost;
+        out.path.resize(4 * n);
+        for (std::size_t q = 0; q < n; ++q) {
+            std::copy(&cand.poses[3 * q], &cand.poses[3 * q + 3], &out.path[4 * q]);
+            out.path[4 * q + 3] = static_cast<double>(cand.gears[q]);
+        }
+    }
+    return found;
+}
+
+}  // namespace parkzero::core::analytic

@@ -1,0 +1,175 @@
+#include "expansion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "angles.hpp"
+
+namespace parkzero::core::expansion {
+namespace {
+
+constexpr double kEps = 1e-9;                // motions._EPS
+constexpr double kStraightCurvature = 1e-9;  // vehicle.kinematics._STRAIGHT_CURVATURE
+constexpr std::size_t kPairwiseBlock = 128;  // numpy's PW_BLOCKSIZE
+
+}  // namespace
+
+double numpy_sum(const double* a, std::size_t n) {
+    if (n < 8) {
+        double res = 0.0;
+        for (std::size_t i = 0; i < n; ++i) res += a[i];
+        return res;
+    }
+    if (n <= kPairwiseBlock) {
+        double r[8];
+        for (std::size_t j = 0; j < 8; ++j) r[j] = a[j];
+        std::size_t i = 8;
+        for (; i < n - (n % 8); i += 8) {
+            for (std::size_t j = 0; j < 8; ++j) r[j] += a[i + j];
+        }
+        double res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for (; i < n; ++i) res += a[i];
+        return res;
+    }
+    std::size_t n2 = n / 2;
+    n2 -= n2 % 8;
+    return numpy_sum(a, n2) + numpy_sum(a + n2, n - n2);
+}
+
+void advance(const double* pose, double kappa, double d, double* out) {
+    const double dyaw = d * kappa;
+    const double yaw_new = pose[2] + dyaw;
+    const double half = 0.5 * dyaw;
+    const double chord =
+        std::fabs(kappa) < kStraightCurvature ? d : 2.0 * std::sin(half) / kappa;
+    const double mid = pose[2] + half;
+    out[0] = pose[0] + chord * std::cos(mid);
+    out[1] = pose[1] + chord * std::sin(mid);
+    out[2] = wrap_angle(yaw_new);
+}
+
+void move_samples(const double* local, std::size_t n, const double* pose, double* out) {
+    const double c = std::cos(pose[2]), s = std::sin(pose[2]);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double* l = local + 3 * i;
+        out[3 * i] = pose[0] + c * l[0] - s * l[1];
+        out[3 * i + 1] = pose[1] + s * l[0] + c * l[1];
+        out[3 * i + 2] = wrap_angle(pose[2] + l[2]);
+    }
+}
+
+void accumulate(collision::Counts& total, const collision::Counts& c) {
+    total.free += c.free;
+    total.outside += c.outside;
+    total.hit += c.hit;
+    total.exact += c.exact;
+    total.skipped += c.skipped;
+}
+
+void expand(const collision::World& world, const double* start, const double* samples,
+            std::size_t a, std::size_t k, const double* curvature, const double* distance,
+            const CutRule& rule, Motions& out, collision::Counts& counts) {
+    out.k = k;
+    out.actions.clear();
+    out.driven.clear();
+    out.num_poses.clear();
+    out.poses.clear();
+    std::vector<std::int64_t> whole(a);
+    accumulate(counts, world.first_hits(samples, a, k, rule.shortens, whole.data()));
+    std::vector<double> driven(a);
+    for (std::size_t i = 0; i < a; ++i) driven[i] = static_cast<double>(whole[i]);
+    if (!rule.shortens) {
+        // Whole steps only: a motion lives when no pose collides (first_hits says k).
+        for (std::size_t i = 0; i < a; ++i) {
+            if (whole[i] < static_cast<std::int64_t>(k)) continue;
+            out.actions.push_back(static_cast<std::int64_t>(i));
+            out.driven.push_back(static_cast<double>(k));
+            out.num_poses.push_back(static_cast<std::int64_t>(k));
+            out.poses.insert(out.poses.end(), samples + i * k * 3, samples + (i + 1) * k * 3);
+        }
+        return;
+    }
+    // Bisect each cut motion between its last free sample and its first colliding one, every
+    // cut motion's probe of one level in one query.
+    std::vector<std::size_t> cut;
+    for (std::size_t i = 0; i < a; ++i) {
+        if (whole[i] < static_cast<std::int64_t>(k)) cut.push_back(i);
+    }
+    const double kd = static_cast<double>(k);
+    std::vector<double> lo(cut.size()), hi(cut.size()), probe(3 * cut.size());
+    std::unique_ptr<bool[]> hit(new bool[cut.size() + 1]);
+    for (std::size_t j = 0; j < cut.size(); ++j) {
+        lo[j] = driven[cut[j]];
+        hi[j] = driven[cut[j]] + 1.0;
+    }
+    for (int level = 0; level < rule.levels && !cut.empty(); ++level) {
+        for (std::size_t j = 0; j < cut.size(); ++j) {
+            const double mid = 0.5 * (lo[j] + hi[j]);
+            advance(start, curvature[cut[j]], distance[cut[j]] * (mid / kd), &probe[3 * j]);
+        }
+        accumulate(counts, world.collides(probe.data(), cut.size(), hit.get()));
+        for (std::size_t j = 0; j < cut.size(); ++j) {
+            const double mid = 0.5 * (lo[j] + hi[j]);
+            (hit[j] ? hi[j] : lo[j]) = mid;
+        }
+    }
+    for (std::size_t j = 0; j < cut.size(); ++j) driven[cut[j]] = lo[j];
+    const double piece_m = rule.step_m / kd;
+    for (std::size_t i = 0; i < a; ++i) {
+        const double whole_d = static_cast<double>(whole[i]);
+        const bool refined = driven[i] > whole_d + kEps;
+        if (!(driven[i] * piece_m >= rule.min_step_m - kEps)) continue;
+        const std::int64_t num = whole[i] + (refined ? 1 : 0);
+        out.actions.push_back(static_cast<std::int64_t>(i));
+        out.driven.push_back(driven[i]);
+        out.num_poses.push_back(num);
+        const std::size_t row = out.poses.size();
+        out.poses.insert(out.poses.end(), samples + i * k * 3, samples + (i + 1) * k * 3);
+        double* p = &out.poses[row];
+        if (refined) {
+            // The refined end replaces the first colliding sample: the poses stay <= spacing apart.
+            advance(start, curvature[i], distance[i] * (driven[i] / kd), p + 3 * whole[i]);
+        }
+        // Pad after the end with the end pose: later batched queries see no stray poses.
+        for (std::size_t q = static_cast<std::size_t>(num); q < k; ++q) {
+            std::copy(p + 3 * (num - 1), p + 3 * num, p + 3 * q);
+        }
+    }
+}
+
+double safety_rate(double clearance_m, const Safety& w) {
+    const double shortfall = std::clamp(1.0 - clearance_m / w.threshold_m, 0.0, 1.0);
+    return w.per_m * (shortfall * shortfall);
+}
+
+double driven_mean(const double* values, std::size_t k, double driven) {
+    const double kd = static_cast<double>(k);
+    if (driven >= kd) return numpy_sum(values, k) / kd;
+    std::vector<double> weighted(k);
+    for (std::size_t q = 0; q < k; ++q) {
+        // 1, .., 1, the fraction, 0, ..: each pose weighted by the piece of motion it ends.
+        const double weight = std::clamp(driven - static_cast<double>(q), 0.0, 1.0);
+        weighted[q] = weight * values[q];
+    }
+    return numpy_sum(weighted.data(), k) / std::max(driven, 1e-12);
+}
+
+void child_costs(const collision::World& world, const Motions& motions, double g,
+                 const double* base_row, const double* per_m, const double* length_m,
+                 const Safety& safety, double slack_m, double* out) {
+    const std::size_t k = motions.k;
+    const double kd = static_cast<double>(k);
+    std::vector<double> clear(motions.poses.size() / 3);
+    world.clearance_lower_bound(motions.poses.data(), clear.size(), slack_m, clear.data());
+    for (double& c : clear) c = safety_rate(c, safety);
+    for (std::size_t i = 0; i < motions.size(); ++i) {
+        const auto a = static_cast<std::size_t>(motions.actions[i]);
+        const double frac = motions.driven[i] / kd;
+        const double length_child = length_m[a] * frac;
+        const double base = base_row[a] - per_m[a] * length_m[a] * (1.0 - frac);
+        out[i] = g + base + driven_mean(&clear[i * k], k, motions.driven[i]) * length_child;
+    }
+}
+
+}  // namespace parkzero::core::expansion
