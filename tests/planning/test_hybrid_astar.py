@@ -3,17 +3,21 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
+import hybrid_astar_reference
 import numpy as np
 import pytest
+from hybrid_astar_reference import admit_children
 
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Direction, Discretisation
 from parkzero.planning.costs import CostWeights, motion_cost, safety_rate
 from parkzero.planning.heuristics import build_grid_heuristic, rear_axle_clearance_m
-from parkzero.planning.hybrid_astar import HybridAStarConfig, Primitives, admit_children, plan
+from parkzero.planning.hybrid_astar import HybridAStarConfig, Primitives, plan
 from parkzero.planning.paths import check_path, cost_of
 from parkzero.scenario import Bounds, Obstacle, ObstacleKind, Pose, Scenario
+from parkzero.scenario.generator import generate
 from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
 
 V = VehicleParams()
@@ -302,3 +306,46 @@ def test_generated_val_scenarios_are_solved(kind):
         world = CollisionWorld(scenario)
         result = plan(scenario, world, HybridAStarConfig(time_limit_s=10.0))
         _assert_valid(result, scenario, world)
+
+
+TUNED = HybridAStarConfig(
+    discretisation=Discretisation(xy_m=0.5, yaw_rad=0.0873, tight_factor=20), heuristic_weight=2.0
+)
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        HybridAStarConfig(max_expansions=150),
+        replace(TUNED, max_expansions=150),
+        HybridAStarConfig(
+            max_expansions=120, direction=Direction.FORWARD, stop_at_first_connection=False
+        ),
+        HybridAStarConfig(max_expansions=120, actions=ActionSet(min_step_m=2.0), key_by_gear=False),
+    ],
+    ids=["paper", "tuned", "forward-best", "fixed-steps"],
+)
+@pytest.mark.parametrize(
+    ("layout", "kind", "level"),
+    [
+        ("aisle", "parallel", "normal"),
+        ("lot", "perpendicular", "normal"),
+        ("lot", "diagonal", "extreme"),
+    ],
+)
+def test_core_search_reproduces_the_numpy_reference(config, layout, kind, level):
+    """Decision for decision: the compiled loop's expansions, stop, path and cost are the numpy
+    loop's (an expansion budget, not the clock, ends both)."""
+    scenario = generate(kind, level, "val", 1, layout=layout)
+    world = CollisionWorld(scenario)
+    got = plan(scenario, world, replace(config, time_limit_s=60.0))
+    want = hybrid_astar_reference.plan(scenario, world, replace(config, time_limit_s=60.0))
+    assert (got.found, got.expansions, got.stop_reason) == (
+        want.found, want.expansions, want.stop_reason,
+    )  # fmt: skip
+    np.testing.assert_array_equal(got.visited_poses, want.visited_poses)
+    if want.found:
+        assert got.cost.total == want.cost.total
+        np.testing.assert_array_equal(got.path, want.path)
+        np.testing.assert_array_equal(got.lineage, want.lineage)
+        assert [(c, e) for _, c, e in got.improvements] == [(c, e) for _, c, e in want.improvements]

@@ -11,13 +11,15 @@ collision-free Reeds–Shepp or Dubins word) are tried periodically, at every ex
 the search (classic Hybrid A*); with `stop_at_first_connection=False` a shot becomes a goal entry
 of the open list at its full cost and the search ends when that entry is popped.
 
-Hot loop: every child of a node is made, collision-checked, costed and given its heuristic in one
-vectorised call each; the arc samples of each primitive are precomputed in the body frame.
+The search runs in the compiled core (core/hybrid_astar.cpp, over core/expansion.cpp and
+core/analytic_expansion.cpp, which MCTS calls too): this module is its facade, which builds the
+per-action constants (`Primitives`), the grid heuristic and the root, hands them over, and makes a
+`PlanResult` of what the core returns. tests/planning/hybrid_astar_reference.py is the numpy loop
+it replaced, whose searches it reproduces decision for decision.
 """
 
 from __future__ import annotations
 
-import heapq
 import math
 import time
 from dataclasses import dataclass
@@ -25,19 +27,19 @@ from typing import NoReturn
 
 import numpy as np
 
+from parkzero import _core
 from parkzero.planning.common import ActionSet, Connector, Direction, Discretisation, PlanResult
-from parkzero.planning.connection import ROOT_ACTION, GoalConnector, Shot
-from parkzero.planning.costs import CostWeights, driven_mean, motion_cost, safety_rate
+from parkzero.planning.connection import GoalConnector
+from parkzero.planning.costs import CostWeights, motion_cost, safety_rate
 from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic, rs_lengths
 from parkzero.planning.motions import Motions, expand, motion_poses
 from parkzero.planning.paths import cost_of, join, reverse_path
 from parkzero.scenario.model import Scenario
 from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
 
-__all__ = ["HybridAStarConfig", "Primitives", "admit_children", "plan"]
+__all__ = ["HybridAStarConfig", "Primitives", "Setup", "finish", "plan", "prepare"]
 
 PLANNER = "hybrid_astar"
-GOAL_ENTRY = -1  # node id of an open-list entry that is a complete start..goal path
 
 
 @dataclass(frozen=True, slots=True)
@@ -195,55 +197,8 @@ def _move(local: np.ndarray, x, y, yaw) -> np.ndarray:
     return out
 
 
-class _Tree:
-    """Search nodes as preallocated arrays indexed by node id, grown by doubling."""
-
-    def __init__(self, capacity: int = 4096) -> None:
-        self.size = 0
-        self.pose = np.empty((capacity, 3))
-        self.g = np.empty(capacity)
-        self.h_m = np.empty(capacity)
-        self.parent = np.empty(capacity, dtype=np.int64)
-        self.action = np.empty(capacity, dtype=np.int64)
-        self.key = np.empty(capacity, dtype=np.int64)
-        self.driven = np.empty(capacity)  # sample pieces of the arriving motion driven
-        self.closed = np.zeros(capacity, dtype=bool)
-        self.h_done = np.zeros(capacity, dtype=bool)  # h includes the Reeds–Shepp term
-
-    def add(self, pose, g, h_m, parent, action, key, driven) -> np.ndarray:
-        """Append n nodes (array arguments of length n); returns their ids."""
-        n = len(g)
-        if self.size + n > len(self.g):
-            self._grow(max(2 * len(self.g), self.size + n))
-        ids = np.arange(self.size, self.size + n)
-        sl = slice(self.size, self.size + n)
-        self.pose[sl] = pose
-        self.g[sl] = g
-        self.h_m[sl] = h_m
-        self.parent[sl] = parent
-        self.action[sl] = action
-        self.key[sl] = key
-        self.driven[sl] = driven
-        self.size += n
-        return ids
-
-    def _grow(self, capacity: int) -> None:
-        for name in ("pose", "g", "h_m", "parent", "action", "key", "driven", "closed", "h_done"):
-            old = getattr(self, name)
-            new = np.zeros((capacity,) + old.shape[1:], dtype=old.dtype)
-            new[: self.size] = old[: self.size]
-            setattr(self, name, new)
-
-    def lineage(self, node: int) -> np.ndarray:
-        """Node ids root..node."""
-        ids = []
-        while node >= 0:
-            ids.append(node)
-            node = int(self.parent[node])
-        return np.asarray(ids[::-1], dtype=np.int64)
-
-
-def _not_found(start_t: float, expansions: int, reason: str, visited=None) -> PlanResult:
+def not_found(start_t: float, expansions: int, reason: str, visited=None) -> PlanResult:
+    """The result of a search that found no path."""
     return PlanResult(
         found=False,
         planner=PLANNER,
@@ -255,24 +210,41 @@ def _not_found(start_t: float, expansions: int, reason: str, visited=None) -> Pl
     )
 
 
-def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> PlanResult:
-    """Plan start -> goal with Hybrid A*; the path is in driving order, poses <= 0.1 m apart."""
-    config = HybridAStarConfig() if config is None else config
-    t0 = time.perf_counter()
+@dataclass(frozen=True, slots=True)
+class Setup:
+    """What a search starts from: the per-action constants, the grid heuristic, the goal
+    connector, and the root (its pose, cost, heuristic distance and cell key)."""
+
+    prims: Primitives
+    grid: GridHeuristic
+    connector: GoalConnector
+    root_pose: np.ndarray
+    target: np.ndarray
+    forward: bool
+    g0: float
+    h0: float
+    root_key: int
+    h_scale: float  # cost per heuristic metre: the cheapest cost per metre x the weight
+
+
+def prepare(
+    scenario: Scenario, world, config: HybridAStarConfig, t0: float, connector_type=GoalConnector
+) -> Setup | PlanResult:
+    """The search's set-up, or the result when there is nothing to search (an end in collision,
+    a target the grid cannot reach)."""
     vehicle = scenario.vehicle
     start, goal = scenario.start.as_array(), scenario.goal.as_array()
     forward = config.direction == Direction.FORWARD
     root_pose, target = (start, goal) if forward else (goal, start)
     if np.any(world.collides(start[None])):
-        return _not_found(t0, 0, "start_in_collision")
+        return not_found(t0, 0, "start_in_collision")
     if np.any(world.collides(goal[None])):
-        return _not_found(t0, 0, "goal_in_collision")
-
+        return not_found(t0, 0, "goal_in_collision")
     prims = Primitives.build(config, vehicle)
-    grid: GridHeuristic = build_grid_heuristic(
+    grid = build_grid_heuristic(
         scenario, target[:2], config.heuristic_grid_m, config.heuristic_inflation_m
     )
-    connector = GoalConnector(
+    connector = connector_type(
         world=world,
         vehicle=vehicle,
         cost=config.cost,
@@ -283,22 +255,13 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         max_words=config.max_analytic_words,
         spacing_m=config.sample_spacing_m,
     )
-    disc = config.discretisation
-    radius = vehicle.min_turning_radius_m
-    min_w = min(config.cost.forward_per_m, config.cost.reverse_per_m)
-    h_scale = min_w * config.heuristic_weight
-    key_gear = config.key_by_gear
-
-    batch = config.heuristic_batch
-
-    def rs_m(poses: np.ndarray) -> np.ndarray:
-        return rs_lengths(poses, target, radius, to_target=forward)
-
-    tree = _Tree()
-    h0 = max(float(grid.lookup(root_pose[:2])), float(rs_m(root_pose[None])[0]))
+    rs_m = rs_lengths(root_pose[None], target, vehicle.min_turning_radius_m, to_target=forward)
+    h0 = max(float(grid.lookup(root_pose[:2])), float(rs_m[0]))
     if not math.isfinite(h0):
-        return _not_found(t0, 0, "exhausted")  # the grid cannot reach the target at all
-    root_key = disc.cell_keys(root_pose[None], np.ones(1) if key_gear else None)
+        return not_found(t0, 0, "exhausted")  # the grid cannot reach the target at all
+    root_key = config.discretisation.cell_keys(
+        root_pose[None], np.ones(1) if config.key_by_gear else None
+    )
     g0 = 0.0
     if not forward:
         # The tree charges each motion's samples end-included in search order; in driving order
@@ -307,229 +270,115 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         step_m = float(prims.length_m[0]) / prims.local_samples.shape[1]
         root_clear = world.clearance_lower_bound(root_pose[None])
         g0 = float(safety_rate(root_clear, config.cost)[0]) * step_m
-    tree.add(
-        root_pose[None],
-        np.array([g0]),
-        np.array([h0]),
-        np.array([-1]),
-        np.array([ROOT_ACTION]),
-        root_key,
-        np.zeros(1),
+    min_w = min(config.cost.forward_per_m, config.cost.reverse_per_m)
+    return Setup(
+        prims, grid, connector, root_pose, target, forward, g0, h0, int(root_key[0]),
+        min_w * config.heuristic_weight,
+    )  # fmt: skip
+
+
+def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> PlanResult:
+    """Plan start -> goal with Hybrid A*; the path is in driving order, poses <= 0.1 m apart."""
+    config = HybridAStarConfig() if config is None else config
+    t0 = time.perf_counter()
+    setup = prepare(scenario, world, config, t0)
+    if isinstance(setup, PlanResult):
+        return setup
+    prims, grid, disc, acts = setup.prims, setup.grid, config.discretisation, config.actions
+    k = prims.local_samples.shape[1]
+    diagonal = grid.resolution_m * math.sqrt(2.0)
+    called_at = time.perf_counter() - t0  # the core's clock starts here
+    out = _core.hybrid_astar_search(
+        world=world.core,
+        connector=setup.connector.core,
+        local_samples=prims.local_samples,
+        curvature_per_m=prims.curvature_per_m,
+        distance_m=prims.dist_m,
+        search_gear=prims.search_gear.astype(float),
+        base_cost=prims.base_cost,
+        length_m=prims.length_m,
+        per_m=prims.per_m,
+        cut=(acts.shortens, acts.cut_levels(k), acts.step_m, acts.min_step_m),
+        cells=(disc.xy_m, disc.num_yaw_bins, disc.tight_factor, config.key_by_gear),
+        # GridHeuristic.lookup takes one node diagonal off the node's distance.
+        grid=(grid.distance_yx_m, grid.origin_x_m, grid.origin_y_m, grid.resolution_m, diagonal),
+        forward=setup.forward,
+        h_scale=setup.h_scale,
+        heuristic_batch=config.heuristic_batch,
+        analytic_every=config.analytic_every,
+        analytic_near_goal_m=config.analytic_near_goal_m,
+        stop_at_first_connection=config.stop_at_first_connection,
+        max_expansions=config.max_expansions,
+        time_limit_s=config.time_limit_s - called_at,
+        root=setup.root_pose,
+        g0=setup.g0,
+        h0=setup.h0,
+        root_key=setup.root_key,
+        target=setup.target,
     )
-    tree.h_done[0] = True
-    cell: dict[int, int] = {int(root_key[0]): 0}
-    heap: list[tuple[float, int, int]] = [(h0 * h_scale, 0, 0)]
-    seq = 1
-    best_cost = math.inf
-    best: tuple[int, Shot] | None = None
-    time_to_first: float | None = None
-    improvements: list[tuple[float, float, int]] = []  # (time_s, C_path as searched, expansions)
-    expanded: list[int] = []
-    countdown = 0
-    stop_reason = "exhausted"
-    max_exp = config.max_expansions
-    deadline = t0 + config.time_limit_s
-    base_cost = prims.base_cost
-    per_m = prims.per_m
-    actions_set = config.actions
-    length = prims.length_m
-    search_gear = prims.search_gear.astype(float)
-    k_samples = prims.local_samples.shape[1]
-    weights = config.cost
-    near_m = config.analytic_near_goal_m
-    every = config.analytic_every
+    world.stats.add(out["counts"])
+    improvements = [(t + called_at, c, e) for t, c, e in out["improvements"]]
+    return finish(
+        scenario, world, config, setup, t0,
+        expansions=out["expansions"], stop_reason=out["stop_reason"], visited=out["visited"],
+        lineage=out["lineage"] if out["found"] else None, shot_path=out["shot_path"],
+        improvements=improvements,
+    )  # fmt: skip
 
-    def live(node: int) -> bool:
-        """Not closed and still its cell's state (else a stale heap entry: lazy deletion)."""
-        return not tree.closed[node] and cell.get(int(tree.key[node])) == node
 
-    while heap:
-        if time.perf_counter() > deadline:
-            stop_reason = "time_limit"
-            break
-        # 1) the best open entry; a goal entry on top means no open node can beat that path
-        f, _, node = heapq.heappop(heap)
-        if node == GOAL_ENTRY:
-            stop_reason = "found"
-            break
-        if not live(node):
-            continue
-        # 1.1) lazy heuristic: children enter the open list with the grid term only (a lower
-        # bound of the full h); the Reeds–Shepp term is added, for a batch of the best pending
-        # nodes in one vectorised call, when one of them reaches the top.
-        if not tree.h_done[node]:
-            pending: list[int] = [node]
-            held: list[tuple[float, int, int]] = []
-            # The best pending nodes among the next few entries; finished ones go back as they were.
-            while heap and len(pending) < batch and len(held) < batch:
-                entry = heapq.heappop(heap)
-                nxt = entry[2]
-                if nxt == GOAL_ENTRY or (live(nxt) and tree.h_done[nxt]):
-                    held.append(entry)
-                elif live(nxt):
-                    pending.append(nxt)
-            for entry in held:
-                heapq.heappush(heap, entry)
-            ids = np.asarray(pending)
-            h_new = np.maximum(tree.h_m[ids], rs_m(tree.pose[ids]))
-            tree.h_m[ids] = h_new
-            tree.h_done[ids] = True
-            f_new = tree.g[ids] + h_new * h_scale
-            for nid, fn in zip(pending, f_new.tolist(), strict=True):
-                if fn < best_cost:
-                    heapq.heappush(heap, (fn, seq, nid))
-                    seq += 1
-            continue
-        if len(expanded) >= max_exp:
-            stop_reason = "max_expansions"
-            break
-        tree.closed[node] = True
-        expanded.append(node)
-        pose = tree.pose[node]
-        g = float(tree.g[node])
-        action = int(tree.action[node])
-
-        # 2) analytic expansion: a goal shot periodically, at every node near the goal
-        countdown -= 1
-        if countdown <= 0:
-            countdown = 1 if tree.h_m[node] <= near_m else every
-            shot = connector.connect(pose, action, target, best_cost - g)
-            if shot is not None and g + shot.cost < best_cost:
-                best_cost = g + shot.cost
-                best = (node, shot)
-                found_at = time.perf_counter() - t0
-                if time_to_first is None:
-                    time_to_first = found_at
-                improvements.append((found_at, best_cost, len(expanded)))
-                if config.stop_at_first_connection:
-                    stop_reason = "found"
-                    break
-                heapq.heappush(heap, (best_cost, seq, GOAL_ENTRY))
-                seq += 1
-
-        # 3) expansion: every primitive at once, a colliding one cut back to its free prefix
-        motions = prims.children(world, pose, actions_set)
-        free, driven = motions.actions, motions.driven
-        if free.size == 0:
-            continue
-        ends = motions.ends
-        h_m = grid.lookup(ends[:, :2])
-        clear = world.clearance_lower_bound(motions.poses.reshape(-1, 3))
-        clear = clear.reshape(len(free), k_samples)
-        # A whole step (driven == K) costs exactly base + mean safety x length, as it always has.
-        frac = driven / k_samples
-        length_child = length[free] * frac
-        g_child = (
-            g
-            + (base_cost[action + 1, free] - per_m[free] * length[free] * (1.0 - frac))
-            + (driven_mean(safety_rate(clear, weights), driven) * length_child)
-        )
-        keys = disc.cell_keys(
-            ends, search_gear[free] if key_gear else None, tight=driven < k_samples
-        )
-        f_child = g_child + h_m * h_scale
-        # 3.1) open-list update: one state per cell; a cheaper arrival replaces the holder
-        key_list = keys.tolist()
-        accept = admit_children(key_list, g_child, f_child, best_cost, cell, tree.closed, tree.g)
-        if not accept:
-            continue
-        acc = np.asarray(accept)
-        ids = tree.add(
-            ends[acc],
-            g_child[acc],
-            h_m[acc],
-            np.full(len(acc), node),
-            free[acc],
-            keys[acc],
-            driven[acc],
-        )
-        for j, nid in zip(accept, ids.tolist(), strict=True):
-            cell[key_list[j]] = nid  # the old holder's heap entry is now stale
-            heapq.heappush(heap, (float(f_child[j]), seq, nid))
-            seq += 1
-
+def finish(
+    scenario: Scenario,
+    world,
+    config: HybridAStarConfig,
+    setup: Setup,
+    t0: float,
+    *,
+    expansions: int,
+    stop_reason: str,
+    visited: np.ndarray,
+    lineage: np.ndarray | None,
+    shot_path: np.ndarray | None,
+    improvements: list[tuple[float, float, int]],
+) -> PlanResult:
+    """The PlanResult of a search: its lineage [D + 1, 5] (pose, arriving action, sample pieces
+    driven; root..the connected node) and goal shot [K, 4] make the path; None: not found."""
     elapsed = time.perf_counter() - t0
-    visited = tree.pose[np.asarray(expanded, dtype=np.int64)] if expanded else np.zeros((0, 3))
-    if best is None:
-        return _not_found(t0, len(expanded), stop_reason, visited)
+    if lineage is None or shot_path is None:
+        return not_found(t0, expansions, stop_reason, visited)
     # A budget that ran out after a shot succeeded still returns that path (stop_reason says why
     # the search ended before proving nothing cheaper was left).
-    node, shot = best
-    path = _assemble(tree, prims, node, shot, forward)
-    ids = tree.lineage(node)
-    lineage = np.column_stack([tree.pose[ids], tree.action[ids].astype(float), tree.driven[ids]])
-    cost = cost_of(path, world, vehicle, config.cost)
+    path = _assemble(lineage, setup.prims, shot_path, setup.forward)
+    cost = cost_of(path, world, scenario.vehicle, config.cost)
+    last_t, _, last_e = improvements[-1]
+    # The search's g + shot cost equals C_path up to sampling; report the exact last value.
     return PlanResult(
-        found=True,
-        planner=PLANNER,
-        planning_time_s=elapsed,
-        expansions=len(expanded),
-        path=path,
-        cost=cost,
-        time_to_first_s=time_to_first,
-        # The search's g + shot cost equals C_path up to sampling; report the exact last value.
-        improvements=(*improvements[:-1], (improvements[-1][0], cost.total, improvements[-1][2])),
-        stop_reason=stop_reason,
-        visited_poses=visited,
-        lineage=lineage,
-    )
+        found=True, planner=PLANNER, planning_time_s=elapsed, expansions=expansions, path=path,
+        cost=cost, time_to_first_s=improvements[0][0],
+        improvements=(*improvements[:-1], (last_t, cost.total, last_e)),
+        stop_reason=stop_reason, visited_poses=visited, lineage=lineage,
+    )  # fmt: skip
 
 
-def admit_children(
-    keys: list[int],
-    g_child: np.ndarray,
-    f_child: np.ndarray,
-    best_cost: float,
-    cell: dict[int, int],
-    closed: np.ndarray,
-    g_node: np.ndarray,
-) -> list[int]:
-    """Which children enter the open list: indices into keys, at most one per cell.
-
-    A child is dropped when its f cannot beat the best path (inf f: the grid cannot reach the
-    target from it), when its cell's state is closed, or when that state's g is no worse; of
-    siblings landing in one cell the cheapest wins. `cell` maps a cell key to its node id.
-    """
-    accept: list[int] = []
-    slot_of: dict[int, int] = {}
-    g = g_child.tolist()
-    f = f_child.tolist()
-    for j, k in enumerate(keys):
-        if not f[j] < best_cost:
-            continue
-        slot = slot_of.get(k)
-        if slot is not None:
-            if g[accept[slot]] > g[j]:
-                accept[slot] = j
-            continue
-        holder = cell.get(k)
-        if holder is not None and (closed[holder] or g_node[holder] <= g[j]):
-            continue
-        slot_of[k] = len(accept)
-        accept.append(j)
-    return accept
-
-
-def _assemble(tree: _Tree, prims: Primitives, node: int, shot: Shot, forward: bool) -> np.ndarray:
-    """The driving-order path [K, 4]: tree motions root..node and the goal shot."""
-    ids = tree.lineage(node)
-    rows = [np.array([[*tree.pose[ids[0]], 1.0]])]
-    if len(ids) > 1:
-        actions = tree.action[ids[1:]]
-        starts = tree.pose[ids[:-1]]
+def _assemble(
+    lineage: np.ndarray, prims: Primitives, shot_path: np.ndarray, forward: bool
+) -> np.ndarray:
+    """The driving-order path [K, 4]: the tree motions of the lineage and the goal shot."""
+    rows = [np.array([[*lineage[0, :3], 1.0]])]
+    if len(lineage) > 1:
+        actions = lineage[1:, 3].astype(np.int64)
+        driven = lineage[1:, 4]
+        starts = lineage[:-1, :3]
         samples = prims.motion_samples(starts, actions)  # [D, K, 3]
         # The very poses the expansion checked, cut motions included.
         poses = motion_poses(
-            starts, samples, prims.curvature_per_m[actions], prims.dist_m[actions],
-            tree.driven[ids[1:]],
-        )  # fmt: skip
-        per_motion = np.ceil(tree.driven[ids[1:]] - 1e-9).astype(np.int64)
+            starts, samples, prims.curvature_per_m[actions], prims.dist_m[actions], driven
+        )
+        per_motion = np.ceil(driven - 1e-9).astype(np.int64)
         gears = np.repeat(prims.search_gear[actions].astype(float), per_motion)
-        motion = np.column_stack([poses, gears])
-        rows.append(motion)
+        rows.append(np.column_stack([poses, gears]))
     tree_path = np.concatenate(rows, axis=0)
     if len(tree_path) >= 2:
         tree_path[0, 3] = tree_path[1, 3]
     if forward:
-        return join(tree_path, shot.path)
-    return join(shot.path, reverse_path(tree_path))
+        return join(tree_path, shot_path)
+    return join(shot_path, reverse_path(tree_path))
