@@ -67,6 +67,45 @@ void accumulate(collision::Counts& total, const collision::Counts& c) {
     total.skipped += c.skipped;
 }
 
+namespace {
+
+// World::first_hits over motions [a, k, 3], looked at a few leading poses first and then ever
+// longer stretches of the motions still open: most motions from a node collide early, and their
+// later poses are never tested. Per motion the answer is first_hits' (each pose's verdict is its
+// own): with prefix the first colliding pose, without it whether one collides (some hit, or k).
+void first_hits_in_steps(const collision::World& world, const double* samples, std::size_t a,
+                         std::size_t k, bool prefix, std::int64_t* first,
+                         collision::Counts& counts) {
+    std::vector<std::size_t> open(a);
+    for (std::size_t i = 0; i < a; ++i) {
+        open[i] = i;
+        first[i] = static_cast<std::int64_t>(k);
+    }
+    std::vector<double> stretch;
+    std::vector<std::int64_t> hit;
+    for (std::size_t lo = 0, len = 2; lo < k && !open.empty(); lo += len, len *= 2) {
+        const std::size_t n = std::min(len, k - lo);
+        stretch.resize(open.size() * n * 3);
+        for (std::size_t j = 0; j < open.size(); ++j) {
+            const double* from = samples + (open[j] * k + lo) * 3;
+            std::copy(from, from + n * 3, &stretch[j * n * 3]);
+        }
+        hit.resize(open.size());
+        accumulate(counts, world.first_hits(stretch.data(), open.size(), n, prefix, hit.data()));
+        std::size_t kept = 0;
+        for (std::size_t j = 0; j < open.size(); ++j) {
+            if (hit[j] < static_cast<std::int64_t>(n)) {
+                first[open[j]] = static_cast<std::int64_t>(lo) + hit[j];
+            } else {
+                open[kept++] = open[j];
+            }
+        }
+        open.resize(kept);
+    }
+}
+
+}  // namespace
+
 void expand(const collision::World& world, const double* start, const double* samples,
             std::size_t a, std::size_t k, const double* curvature, const double* distance,
             const CutRule& rule, Motions& out, collision::Counts& counts) {
@@ -76,7 +115,7 @@ void expand(const collision::World& world, const double* start, const double* sa
     out.num_poses.clear();
     out.poses.clear();
     std::vector<std::int64_t> whole(a);
-    accumulate(counts, world.first_hits(samples, a, k, rule.shortens, whole.data()));
+    first_hits_in_steps(world, samples, a, k, rule.shortens, whole.data(), counts);
     std::vector<double> driven(a);
     for (std::size_t i = 0; i < a; ++i) driven[i] = static_cast<double>(whole[i]);
     if (!rule.shortens) {
@@ -160,15 +199,27 @@ void child_costs(const collision::World& world, const Motions& motions, double g
                  const Safety& safety, double slack_m, double* out) {
     const std::size_t k = motions.k;
     const double kd = static_cast<double>(k);
-    std::vector<double> clear(motions.poses.size() / 3);
-    world.clearance_lower_bound(motions.poses.data(), clear.size(), slack_m, clear.data());
-    for (double& c : clear) c = safety_rate(c, safety);
+    // The rate at every pose with a weight in driven_mean (q < driven), in one query; the
+    // padding after a cut motion's end weighs nothing and stays 0.
+    std::vector<std::size_t> weighed(motions.size());
+    std::vector<double> poses;
+    for (std::size_t i = 0; i < motions.size(); ++i) {
+        weighed[i] = std::min(k, static_cast<std::size_t>(std::ceil(motions.driven[i])));
+        const double* from = &motions.poses[i * k * 3];
+        poses.insert(poses.end(), from, from + weighed[i] * 3);
+    }
+    std::vector<double> clear(poses.size() / 3);
+    world.clearance_lower_bound(poses.data(), clear.size(), slack_m, clear.data());
+    std::vector<double> rate(motions.size() * k, 0.0);
+    for (std::size_t i = 0, c = 0; i < motions.size(); ++i) {
+        for (std::size_t q = 0; q < weighed[i]; ++q) rate[i * k + q] = safety_rate(clear[c++], safety);
+    }
     for (std::size_t i = 0; i < motions.size(); ++i) {
         const auto a = static_cast<std::size_t>(motions.actions[i]);
         const double frac = motions.driven[i] / kd;
         const double length_child = length_m[a] * frac;
         const double base = base_row[a] - per_m[a] * length_m[a] * (1.0 - frac);
-        out[i] = g + base + driven_mean(&clear[i * k], k, motions.driven[i]) * length_child;
+        out[i] = g + base + driven_mean(&rate[i * k], k, motions.driven[i]) * length_child;
     }
 }
 
