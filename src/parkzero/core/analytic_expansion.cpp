@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <memory>
 #include <numeric>
 
 #include "dubins.hpp"
@@ -18,14 +17,6 @@ constexpr double kSteerChangeEps = 1e-3;  // costs.STEER_CHANGE_EPS_RAD
 double steer_of(const Connector& c, char kind) {
     return kind == 'L' ? c.max_steer_rad : kind == 'R' ? -c.max_steer_rad : 0.0;
 }
-
-// One candidate: its word, sampled from its start, and its ranked (safety-free) cost.
-struct Candidate {
-    double base;
-    std::vector<double> poses;  // [n, 3]
-    std::vector<std::int8_t> gears;
-    std::size_t n() const { return gears.size(); }
-};
 
 // Whether one motion of n poses [n, 3] collides: first is its first known hit, or n.
 void accumulate_hits(const collision::World& world, const double* poses, std::size_t n,
@@ -109,53 +100,54 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
         return ranked_cost[a] < ranked_cost[b];
     });
     order.resize(std::min(order.size(), c.max_words));
-    std::vector<Candidate> cands;
+    // In rank order, each word sampled and checked only when it can still win: its cost is its
+    // base plus a safety term >= 0, so a word whose base is no less than the best free word's
+    // full cost cannot beat it (ties go to the better-ranked word).
+    bool found = false;
+    sampling::Segment segs[Word::kMaxSegments];
+    std::vector<double> poses, curvature, coarse, clear, rate;
+    std::vector<std::int8_t> gears;
     for (std::size_t i : order) {
-        if (!(ranked_cost[i] < budget)) continue;
+        const double base = ranked_cost[i];
+        if (!(base < budget) || (found && !(base < out.cost))) continue;
         const Word& w = words[i];
-        sampling::Segment segs[Word::kMaxSegments];
         for (std::size_t s = 0; s < w.size; ++s) segs[s] = {w.kinds[s], w.lengths_m[s]};
         const std::size_t n = sampling::rows(segs, w.size, c.radius_m, c.spacing_m);
-        Candidate cand{ranked_cost[i], std::vector<double>(3 * n), std::vector<std::int8_t>(n)};
-        std::vector<double> curvature(n);
-        sampling::sample(start, segs, w.size, c.radius_m, c.spacing_m, cand.poses.data(),
-                         cand.gears.data(), curvature.data());
-        cands.push_back(std::move(cand));
-    }
-    bool found = false;
-    std::vector<double> coarse, clear, rate;
-    for (const Candidate& cand : cands) {
+        poses.resize(3 * n);
+        gears.resize(n);
+        curvature.resize(n);
+        sampling::sample(start, segs, w.size, c.radius_m, c.spacing_m, poses.data(), gears.data(),
+                         curvature.data());
         // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
-        const std::size_t n = cand.n();
         coarse.clear();
         for (std::size_t q = 0; q < n; q += kCoarseStride) {
-            coarse.insert(coarse.end(), &cand.poses[3 * q], &cand.poses[3 * q + 3]);
+            coarse.insert(coarse.end(), &poses[3 * q], &poses[3 * q + 3]);
         }
         std::int64_t first = 0;
         const std::size_t nc = coarse.size() / 3;
         accumulate_hits(world, coarse.data(), nc, first, counts);
         if (first < static_cast<std::int64_t>(nc)) continue;
-        accumulate_hits(world, cand.poses.data(), n, first, counts);
+        accumulate_hits(world, poses.data(), n, first, counts);
         if (first < static_cast<std::int64_t>(n)) continue;
         // Safety: each pose after the start charges the step arriving at it; from the goal the
         // last pose is the node, which the tree already charged.
         clear.assign(n - 1, 0.0);
-        world.clearance_lower_bound(&cand.poses[3], n - 1, c.slack_m, clear.data());
+        world.clearance_lower_bound(&poses[3], n - 1, c.slack_m, clear.data());
         const std::size_t charged = c.forward ? n - 1 : (n >= 2 ? n - 2 : 0);
         rate.assign(charged, 0.0);
         for (std::size_t q = 0; q < charged; ++q) {
-            const double* p0 = &cand.poses[3 * q];
+            const double* p0 = &poses[3 * q];
             const double step = std::hypot(p0[3] - p0[0], p0[4] - p0[1]);
             rate[q] = expansion::safety_rate(clear[q], c.weights.safety) * step;
         }
-        const double cost = cand.base + expansion::numpy_sum(rate.data(), charged);
-        if (found && !(cost < out.cost)) continue;  // ties: the better-ranked word
+        const double cost = base + expansion::numpy_sum(rate.data(), charged);
+        if (found && !(cost < out.cost)) continue;
         found = true;
         out.cost = cost;
         out.path.resize(4 * n);
         for (std::size_t q = 0; q < n; ++q) {
-            std::copy(&cand.poses[3 * q], &cand.poses[3 * q + 3], &out.path[4 * q]);
-            out.path[4 * q + 3] = static_cast<double>(cand.gears[q]);
+            std::copy(&poses[3 * q], &poses[3 * q + 3], &out.path[4 * q]);
+            out.path[4 * q + 3] = static_cast<double>(gears[q]);
         }
     }
     return found;
