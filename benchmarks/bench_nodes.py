@@ -30,8 +30,9 @@ Reported per planner, collision implementation, layout and level:
 
 Then a per-phase profile of one Hybrid A* expansion (--profile-planner) on the first --profile-n
 scenarios of every cell, per implementation: microseconds per expansion in the heuristic, the goal
-shots, the motion samples, the motions' collision checks and cut refinement, the clearance bound,
-the cost, the open list, and the rest. The timers add about a microsecond per timed call.
+shots, the motion samples, the motions' collision checks and cut refinement, the clearance bound
+and cost, the open list, and the rest, as the compiled search times them (a clock reading, some
+tens of nanoseconds, per phase and expansion).
 
 Writes DIR/nodes.json (every run, the summary, the profile) and DIR/nodes.md (the tables), and
 prints the tables.
@@ -45,16 +46,13 @@ from collections import defaultdict
 from collections.abc import Callable, Sequence
 
 import harness
-from harness import PhaseTimer, cell_specs, markdown_table, median
+from harness import cell_specs, markdown_table, median
 
 from parkzero.collision import CollisionWorld
 from parkzero.composition.evaluator import evaluator_from, model_label, resolve_checkpoint
 from parkzero.composition.jobs import BenchJob
 from parkzero.composition.protocol import best_reference, run_reference, run_to_quality
-from parkzero.planning import hybrid_astar, reeds_shepp
-from parkzero.planning.common import Discretisation
-from parkzero.planning.connection import GoalConnector
-from parkzero.planning.heuristics import GridHeuristic
+from parkzero.planning import hybrid_astar
 from parkzero.scenario import Level, SceneLayout
 from parkzero.scenario.generator import generate_spec
 
@@ -248,24 +246,10 @@ def markdown(summary: list[dict], kernels: Sequence[str]) -> str:
 
 
 # ---------------------------------------------------------------------------- the profile
-# Top-level phases do not overlap, so "rest" is what none of them covers; the indented ones break
-# a phase down (harness.PhaseTimer).
-PHASES: list[harness.Phase] = [
-    ("heuristic: Reeds-Shepp term (lazy, batched)", hybrid_astar, "rs_lengths", True),
-    ("heuristic: grid lookup", GridHeuristic, "lookup", True),
-    ("goal shots (connect)", GoalConnector, "connect", True),
-    ("  Reeds-Shepp sampling", reeds_shepp, "sample_paths", False),
-    ("  motion_collides", CollisionWorld, "motion_collides", False),
-    ("motion samples (14 arcs)", hybrid_astar.Primitives, "child_samples", True),
-    ("motions: collision + cut refinement (expand)", hybrid_astar, "expand", True),
-    ("  free_prefix", CollisionWorld, "free_prefix", False),
-    ("  collides (bisection of cut motions)", CollisionWorld, "collides", False),
-    ("clearance bound", CollisionWorld, "clearance_lower_bound", True),
-    ("cost: safety rate", hybrid_astar, "safety_rate", True),
-    ("cost: driven mean", hybrid_astar, "driven_mean", True),
-    ("open list: cell keys", Discretisation, "cell_keys", True),
-    ("open list: admission", hybrid_astar, "admit_children", True),
-]
+# The search runs in the compiled core, which times its phases itself (hybrid_astar.plan's
+# `profile`): they do not overlap, and "rest" is the search's time none of them covers plus the
+# facade's set-up (grid heuristic, constants) and result (path assembly, C_path).
+PHASES = hybrid_astar.PHASES
 
 
 def profile(
@@ -287,19 +271,20 @@ def profile(
                 scenario = generate_spec(spec, job.generator)
                 for k in list(kernels) if j % 2 == 0 else list(reversed(kernels)):
                     world = CollisionWorld(scenario, job.collision)
-                    with PhaseTimer(PHASES) as timer:
-                        result = hybrid_astar.plan(scenario, world, cfg)
+                    phases: dict[str, float] = {}
+                    result = hybrid_astar.plan(scenario, world, cfg, profile=phases)
                     t = totals[k]
-                    for label, s in timer.seconds.items():
-                        t["seconds"][label] += s
+                    phases.pop("search", None)
+                    for label, sec in phases.items():
+                        t["seconds"][label] += sec
                     t["time_s"] += result.planning_time_s
                     t["expansions"] += result.expansions
                     t["exact"] += world.stats.sent_to_exact
     out = {}
     for k, t in totals.items():
         per = 1e6 / max(t["expansions"], 1)
-        phases = {label: per * t["seconds"].get(label, 0.0) for label, *_ in PHASES}
-        top = sum(phases[label] for label, _, _, is_top in PHASES if is_top)
+        phases = {label: per * t["seconds"].get(label, 0.0) for label in PHASES}
+        top = sum(phases.values())
         total = per * t["time_s"]
         out[k] = {
             "expansions": t["expansions"],
@@ -321,8 +306,8 @@ def profile_markdown(prof: dict[str, dict], planner: str) -> str:
 
     rows = [
         [f"**{c}**" for c in row("all of an expansion", "us_per_expansion")],
-        *(row(label, label, phase=True) for label, *_ in PHASES),
-        row("rest (heap, bookkeeping, the loop)", "rest_us"),
+        *(row(label, label, phase=True) for label in PHASES),
+        row("rest (the loop, set-up, path assembly and C_path)", "rest_us"),
         row("poses sent to the exact test per expansion", "exact_poses_per_expansion", ".1f"),
     ]
     title = f"Per-phase profile of one {planner} expansion, µs " + ", ".join(

@@ -69,6 +69,8 @@ def min_polygons_signed_distance(
 # Planning (core/expansion.hpp, core/analytic_expansion.hpp, core/hybrid_astar.hpp, bound in
 # core/bind_planning.cpp; parkzero.planning.motions, .connection and .hybrid_astar are the
 # facades). Counts as CollisionCore's.
+HYBRID_ASTAR_PHASES: tuple[str, ...]  # the phases hybrid_astar_search times, in order
+
 def expand_motions(
     world: CollisionCore,
     start: Any,

@@ -81,7 +81,7 @@ def test_small_run_writes_runs_summary_tables_and_profile(bn, tmp_path, capsys):
     assert set(prof) == {"compiled"}
     for p in prof.values():
         assert p["expansions"] > 0
-        assert set(p["phases_us"]) == {label for label, *_ in bn.PHASES}
+        assert set(p["phases_us"]) == set(bn.PHASES)
         assert all(v >= 0 for v in p["phases_us"].values())
         # the timed phases lie inside the planning time; the rest is what none of them covers
         assert p["rest_us"] >= 0

@@ -3,10 +3,11 @@
 //
 // The candidate words are ranked by their C_path without the safety term, the junction with the
 // tree included (a lower bound of their full cost, connection.GoalConnector.base_cost's rule);
-// the best max_words under the budget are sampled, checked coarsely (every 5th pose: most shots
-// collide, and a fifth of the poses shows it), then every pose of the coarse survivors; the
-// cheapest free word by full cost (base + safety from the clearance bound) is the shot. The
-// arithmetic is tests/planning/connection_reference.py's, so shots and costs are bit-identical.
+// the best max_words under the budget are, in rank order and only while their bound is below the
+// best free word's full cost, sampled and checked coarsely (every 5th pose: most shots collide,
+// and a fifth of the poses shows it), then at every pose; the cheapest free word by full cost
+// (base + safety from the clearance bound) is the shot. The arithmetic is
+// tests/planning/connection_reference.py's, so shots and costs are bit-identical to it.
 #pragma once
 
 #include <cstddef>

@@ -291,12 +291,23 @@ py::dict search(const collision::World& world, const analytic::Connector& connec
     }
     out["improvements"] = improvements;
     out["counts"] = counts_tuple(res.counts);
+    out["seconds"] = res.seconds;
+    py::dict phases;
+    for (std::size_t p = 0; p < hybrid_astar::kNumPhases; ++p) {
+        phases[hybrid_astar::kPhaseNames[p]] = res.phase_seconds[p];
+    }
+    out["phase_seconds"] = phases;
     return out;
 }
 
 }  // namespace
 
 void bind_planning(py::module_& m) {
+    py::tuple phases(static_cast<std::size_t>(hybrid_astar::kNumPhases));
+    for (std::size_t p = 0; p < hybrid_astar::kNumPhases; ++p) {
+        phases[p] = py::str(hybrid_astar::kPhaseNames[p]);
+    }
+    m.attr("HYBRID_ASTAR_PHASES") = phases;
     m.def("expand_motions", &expand_motions, py::arg("world"), py::arg("start"),
           py::arg("samples"), py::arg("curvature_per_m"), py::arg("distance_m"),
           py::arg("shortens"), py::arg("cut_levels"), py::arg("step_m"), py::arg("min_step_m"));

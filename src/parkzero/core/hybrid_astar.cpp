@@ -81,9 +81,16 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
               double h0, std::int64_t root_key, const Pose& target) {
     using Clock = std::chrono::steady_clock;
     const auto t0 = Clock::now();
-    auto since = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
-    const std::size_t a = s.a, k = s.k;
     Result res;
+    auto since = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+    // Phase timing: `lap(p)` charges the time since the last lap to phase p.
+    auto last = t0;
+    auto lap = [&](Phase p) {
+        const auto now = Clock::now();
+        res.phase_seconds[p] += std::chrono::duration<double>(now - last).count();
+        last = now;
+    };
+    const std::size_t a = s.a, k = s.k;
     Tree tree;
     const double root_pose[3] = {root.x, root.y, root.yaw};
     tree.add(root_pose, g0, h0, -1, analytic::kRootAction, root_key, 0.0);
@@ -131,6 +138,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
         // h); the Reeds–Shepp term is added, for a batch of the best pending nodes, when one of
         // them reaches the top.
         if (!tree.h_done[node]) {
+            last = Clock::now();
             pending.assign(1, node);
             held.clear();
             while (!heap.empty() && pending.size() < s.heuristic_batch &&
@@ -151,6 +159,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
                 const double fn = tree.g[id] + h_new * s.h_scale;
                 if (fn < best_cost) heap.push({fn, seq++, id});
             }
+            lap(kHeuristic);
             continue;
         }
         if (static_cast<std::int64_t>(expanded.size()) >= s.max_expansions) {
@@ -166,6 +175,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
 
         // 2) analytic expansion: a goal shot periodically, at every node near the goal
         if (--countdown <= 0) {
+            last = Clock::now();
             countdown = tree.h_m[node] <= s.analytic_near_goal_m ? 1 : s.analytic_every;
             if (analytic::connect(world, s.connector, {pose[0], pose[1], pose[2]},
                                   static_cast<int>(action), target, best_cost - g, shot,
@@ -182,19 +192,24 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
                 }
                 heap.push({best_cost, seq++, kGoalEntry});
             }
+            lap(kGoalShots);
         }
 
         // 3) expansion: every primitive at once, a colliding one cut back to its free prefix
+        last = Clock::now();
         for (std::size_t i = 0; i < a; ++i) {
             expansion::move_samples(&s.local[i * k * 3], k, pose, &samples[i * k * 3]);
         }
+        lap(kSamples);
         expansion::expand(world, pose, samples.data(), a, k, s.curvature.data(),
                           s.distance.data(), s.cut, motions, res.counts);
+        lap(kMotions);
         const std::size_t m = motions.size();
         if (m == 0) continue;
         g_child.resize(m);
         expansion::child_costs(world, motions, g, &s.base_cost[(action + 1) * a], s.per_m.data(),
                                s.length_m.data(), s.safety, s.slack_m, g_child.data());
+        lap(kCosts);
         h_child.resize(m);
         f_child.resize(m);
         keys.resize(m);
@@ -234,7 +249,9 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
             cell[keys[j]] = id;  // the old holder's heap entry is now stale
             heap.push({f_child[j], seq++, id});
         }
+        lap(kOpenList);
     }
+    res.seconds = since();
     res.expansions = static_cast<std::int64_t>(expanded.size());
     res.visited.reserve(3 * expanded.size());
     for (std::int64_t id : expanded) {

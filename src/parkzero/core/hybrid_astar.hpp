@@ -68,6 +68,25 @@ struct Improvement {
     std::int64_t expansions;
 };
 
+// The phases of an expansion the search times (steady_clock, a few tens of ns a reading).
+enum Phase : std::size_t {
+    kHeuristic,   // the lazy Reeds–Shepp term, batched
+    kGoalShots,   // analytic expansion
+    kSamples,     // the arcs' body-frame samples moved to the node
+    kMotions,     // collision checks and the cut of colliding motions
+    kCosts,       // clearance bound and C_path increments
+    kOpenList,    // grid heuristic, cell keys, admission, heap pushes
+    kNumPhases
+};
+inline constexpr const char* kPhaseNames[kNumPhases] = {
+    "heuristic: Reeds-Shepp term (lazy, batched)",
+    "goal shots (analytic expansion)",
+    "motion samples (body-frame arcs moved to the node)",
+    "motions: collision + cut refinement",
+    "cost: clearance bound + C_path increments",
+    "open list: grid lookup, cell keys, admission, push",
+};
+
 struct Result {
     bool found = false;
     std::string stop_reason;
@@ -77,6 +96,8 @@ struct Result {
     analytic::Shot shot;
     std::vector<Improvement> improvements;
     collision::Counts counts;
+    double seconds = 0.0;                    // the whole search
+    double phase_seconds[kNumPhases] = {};  // of it, per phase
 };
 
 // Searches from root (g0, h0 given, its key root_key) to target.

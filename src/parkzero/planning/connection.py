@@ -2,10 +2,11 @@
 (or Dubins) shot between a search node and the search's target.
 
 The candidate words are ranked by their C_path without the safety term, the junction with the tree
-included (a lower bound of their full cost), and the best few are sampled and checked together.
-Checking is coarse first (every 5th pose, 0.5 m apart at the default spacing: most shots collide,
-and a fifth of the poses shows it), then every pose of the coarse survivors; the cheapest free word
-by full cost is the shot. The result equals checking every pose of every candidate.
+included (a lower bound of their full cost), and the best few are sampled and checked in rank
+order, each only while it can still beat the best free word found (its lower bound below that
+word's full cost). Checking is coarse first (every 5th pose, 0.5 m apart at the default spacing:
+most shots collide, and a fifth of the poses shows it), then every pose; the cheapest free word by
+full cost is the shot. The result equals checking every pose of every candidate.
 
 It runs in the compiled core (core/analytic_expansion.cpp, which the core's Hybrid A* loop calls
 too); this class is its facade, tests/planning/connection_reference.py the numpy oracle it equals.

@@ -37,9 +37,11 @@ from parkzero.planning.paths import cost_of, join, reverse_path
 from parkzero.scenario.model import Scenario
 from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
 
-__all__ = ["HybridAStarConfig", "Primitives", "Setup", "finish", "plan", "prepare"]
+__all__ = ["PHASES", "HybridAStarConfig", "Primitives", "Setup", "finish", "plan", "prepare"]
 
 PLANNER = "hybrid_astar"
+# The phases of the search the core times (plan's `profile` gets seconds per label).
+PHASES: tuple[str, ...] = _core.HYBRID_ASTAR_PHASES
 
 
 @dataclass(frozen=True, slots=True)
@@ -277,8 +279,17 @@ def prepare(
     )  # fmt: skip
 
 
-def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> PlanResult:
-    """Plan start -> goal with Hybrid A*; the path is in driving order, poses <= 0.1 m apart."""
+def plan(
+    scenario: Scenario,
+    world,
+    config: HybridAStarConfig | None = None,
+    *,
+    profile: dict[str, float] | None = None,
+) -> PlanResult:
+    """Plan start -> goal with Hybrid A*; the path is in driving order, poses <= 0.1 m apart.
+
+    profile: a dict to receive the core's seconds per phase of the search (labels as keys) and
+    the search's own seconds ("search"), for benchmarks/bench_nodes.py's profile."""
     config = HybridAStarConfig() if config is None else config
     t0 = time.perf_counter()
     setup = prepare(scenario, world, config, t0)
@@ -317,6 +328,8 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
         target=setup.target,
     )
     world.stats.add(out["counts"])
+    if profile is not None:
+        profile.update(out["phase_seconds"], search=out["seconds"])
     improvements = [(t + called_at, c, e) for t, c, e in out["improvements"]]
     return finish(
         scenario, world, config, setup, t0,
