@@ -10,11 +10,18 @@ import numpy as np
 import pytest
 from hybrid_astar_reference import admit_children
 
+from parkzero import _core
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Direction, Discretisation
 from parkzero.planning.costs import CostWeights, motion_cost, safety_rate
 from parkzero.planning.heuristics import build_grid_heuristic, rear_axle_clearance_m
-from parkzero.planning.hybrid_astar import HybridAStarConfig, Primitives, plan
+from parkzero.planning.hybrid_astar import (
+    HybridAStarConfig,
+    Primitives,
+    plan,
+    prepare,
+    search_arguments,
+)
 from parkzero.planning.paths import check_path, cost_of
 from parkzero.scenario import Bounds, Obstacle, ObstacleKind, Pose, Scenario
 from parkzero.scenario.generator import generate
@@ -349,3 +356,26 @@ def test_core_search_reproduces_the_numpy_reference(config, layout, kind, level)
         np.testing.assert_array_equal(got.path, want.path)
         np.testing.assert_array_equal(got.lineage, want.lineage)
         assert [(c, e) for _, c, e in got.improvements] == [(c, e) for _, c, e in want.improvements]
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "message"),
+    [
+        ("base_cost", np.zeros((3, 14)), "base_cost must have shape"),
+        ("local_samples", np.zeros((14, 20, 2)), "local_samples must have shape"),
+        ("curvature_per_m", np.full(14, np.nan), "curvature_per_m must be finite"),
+        ("root", np.zeros(2), "root must have shape"),
+        ("target", [0.0, np.inf, 0.0], "target must be finite"),
+        ("cells", (0.0, 628, 4, True), "xy_m must be finite and > 0"),
+        ("max_expansions", 0, "max_expansions must be >= 1"),
+    ],
+)
+def test_core_search_refuses_malformed_input_naming_it(name, value, message):
+    scenario = perpendicular_bay()
+    world = CollisionWorld(scenario)
+    config = HybridAStarConfig()
+    setup = prepare(scenario, world, config, 0.0)
+    args = search_arguments(world, config, setup, 1.0)
+    _core.hybrid_astar_search(**args)  # the well-formed call runs
+    with pytest.raises(ValueError, match=message):
+        _core.hybrid_astar_search(**{**args, name: value})

@@ -37,7 +37,16 @@ from parkzero.planning.paths import cost_of, join, reverse_path
 from parkzero.scenario.model import Scenario
 from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
 
-__all__ = ["PHASES", "HybridAStarConfig", "Primitives", "Setup", "finish", "plan", "prepare"]
+__all__ = [
+    "PHASES",
+    "HybridAStarConfig",
+    "Primitives",
+    "Setup",
+    "finish",
+    "plan",
+    "prepare",
+    "search_arguments",
+]
 
 PLANNER = "hybrid_astar"
 # The phases of the search the core times (plan's `profile` gets seconds per label).
@@ -295,37 +304,9 @@ def plan(
     setup = prepare(scenario, world, config, t0)
     if isinstance(setup, PlanResult):
         return setup
-    prims, grid, disc, acts = setup.prims, setup.grid, config.discretisation, config.actions
-    k = prims.local_samples.shape[1]
-    diagonal = grid.resolution_m * math.sqrt(2.0)
     called_at = time.perf_counter() - t0  # the core's clock starts here
     out = _core.hybrid_astar_search(
-        world=world.core,
-        connector=setup.connector.core,
-        local_samples=prims.local_samples,
-        curvature_per_m=prims.curvature_per_m,
-        distance_m=prims.dist_m,
-        search_gear=prims.search_gear.astype(float),
-        base_cost=prims.base_cost,
-        length_m=prims.length_m,
-        per_m=prims.per_m,
-        cut=(acts.shortens, acts.cut_levels(k), acts.step_m, acts.min_step_m),
-        cells=(disc.xy_m, disc.num_yaw_bins, disc.tight_factor, config.key_by_gear),
-        # GridHeuristic.lookup takes one node diagonal off the node's distance.
-        grid=(grid.distance_yx_m, grid.origin_x_m, grid.origin_y_m, grid.resolution_m, diagonal),
-        forward=setup.forward,
-        h_scale=setup.h_scale,
-        heuristic_batch=config.heuristic_batch,
-        analytic_every=config.analytic_every,
-        analytic_near_goal_m=config.analytic_near_goal_m,
-        stop_at_first_connection=config.stop_at_first_connection,
-        max_expansions=config.max_expansions,
-        time_limit_s=config.time_limit_s - called_at,
-        root=setup.root_pose,
-        g0=setup.g0,
-        h0=setup.h0,
-        root_key=setup.root_key,
-        target=setup.target,
+        **search_arguments(world, config, setup, config.time_limit_s - called_at)
     )
     world.stats.add(out["counts"])
     if profile is not None:
@@ -337,6 +318,40 @@ def plan(
         lineage=out["lineage"] if out["found"] else None, shot_path=out["shot_path"],
         improvements=improvements,
     )  # fmt: skip
+
+
+def search_arguments(world, config: HybridAStarConfig, setup: Setup, time_limit_s: float) -> dict:
+    """The core search's arguments (`_core.hybrid_astar_search`) for a set-up."""
+    prims, grid, disc, acts = setup.prims, setup.grid, config.discretisation, config.actions
+    k = prims.local_samples.shape[1]
+    diagonal = grid.resolution_m * math.sqrt(2.0)  # GridHeuristic.lookup takes it off
+    return {
+        "world": world.core,
+        "connector": setup.connector.core,
+        "local_samples": prims.local_samples,
+        "curvature_per_m": prims.curvature_per_m,
+        "distance_m": prims.dist_m,
+        "search_gear": prims.search_gear.astype(float),
+        "base_cost": prims.base_cost,
+        "length_m": prims.length_m,
+        "per_m": prims.per_m,
+        "cut": (acts.shortens, acts.cut_levels(k), acts.step_m, acts.min_step_m),
+        "cells": (disc.xy_m, disc.num_yaw_bins, disc.tight_factor, config.key_by_gear),
+        "grid": (grid.distance_yx_m, grid.origin_x_m, grid.origin_y_m, grid.resolution_m, diagonal),
+        "forward": setup.forward,
+        "h_scale": setup.h_scale,
+        "heuristic_batch": config.heuristic_batch,
+        "analytic_every": config.analytic_every,
+        "analytic_near_goal_m": config.analytic_near_goal_m,
+        "stop_at_first_connection": config.stop_at_first_connection,
+        "max_expansions": config.max_expansions,
+        "time_limit_s": time_limit_s,
+        "root": setup.root_pose,
+        "g0": setup.g0,
+        "h0": setup.h0,
+        "root_key": setup.root_key,
+        "target": setup.target,
+    }
 
 
 def finish(
