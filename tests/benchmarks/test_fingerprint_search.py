@@ -27,7 +27,7 @@ def test_time_limited_searches_and_missing_scenarios(fp):
 def test_fingerprint_is_deterministic(fp):
     first = fp.fingerprint(2, expansions=20)
     assert set(first) and all(
-        set(v) == {"hybrid_astar", "mcts_planning", "mcts_planning_children", "mcts_training"}
+        set(v) == set(fp.PLANNERS) >= {"hybrid_astar", "hybrid_astar_tuned", "mcts_training"}
         for v in first.values()
     )
     assert fp.fingerprint(2, expansions=20) == first
