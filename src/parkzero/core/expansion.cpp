@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "angles.hpp"
@@ -196,7 +197,7 @@ double driven_mean(const double* values, std::size_t k, double driven) {
 
 void child_costs(const collision::World& world, const Motions& motions, double g,
                  const double* base_row, const double* per_m, const double* length_m,
-                 const Safety& safety, double slack_m, double* out) {
+                 const Safety& safety, double slack_m, double* out, const char* wanted) {
     const std::size_t k = motions.k;
     const double kd = static_cast<double>(k);
     // The rate at every pose with a weight in driven_mean (q < driven), in one query; the
@@ -204,7 +205,9 @@ void child_costs(const collision::World& world, const Motions& motions, double g
     std::vector<std::size_t> weighed(motions.size());
     std::vector<double> poses;
     for (std::size_t i = 0; i < motions.size(); ++i) {
-        weighed[i] = std::min(k, static_cast<std::size_t>(std::ceil(motions.driven[i])));
+        weighed[i] = wanted && !wanted[i]
+                         ? 0
+                         : std::min(k, static_cast<std::size_t>(std::ceil(motions.driven[i])));
         const double* from = &motions.poses[i * k * 3];
         poses.insert(poses.end(), from, from + weighed[i] * 3);
     }
@@ -215,6 +218,10 @@ void child_costs(const collision::World& world, const Motions& motions, double g
         for (std::size_t q = 0; q < weighed[i]; ++q) rate[i * k + q] = safety_rate(clear[c++], safety);
     }
     for (std::size_t i = 0; i < motions.size(); ++i) {
+        if (wanted && !wanted[i]) {
+            out[i] = std::numeric_limits<double>::infinity();
+            continue;
+        }
         const auto a = static_cast<std::size_t>(motions.actions[i]);
         const double frac = motions.driven[i] / kd;
         const double length_child = length_m[a] * frac;

@@ -68,9 +68,12 @@ double driven_mean(const double* values, std::size_t k, double driven);
 // g of every living motion's end from a node of cost g: hybrid_astar's child cost, the base
 // increment base_row[action] (infinite clearance) less the undriven part of the step, plus the
 // mean safety rate over the driven poses (their clearance bound, less slack_m) times the length.
-// per_m and length_m are [A]: the driving gear's cost per metre and the step length.
+// per_m and length_m are [A]: the driving gear's cost per metre and the step length. With
+// `wanted` [M], only the motions it marks are costed (the others get inf): a search skips the
+// clearance of children it drops whatever their cost.
 void child_costs(const collision::World& world, const Motions& motions, double g,
                  const double* base_row, const double* per_m, const double* length_m,
-                 const Safety& safety, double slack_m, double* out);
+                 const Safety& safety, double slack_m, double* out,
+                 const char* wanted = nullptr);
 
 }  // namespace parkzero::core::expansion

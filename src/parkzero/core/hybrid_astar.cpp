@@ -116,6 +116,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
     };
     std::vector<double> samples(a * k * 3), g_child, h_child, f_child;
     std::vector<std::int64_t> keys, pending, accept;
+    std::vector<char> wanted;
     std::vector<Entry> held;
     std::unordered_map<std::int64_t, std::size_t> slot_of;
     expansion::Motions motions;
@@ -206,27 +207,35 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
         lap(kMotions);
         const std::size_t m = motions.size();
         if (m == 0) continue;
-        g_child.resize(m);
-        expansion::child_costs(world, motions, g, &s.base_cost[(action + 1) * a], s.per_m.data(),
-                               s.length_m.data(), s.safety, s.slack_m, g_child.data());
-        lap(kCosts);
+        // A child the grid cannot lead to the target (inf h: inf f) or whose cell's state is
+        // closed is dropped whatever its cost: its clearance is not looked up.
         h_child.resize(m);
-        f_child.resize(m);
         keys.resize(m);
+        wanted.resize(m);
         for (std::size_t j = 0; j < m; ++j) {
             const double* end = motions.end(j);
             h_child[j] = s.grid.lookup(end[0], end[1]);
-            f_child[j] = g_child[j] + h_child[j] * s.h_scale;
             keys[j] = cell_key(s.cells, end, s.search_gear[motions.actions[j]],
                                motions.driven[j] < static_cast<double>(k));
+            const auto holder = cell.find(keys[j]);
+            wanted[j] = std::isfinite(h_child[j]) &&
+                        !(holder != cell.end() && tree.closed[holder->second]);
         }
+        lap(kOpenList);
+        g_child.resize(m);
+        expansion::child_costs(world, motions, g, &s.base_cost[(action + 1) * a], s.per_m.data(),
+                               s.length_m.data(), s.safety, s.slack_m, g_child.data(),
+                               wanted.data());
+        lap(kCosts);
+        f_child.resize(m);
+        for (std::size_t j = 0; j < m; ++j) f_child[j] = g_child[j] + h_child[j] * s.h_scale;
         // 3.1) open-list update (admit_children): one state per cell, a cheaper arrival replaces
         // the holder; a child whose f cannot beat the best path is dropped, as is one whose
         // cell's state is closed or no worse; of siblings in one cell the cheapest wins.
         accept.clear();
         slot_of.clear();
         for (std::size_t j = 0; j < m; ++j) {
-            if (!(f_child[j] < best_cost)) continue;
+            if (!wanted[j] || !(f_child[j] < best_cost)) continue;
             const auto slot = slot_of.find(keys[j]);
             if (slot != slot_of.end()) {
                 if (g_child[accept[slot->second]] > g_child[j]) {
