@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 from connection_reference import GoalConnectorReference
+from motions_reference import expand
 
 from parkzero.planning.common import PlanResult
 from parkzero.planning.connection import ROOT_ACTION, Shot
@@ -192,7 +193,8 @@ def plan(scenario: Scenario, world, config: HybridAStarConfig | None = None) -> 
                 seq += 1
 
         # 3) expansion: every primitive at once, a colliding one cut back to its free prefix
-        motions = prims.children(world, pose, actions_set)
+        samples = prims.child_samples(pose)  # [A, K, 3]
+        motions = expand(world, pose, samples, prims.curvature_per_m, prims.dist_m, actions_set)
         free, driven = motions.actions, motions.driven
         if free.size == 0:
             continue

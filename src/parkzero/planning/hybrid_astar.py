@@ -32,7 +32,7 @@ from parkzero.planning.common import ActionSet, Connector, Direction, Discretisa
 from parkzero.planning.connection import GoalConnector
 from parkzero.planning.costs import CostWeights, motion_cost, safety_rate
 from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic, rs_lengths
-from parkzero.planning.motions import Motions, expand, motion_poses
+from parkzero.planning.motions import motion_poses
 from parkzero.planning.paths import cost_of, join, reverse_path
 from parkzero.scenario.model import Scenario
 from parkzero.vehicle import VehicleParams, arc_samples, wrap_angle
@@ -191,11 +191,6 @@ class Primitives:
         """Arc samples [N, K, 3] of action actions[i] from poses[i] ([N, 3])."""
         p = np.asarray(poses, dtype=float)
         return _move(self.local_samples[actions], p[:, 0:1], p[:, 1:2], p[:, 2:3])
-
-    def children(self, world, pose: np.ndarray, actions: ActionSet) -> Motions:
-        """The living motions from one pose, a colliding one cut back (`motions.expand`)."""
-        samples = self.child_samples(pose)  # [A, K, 3]
-        return expand(world, pose, samples, self.curvature_per_m, self.dist_m, actions)
 
 
 def _move(local: np.ndarray, x, y, yaw) -> np.ndarray:
