@@ -27,6 +27,13 @@ from parkzero import _core
 from parkzero.planning.common import ActionSet
 from parkzero.vehicle import advance
 
+if not hasattr(_core, "hybrid_astar_search"):  # built from sources older than the planning core's
+    raise ImportError(
+        "parkzero._core is a stale build without expand_motions / GoalConnectorCore / "
+        "hybrid_astar_search: rebuild it with `make setup` (pip install -e .) or "
+        "`python setup.py build_ext --inplace`"
+    )
+
 _EPS = 1e-9
 
 
