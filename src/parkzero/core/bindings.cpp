@@ -21,6 +21,7 @@ namespace py = pybind11;
 void bind_grid(py::module_& m);  // bind_grid.cpp
 void bind_collision(py::module_& m);  // bind_collision.cpp
 void bind_features(py::module_& m);  // bind_features.cpp
+void bind_planning(py::module_& m);  // bind_planning.cpp
 using parkzero::core::Pose;
 using parkzero::core::Word;
 namespace sampling = parkzero::core::sampling;
@@ -199,4 +200,5 @@ PYBIND11_MODULE(_core, m) {
     bind_grid(m);
     bind_collision(m);
     bind_features(m);
+    bind_planning(m);
 }
