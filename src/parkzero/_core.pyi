@@ -65,3 +65,52 @@ class CollisionCore:
 def min_polygons_signed_distance(
     field: Any, xs: Any, ys: Any, polygons: Sequence[Any]
 ) -> np.ndarray: ...
+
+# MCTS tree (core/mcts_tree.hpp, mcts_selection.hpp, mcts_backup.hpp, bound in core/bind_mcts.cpp;
+# parkzero.planning.mcts.tree is the facade). The arrays are writable views at the capacity.
+MCTS_ROOT: int
+MCTS_NO_CHILD: int
+MCTS_TRIMMED_CHILD: int
+MCTS_UNEXPLORED: int
+MCTS_EXPLORED: int
+MCTS_TRIMMED: int
+
+class MctsTree:
+    num_actions: int
+    size: int
+    capacity: int
+    pose: np.ndarray
+    gear: np.ndarray
+    steer_rad: np.ndarray
+    cost: np.ndarray
+    parent: np.ndarray
+    action: np.ndarray
+    driven: np.ndarray
+    status: np.ndarray
+    visits: np.ndarray
+    value: np.ndarray
+    connected: np.ndarray
+    in_flight: np.ndarray
+    children: np.ndarray
+    prior: np.ndarray
+    edge_visits: np.ndarray
+    q: np.ndarray
+    virtual_visits: np.ndarray
+    def __init__(self, num_actions: int, capacity: int = 1024) -> None: ...
+    def add_nodes(
+        self,
+        pose: Any,
+        gear: Any,
+        steer_rad: Any,
+        cost: Any,
+        parent: int,
+        action: Any,
+        driven: Any = 0.0,
+    ) -> np.ndarray: ...
+    def path_to(self, node: int) -> list[int]: ...
+    def living_actions(self, node: int) -> np.ndarray: ...
+    def select(self, c_puct: float, fpu_parent: bool, virtual_loss_value: float) -> int: ...
+    def add_virtual_loss(self, leaf: int, count: int) -> None: ...
+    def set_priors(self, leaf: int, priors: Any) -> None: ...
+    def backpropagate(self, leaf: int, value: float) -> None: ...
+    def trim(self, node: int) -> None: ...

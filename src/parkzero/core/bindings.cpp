@@ -20,6 +20,7 @@
 namespace py = pybind11;
 void bind_grid(py::module_& m);  // bind_grid.cpp
 void bind_collision(py::module_& m);  // bind_collision.cpp
+void bind_mcts(py::module_& m);  // bind_mcts.cpp
 using parkzero::core::Pose;
 using parkzero::core::Word;
 namespace sampling = parkzero::core::sampling;
@@ -197,4 +198,5 @@ PYBIND11_MODULE(_core, m) {
           py::arg("max_spacing_m"));
     bind_grid(m);
     bind_collision(m);
+    bind_mcts(m);
 }

@@ -377,12 +377,11 @@ def test_virtual_loss_sends_the_next_selection_elsewhere(bay):
     search = _search(bay)
     ids = _hand_tree(search)
     assert search.select() == ids[0]  # equal priors, nothing visited: the first
-    search._in_flight.add(int(ids[0]))
     search._add_virtual(int(ids[0]), 1)
-    assert search.tree.virtual_visits[ROOT, 0] == 1
+    assert search.tree.virtual_visits[ROOT, 0] == 1 and search.tree.in_flight[ids[0]]
     assert search.select() in ids[1:]
     search._add_virtual(int(ids[0]), -1)
-    search._in_flight.clear()
+    assert not search.tree.in_flight[ids[0]]
     assert not search.tree.virtual_visits.any() and search.select() == ids[0]
 
 
@@ -400,7 +399,7 @@ def test_batched_search_evaluates_distinct_leaves_and_keeps_the_statistics_whole
     while not search.done():
         search.step(evaluator)
         tree = search.tree
-        assert not tree.virtual_visits.any() and not search._in_flight
+        assert not tree.virtual_visits.any() and not tree.in_flight.any()
         explored = np.flatnonzero(tree.status[: tree.size] == EXPLORED)
         # every leaf that was expanded got its priors: no waiting leaf is left behind
         assert np.allclose(tree.prior[explored].sum(axis=1), 1.0)

@@ -91,7 +91,7 @@ class Search:
             max_words=cfg.max_connect_words,
             max_length_m=cfg.max_connect_length_m,
         )
-        self.tree = Tree(self.num_actions)
+        self.tree = self._new_tree()
         self.tree.add_nodes(root_pose[None], 0, 0.0, 0.0, -1, -1)
         self.cells: set[int] = {int(cfg.discretisation.cell_keys(root_pose[None])[0])}
         self.candidates: list[Candidate] = []
@@ -104,8 +104,10 @@ class Search:
         self.t0 = time.perf_counter()
         self.stop_reason = ""
         self._pending: _Pending | None = None
-        self._in_flight: set[int] = set()  # leaves selected, awaiting a batched evaluation
         self._cost_scale = 1.0 / cfg.cost_scale
+
+    def _new_tree(self) -> Tree:
+        return Tree(self.num_actions)
 
     # ------------------------------------------------------------------ stop rule
     @property
@@ -139,31 +141,12 @@ class Search:
 
     # ------------------------------------------------------------------ 1) selection
     def select(self) -> int:
-        """PUCT down to an unexplored node, or to a leaf still awaiting its evaluation."""
-        tree, c_puct = self.tree, self.config.c_puct
-        in_flight = self._in_flight
-        node = ROOT
-        while tree.status[node] == EXPLORED and node not in in_flight:
-            children = tree.children[node]
-            alive = children >= 0
-            n_sa = tree.edge_visits[node]
-            q = tree.q[node]
-            if self.config.fpu == FirstPlayUrgency.PARENT:
-                q = np.where(n_sa > 0, q, tree.value[node])
-            visits = tree.visits[node]
-            if in_flight:
-                # Virtual loss: a selection on its way to a waiting leaf counts as one visit of
-                # value virtual_loss_value, so the next selection of the batch looks elsewhere.
-                vl = tree.virtual_visits[node]
-                if vl.any():
-                    q = (n_sa * q + vl * self.config.virtual_loss_value) / np.maximum(n_sa + vl, 1)
-                    n_sa = n_sa + vl
-                    visits = visits + int(vl.sum())
-            # eq. (4) PUCT: Q(n,a) + C_p P(n,a) sqrt((N(n)+1) / (N(n,a)+1))
-            score = q + c_puct * tree.prior[node] * np.sqrt((visits + 1.0) / (n_sa + 1.0))
-            score = np.where(alive, score, -np.inf)
-            node = int(children[int(np.argmax(score))])
-        return node
+        """PUCT down to an unexplored node, or to a leaf still awaiting its evaluation (the core's
+        mcts_selection: eq. (4) with first-play urgency and virtual loss)."""
+        cfg = self.config
+        return self.tree.select(
+            cfg.c_puct, cfg.fpu == FirstPlayUrgency.PARENT, cfg.virtual_loss_value
+        )
 
     # ------------------------------------------------------------------ 2) expansion
     def _expand(self, leaf: int) -> bool:
@@ -282,51 +265,21 @@ class Search:
     # ------------------------------------------------------------------ trimming
     def trim(self, node: int) -> None:
         """Mark node TRIMMED; its prior goes evenly to living siblings; dead parents trim upwards."""
-        tree = self.tree
-        while node != -1:
-            tree.status[node] = TRIMMED
-            parent = int(tree.parent[node])
-            if parent < 0:
-                return
-            a = int(tree.action[node])
-            share = tree.prior[parent, a]
-            tree.children[parent, a] = TRIMMED_CHILD
-            tree.prior[parent, a] = 0.0
-            living = tree.living_actions(parent)
-            if len(living):
-                tree.prior[parent, living] += share / len(living)
-                return
-            node = parent
+        self.tree.trim(node)
 
     def set_priors(self, leaf: int, priors: np.ndarray) -> None:
-        tree = self.tree
-        p = np.asarray(priors, dtype=float).copy()
-        living = tree.living_actions(leaf)
+        """The leaf's priors, a trimmed child's share split evenly among its living siblings; at a
+        training search's root, mixed with Dirichlet noise first."""
+        p = np.asarray(priors, dtype=float)
         if leaf == ROOT and self.config.mode == SearchMode.TRAINING:
             noise = self.rng.dirichlet([self.config.dirichlet_alpha] * len(p))
             p = (1 - self.config.dirichlet_fraction) * p + self.config.dirichlet_fraction * noise
-        # Trimmed children's share is split evenly among their living siblings.
-        dead = np.ones(len(p), dtype=bool)
-        dead[living] = False
-        p[living] += p[dead].sum() / len(living)
-        p[dead] = 0.0
-        tree.prior[leaf] = p / p.sum()
+        self.tree.set_priors(leaf, p)
 
     # ------------------------------------------------------------------ 4) backpropagation
     def backpropagate(self, node: int, value: float) -> None:
         """Alg. 1: store V(n); walking up, a connected node lifts V to its own stored value."""
-        tree = self.tree
-        tree.value[node] = value
-        v = value
-        while node != ROOT:
-            if tree.connected[node]:
-                v = max(v, tree.value[node])
-            parent, a = int(tree.parent[node]), int(tree.action[node])
-            n_sa = tree.edge_visits[parent, a]
-            tree.q[parent, a] = (n_sa * tree.q[parent, a] + v) / (n_sa + 1)
-            tree.edge_visits[parent, a] = n_sa + 1
-            tree.visits[parent] += 1
-            node = parent
+        self.tree.backpropagate(node, value)
 
     # ------------------------------------------------------------------ one iteration, in halves
     def prepare(self, leaf: int | None = None) -> _Pending | None:
@@ -395,18 +348,16 @@ class Search:
         pending: list[_Pending] = []
         while len(pending) < k and not (pending and self.done()):
             leaf = self.select()
-            if leaf in self._in_flight:
+            if self.tree.in_flight[leaf]:
                 break
             p = self.prepare(leaf)
             if p is not None:
                 pending.append(p)
-                self._in_flight.add(p.leaf)
                 self._add_virtual(p.leaf, 1)
             if self._planning_done() or self.tree.status[ROOT] == TRIMMED:
                 break
             if p is None and not pending:
                 return  # a trimmed leaf, nothing to evaluate: the next step selects again
-        self._in_flight.clear()
         for p in pending:
             self._add_virtual(p.leaf, -1)
         if not pending or self._planning_done():
@@ -421,12 +372,8 @@ class Search:
         self._test_likely_children(*(p.leaf for p in pending))
 
     def _add_virtual(self, leaf: int, count: int) -> None:
-        """Virtual visits on every edge from the root down to leaf."""
-        tree, node = self.tree, leaf
-        while node != ROOT:
-            parent = int(tree.parent[node])
-            tree.virtual_visits[parent, int(tree.action[node])] += count
-            node = parent
+        """Virtual visits on every edge from the root down to leaf; the leaf waits while > 0."""
+        self.tree.add_virtual_loss(leaf, count)
 
     # ------------------------------------------------------------------ result
     def result(self) -> PlanResult:

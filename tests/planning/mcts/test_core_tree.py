@@ -1,0 +1,175 @@
+"""The compiled MCTS tree (parkzero._core.MctsTree) against its numpy oracle (mcts_reference.py):
+the same operations on random trees give bit-identical arrays, whole searches the same decisions;
+and the core refuses malformed input with errors naming the argument."""
+
+import math
+
+import numpy as np
+import pytest
+from mcts_reference import ARRAYS, ReferenceSearch, ReferenceTree
+
+from parkzero.collision import CollisionWorld
+from parkzero.planning.common import Direction
+from parkzero.planning.mcts import MCTSConfig, Search, SearchMode, UniformEvaluator, run_lockstep
+from parkzero.planning.mcts.tree import EXPLORED, ROOT, TRIMMED, UNEXPLORED, Tree
+from parkzero.scenario.generator import generate
+from parkzero.scenario.sets import LAYOUTS
+
+A = 6
+
+
+def _same_arrays(core, ref) -> None:
+    assert core.size == ref.size
+    for name in ARRAYS:
+        np.testing.assert_array_equal(
+            getattr(core, name)[: core.size], getattr(ref, name)[: ref.size], err_msg=name
+        )
+
+
+def _random_operations(seed: int, steps: int = 300):
+    """Random expansions, priors, backups, trims and virtual losses applied to both trees."""
+    rng = np.random.default_rng(seed)
+    trees = (Tree(A, capacity=2), ReferenceTree(A, capacity=2))  # small: growth is exercised
+    for t in trees:
+        t.add_nodes(np.zeros((1, 3)), 0, 0.0, 0.0, -1, -1)
+    for _ in range(steps):
+        params = (float(rng.uniform(0.5, 3.0)), bool(rng.integers(2)), float(rng.uniform(-1, 0)))
+        leaves = {t.select(*params) for t in trees}
+        assert len(leaves) == 1
+        leaf = leaves.pop()
+        core, ref = trees
+        if core.status[leaf] != UNEXPLORED or core.in_flight[leaf]:
+            for t in trees:
+                t.add_virtual_loss(leaf, -1)
+            continue
+        living = np.flatnonzero(rng.random(A) < 0.6) if leaf != ROOT else np.arange(A)
+        if leaf != ROOT and (rng.random() < 0.1 or len(living) == 0):
+            for t in trees:
+                t.children[leaf] = -2
+                t.trim(leaf)
+            if core.status[ROOT] == TRIMMED:
+                break
+            continue
+        poses = rng.normal(size=(len(living), 3))
+        cost = float(rng.random())
+        value = float(rng.uniform(-1, 1))
+        priors = rng.dirichlet(np.full(A, 0.5))
+        connected = rng.random() < 0.2
+        in_flight = rng.random() < 0.3
+        for t in trees:
+            ids = t.add_nodes(poses, 1, 0.1, cost, leaf, living, 10.0)
+            t.children[leaf] = -2
+            t.children[leaf, living] = ids
+            t.status[leaf] = EXPLORED
+            t.connected[leaf] = connected
+            t.set_priors(leaf, priors)
+            if in_flight:
+                t.add_virtual_loss(leaf, 1)
+            else:
+                t.backpropagate(leaf, value)
+        _same_arrays(core, ref)
+    return trees
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_operations_match_the_oracle_bit_for_bit(seed):
+    core, ref = _random_operations(seed)
+    _same_arrays(core, ref)
+    assert core.size > 10
+
+
+def _scenarios():
+    out = []
+    for layout in LAYOUTS:
+        for kind, level in (("parallel", "normal"), ("perpendicular", "complex"),
+                            ("diagonal", "extreme")):  # fmt: skip
+            out.append(generate(kind, level, "val", 0, layout=layout))
+    return out
+
+
+def _pair(scenario, world, cfg, seed):
+    return (
+        Search(scenario, world, cfg, np.random.default_rng(seed)),
+        ReferenceSearch(scenario, world, cfg, np.random.default_rng(seed)),
+    )
+
+
+def _same_search(core: Search, ref: Search) -> None:
+    _same_arrays(core.tree, ref.tree)
+    assert (core.expansions, core.simulations, core.stop_reason) == (
+        ref.expansions,
+        ref.simulations,
+        ref.stop_reason,
+    )
+    assert [c.node for c in core.candidates] == [c.node for c in ref.candidates]
+    for a, b in zip(core.candidates, ref.candidates, strict=True):
+        assert math.isclose(a.cost, b.cost, rel_tol=0, abs_tol=1e-9)
+
+
+@pytest.mark.parametrize("leaf_batch", [1, 8])
+@pytest.mark.parametrize("direction", [Direction.FROM_GOAL, Direction.FORWARD])
+def test_planning_searches_match_the_oracle(leaf_batch, direction):
+    for scenario in _scenarios():
+        world = CollisionWorld(scenario)
+        cfg = MCTSConfig(
+            direction=direction, leaf_batch=leaf_batch, max_expansions=60, num_paths=3,
+            time_limit_s=1e6,
+        )  # fmt: skip
+        core, ref = _pair(scenario, world, cfg, 0)
+        evaluator = UniformEvaluator(cfg.actions.num_actions)
+        for s in (core, ref):
+            while not s.done():
+                s.step(evaluator)
+        _same_search(core, ref)
+
+
+def test_training_lockstep_matches_the_oracle():
+    scenarios = _scenarios()[:3]
+    cfg = MCTSConfig(mode=SearchMode.TRAINING, max_expansions=50, num_paths=4, time_limit_s=1e6)
+    pairs = [_pair(s, CollisionWorld(s), cfg, i) for i, s in enumerate(scenarios)]
+    evaluator = UniformEvaluator(cfg.actions.num_actions, value=0.3)
+    run_lockstep([c for c, _ in pairs], evaluator)
+    run_lockstep([r for _, r in pairs], evaluator)
+    for core, ref in pairs:
+        _same_search(core, ref)
+
+
+@pytest.fixture
+def tree():
+    t = Tree(3)
+    t.add_nodes(np.zeros((1, 3)), 0, 0.0, 0.0, -1, -1)
+    ids = t.add_nodes(np.zeros((2, 3)), 1, 0.0, 0.0, ROOT, [0, 1])
+    t.children[ROOT, :2] = ids
+    t.status[ROOT] = EXPLORED
+    return t
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda t: t.backpropagate(7, 0.0), "leaf must be a node id in \\[0, 3\\), got 7"),
+        (lambda t: t.backpropagate(1, math.nan), "value must be finite"),
+        (lambda t: t.set_priors(ROOT, [0.5, 0.5]), "priors must be a float array of shape \\[3\\]"),
+        (lambda t: t.set_priors(ROOT, [0.5, -0.1, 0.6]), "priors\\[1\\] must be finite and >= 0"),
+        (lambda t: t.set_priors(ROOT, [0.0, 0.0, 0.0]), "priors must not all be 0"),
+        (lambda t: t.set_priors(1, [1.0, 0.0, 0.0]), "leaf 1 has no living child"),
+        (lambda t: t.trim(-1), "node must be a node id"),
+        (lambda t: t.add_nodes(np.zeros((2, 2)), 1, 0.0, 0.0, ROOT, 0), "pose must be an array"),
+        (lambda t: t.add_nodes(np.zeros((2, 3)), [1, 1, 1], 0.0, 0.0, ROOT, 0), "gear must be one"),
+        (lambda t: t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, ROOT, 3), "action\\[0\\] must be in"),
+        (lambda t: t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, 9, 0), "parent must be a node id"),
+        (lambda t: t.select(0.0, True, -1.0), "c_puct must be > 0"),
+    ],
+)
+def test_malformed_input_is_refused_naming_the_argument(tree, call, message):
+    with pytest.raises((ValueError, IndexError), match=message):
+        call(tree)
+
+
+def test_a_tree_needs_actions_and_room():
+    with pytest.raises(ValueError, match="num_actions must be >= 1"):
+        Tree(0)
+    with pytest.raises(ValueError, match="capacity must be >= 1"):
+        Tree(3, capacity=0)
+    with pytest.raises(ValueError, match="the tree has no root"):
+        Tree(3).select(1.0, True, -1.0)
