@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "mcts_backup.hpp"
+#include "mcts_batch.hpp"
 #include "mcts_selection.hpp"
 #include "mcts_tree.hpp"
 
@@ -36,9 +37,9 @@ py::array view(py::handle self, std::vector<T>& data, std::size_t capacity, std:
                      data.data(), self);
 }
 
-std::int32_t node_id(const mcts::Tree& tree, std::int64_t node, const char* name) {
+std::int32_t node_id(const mcts::Tree& tree, std::int64_t node, const std::string& name) {
     if (node < 0 || node >= static_cast<std::int64_t>(tree.size)) {
-        throw py::index_error(std::string(name) + " must be a node id in [0, " +
+        throw py::index_error(name + " must be a node id in [0, " +
                               std::to_string(tree.size) + "), got " + std::to_string(node));
     }
     return static_cast<std::int32_t>(node);
@@ -74,18 +75,25 @@ py::array_t<std::int32_t> add_nodes(mcts::Tree& tree, py::handle pose, py::handl
     const auto actions = per_node<std::int16_t>(action, n, "action");
     for (std::size_t i = 0; i < n; ++i) {
         const bool root = parent == mcts::kNoParent;
-        if (root ? actions[i] != mcts::kNoAction : (actions[i] < 0 || actions[i] >= tree.num_actions)) {
+        const bool ok = root ? actions[i] == mcts::kNoAction
+                             : (actions[i] >= 0 && actions[i] < tree.num_actions);
+        if (!ok) {
             throw py::value_error("action[" + std::to_string(i) + "] must be in [0, " +
                                   std::to_string(tree.num_actions) + ") (-1 for a root), got " +
                                   std::to_string(actions[i]));
         }
     }
-    const std::int32_t first = tree.add_nodes(
-        n, poses.data(), per_node<std::int8_t>(gear, n, "gear").data(),
-        per_node<double>(steer_rad, n, "steer_rad").data(), per_node<double>(cost, n, "cost").data(),
-        static_cast<std::int32_t>(parent), actions.data(), per_node<double>(driven, n, "driven").data());
+    const auto gears = per_node<std::int8_t>(gear, n, "gear");
+    const auto steers = per_node<double>(steer_rad, n, "steer_rad");
+    const auto costs = per_node<double>(cost, n, "cost");
+    const auto pieces = per_node<double>(driven, n, "driven");
+    const std::int32_t first =
+        tree.add_nodes(n, poses.data(), gears.data(), steers.data(), costs.data(),
+                       static_cast<std::int32_t>(parent), actions.data(), pieces.data());
     py::array_t<std::int32_t> ids(static_cast<py::ssize_t>(n));
-    for (std::size_t i = 0; i < n; ++i) ids.mutable_data()[i] = first + static_cast<std::int32_t>(i);
+    for (std::size_t i = 0; i < n; ++i) {
+        ids.mutable_data()[i] = first + static_cast<std::int32_t>(i);
+    }
     return ids;
 }
 
@@ -124,8 +132,38 @@ void set_priors(mcts::Tree& tree, std::int64_t leaf, py::handle priors) {
 
 void backpropagate(mcts::Tree& tree, std::int64_t leaf, double value) {
     const std::int32_t id = node_id(tree, leaf, "leaf");
-    if (!std::isfinite(value)) throw py::value_error("value must be finite, got " + std::to_string(value));
+    if (!std::isfinite(value)) {
+        throw py::value_error("value must be finite, got " + std::to_string(value));
+    }
     mcts::backpropagate(tree, id, value);
+}
+
+// NodeBatch arrays of items (trees[tree_index[b]], nodes[b]).
+py::tuple node_batch(const std::vector<const mcts::Tree*>& trees, py::handle tree_index,
+                     py::handle nodes) {
+    using Ids = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+    const Ids index = Ids::ensure(tree_index), ids = Ids::ensure(nodes);
+    if (!index || !ids || index.ndim() != 1 || ids.ndim() != 1 || index.size() != ids.size()) {
+        PyErr_Clear();
+        throw py::value_error("tree_index and nodes must be integer arrays of one length [B]");
+    }
+    const auto count = static_cast<std::size_t>(ids.size());
+    for (std::size_t b = 0; b < count; ++b) {
+        const std::int64_t t = index.data()[b];
+        if (t < 0 || t >= static_cast<std::int64_t>(trees.size())) {
+            throw py::index_error("tree_index[" + std::to_string(b) + "] must be in [0, " +
+                                  std::to_string(trees.size()) + "), got " + std::to_string(t));
+        }
+        node_id(*trees[t], ids.data()[b], "nodes[" + std::to_string(b) + "]");
+    }
+    const auto n = static_cast<py::ssize_t>(count);
+    py::array_t<double> pose({n, py::ssize_t{3}}), parent_pose({n, py::ssize_t{3}});
+    py::array_t<double> gear(n), steer(n), parent_gear(n), parent_steer(n);
+    mcts::node_batch(trees, index.data(), ids.data(), count,
+                     {pose.mutable_data(), parent_pose.mutable_data(), gear.mutable_data(),
+                      steer.mutable_data(), parent_gear.mutable_data(),
+                      parent_steer.mutable_data()});
+    return py::make_tuple(pose, parent_pose, gear, steer, parent_gear, parent_steer);
 }
 
 }  // namespace
@@ -140,10 +178,12 @@ void bind_mcts(py::module_& m) {
     auto cls = py::class_<mcts::Tree>(m, "MctsTree");
     cls.def(py::init([](int num_actions, std::int64_t capacity) {
                  if (num_actions < 1) {
-                     throw py::value_error("num_actions must be >= 1, got " + std::to_string(num_actions));
+                     throw py::value_error("num_actions must be >= 1, got " +
+                                           std::to_string(num_actions));
                  }
                  if (capacity < 1) {
-                     throw py::value_error("capacity must be >= 1, got " + std::to_string(capacity));
+                     throw py::value_error("capacity must be >= 1, got " +
+                                           std::to_string(capacity));
                  }
                  return mcts::Tree(num_actions, static_cast<std::size_t>(capacity));
              }),
@@ -170,12 +210,14 @@ void bind_mcts(py::module_& m) {
     PARKZERO_VIEW(value, none, py::dtype::of<double>());
     PARKZERO_VIEW(connected, none, py::dtype::of<bool>());
     PARKZERO_VIEW(in_flight, none, py::dtype::of<bool>());
-    PARKZERO_VIEW(children, static_cast<std::size_t>(t.num_actions), py::dtype::of<std::int32_t>());
-    PARKZERO_VIEW(prior, static_cast<std::size_t>(t.num_actions), py::dtype::of<double>());
-    PARKZERO_VIEW(edge_visits, static_cast<std::size_t>(t.num_actions), py::dtype::of<std::int32_t>());
-    PARKZERO_VIEW(q, static_cast<std::size_t>(t.num_actions), py::dtype::of<double>());
-    PARKZERO_VIEW(virtual_visits, static_cast<std::size_t>(t.num_actions),
-                  py::dtype::of<std::int32_t>());
+    // Edge arrays: `t` is the tree inside the macro's lambda.
+#define PARKZERO_EDGES static_cast<std::size_t>(t.num_actions)
+    PARKZERO_VIEW(children, PARKZERO_EDGES, py::dtype::of<std::int32_t>());
+    PARKZERO_VIEW(prior, PARKZERO_EDGES, py::dtype::of<double>());
+    PARKZERO_VIEW(edge_visits, PARKZERO_EDGES, py::dtype::of<std::int32_t>());
+    PARKZERO_VIEW(q, PARKZERO_EDGES, py::dtype::of<double>());
+    PARKZERO_VIEW(virtual_visits, PARKZERO_EDGES, py::dtype::of<std::int32_t>());
+#undef PARKZERO_EDGES
 #undef PARKZERO_VIEW
     cls.def("add_nodes", &add_nodes, py::arg("pose"), py::arg("gear"), py::arg("steer_rad"),
             py::arg("cost"), py::arg("parent"), py::arg("action"), py::arg("driven") = 0.0)
@@ -201,6 +243,9 @@ void bind_mcts(py::module_& m) {
              py::arg("leaf"), py::arg("count"))
         .def("set_priors", &set_priors, py::arg("leaf"), py::arg("priors"))
         .def("backpropagate", &backpropagate, py::arg("leaf"), py::arg("value"))
-        .def("trim", [](mcts::Tree& t, std::int64_t node) { mcts::trim(t, node_id(t, node, "node")); },
-             py::arg("node"));
+        .def("trim",
+             [](mcts::Tree& t, std::int64_t node) { mcts::trim(t, node_id(t, node, "node")); },
+             py::arg("node"))
+        .def_static("node_batch", &node_batch, py::arg("trees"), py::arg("tree_index"),
+                    py::arg("nodes"));
 }

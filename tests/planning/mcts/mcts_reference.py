@@ -144,6 +144,19 @@ class ReferenceTree:
                 return
             node = parent
 
+    @staticmethod
+    def node_batch(trees, tree_index, nodes) -> tuple[np.ndarray, ...]:
+        b = len(nodes)
+        pose, parent_pose = np.empty((b, 3)), np.empty((b, 3))
+        gear, steer, parent_gear, parent_steer = (np.empty(b) for _ in range(4))
+        for i, (t, node) in enumerate(zip(tree_index, nodes, strict=True)):
+            tree = trees[t]
+            parent = int(tree.parent[node]) if node != ROOT else node
+            pose[i], parent_pose[i] = tree.pose[node], tree.pose[parent]
+            gear[i], steer[i] = tree.gear[node], tree.steer_rad[node]
+            parent_gear[i], parent_steer[i] = tree.gear[parent], tree.steer_rad[parent]
+        return pose, parent_pose, gear, steer, parent_gear, parent_steer
+
 
 class ReferenceSearch(Search):
     """Search on the numpy tree."""

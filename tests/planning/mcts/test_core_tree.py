@@ -10,7 +10,15 @@ from mcts_reference import ARRAYS, ReferenceSearch, ReferenceTree
 
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction
-from parkzero.planning.mcts import MCTSConfig, Search, SearchMode, UniformEvaluator, run_lockstep
+from parkzero.planning.mcts import (
+    Evaluation,
+    MCTSConfig,
+    NodeBatch,
+    Search,
+    SearchMode,
+    UniformEvaluator,
+    run_lockstep,
+)
 from parkzero.planning.mcts.tree import EXPLORED, ROOT, TRIMMED, UNEXPLORED, Tree
 from parkzero.scenario.generator import generate
 from parkzero.scenario.sets import LAYOUTS
@@ -87,6 +95,25 @@ def _scenarios():
     return out
 
 
+class _PoseEvaluator:
+    """Priors and values that depend on every NodeBatch array: a wrong batch changes decisions."""
+
+    def __init__(self, num_actions: int) -> None:
+        self.num_actions = num_actions
+
+    def evaluate(self, batch: NodeBatch) -> Evaluation:
+        features = np.column_stack(
+            [batch.pose, batch.parent_pose, batch.target_pose, batch.gear, batch.steer_rad,
+             batch.parent_gear, batch.parent_steer_rad, batch.scene_index]
+        )  # fmt: skip
+        w = np.sin(np.arange(1, features.shape[1] * self.num_actions + 1)).reshape(
+            -1, self.num_actions
+        )
+        logits = np.sin(features @ w)
+        priors = np.exp(logits) / np.exp(logits).sum(axis=1, keepdims=True)
+        return Evaluation(priors, 0.5 + 0.5 * np.tanh(features.sum(axis=1)))
+
+
 def _pair(scenario, world, cfg, seed):
     return (
         Search(scenario, world, cfg, np.random.default_rng(seed)),
@@ -116,7 +143,7 @@ def test_planning_searches_match_the_oracle(leaf_batch, direction):
             time_limit_s=1e6,
         )  # fmt: skip
         core, ref = _pair(scenario, world, cfg, 0)
-        evaluator = UniformEvaluator(cfg.actions.num_actions)
+        evaluator = _PoseEvaluator(cfg.actions.num_actions)
         for s in (core, ref):
             while not s.done():
                 s.step(evaluator)
@@ -127,11 +154,26 @@ def test_training_lockstep_matches_the_oracle():
     scenarios = _scenarios()[:3]
     cfg = MCTSConfig(mode=SearchMode.TRAINING, max_expansions=50, num_paths=4, time_limit_s=1e6)
     pairs = [_pair(s, CollisionWorld(s), cfg, i) for i, s in enumerate(scenarios)]
-    evaluator = UniformEvaluator(cfg.actions.num_actions, value=0.3)
+    evaluator = _PoseEvaluator(cfg.actions.num_actions)
     run_lockstep([c for c, _ in pairs], evaluator)
     run_lockstep([r for _, r in pairs], evaluator)
     for core, ref in pairs:
         _same_search(core, ref)
+    # Every node of every tree, as one batch across trees: the same network input.
+    items = [(i, n) for i, (core, _) in enumerate(pairs) for n in range(core.tree.size)]
+    index, nodes = np.array(items).T
+    core_batch = Tree.node_batch([c.tree for c, _ in pairs], index, nodes)
+    ref_batch = ReferenceTree.node_batch([r.tree for _, r in pairs], index, nodes)
+    for a, b in zip(core_batch, ref_batch, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_the_evaluators_answer_must_have_the_batchs_shape():
+    scenario = _scenarios()[0]
+    search = Search(scenario, CollisionWorld(scenario), MCTSConfig(leaf_batch=1))
+    short = UniformEvaluator(search.num_actions - 1)
+    with pytest.raises(ValueError, match=r"UniformEvaluator.evaluate returned priors of shape"):
+        search.step(short)
 
 
 @pytest.fixture
@@ -159,6 +201,9 @@ def tree():
         (lambda t: t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, ROOT, 3), "action\\[0\\] must be in"),
         (lambda t: t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, 9, 0), "parent must be a node id"),
         (lambda t: t.select(0.0, True, -1.0), "c_puct must be > 0"),
+        (lambda t: Tree.node_batch([t], [0, 1], [0]), "tree_index and nodes must be"),
+        (lambda t: Tree.node_batch([t], [1], [0]), "tree_index\\[0\\] must be in \\[0, 1\\)"),
+        (lambda t: Tree.node_batch([t], [0, 0], [0, 5]), "nodes\\[1\\] must be a node id"),
     ],
 )
 def test_malformed_input_is_refused_naming_the_argument(tree, call, message):

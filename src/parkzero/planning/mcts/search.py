@@ -8,8 +8,12 @@ With `connect_children` > 0 the connection of the leaf's most probable children 
 the evaluation gives their priors. That touches no statistic (a child is backed up only once it is
 selected), so the search makes the same selections and needs no more iterations for any path; the
 price is the extra shots.
-Steps 1, 2 and 2.1 need no network, so many searches prepare their leaves first and one batched
-evaluator call serves them all (`run_lockstep`).
+Steps 1, 2 and 2.1 need no network, so a round collects leaves first (planning: up to leaf_batch
+of one search under virtual loss; self-play: one from each of many searches) and one batched
+evaluator call serves them all: one batching path (`_round`) for both.
+The tree, selection, backup, trimming and the evaluator's input arrays are the compiled core's
+(core/mcts_*.cpp, through mcts.tree.Tree); expansion and goal shots are the Python planning
+modules' (planning.motions, planning.connection) until the shared core expansion replaces them.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from parkzero.planning.common import Direction, PlanResult
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector
 from parkzero.planning.costs import motion_cost
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
-from parkzero.planning.mcts.evaluators import Evaluator, NodeBatch
+from parkzero.planning.mcts.evaluators import Evaluation, Evaluator, NodeBatch
 from parkzero.planning.mcts.tree import (
     EXPLORED,
     ROOT,
@@ -47,11 +51,6 @@ class Candidate:
     cost: float
     time_s: float
     path: np.ndarray  # [K, 4] driving order
-
-
-@dataclass(slots=True)
-class _Pending:
-    leaf: int
 
 
 @dataclass
@@ -103,7 +102,6 @@ class Search:
         self.simulations = 0
         self.t0 = time.perf_counter()
         self.stop_reason = ""
-        self._pending: _Pending | None = None
         self._cost_scale = 1.0 / cfg.cost_scale
 
     def _new_tree(self) -> Tree:
@@ -282,24 +280,21 @@ class Search:
         self.tree.backpropagate(node, value)
 
     # ------------------------------------------------------------------ one iteration, in halves
-    def prepare(self, leaf: int | None = None) -> _Pending | None:
-        """Selection (unless given the selected leaf), expansion and connection of one leaf;
-        returns what still needs evaluating."""
-        leaf = self.select() if leaf is None else leaf
+    def prepare(self, leaf: int) -> bool:
+        """Expansion and connection of the selected leaf; True when it awaits an evaluation."""
         self.expansions += 1
         tree = self.tree
         if tree.status[leaf] != UNEXPLORED:  # the root itself was trimmed on the way
-            return None
+            return False
         self._test_connections([leaf])
         if not self._expand(leaf):
             # A connected leaf with no room to move is still a solution; value it, then trim it.
             if tree.connected[leaf]:
                 self.backpropagate(leaf, self._value(leaf, 0.0))
             self.trim(leaf)
-            return None
+            return False
         tree.status[leaf] = EXPLORED
-        self._pending = _Pending(leaf)
-        return self._pending
+        return True
 
     def _value(self, node: int, v: float) -> float:
         """eq. (5), with a connected node valued as the complete path it closes (r_t = 1)."""
@@ -311,65 +306,54 @@ class Search:
             value = cfg.value_weight * v - tree.cost[node] * self._cost_scale
         return float(np.clip(value, -1.0, 1.0))
 
-    def finish(
-        self, pending: _Pending, priors: np.ndarray, value: float, *, test_children: bool = True
-    ) -> None:
-        """Priors for the leaf's children, then 3) simulation value and 4) backpropagation, then
-        (unless the caller tests them itself) the connection of its likeliest children."""
-        self.set_priors(pending.leaf, priors)
-        self.backpropagate(pending.leaf, self._value(pending.leaf, value))
-        self.simulations += 1
-        self._pending = None
-        if test_children:
-            self._test_likely_children(pending.leaf)
+    def collect(self) -> list[int]:
+        """1), 2) and 2.1) for this search's share of one batched evaluation: in planning mode up
+        to leaf_batch leaves under virtual loss, in training mode one. Collecting stops early at
+        the stop rule, or when a selection lands on a leaf already waiting (the batch has run out
+        of distinct leaves worth selecting). Returns the leaves to evaluate."""
+        k = self.config.leaf_batch if self.config.mode == SearchMode.PLANNING else 1
+        tree = self.tree
+        leaves: list[int] = []
+        while len(leaves) < k and not (leaves and self.done()):
+            leaf = self.select()
+            if tree.in_flight[leaf]:
+                break
+            waits = self.prepare(leaf)
+            if waits:
+                leaves.append(leaf)
+                self._add_virtual(leaf, 1)
+            if self._planning_done() or tree.status[ROOT] == TRIMMED:
+                break
+            if not waits and not leaves:
+                return []  # a trimmed leaf, nothing to evaluate: the next round selects again
+        for leaf in leaves:
+            self._add_virtual(leaf, -1)
+        # A planning search whose paths already satisfy its stop rule gains nothing from them.
+        return [] if self._planning_done() else leaves
+
+    def finish(self, leaves: list[int], priors: np.ndarray, values: np.ndarray) -> None:
+        """For each collected leaf: priors for its children, 3) its simulation value and 4)
+        backpropagation; then the connection of every leaf's likeliest children, in one connector
+        round (a round's sampling and checking cost more per call than per shot). No waiting leaf
+        can have been trimmed meanwhile: selection stops at waiting leaves, so no later leaf lies
+        below one, and trimming climbs only from a dead leaf upwards."""
+        for i, leaf in enumerate(leaves):
+            self.set_priors(leaf, priors[i])
+            self.backpropagate(leaf, self._value(leaf, float(values[i])))
+            self.simulations += 1
+        self._test_likely_children(*leaves)
 
     def node_batch(self, leaves: list[int]) -> NodeBatch:
         return batch_of([(self, leaf) for leaf in leaves])
 
     def step(self, evaluator: Evaluator) -> None:
-        """One iteration, or in planning mode up to leaf_batch of them with one evaluator call."""
-        if self.config.leaf_batch > 1 and self.config.mode == SearchMode.PLANNING:
-            self._step_batch(evaluator, self.config.leaf_batch)
-            return
-        pending = self.prepare()
-        if pending is not None and not self._planning_done():
-            ev = evaluator.evaluate(self.node_batch([pending.leaf]))
-            self.finish(pending, ev.priors[0], float(ev.values[0]))
+        """One round: up to leaf_batch iterations (one in training mode), one evaluator call."""
+        _round([self], evaluator)
 
     def _planning_done(self) -> bool:
         """A planning search whose paths already satisfy its stop rule: evaluating the last leaf
         would change nothing it returns."""
         return self.config.mode == SearchMode.PLANNING and bool(self._path_stop_reason())
-
-    def _step_batch(self, evaluator: Evaluator, k: int) -> None:
-        """Select, expand and connect up to k leaves under virtual loss, evaluate them in one call,
-        then back each up. Collecting stops early at the stop rule, or when a selection lands on a
-        leaf already waiting (the batch has run out of distinct leaves worth selecting)."""
-        pending: list[_Pending] = []
-        while len(pending) < k and not (pending and self.done()):
-            leaf = self.select()
-            if self.tree.in_flight[leaf]:
-                break
-            p = self.prepare(leaf)
-            if p is not None:
-                pending.append(p)
-                self._add_virtual(p.leaf, 1)
-            if self._planning_done() or self.tree.status[ROOT] == TRIMMED:
-                break
-            if p is None and not pending:
-                return  # a trimmed leaf, nothing to evaluate: the next step selects again
-        for p in pending:
-            self._add_virtual(p.leaf, -1)
-        if not pending or self._planning_done():
-            return
-        ev = evaluator.evaluate(self.node_batch([p.leaf for p in pending]))
-        # No waiting leaf can have been trimmed meanwhile: selection stops at waiting leaves, so
-        # no later leaf lies below one, and trimming climbs only from a dead leaf upwards.
-        for i, p in enumerate(pending):
-            self.finish(p, ev.priors[i], float(ev.values[i]), test_children=False)
-        # Every leaf's likeliest children in one connector round: a round's sampling and checking
-        # cost more per call than per shot.
-        self._test_likely_children(*(p.leaf for p in pending))
 
     def _add_virtual(self, leaf: int, count: int) -> None:
         """Virtual visits on every edge from the root down to leaf; the leaf waits while > 0."""
@@ -414,43 +398,66 @@ class Search:
 
 
 def batch_of(items: list[tuple[Search, int]]) -> NodeBatch:
-    """A NodeBatch of (search, node) pairs, scenes deduplicated."""
+    """A NodeBatch of (search, node) pairs, scenes deduplicated; the core fills the arrays."""
     scenes: list[Scenario] = []
     scene_ids: dict[int, int] = {}
+    trees: list[Tree] = []
+    tree_ids: dict[int, int] = {}
     index = np.empty(len(items), dtype=np.int64)
-    pose = np.empty((len(items), 3))
-    parent_pose = np.empty((len(items), 3))
+    tree_index = np.empty(len(items), dtype=np.int64)
+    nodes = np.empty(len(items), dtype=np.int64)
     target = np.empty((len(items), 3))
-    gear = np.empty(len(items))
-    steer = np.empty(len(items))
-    parent_gear = np.empty(len(items))
-    parent_steer = np.empty(len(items))
     for i, (search, node) in enumerate(items):
-        key = id(search.scenario)
-        if key not in scene_ids:
-            scene_ids[key] = len(scenes)
+        index[i] = scene_ids.setdefault(id(search.scenario), len(scenes))
+        if index[i] == len(scenes):
             scenes.append(search.scenario)
-        index[i] = scene_ids[key]
-        tree = search.tree
-        parent = int(tree.parent[node]) if node != ROOT else node
-        pose[i], parent_pose[i], target[i] = tree.pose[node], tree.pose[parent], search.target
-        gear[i], steer[i] = tree.gear[node], tree.steer_rad[node]
-        parent_gear[i], parent_steer[i] = tree.gear[parent], tree.steer_rad[parent]
+        tree_index[i] = tree_ids.setdefault(id(search.tree), len(trees))
+        if tree_index[i] == len(trees):
+            trees.append(search.tree)
+        nodes[i], target[i] = node, search.target
+    pose, parent_pose, gear, steer, parent_gear, parent_steer = type(trees[0]).node_batch(
+        trees, tree_index, nodes
+    )
     return NodeBatch(
         tuple(scenes), index, pose, parent_pose, target, gear, steer, parent_gear, parent_steer
     )
 
 
+def _evaluate(evaluator: Evaluator, items: list[tuple[Search, int]]) -> Evaluation:
+    """The evaluator's answer for the items, its shapes checked: priors [B, A], values [B]."""
+    ev = evaluator.evaluate(batch_of(items))
+    b, a = len(items), items[0][0].num_actions
+    priors, values = np.asarray(ev.priors), np.asarray(ev.values)
+    if priors.shape != (b, a) or values.shape != (b,):
+        raise ValueError(
+            f"{type(evaluator).__name__}.evaluate returned priors of shape {priors.shape} and "
+            f"values of shape {values.shape} for a batch of {b} nodes; expected ({b}, {a}) and "
+            f"({b},)"
+        )
+    return Evaluation(priors, values)
+
+
+def _round(searches: list[Search], evaluator: Evaluator) -> None:
+    """One round of the one batching path: every search collects its leaves, one evaluator call
+    serves all of them, each search backs its own up."""
+    collected = [(s, s.collect()) for s in searches]
+    items = [(s, leaf) for s, leaves in collected for leaf in leaves]
+    if not items:
+        return
+    ev = _evaluate(evaluator, items)
+    row = 0
+    for s, leaves in collected:
+        if leaves:
+            s.finish(leaves, ev.priors[row : row + len(leaves)], ev.values[row : row + len(leaves)])
+            row += len(leaves)
+
+
 def run_lockstep(searches: list[Search], evaluator: Evaluator) -> None:
-    """Advance many searches together: each prepares one leaf, one batched evaluation serves all."""
+    """Advance many searches together until each is done (self-play's episodes, or one planning
+    search): a round per evaluator call, `_round`."""
     active = [s for s in searches if not s.done()]
     while active:
-        pending = [(s, s.prepare()) for s in active]
-        todo = [(s, p) for s, p in pending if p is not None]
-        if todo:
-            ev = evaluator.evaluate(batch_of([(s, p.leaf) for s, p in todo]))
-            for i, (s, p) in enumerate(todo):
-                s.finish(p, ev.priors[i], float(ev.values[i]))
+        _round(active, evaluator)
         active = [s for s in active if not s.done()]
 
 
@@ -465,8 +472,7 @@ def plan(
     search = Search(
         scenario, world, config, rng if rng is not None else np.random.default_rng(config.seed)
     )
-    while not search.done():
-        search.step(evaluator)
+    run_lockstep([search], evaluator)
     return search.result()
 
 
