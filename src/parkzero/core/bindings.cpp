@@ -20,6 +20,7 @@
 namespace py = pybind11;
 void bind_grid(py::module_& m);  // bind_grid.cpp
 void bind_collision(py::module_& m);  // bind_collision.cpp
+void bind_planning(py::module_& m);  // bind_planning.cpp
 void bind_mcts(py::module_& m);  // bind_mcts.cpp
 using parkzero::core::Pose;
 using parkzero::core::Word;
@@ -198,5 +199,6 @@ PYBIND11_MODULE(_core, m) {
           py::arg("max_spacing_m"));
     bind_grid(m);
     bind_collision(m);
+    bind_planning(m);
     bind_mcts(m);
 }
