@@ -218,3 +218,24 @@ def test_a_tree_needs_actions_and_room():
         Tree(3, capacity=0)
     with pytest.raises(ValueError, match="the tree has no root"):
         Tree(3).select(1.0, True, -1.0)
+
+
+def test_a_bandit_root_spends_most_visits_on_its_best_arm():
+    """A root whose children are arms of known mean value: PUCT with uniform priors concentrates
+    its visits on the best arm, and every arm is tried."""
+    means = np.array([0.1, 0.3, 0.8, 0.5, 0.2, 0.4])
+    rng = np.random.default_rng(3)
+    t = Tree(len(means))
+    t.add_nodes(np.zeros((1, 3)), 0, 0.0, 0.0, -1, -1)
+    arms = t.add_nodes(np.zeros((len(means), 3)), 1, 0.0, 0.0, ROOT, np.arange(len(means)))
+    t.children[ROOT] = arms
+    t.status[ROOT] = EXPLORED
+    t.set_priors(ROOT, np.full(len(means), 1.0 / len(means)))
+    for _ in range(600):
+        leaf = t.select(1.25, True, -1.0)
+        assert t.status[leaf] == UNEXPLORED and leaf in arms  # an arm is never expanded
+        t.backpropagate(leaf, float(np.clip(rng.normal(means[t.action[leaf]], 0.1), -1, 1)))
+    visits = t.edge_visits[ROOT]
+    assert int(np.argmax(visits)) == 2 and visits[2] > 0.5 * visits.sum()
+    assert (visits > 0).all() and visits.sum() == t.visits[ROOT] == 600
+    np.testing.assert_allclose(t.q[ROOT], means, atol=0.3)
