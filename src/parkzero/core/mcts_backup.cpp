@@ -3,31 +3,12 @@
 #include <algorithm>
 #include <vector>
 
+#include "expansion.hpp"
+
 namespace parkzero::core::mcts {
 
-double numpy_sum(const double* v, std::size_t n) {
-    // numpy's pairwise_sum (loops_utils.h): sequential below 8 values, eight strided accumulators
-    // up to a block of 128, halves above.
-    if (n < 8) {
-        double s = 0.0;
-        for (std::size_t i = 0; i < n; ++i) s += v[i];
-        return s;
-    }
-    if (n <= 128) {
-        double r[8];
-        std::copy(v, v + 8, r);
-        std::size_t i = 8;
-        for (; i < n - (n % 8); i += 8) {
-            for (int j = 0; j < 8; ++j) r[j] += v[i + j];
-        }
-        double s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
-        for (; i < n; ++i) s += v[i];
-        return s;
-    }
-    std::size_t half = n / 2;
-    half -= half % 8;
-    return numpy_sum(v, half) + numpy_sum(v + half, n - half);
-}
+// numpy's float64 sum: the priors round as the numpy reference's do.
+using expansion::numpy_sum;
 
 void set_priors(Tree& tree, std::int32_t leaf, const double* priors) {
     const int a_count = tree.num_actions;

@@ -8,9 +8,6 @@
 
 namespace parkzero::core::mcts {
 
-// numpy's float64 sum (pairwise, eight accumulators): the priors round as the reference's do.
-double numpy_sum(const double* v, std::size_t n);
-
 // The leaf's priors from the evaluator's (or the noised root's) `priors` [A]: dead actions' share
 // split evenly among the living ones, then normalised. The leaf must have a living child.
 void set_priors(Tree& tree, std::int32_t leaf, const double* priors);
