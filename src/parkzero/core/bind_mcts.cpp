@@ -8,13 +8,17 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "mcts_backup.hpp"
 #include "mcts_batch.hpp"
+#include "mcts_expansion.hpp"
 #include "mcts_selection.hpp"
 #include "mcts_tree.hpp"
 
@@ -166,6 +170,60 @@ py::tuple node_batch(const std::vector<const mcts::Tree*>& trees, py::handle tre
     return py::make_tuple(pose, parent_pose, gear, steer, parent_gear, parent_steer);
 }
 
+template <typename T>
+std::vector<T> per_action(py::handle obj, const char* name) {
+    auto a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(obj);
+    if (!a || a.ndim() != 1 || a.size() < 1) {
+        PyErr_Clear();
+        throw py::value_error(std::string(name) + " must be a non-empty 1-D array [A]");
+    }
+    return std::vector<T>(a.data(), a.data() + a.size());
+}
+
+// The expander of one search: the action set's arcs, the cut rule, the cell grid and the cost
+// weights (forward_per_m, reverse_per_m, gear_change, steer_change_per_rad, safety_per_m,
+// safety_threshold_m), the root pose's cell held first.
+mcts::Expander make_expander(py::handle curvature_per_m, py::handle distance_m,
+                             py::handle steer_rad, py::handle gear, double drive_sign,
+                             double spacing_m, std::tuple<bool, int, double, double> cut,
+                             std::tuple<double, std::int64_t, std::int64_t> cells,
+                             std::array<double, 6> weights, double steer_change_eps_rad,
+                             double clearance_slack_m, std::array<double, 3> root_pose) {
+    mcts::ExpansionSettings s;
+    s.curvature_per_m = per_action<double>(curvature_per_m, "curvature_per_m");
+    s.distance_m = per_action<double>(distance_m, "distance_m");
+    s.steer_rad = per_action<double>(steer_rad, "steer_rad");
+    s.gear = per_action<std::int8_t>(gear, "gear");
+    const std::size_t a = s.distance_m.size();
+    if (s.curvature_per_m.size() != a || s.steer_rad.size() != a || s.gear.size() != a) {
+        throw py::value_error("curvature_per_m, distance_m, steer_rad and gear must all be [A]");
+    }
+    if (drive_sign != 1.0 && drive_sign != -1.0) {
+        throw py::value_error("drive_sign must be +1 or -1, got " + std::to_string(drive_sign));
+    }
+    if (!(std::isfinite(spacing_m) && spacing_m > 0)) {
+        throw py::value_error("spacing_m must be > 0, got " + std::to_string(spacing_m));
+    }
+    s.drive_sign = drive_sign;
+    s.spacing_m = spacing_m;
+    const auto [shortens, levels, step_m, min_step_m] = cut;
+    if (levels < 0) throw py::value_error("cut_levels must be >= 0, got " + std::to_string(levels));
+    s.cut = {shortens, levels, step_m, min_step_m};
+    const auto [xy_m, yaw_bins, tight] = cells;
+    if (!(xy_m > 0) || yaw_bins < 1 || tight < 1) {
+        throw py::value_error("cells must be (xy_m > 0, num_yaw_bins >= 1, tight_factor >= 1)");
+    }
+    s.cells = {xy_m, yaw_bins, tight, false};
+    s.forward_per_m = weights[0];
+    s.reverse_per_m = weights[1];
+    s.gear_change = weights[2];
+    s.steer_change_per_rad = weights[3];
+    s.safety = {weights[4], weights[5]};
+    s.steer_change_eps_rad = steer_change_eps_rad;
+    s.clearance_slack_m = clearance_slack_m;
+    return mcts::Expander(std::move(s), root_pose.data());
+}
+
 }  // namespace
 
 void bind_mcts(py::module_& m) {
@@ -248,4 +306,23 @@ void bind_mcts(py::module_& m) {
              py::arg("node"))
         .def_static("node_batch", &node_batch, py::arg("trees"), py::arg("tree_index"),
                     py::arg("nodes"));
+    py::class_<mcts::Expander>(m, "MctsExpander")
+        .def(py::init(&make_expander), py::arg("curvature_per_m"), py::arg("distance_m"),
+             py::arg("steer_rad"), py::arg("gear"), py::arg("drive_sign"), py::arg("spacing_m"),
+             py::arg("cut"), py::arg("cells"), py::arg("weights"),
+             py::arg("steer_change_eps_rad"), py::arg("clearance_slack_m"), py::arg("root_pose"))
+        .def(
+            "expand",
+            [](mcts::Expander& e, mcts::Tree& tree, const parkzero::core::collision::World& world,
+               std::int64_t leaf) {
+                const std::int32_t id = node_id(tree, leaf, "leaf");
+                if (tree.status[id] != mcts::kUnexplored) {
+                    throw py::value_error("leaf " + std::to_string(id) + " is not UNEXPLORED");
+                }
+                parkzero::core::collision::Counts c;
+                const bool living = e.expand(tree, world, id, c);
+                return py::make_tuple(living, py::make_tuple(c.free, c.outside, c.hit, c.exact,
+                                                             c.skipped));
+            },
+            py::arg("tree"), py::arg("world"), py::arg("leaf"));
 }

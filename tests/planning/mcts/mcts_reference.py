@@ -6,8 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from parkzero.planning.costs import motion_cost
 from parkzero.planning.mcts.search import Search
 from parkzero.planning.mcts.tree import EXPLORED, NO_CHILD, ROOT, TRIMMED, TRIMMED_CHILD, UNEXPLORED
+from parkzero.planning.motions import expand
+from parkzero.vehicle import arc_samples
 
 _NODE_ARRAYS = ("pose", "gear", "steer_rad", "cost", "parent", "action", "driven", "status",
                 "visits", "value", "connected", "in_flight")  # fmt: skip
@@ -159,7 +162,59 @@ class ReferenceTree:
 
 
 class ReferenceSearch(Search):
-    """Search on the numpy tree."""
+    """Search on the numpy tree, expanding with numpy."""
 
     def _new_tree(self) -> ReferenceTree:  # type: ignore[override]
         return ReferenceTree(self.num_actions)
+
+    def _new_expander(self, root_pose: np.ndarray):
+        self.cells: set[int] = {int(self.config.discretisation.cell_keys(root_pose[None])[0])}
+        return None
+
+    def _expand(self, leaf: int) -> bool:
+        """The former numpy expansion, over the search's own set of held cells."""
+        tree, cfg = self.tree, self.config
+        pose = tree.pose[leaf]
+        a = self.num_actions
+        samples = arc_samples(
+            np.broadcast_to(pose, (a, 3)), self.action_curvature, self.action_distance
+        )
+        k = samples.shape[1]
+        # A colliding motion is cut back to its free prefix, when that is long enough.
+        motions = expand(
+            self.world, pose, samples, self.action_curvature, self.action_distance, cfg.actions
+        )
+        keys = cfg.discretisation.cell_keys(motions.ends, tight=motions.driven < k)
+        alive = np.zeros(len(motions.actions), dtype=bool)
+        for i, key in enumerate(keys.tolist()):
+            if key not in self.cells:  # else the tree already holds this cell
+                alive[i] = True
+                self.cells.add(key)
+        living = motions.actions[alive]
+        driven = motions.driven[alive]
+        tree.children[leaf] = TRIMMED_CHILD
+        if len(living) == 0:
+            return False
+        clearance = self.world.clearance_lower_bound(motions.poses[alive].reshape(-1, 3))
+        clearance = clearance.reshape(len(living), -1)
+        prev_gear = np.full(len(living), tree.gear[leaf] * self.drive_sign)
+        step_cost = motion_cost(
+            self.action_distance[living] * self.drive_sign * (driven / k),
+            self.action_steer[living],
+            prev_gear,
+            np.full(len(living), tree.steer_rad[leaf]),
+            clearance,
+            cfg.cost,
+            driven=driven,
+        )
+        ids = tree.add_nodes(
+            motions.ends[alive],
+            self.action_gear[living],
+            self.action_steer[living],
+            tree.cost[leaf] + step_cost,
+            leaf,
+            living,
+            driven,
+        )
+        tree.children[leaf, living] = ids
+        return True

@@ -18,29 +18,32 @@ modules' (planning.motions, planning.connection) until the shared core expansion
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from parkzero import _core
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction, PlanResult
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector
-from parkzero.planning.costs import motion_cost
+from parkzero.planning.costs import STEER_CHANGE_EPS_RAD
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
 from parkzero.planning.mcts.evaluators import Evaluation, Evaluator, NodeBatch
 from parkzero.planning.mcts.tree import (
     EXPLORED,
     ROOT,
     TRIMMED,
-    TRIMMED_CHILD,
     UNEXPLORED,
     Tree,
 )
-from parkzero.planning.motions import expand, motion_poses
+from parkzero.planning.motions import motion_poses
 from parkzero.planning.paths import cost_of, gears_from_geometry, reverse_path
 from parkzero.scenario import Scenario
 from parkzero.vehicle import arc_samples
+
+_SAMPLE_SPACING_M = 0.1  # vehicle.arc_samples' default, which tree_poses_to rebuilds motions with
 
 
 @dataclass(slots=True)
@@ -92,7 +95,7 @@ class Search:
         )
         self.tree = self._new_tree()
         self.tree.add_nodes(root_pose[None], 0, 0.0, 0.0, -1, -1)
-        self.cells: set[int] = {int(cfg.discretisation.cell_keys(root_pose[None])[0])}
+        self.expander = self._new_expander(root_pose)
         self.candidates: list[Candidate] = []
         self._best: Candidate | None = None  # kept up to date: done() asks every iteration
         self._connected_cost: dict[int, float] = {}  # node -> cost of the path it closes
@@ -106,6 +109,40 @@ class Search:
 
     def _new_tree(self) -> Tree:
         return Tree(self.num_actions)
+
+    def _new_expander(self, root_pose: np.ndarray) -> _core.MctsExpander:
+        cfg, w, cells = self.config, self.config.cost, self.config.discretisation
+        return _core.MctsExpander(
+            self.action_curvature,
+            self.action_distance,
+            self.action_steer,
+            self.action_gear,
+            self.drive_sign,
+            _SAMPLE_SPACING_M,
+            (
+                cfg.actions.shortens,
+                cfg.actions.cut_levels(self._samples_per_step()),
+                cfg.actions.step_m,
+                cfg.actions.min_step_m,
+            ),
+            (cells.xy_m, cells.num_yaw_bins, cells.tight_factor),
+            (
+                w.forward_per_m,
+                w.reverse_per_m,
+                w.gear_change,
+                w.steer_change_per_rad,
+                w.safety_per_m,
+                w.safety_threshold_m,
+            ),
+            STEER_CHANGE_EPS_RAD,
+            self.world.clearance_slack_m,
+            tuple(root_pose),
+        )
+
+    def _samples_per_step(self) -> int:
+        """K of vehicle.arc_samples for the action set's whole steps."""
+        longest = float(np.max(np.abs(self.action_distance)))
+        return max(1, math.ceil(longest / _SAMPLE_SPACING_M - 1e-9))
 
     # ------------------------------------------------------------------ stop rule
     @property
@@ -148,52 +185,12 @@ class Search:
 
     # ------------------------------------------------------------------ 2) expansion
     def _expand(self, leaf: int) -> bool:
-        """Create the leaf's living children; False when every child is trimmed."""
-        tree, cfg = self.tree, self.config
-        pose = tree.pose[leaf]
-        a = self.num_actions
-        samples = arc_samples(
-            np.broadcast_to(pose, (a, 3)), self.action_curvature, self.action_distance
-        )
-        k = samples.shape[1]
-        # A colliding motion is cut back to its free prefix, when that is long enough.
-        motions = expand(
-            self.world, pose, samples, self.action_curvature, self.action_distance, cfg.actions
-        )
-        keys = cfg.discretisation.cell_keys(motions.ends, tight=motions.driven < k)
-        alive = np.zeros(len(motions.actions), dtype=bool)
-        for i, key in enumerate(keys.tolist()):
-            if key not in self.cells:  # else the tree already holds this cell
-                alive[i] = True
-                self.cells.add(key)
-        living = motions.actions[alive]
-        driven = motions.driven[alive]
-        tree.children[leaf] = TRIMMED_CHILD
-        if len(living) == 0:
-            return False
-        clearance = self.world.clearance_lower_bound(motions.poses[alive].reshape(-1, 3))
-        clearance = clearance.reshape(len(living), -1)
-        prev_gear = np.full(len(living), tree.gear[leaf] * self.drive_sign)
-        step_cost = motion_cost(
-            self.action_distance[living] * self.drive_sign * (driven / k),
-            self.action_steer[living],
-            prev_gear,
-            np.full(len(living), tree.steer_rad[leaf]),
-            clearance,
-            cfg.cost,
-            driven=driven,
-        )
-        ids = tree.add_nodes(
-            motions.ends[alive],
-            self.action_gear[living],
-            self.action_steer[living],
-            tree.cost[leaf] + step_cost,
-            leaf,
-            living,
-            driven,
-        )
-        tree.children[leaf, living] = ids
-        return True
+        """Create the leaf's living children; False when every child is trimmed (the core's
+        mcts_expansion: core/expansion's motions, a motion into a cell the tree holds trimmed,
+        costs.motion_cost of each living one)."""
+        living, counts = self.expander.expand(self.tree, self.world.core, leaf)
+        self.world.stats.add(counts)
+        return living
 
     # ------------------------------------------------------------------ 2.1) connection
     def _test_connections(self, nodes: list[int]) -> None:

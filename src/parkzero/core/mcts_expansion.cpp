@@ -1,0 +1,93 @@
+#include "mcts_expansion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+namespace parkzero::core::mcts {
+
+Expander::Expander(ExpansionSettings settings, const double* root_pose)
+    : s_(std::move(settings)) {
+    const std::size_t a = s_.distance_m.size();
+    if (a == 0 || s_.curvature_per_m.size() != a || s_.steer_rad.size() != a ||
+        s_.gear.size() != a) {
+        throw std::invalid_argument("every action array must have one entry per action (A > 0)");
+    }
+    double longest = 0.0;
+    for (double d : s_.distance_m) longest = std::max(longest, std::fabs(d));
+    // vehicle.arc_samples: K = ceil(max|d| / spacing) equal pieces, at least one.
+    k_ = static_cast<std::size_t>(std::max(1.0, std::ceil(longest / s_.spacing_m - 1e-9)));
+    held_.insert(hybrid_astar::cell_key(s_.cells, root_pose, 0.0, false));
+}
+
+bool Expander::expand(Tree& tree, const collision::World& world, std::int32_t leaf,
+                      collision::Counts& counts) {
+    const std::size_t a = s_.distance_m.size(), k = k_;
+    const double* pose = &tree.pose[3 * static_cast<std::size_t>(leaf)];
+    samples_.resize(a * k * 3);
+    const double kd = static_cast<double>(k);
+    for (std::size_t i = 0; i < a; ++i) {
+        for (std::size_t j = 0; j < k; ++j) {
+            const double fraction = static_cast<double>(j + 1) / kd;
+            expansion::advance(pose, s_.curvature_per_m[i], s_.distance_m[i] * fraction,
+                               &samples_[(i * k + j) * 3]);
+        }
+    }
+    expansion::expand(world, pose, samples_.data(), a, k, s_.curvature_per_m.data(),
+                      s_.distance_m.data(), s_.cut, motions_, counts);
+    // A motion into a cell the tree already holds is trimmed; the first to reach a cell keeps it.
+    std::vector<std::size_t> living;
+    for (std::size_t m = 0; m < motions_.size(); ++m) {
+        const bool tight = motions_.driven[m] < kd;
+        if (held_.insert(hybrid_astar::cell_key(s_.cells, motions_.end(m), 0.0, tight)).second) {
+            living.push_back(m);
+        }
+    }
+    std::fill_n(tree.children.begin() + tree.edge(leaf, 0), a, kTrimmedChild);
+    if (living.empty()) return false;
+    clearance_.resize(living.size() * k);
+    for (std::size_t i = 0; i < living.size(); ++i) {
+        world.clearance_lower_bound(&motions_.poses[living[i] * k * 3], k, s_.clearance_slack_m,
+                                    &clearance_[i * k]);
+    }
+    for (double& c : clearance_) c = expansion::safety_rate(c, s_.safety);
+    const double prev_gear = tree.gear[leaf] * s_.drive_sign;
+    const double prev_steer = tree.steer_rad[leaf];
+    const double base = tree.cost[leaf];
+    std::vector<double> poses(3 * living.size()), steers(living.size()), costs(living.size()),
+        driven(living.size());
+    std::vector<std::int8_t> gears(living.size());
+    std::vector<std::int16_t> actions(living.size());
+    for (std::size_t i = 0; i < living.size(); ++i) {
+        const std::size_t m = living[i];
+        const auto act = static_cast<std::size_t>(motions_.actions[m]);
+        // costs.motion_cost, term by term.
+        const double d = s_.distance_m[act] * s_.drive_sign * (motions_.driven[m] / kd);
+        const double gear = d > 0 ? 1.0 : (d < 0 ? -1.0 : 0.0);
+        const double length = std::fabs(d);
+        const double efficiency = (gear < 0 ? s_.reverse_per_m : s_.forward_per_m) * length;
+        const bool gear_change = prev_gear != 0 && prev_gear != gear;
+        double steer_change = std::fabs(s_.steer_rad[act] - prev_steer);
+        if (!(steer_change > s_.steer_change_eps_rad)) steer_change = 0.0;
+        const double comfort = s_.gear_change * (gear_change ? 1.0 : 0.0) +
+                               s_.steer_change_per_rad * steer_change;
+        const double safety =
+            expansion::driven_mean(&clearance_[i * k], k, motions_.driven[m]) * length;
+        costs[i] = base + (efficiency + comfort + safety);
+        std::copy_n(motions_.end(m), 3, &poses[3 * i]);
+        gears[i] = s_.gear[act];
+        steers[i] = s_.steer_rad[act];
+        actions[i] = static_cast<std::int16_t>(act);
+        driven[i] = motions_.driven[m];
+    }
+    const std::int32_t first = tree.add_nodes(living.size(), poses.data(), gears.data(),
+                                              steers.data(), costs.data(), leaf, actions.data(),
+                                              driven.data());
+    for (std::size_t i = 0; i < living.size(); ++i) {
+        tree.children[tree.edge(leaf, actions[i])] = first + static_cast<std::int32_t>(i);
+    }
+    return true;
+}
+
+}  // namespace parkzero::core::mcts
