@@ -181,3 +181,23 @@ class MctsTree:
     def node_batch(
         trees: Sequence[MctsTree], tree_index: Any, nodes: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+
+class MctsExpander:
+    def __init__(
+        self,
+        curvature_per_m: Any,
+        distance_m: Any,
+        steer_rad: Any,
+        gear: Any,
+        drive_sign: float,
+        spacing_m: float,
+        cut: tuple[bool, int, float, float],
+        cells: tuple[float, int, int],
+        weights: tuple[float, float, float, float, float, float],
+        steer_change_eps_rad: float,
+        clearance_slack_m: float,
+        root_pose: tuple[float, float, float],
+    ) -> None: ...
+    def expand(
+        self, tree: MctsTree, world: CollisionCore, leaf: int
+    ) -> tuple[bool, tuple[int, int, int, int, int]]: ...
