@@ -20,7 +20,6 @@ from parkzero.composition.evaluator import evaluator_from, model_label
 from parkzero.composition.planners import make_planner
 from parkzero.learning.features import FeatureRenderer
 from parkzero.planning.connection import GoalConnector
-from parkzero.planning.mcts import search as search_module
 from parkzero.planning.mcts.search import Search
 from parkzero.scenario.generator import generate_spec
 
@@ -31,8 +30,7 @@ def phases(evaluator) -> list[harness.Phase]:
         ("1) selection", Search, "select", False),
         ("2.1) connection tests (leaf + children)", Search, "_test_connections", False),
         ("    the core's goal shots", GoalConnector, "connect_many", False),
-        ("2) expansion (14 arcs, whole)", Search, "_expand", False),
-        ("    the core's motions (motions.expand)", search_module, "expand", False),
+        ("2) expansion (14 arcs, in the core)", Search, "_expand", False),
         ("3) evaluation (whole)", type(evaluator), "evaluate", False),
         ("    feature render", FeatureRenderer, "render", False),
         ("4) priors", Search, "set_priors", False),
