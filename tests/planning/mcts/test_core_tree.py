@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from mcts_reference import ARRAYS, ReferenceSearch, ReferenceTree
 
+from parkzero import _core
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction
 from parkzero.planning.mcts import (
@@ -239,3 +240,48 @@ def test_a_bandit_root_spends_most_visits_on_its_best_arm():
     assert int(np.argmax(visits)) == 2 and visits[2] > 0.5 * visits.sum()
     assert (visits > 0).all() and visits.sum() == t.visits[ROOT] == 600
     np.testing.assert_allclose(t.q[ROOT], means, atol=0.3)
+
+
+def _expander_args(**kw):
+    args = dict(
+        curvature_per_m=[0.0, 0.2],
+        distance_m=[0.5, -0.5],
+        steer_rad=[0.0, 0.5],
+        gear=[1, -1],
+        drive_sign=1.0,
+        spacing_m=0.1,
+        cut=(True, 2, 0.5, 0.1),
+        cells=(0.1, 628, 4),
+        weights=(1.0, 1.5, 4.0, 1.0, 4.0, 0.3),
+        steer_change_eps_rad=1e-3,
+        clearance_slack_m=0.0,
+        root_pose=(0.0, 0.0, 0.0),
+    )
+    return {**args, **kw}
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"distance_m": [0.5]}, "must all be \\[A\\]"),
+        ({"gear": []}, "gear must be a non-empty 1-D array"),
+        ({"drive_sign": 0.5}, "drive_sign must be \\+1 or -1"),
+        ({"spacing_m": 0.0}, "spacing_m must be > 0"),
+        ({"cut": (True, -1, 0.5, 0.1)}, "cut_levels must be >= 0"),
+        ({"cells": (0.1, 0, 4)}, "cells must be"),
+    ],
+)
+def test_a_malformed_expander_is_refused_naming_the_setting(change, message):
+    with pytest.raises(ValueError, match=message):
+        _core.MctsExpander(**_expander_args(**change))
+
+
+def test_only_an_unexplored_leaf_expands():
+    scenario = _scenarios()[0]
+    search = Search(scenario, CollisionWorld(scenario), MCTSConfig())
+    assert search._expand(ROOT)
+    search.tree.status[ROOT] = EXPLORED
+    with pytest.raises(ValueError, match="leaf 0 is not UNEXPLORED"):
+        search._expand(ROOT)
+    with pytest.raises(IndexError, match="leaf must be a node id"):
+        search.expander.expand(search.tree, search.world.core, search.tree.size)
