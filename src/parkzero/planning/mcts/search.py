@@ -11,9 +11,11 @@ price is the extra shots.
 Steps 1, 2 and 2.1 need no network, so a round collects leaves first (planning: up to leaf_batch
 of one search under virtual loss; self-play: one from each of many searches) and one batched
 evaluator call serves them all: one batching path (`_round`) for both.
-The tree, selection, backup, trimming and the evaluator's input arrays are the compiled core's
-(core/mcts_*.cpp, through mcts.tree.Tree); expansion and goal shots are the Python planning
-modules' (planning.motions, planning.connection) until the shared core expansion replaces them.
+The tree, selection, backup, trimming, a leaf's expansion and the evaluator's input arrays are the
+compiled core's (core/mcts_*.cpp: mcts.tree.Tree and _core.MctsExpander, the latter over
+core/expansion, which Hybrid A* shares); the goal shots run in the core behind
+planning.connection.GoalConnector. What stays Python is the loop itself, the stop rules and a
+found path's candidate (its poses and cost_of).
 """
 
 from __future__ import annotations
