@@ -81,9 +81,16 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
               double h0, std::int64_t root_key, const Pose& target) {
     using Clock = std::chrono::steady_clock;
     const auto t0 = Clock::now();
-    auto since = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
-    const std::size_t a = s.a, k = s.k;
     Result res;
+    auto since = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+    // Phase timing: `lap(p)` charges the time since the last lap to phase p.
+    auto last = t0;
+    auto lap = [&](Phase p) {
+        const auto now = Clock::now();
+        res.phase_seconds[p] += std::chrono::duration<double>(now - last).count();
+        last = now;
+    };
+    const std::size_t a = s.a, k = s.k;
     Tree tree;
     const double root_pose[3] = {root.x, root.y, root.yaw};
     tree.add(root_pose, g0, h0, -1, analytic::kRootAction, root_key, 0.0);
@@ -109,6 +116,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
     };
     std::vector<double> samples(a * k * 3), g_child, h_child, f_child;
     std::vector<std::int64_t> keys, pending, accept;
+    std::vector<char> wanted;
     std::vector<Entry> held;
     std::unordered_map<std::int64_t, std::size_t> slot_of;
     expansion::Motions motions;
@@ -131,6 +139,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
         // h); the Reeds–Shepp term is added, for a batch of the best pending nodes, when one of
         // them reaches the top.
         if (!tree.h_done[node]) {
+            last = Clock::now();
             pending.assign(1, node);
             held.clear();
             while (!heap.empty() && pending.size() < s.heuristic_batch &&
@@ -151,6 +160,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
                 const double fn = tree.g[id] + h_new * s.h_scale;
                 if (fn < best_cost) heap.push({fn, seq++, id});
             }
+            lap(kHeuristic);
             continue;
         }
         if (static_cast<std::int64_t>(expanded.size()) >= s.max_expansions) {
@@ -166,6 +176,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
 
         // 2) analytic expansion: a goal shot periodically, at every node near the goal
         if (--countdown <= 0) {
+            last = Clock::now();
             countdown = tree.h_m[node] <= s.analytic_near_goal_m ? 1 : s.analytic_every;
             if (analytic::connect(world, s.connector, {pose[0], pose[1], pose[2]},
                                   static_cast<int>(action), target, best_cost - g, shot,
@@ -182,36 +193,49 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
                 }
                 heap.push({best_cost, seq++, kGoalEntry});
             }
+            lap(kGoalShots);
         }
 
         // 3) expansion: every primitive at once, a colliding one cut back to its free prefix
+        last = Clock::now();
         for (std::size_t i = 0; i < a; ++i) {
             expansion::move_samples(&s.local[i * k * 3], k, pose, &samples[i * k * 3]);
         }
+        lap(kSamples);
         expansion::expand(world, pose, samples.data(), a, k, s.curvature.data(),
                           s.distance.data(), s.cut, motions, res.counts);
+        lap(kMotions);
         const std::size_t m = motions.size();
         if (m == 0) continue;
-        g_child.resize(m);
-        expansion::child_costs(world, motions, g, &s.base_cost[(action + 1) * a], s.per_m.data(),
-                               s.length_m.data(), s.safety, s.slack_m, g_child.data());
+        // A child the grid cannot lead to the target (inf h: inf f) or whose cell's state is
+        // closed is dropped whatever its cost: its clearance is not looked up.
         h_child.resize(m);
-        f_child.resize(m);
         keys.resize(m);
+        wanted.resize(m);
         for (std::size_t j = 0; j < m; ++j) {
             const double* end = motions.end(j);
             h_child[j] = s.grid.lookup(end[0], end[1]);
-            f_child[j] = g_child[j] + h_child[j] * s.h_scale;
             keys[j] = cell_key(s.cells, end, s.search_gear[motions.actions[j]],
                                motions.driven[j] < static_cast<double>(k));
+            const auto holder = cell.find(keys[j]);
+            wanted[j] = std::isfinite(h_child[j]) &&
+                        !(holder != cell.end() && tree.closed[holder->second]);
         }
+        lap(kOpenList);
+        g_child.resize(m);
+        expansion::child_costs(world, motions, g, &s.base_cost[(action + 1) * a], s.per_m.data(),
+                               s.length_m.data(), s.safety, s.slack_m, g_child.data(),
+                               wanted.data());
+        lap(kCosts);
+        f_child.resize(m);
+        for (std::size_t j = 0; j < m; ++j) f_child[j] = g_child[j] + h_child[j] * s.h_scale;
         // 3.1) open-list update (admit_children): one state per cell, a cheaper arrival replaces
         // the holder; a child whose f cannot beat the best path is dropped, as is one whose
         // cell's state is closed or no worse; of siblings in one cell the cheapest wins.
         accept.clear();
         slot_of.clear();
         for (std::size_t j = 0; j < m; ++j) {
-            if (!(f_child[j] < best_cost)) continue;
+            if (!wanted[j] || !(f_child[j] < best_cost)) continue;
             const auto slot = slot_of.find(keys[j]);
             if (slot != slot_of.end()) {
                 if (g_child[accept[slot->second]] > g_child[j]) {
@@ -234,7 +258,9 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
             cell[keys[j]] = id;  // the old holder's heap entry is now stale
             heap.push({f_child[j], seq++, id});
         }
+        lap(kOpenList);
     }
+    res.seconds = since();
     res.expansions = static_cast<std::int64_t>(expanded.size());
     res.visited.reserve(3 * expanded.size());
     for (std::int64_t id : expanded) {
