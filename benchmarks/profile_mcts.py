@@ -29,9 +29,8 @@ def phases(evaluator) -> list[harness.Phase]:
     return [
         ("1) selection", Search, "select", False),
         ("2.1) connection tests (leaf + children)", Search, "_test_connections", False),
-        ("    sampling + collision + safety", GoalConnector, "_check", False),
-        ("2) expansion (14 arcs, whole)", Search, "_expand", False),
-        ("    any motion_collides call", CollisionWorld, "motion_collides", False),
+        ("    the core's goal shots", GoalConnector, "connect_many", False),
+        ("2) expansion (14 arcs, in the core)", Search, "_expand", False),
         ("3) evaluation (whole)", type(evaluator), "evaluate", False),
         ("    feature render", FeatureRenderer, "render", False),
         ("4) priors", Search, "set_priors", False),

@@ -166,3 +166,76 @@ def hybrid_astar_search(
     root_key: int,
     target: Any,
 ) -> dict[str, Any]: ...
+
+# MCTS tree (core/mcts_tree.hpp, mcts_selection.hpp, mcts_backup.hpp, bound in core/bind_mcts.cpp;
+# parkzero.planning.mcts.tree is the facade). The arrays are writable views at the capacity.
+MCTS_ROOT: int
+MCTS_NO_CHILD: int
+MCTS_TRIMMED_CHILD: int
+MCTS_UNEXPLORED: int
+MCTS_EXPLORED: int
+MCTS_TRIMMED: int
+
+class MctsTree:
+    num_actions: int
+    size: int
+    capacity: int
+    pose: np.ndarray
+    gear: np.ndarray
+    steer_rad: np.ndarray
+    cost: np.ndarray
+    parent: np.ndarray
+    action: np.ndarray
+    driven: np.ndarray
+    status: np.ndarray
+    visits: np.ndarray
+    value: np.ndarray
+    connected: np.ndarray
+    in_flight: np.ndarray
+    children: np.ndarray
+    prior: np.ndarray
+    edge_visits: np.ndarray
+    q: np.ndarray
+    virtual_visits: np.ndarray
+    def __init__(self, num_actions: int, capacity: int = 1024) -> None: ...
+    def add_nodes(
+        self,
+        pose: Any,
+        gear: Any,
+        steer_rad: Any,
+        cost: Any,
+        parent: int,
+        action: Any,
+        driven: Any = 0.0,
+    ) -> np.ndarray: ...
+    def path_to(self, node: int) -> list[int]: ...
+    def living_actions(self, node: int) -> np.ndarray: ...
+    def select(self, c_puct: float, fpu_parent: bool, virtual_loss_value: float) -> int: ...
+    def add_virtual_loss(self, leaf: int, count: int) -> None: ...
+    def set_priors(self, leaf: int, priors: Any) -> None: ...
+    def backpropagate(self, leaf: int, value: float) -> None: ...
+    def trim(self, node: int) -> None: ...
+    @staticmethod
+    def node_batch(
+        trees: Sequence[MctsTree], tree_index: Any, nodes: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+
+class MctsExpander:
+    def __init__(
+        self,
+        curvature_per_m: Any,
+        distance_m: Any,
+        steer_rad: Any,
+        gear: Any,
+        drive_sign: float,
+        spacing_m: float,
+        cut: tuple[bool, int, float, float],
+        cells: tuple[float, int, int],
+        weights: tuple[float, float, float, float, float, float],
+        steer_change_eps_rad: float,
+        clearance_slack_m: float,
+        root_pose: tuple[float, float, float],
+    ) -> None: ...
+    def expand(
+        self, tree: MctsTree, world: CollisionCore, leaf: int
+    ) -> tuple[bool, tuple[int, int, int, int, int]]: ...

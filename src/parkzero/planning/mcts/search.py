@@ -8,35 +8,44 @@ With `connect_children` > 0 the connection of the leaf's most probable children 
 the evaluation gives their priors. That touches no statistic (a child is backed up only once it is
 selected), so the search makes the same selections and needs no more iterations for any path; the
 price is the extra shots.
-Steps 1, 2 and 2.1 need no network, so many searches prepare their leaves first and one batched
-evaluator call serves them all (`run_lockstep`).
+Steps 1, 2 and 2.1 need no network, so a round collects leaves first (planning: up to leaf_batch
+of one search under virtual loss; self-play: one from each of many searches) and one batched
+evaluator call serves them all: one batching path (`_round`) for both.
+The tree, selection, backup, trimming, a leaf's expansion and the evaluator's input arrays are the
+compiled core's (core/mcts_*.cpp: mcts.tree.Tree and _core.MctsExpander, the latter over
+core/expansion, which Hybrid A* shares); the goal shots run in the core behind
+planning.connection.GoalConnector. What stays Python is the loop itself, the stop rules and a
+found path's candidate (its poses and cost_of).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from parkzero import _core
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction, PlanResult
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector
-from parkzero.planning.costs import motion_cost
+from parkzero.planning.costs import STEER_CHANGE_EPS_RAD
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
-from parkzero.planning.mcts.evaluators import Evaluator, NodeBatch
+from parkzero.planning.mcts.evaluators import Evaluation, Evaluator, NodeBatch
 from parkzero.planning.mcts.tree import (
     EXPLORED,
     ROOT,
     TRIMMED,
-    TRIMMED_CHILD,
     UNEXPLORED,
     Tree,
 )
-from parkzero.planning.motions import expand, motion_poses
+from parkzero.planning.motions import motion_poses
 from parkzero.planning.paths import cost_of, gears_from_geometry, reverse_path
 from parkzero.scenario import Scenario
 from parkzero.vehicle import arc_samples
+
+_SAMPLE_SPACING_M = 0.1  # vehicle.arc_samples' default, which tree_poses_to rebuilds motions with
 
 
 @dataclass(slots=True)
@@ -47,11 +56,6 @@ class Candidate:
     cost: float
     time_s: float
     path: np.ndarray  # [K, 4] driving order
-
-
-@dataclass(slots=True)
-class _Pending:
-    leaf: int
 
 
 @dataclass
@@ -91,9 +95,9 @@ class Search:
             max_words=cfg.max_connect_words,
             max_length_m=cfg.max_connect_length_m,
         )
-        self.tree = Tree(self.num_actions)
+        self.tree = self._new_tree()
         self.tree.add_nodes(root_pose[None], 0, 0.0, 0.0, -1, -1)
-        self.cells: set[int] = {int(cfg.discretisation.cell_keys(root_pose[None])[0])}
+        self.expander = self._new_expander(root_pose)
         self.candidates: list[Candidate] = []
         self._best: Candidate | None = None  # kept up to date: done() asks every iteration
         self._connected_cost: dict[int, float] = {}  # node -> cost of the path it closes
@@ -103,9 +107,44 @@ class Search:
         self.simulations = 0
         self.t0 = time.perf_counter()
         self.stop_reason = ""
-        self._pending: _Pending | None = None
-        self._in_flight: set[int] = set()  # leaves selected, awaiting a batched evaluation
         self._cost_scale = 1.0 / cfg.cost_scale
+
+    def _new_tree(self) -> Tree:
+        return Tree(self.num_actions)
+
+    def _new_expander(self, root_pose: np.ndarray) -> _core.MctsExpander:
+        cfg, w, cells = self.config, self.config.cost, self.config.discretisation
+        return _core.MctsExpander(
+            self.action_curvature,
+            self.action_distance,
+            self.action_steer,
+            self.action_gear,
+            self.drive_sign,
+            _SAMPLE_SPACING_M,
+            (
+                cfg.actions.shortens,
+                cfg.actions.cut_levels(self._samples_per_step()),
+                cfg.actions.step_m,
+                cfg.actions.min_step_m,
+            ),
+            (cells.xy_m, cells.num_yaw_bins, cells.tight_factor),
+            (
+                w.forward_per_m,
+                w.reverse_per_m,
+                w.gear_change,
+                w.steer_change_per_rad,
+                w.safety_per_m,
+                w.safety_threshold_m,
+            ),
+            STEER_CHANGE_EPS_RAD,
+            self.world.clearance_slack_m,
+            tuple(root_pose),
+        )
+
+    def _samples_per_step(self) -> int:
+        """K of vehicle.arc_samples for the action set's whole steps."""
+        longest = float(np.max(np.abs(self.action_distance)))
+        return max(1, math.ceil(longest / _SAMPLE_SPACING_M - 1e-9))
 
     # ------------------------------------------------------------------ stop rule
     @property
@@ -139,80 +178,21 @@ class Search:
 
     # ------------------------------------------------------------------ 1) selection
     def select(self) -> int:
-        """PUCT down to an unexplored node, or to a leaf still awaiting its evaluation."""
-        tree, c_puct = self.tree, self.config.c_puct
-        in_flight = self._in_flight
-        node = ROOT
-        while tree.status[node] == EXPLORED and node not in in_flight:
-            children = tree.children[node]
-            alive = children >= 0
-            n_sa = tree.edge_visits[node]
-            q = tree.q[node]
-            if self.config.fpu == FirstPlayUrgency.PARENT:
-                q = np.where(n_sa > 0, q, tree.value[node])
-            visits = tree.visits[node]
-            if in_flight:
-                # Virtual loss: a selection on its way to a waiting leaf counts as one visit of
-                # value virtual_loss_value, so the next selection of the batch looks elsewhere.
-                vl = tree.virtual_visits[node]
-                if vl.any():
-                    q = (n_sa * q + vl * self.config.virtual_loss_value) / np.maximum(n_sa + vl, 1)
-                    n_sa = n_sa + vl
-                    visits = visits + int(vl.sum())
-            # eq. (4) PUCT: Q(n,a) + C_p P(n,a) sqrt((N(n)+1) / (N(n,a)+1))
-            score = q + c_puct * tree.prior[node] * np.sqrt((visits + 1.0) / (n_sa + 1.0))
-            score = np.where(alive, score, -np.inf)
-            node = int(children[int(np.argmax(score))])
-        return node
+        """PUCT down to an unexplored node, or to a leaf still awaiting its evaluation (the core's
+        mcts_selection: eq. (4) with first-play urgency and virtual loss)."""
+        cfg = self.config
+        return self.tree.select(
+            cfg.c_puct, cfg.fpu == FirstPlayUrgency.PARENT, cfg.virtual_loss_value
+        )
 
     # ------------------------------------------------------------------ 2) expansion
     def _expand(self, leaf: int) -> bool:
-        """Create the leaf's living children; False when every child is trimmed."""
-        tree, cfg = self.tree, self.config
-        pose = tree.pose[leaf]
-        a = self.num_actions
-        samples = arc_samples(
-            np.broadcast_to(pose, (a, 3)), self.action_curvature, self.action_distance
-        )
-        k = samples.shape[1]
-        # A colliding motion is cut back to its free prefix, when that is long enough.
-        motions = expand(
-            self.world, pose, samples, self.action_curvature, self.action_distance, cfg.actions
-        )
-        keys = cfg.discretisation.cell_keys(motions.ends, tight=motions.driven < k)
-        alive = np.zeros(len(motions.actions), dtype=bool)
-        for i, key in enumerate(keys.tolist()):
-            if key not in self.cells:  # else the tree already holds this cell
-                alive[i] = True
-                self.cells.add(key)
-        living = motions.actions[alive]
-        driven = motions.driven[alive]
-        tree.children[leaf] = TRIMMED_CHILD
-        if len(living) == 0:
-            return False
-        clearance = self.world.clearance_lower_bound(motions.poses[alive].reshape(-1, 3))
-        clearance = clearance.reshape(len(living), -1)
-        prev_gear = np.full(len(living), tree.gear[leaf] * self.drive_sign)
-        step_cost = motion_cost(
-            self.action_distance[living] * self.drive_sign * (driven / k),
-            self.action_steer[living],
-            prev_gear,
-            np.full(len(living), tree.steer_rad[leaf]),
-            clearance,
-            cfg.cost,
-            driven=driven,
-        )
-        ids = tree.add_nodes(
-            motions.ends[alive],
-            self.action_gear[living],
-            self.action_steer[living],
-            tree.cost[leaf] + step_cost,
-            leaf,
-            living,
-            driven,
-        )
-        tree.children[leaf, living] = ids
-        return True
+        """Create the leaf's living children; False when every child is trimmed (the core's
+        mcts_expansion: core/expansion's motions, a motion into a cell the tree holds trimmed,
+        costs.motion_cost of each living one)."""
+        living, counts = self.expander.expand(self.tree, self.world.core, leaf)
+        self.world.stats.add(counts)
+        return living
 
     # ------------------------------------------------------------------ 2.1) connection
     def _test_connections(self, nodes: list[int]) -> None:
@@ -282,71 +262,38 @@ class Search:
     # ------------------------------------------------------------------ trimming
     def trim(self, node: int) -> None:
         """Mark node TRIMMED; its prior goes evenly to living siblings; dead parents trim upwards."""
-        tree = self.tree
-        while node != -1:
-            tree.status[node] = TRIMMED
-            parent = int(tree.parent[node])
-            if parent < 0:
-                return
-            a = int(tree.action[node])
-            share = tree.prior[parent, a]
-            tree.children[parent, a] = TRIMMED_CHILD
-            tree.prior[parent, a] = 0.0
-            living = tree.living_actions(parent)
-            if len(living):
-                tree.prior[parent, living] += share / len(living)
-                return
-            node = parent
+        self.tree.trim(node)
 
     def set_priors(self, leaf: int, priors: np.ndarray) -> None:
-        tree = self.tree
-        p = np.asarray(priors, dtype=float).copy()
-        living = tree.living_actions(leaf)
+        """The leaf's priors, a trimmed child's share split evenly among its living siblings; at a
+        training search's root, mixed with Dirichlet noise first."""
+        p = np.asarray(priors, dtype=float)
         if leaf == ROOT and self.config.mode == SearchMode.TRAINING:
             noise = self.rng.dirichlet([self.config.dirichlet_alpha] * len(p))
             p = (1 - self.config.dirichlet_fraction) * p + self.config.dirichlet_fraction * noise
-        # Trimmed children's share is split evenly among their living siblings.
-        dead = np.ones(len(p), dtype=bool)
-        dead[living] = False
-        p[living] += p[dead].sum() / len(living)
-        p[dead] = 0.0
-        tree.prior[leaf] = p / p.sum()
+        self.tree.set_priors(leaf, p)
 
     # ------------------------------------------------------------------ 4) backpropagation
     def backpropagate(self, node: int, value: float) -> None:
         """Alg. 1: store V(n); walking up, a connected node lifts V to its own stored value."""
-        tree = self.tree
-        tree.value[node] = value
-        v = value
-        while node != ROOT:
-            if tree.connected[node]:
-                v = max(v, tree.value[node])
-            parent, a = int(tree.parent[node]), int(tree.action[node])
-            n_sa = tree.edge_visits[parent, a]
-            tree.q[parent, a] = (n_sa * tree.q[parent, a] + v) / (n_sa + 1)
-            tree.edge_visits[parent, a] = n_sa + 1
-            tree.visits[parent] += 1
-            node = parent
+        self.tree.backpropagate(node, value)
 
     # ------------------------------------------------------------------ one iteration, in halves
-    def prepare(self, leaf: int | None = None) -> _Pending | None:
-        """Selection (unless given the selected leaf), expansion and connection of one leaf;
-        returns what still needs evaluating."""
-        leaf = self.select() if leaf is None else leaf
+    def prepare(self, leaf: int) -> bool:
+        """Expansion and connection of the selected leaf; True when it awaits an evaluation."""
         self.expansions += 1
         tree = self.tree
         if tree.status[leaf] != UNEXPLORED:  # the root itself was trimmed on the way
-            return None
+            return False
         self._test_connections([leaf])
         if not self._expand(leaf):
             # A connected leaf with no room to move is still a solution; value it, then trim it.
             if tree.connected[leaf]:
                 self.backpropagate(leaf, self._value(leaf, 0.0))
             self.trim(leaf)
-            return None
+            return False
         tree.status[leaf] = EXPLORED
-        self._pending = _Pending(leaf)
-        return self._pending
+        return True
 
     def _value(self, node: int, v: float) -> float:
         """eq. (5), with a connected node valued as the complete path it closes (r_t = 1)."""
@@ -358,75 +305,58 @@ class Search:
             value = cfg.value_weight * v - tree.cost[node] * self._cost_scale
         return float(np.clip(value, -1.0, 1.0))
 
-    def finish(
-        self, pending: _Pending, priors: np.ndarray, value: float, *, test_children: bool = True
-    ) -> None:
-        """Priors for the leaf's children, then 3) simulation value and 4) backpropagation, then
-        (unless the caller tests them itself) the connection of its likeliest children."""
-        self.set_priors(pending.leaf, priors)
-        self.backpropagate(pending.leaf, self._value(pending.leaf, value))
-        self.simulations += 1
-        self._pending = None
-        if test_children:
-            self._test_likely_children(pending.leaf)
+    def collect(self) -> list[int]:
+        """1), 2) and 2.1) for this search's share of one batched evaluation: in planning mode up
+        to leaf_batch leaves under virtual loss, in training mode one. Collecting stops early at
+        the stop rule, or when a selection lands on a leaf already waiting (the batch has run out
+        of distinct leaves worth selecting). Returns the leaves to evaluate."""
+        k = self.config.leaf_batch if self.config.mode == SearchMode.PLANNING else 1
+        tree = self.tree
+        leaves: list[int] = []
+        while len(leaves) < k and not (leaves and self.done()):
+            leaf = self.select()
+            if tree.in_flight[leaf]:
+                break
+            waits = self.prepare(leaf)
+            if waits:
+                leaves.append(leaf)
+                self._add_virtual(leaf, 1)
+            if self._planning_done() or tree.status[ROOT] == TRIMMED:
+                break
+            if not waits and not leaves:
+                return []  # a trimmed leaf, nothing to evaluate: the next round selects again
+        for leaf in leaves:
+            self._add_virtual(leaf, -1)
+        # A planning search whose paths already satisfy its stop rule gains nothing from them.
+        return [] if self._planning_done() else leaves
+
+    def finish(self, leaves: list[int], priors: np.ndarray, values: np.ndarray) -> None:
+        """For each collected leaf: priors for its children, 3) its simulation value and 4)
+        backpropagation; then the connection of every leaf's likeliest children, in one connector
+        round (a round's sampling and checking cost more per call than per shot). No waiting leaf
+        can have been trimmed meanwhile: selection stops at waiting leaves, so no later leaf lies
+        below one, and trimming climbs only from a dead leaf upwards."""
+        for i, leaf in enumerate(leaves):
+            self.set_priors(leaf, priors[i])
+            self.backpropagate(leaf, self._value(leaf, float(values[i])))
+            self.simulations += 1
+        self._test_likely_children(*leaves)
 
     def node_batch(self, leaves: list[int]) -> NodeBatch:
         return batch_of([(self, leaf) for leaf in leaves])
 
     def step(self, evaluator: Evaluator) -> None:
-        """One iteration, or in planning mode up to leaf_batch of them with one evaluator call."""
-        if self.config.leaf_batch > 1 and self.config.mode == SearchMode.PLANNING:
-            self._step_batch(evaluator, self.config.leaf_batch)
-            return
-        pending = self.prepare()
-        if pending is not None and not self._planning_done():
-            ev = evaluator.evaluate(self.node_batch([pending.leaf]))
-            self.finish(pending, ev.priors[0], float(ev.values[0]))
+        """One round: up to leaf_batch iterations (one in training mode), one evaluator call."""
+        _round([self], evaluator)
 
     def _planning_done(self) -> bool:
         """A planning search whose paths already satisfy its stop rule: evaluating the last leaf
         would change nothing it returns."""
         return self.config.mode == SearchMode.PLANNING and bool(self._path_stop_reason())
 
-    def _step_batch(self, evaluator: Evaluator, k: int) -> None:
-        """Select, expand and connect up to k leaves under virtual loss, evaluate them in one call,
-        then back each up. Collecting stops early at the stop rule, or when a selection lands on a
-        leaf already waiting (the batch has run out of distinct leaves worth selecting)."""
-        pending: list[_Pending] = []
-        while len(pending) < k and not (pending and self.done()):
-            leaf = self.select()
-            if leaf in self._in_flight:
-                break
-            p = self.prepare(leaf)
-            if p is not None:
-                pending.append(p)
-                self._in_flight.add(p.leaf)
-                self._add_virtual(p.leaf, 1)
-            if self._planning_done() or self.tree.status[ROOT] == TRIMMED:
-                break
-            if p is None and not pending:
-                return  # a trimmed leaf, nothing to evaluate: the next step selects again
-        self._in_flight.clear()
-        for p in pending:
-            self._add_virtual(p.leaf, -1)
-        if not pending or self._planning_done():
-            return
-        ev = evaluator.evaluate(self.node_batch([p.leaf for p in pending]))
-        # No waiting leaf can have been trimmed meanwhile: selection stops at waiting leaves, so
-        # no later leaf lies below one, and trimming climbs only from a dead leaf upwards.
-        for i, p in enumerate(pending):
-            self.finish(p, ev.priors[i], float(ev.values[i]), test_children=False)
-        # Every leaf's likeliest children in one connector round: a round's sampling and checking
-        # cost more per call than per shot.
-        self._test_likely_children(*(p.leaf for p in pending))
-
     def _add_virtual(self, leaf: int, count: int) -> None:
-        """Virtual visits on every edge from the root down to leaf."""
-        tree, node = self.tree, leaf
-        while node != ROOT:
-            parent = int(tree.parent[node])
-            tree.virtual_visits[parent, int(tree.action[node])] += count
-            node = parent
+        """Virtual visits on every edge from the root down to leaf; the leaf waits while > 0."""
+        self.tree.add_virtual_loss(leaf, count)
 
     # ------------------------------------------------------------------ result
     def result(self) -> PlanResult:
@@ -467,43 +397,66 @@ class Search:
 
 
 def batch_of(items: list[tuple[Search, int]]) -> NodeBatch:
-    """A NodeBatch of (search, node) pairs, scenes deduplicated."""
+    """A NodeBatch of (search, node) pairs, scenes deduplicated; the core fills the arrays."""
     scenes: list[Scenario] = []
     scene_ids: dict[int, int] = {}
+    trees: list[Tree] = []
+    tree_ids: dict[int, int] = {}
     index = np.empty(len(items), dtype=np.int64)
-    pose = np.empty((len(items), 3))
-    parent_pose = np.empty((len(items), 3))
+    tree_index = np.empty(len(items), dtype=np.int64)
+    nodes = np.empty(len(items), dtype=np.int64)
     target = np.empty((len(items), 3))
-    gear = np.empty(len(items))
-    steer = np.empty(len(items))
-    parent_gear = np.empty(len(items))
-    parent_steer = np.empty(len(items))
     for i, (search, node) in enumerate(items):
-        key = id(search.scenario)
-        if key not in scene_ids:
-            scene_ids[key] = len(scenes)
+        index[i] = scene_ids.setdefault(id(search.scenario), len(scenes))
+        if index[i] == len(scenes):
             scenes.append(search.scenario)
-        index[i] = scene_ids[key]
-        tree = search.tree
-        parent = int(tree.parent[node]) if node != ROOT else node
-        pose[i], parent_pose[i], target[i] = tree.pose[node], tree.pose[parent], search.target
-        gear[i], steer[i] = tree.gear[node], tree.steer_rad[node]
-        parent_gear[i], parent_steer[i] = tree.gear[parent], tree.steer_rad[parent]
+        tree_index[i] = tree_ids.setdefault(id(search.tree), len(trees))
+        if tree_index[i] == len(trees):
+            trees.append(search.tree)
+        nodes[i], target[i] = node, search.target
+    pose, parent_pose, gear, steer, parent_gear, parent_steer = type(trees[0]).node_batch(
+        trees, tree_index, nodes
+    )
     return NodeBatch(
         tuple(scenes), index, pose, parent_pose, target, gear, steer, parent_gear, parent_steer
     )
 
 
+def _evaluate(evaluator: Evaluator, items: list[tuple[Search, int]]) -> Evaluation:
+    """The evaluator's answer for the items, its shapes checked: priors [B, A], values [B]."""
+    ev = evaluator.evaluate(batch_of(items))
+    b, a = len(items), items[0][0].num_actions
+    priors, values = np.asarray(ev.priors), np.asarray(ev.values)
+    if priors.shape != (b, a) or values.shape != (b,):
+        raise ValueError(
+            f"{type(evaluator).__name__}.evaluate returned priors of shape {priors.shape} and "
+            f"values of shape {values.shape} for a batch of {b} nodes; expected ({b}, {a}) and "
+            f"({b},)"
+        )
+    return Evaluation(priors, values)
+
+
+def _round(searches: list[Search], evaluator: Evaluator) -> None:
+    """One round of the one batching path: every search collects its leaves, one evaluator call
+    serves all of them, each search backs its own up."""
+    collected = [(s, s.collect()) for s in searches]
+    items = [(s, leaf) for s, leaves in collected for leaf in leaves]
+    if not items:
+        return
+    ev = _evaluate(evaluator, items)
+    row = 0
+    for s, leaves in collected:
+        if leaves:
+            s.finish(leaves, ev.priors[row : row + len(leaves)], ev.values[row : row + len(leaves)])
+            row += len(leaves)
+
+
 def run_lockstep(searches: list[Search], evaluator: Evaluator) -> None:
-    """Advance many searches together: each prepares one leaf, one batched evaluation serves all."""
+    """Advance many searches together until each is done (self-play's episodes, or one planning
+    search): a round per evaluator call, `_round`."""
     active = [s for s in searches if not s.done()]
     while active:
-        pending = [(s, s.prepare()) for s in active]
-        todo = [(s, p) for s, p in pending if p is not None]
-        if todo:
-            ev = evaluator.evaluate(batch_of([(s, p.leaf) for s, p in todo]))
-            for i, (s, p) in enumerate(todo):
-                s.finish(p, ev.priors[i], float(ev.values[i]))
+        _round(active, evaluator)
         active = [s for s in active if not s.done()]
 
 
@@ -518,8 +471,7 @@ def plan(
     search = Search(
         scenario, world, config, rng if rng is not None else np.random.default_rng(config.seed)
     )
-    while not search.done():
-        search.step(evaluator)
+    run_lockstep([search], evaluator)
     return search.result()
 
 
