@@ -64,6 +64,10 @@ class CollisionCore:
 
 def min_polygons_signed_distance(
     field: Any, xs: Any, ys: Any, polygons: Sequence[Any]
+) -> np.ndarray: ...
+
+# Features (core/features.hpp, bound in core/bind_features.cpp; parkzero.learning.features is the
+# facade).
 FEATURE_CHANNELS: tuple[str, ...]
 
 def render_features(

@@ -293,7 +293,7 @@ class FeatureRenderer:
         scene_index = np.asarray(batch.scene_index)
         # Only the scenes the batch's nodes use are rasterised (and counted as cache misses).
         if len(batch.scenes) == 1 and len(scene_index):
-            used, local = [0], scene_index
+            used, local = np.zeros(1, dtype=np.intp), scene_index
         else:
             used, local = np.unique(scene_index, return_inverse=True)
         scenes = [batch.scenes[int(k)] for k in used]
