@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "bind_common.hpp"
 #include "collision.hpp"
 #include "distance_field.hpp"
 
@@ -22,6 +23,8 @@ namespace collision = parkzero::core::collision;
 namespace distance_field = parkzero::core::distance_field;
 
 namespace {
+
+using parkzero::core::bind::counts_tuple;
 
 using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
@@ -93,10 +96,6 @@ double finite(double value, const char* name) {
         throw py::value_error(std::string(name) + " must be finite, got " + std::to_string(value));
     }
     return value;
-}
-
-py::tuple counts_tuple(const collision::Counts& c) {
-    return py::make_tuple(c.free, c.outside, c.hit, c.exact, c.skipped);
 }
 
 collision::World make_world(py::handle grid, double origin_x_m, double origin_y_m,

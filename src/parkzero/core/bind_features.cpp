@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "bind_common.hpp"
 #include "features.hpp"
 
 namespace py = pybind11;
@@ -22,15 +23,11 @@ namespace features = parkzero::core::features;
 
 namespace {
 
+using parkzero::core::bind::shape_of;
+
 using Floats = py::array_t<double, py::array::c_style | py::array::forcecast>;
 using Indices = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
 using Bits = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>;
-
-std::string shape_of(const py::array& a) {
-    std::string s = "(";
-    for (py::ssize_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
-    return s + (a.ndim() == 1 ? ",)" : ")");
-}
 
 // Messages are built only on failure: a render of one node is a few microseconds.
 [[noreturn]] void fail(const char* group, std::size_t k, const char* field, const char* must,

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "analytic_expansion.hpp"
+#include "bind_common.hpp"
 #include "collision.hpp"
 #include "expansion.hpp"
 #include "hybrid_astar.hpp"
@@ -27,6 +28,8 @@ namespace hybrid_astar = parkzero::core::hybrid_astar;
 using parkzero::core::Pose;
 
 namespace {
+
+using parkzero::core::bind::counts_tuple;
 
 using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
@@ -77,10 +80,6 @@ double positive(double v, const char* name) {
                               std::to_string(v));
     }
     return v;
-}
-
-py::tuple counts_tuple(const collision::Counts& c) {
-    return py::make_tuple(c.free, c.outside, c.hit, c.exact, c.skipped);
 }
 
 expansion::CutRule cut_rule(bool shortens, int levels, double step_m, double min_step_m) {

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bind_common.hpp"
 #include "dubins.hpp"
 #include "reeds_shepp.hpp"
 #include "sampling.hpp"
@@ -29,17 +30,12 @@ namespace sampling = parkzero::core::sampling;
 
 namespace {
 
+using parkzero::core::bind::shape_of;
+
 // Bumped whenever a signature or result changes: the facade refuses a stale build.
 constexpr int kCoreVersion = 1;
 
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-
-std::string shape_of(const py::array& a) {
-    // As Python prints a shape tuple: (3,), (2, 3).
-    std::string s = "(";
-    for (py::ssize_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
-    return s + (a.ndim() == 1 ? ",)" : ")");
-}
 
 double positive(double value, const char* name) {
     if (!(std::isfinite(value) && value > 0.0)) {
