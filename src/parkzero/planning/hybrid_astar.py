@@ -70,9 +70,10 @@ class HybridAStarConfig:
     heuristic_inflation_m: float | None = None
     # > 1 trades optimality for speed (weighted A*); 1 keeps the search close to admissible.
     heuristic_weight: float = 1.0
-    # Goal shots cost ~0.2 ms per word sampled and checked, as much as an expansion, so they are
-    # rationed: every analytic_every-th expansion, and every expansion once the node's heuristic
-    # distance is within analytic_near_goal_m (where shots succeed and matter).
+    # A goal shot (words sampled and checked in rank order) costs about as much as an expansion
+    # (benchmarks/profile_hybrid_astar.py), so shots are rationed: every analytic_every-th
+    # expansion, and every expansion once the node's heuristic distance is within
+    # analytic_near_goal_m (where shots succeed and matter).
     analytic_every: int = 5
     analytic_near_goal_m: float = 5.0
     max_analytic_words: int = 6  # candidate words sampled and checked per shot, cheapest first
