@@ -6,7 +6,8 @@ skip), flushed to disk, then ``os.replace``d to its final name, so a reader sees
 none. Shards are never modified after that.
 
 Rows hold the compact node state and labels (``SampleSet``), not feature planes: the learner
-re-renders features with its cached static layers (~0.3 ms a row on one CPU core). Measured
+re-renders features with its cached static layers (a minibatch of 256 rows in about 15 ms on one
+CPU core, docs/components.md). Measured
 with ``benchmarks/bench_net.py --replay-bytes`` on 1131 real tree nodes (zstd): 47.5 B/row for a
 whole shard (26 B/row marginal) against 246 B/row for the 9 binary planes bit-packed at 64 x 64 (113 B/row at
 32 x 32) -- 5-10x smaller, and a change of the features needs no new data.
