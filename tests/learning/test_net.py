@@ -31,18 +31,18 @@ def test_evaluator_gives_distributions_and_leaves_the_model_untouched(open_scena
     torch.manual_seed(1)
     model = PolicyValueNet(FEATURES.num_channels, 14, NetConfig(channels=8, blocks=2, hidden=16))
     before = {k: v.clone() for k, v in model.state_dict().items()}
-    evaluator = NetworkEvaluator(model, FEATURES, max_batch=3)
+    evaluator = NetworkEvaluator(model, FEATURES)
     cfg = MCTSConfig(mode=SearchMode.TRAINING, max_expansions=25, num_paths=50, time_limit_s=30)
     from parkzero.collision import CollisionWorld
 
     search = Search(open_scenario, CollisionWorld(open_scenario), cfg, np.random.default_rng(0))
-    batch = search.node_batch([0, 0, 0, 0, 0])
+    batch = search.node_batch([0] * 13)  # more nodes than the core's chunk of 8 at 32 x 32
     ev = evaluator.evaluate(batch)
-    assert ev.priors.shape == (5, 14) and ev.values.shape == (5,)
+    assert ev.priors.shape == (13, 14) and ev.values.shape == (13,)
     np.testing.assert_allclose(ev.priors.sum(axis=1), 1.0)
-    np.testing.assert_allclose(ev.priors, ev.priors[:1].repeat(5, 0))  # split batches agree
+    np.testing.assert_array_equal(ev.priors, ev.priors[:1].repeat(13, 0))  # chunks agree
     assert evaluator.num_actions == 14
     run_lockstep([search], evaluator)  # the Evaluator protocol, inside a real search
-    assert search.expansions >= 1 and evaluator.nodes > 5
+    assert search.expansions >= 1 and evaluator.nodes > 13
     for k, v in model.state_dict().items():  # eval mode: batch-norm statistics unchanged
         assert torch.equal(v, before[k]), k

@@ -27,8 +27,8 @@ def resolve_checkpoint(checkpoint: str | None) -> Path | None:
 
 
 def evaluator_from(model: Path | None, actions: ActionSet) -> Evaluator:
-    """The evaluator of a resolved model file (None: uniform), warmed up; refused unless the
-    model was trained with exactly this action set (its head predicts those actions only)."""
+    """The evaluator of a resolved model file (None: uniform); refused unless the model was
+    trained with exactly this action set (its head predicts those actions only)."""
     if model is None:
         return UniformEvaluator(actions.num_actions)
     # Only a model needs torch, whose import takes about 3 s on this machine
@@ -50,7 +50,6 @@ def evaluator_from(model: Path | None, actions: ActionSet) -> Evaluator:
             if trained.get(k) != v
         )
         raise ConfigError(f"checkpoint {model} was trained with another action set: {differ}")
-    evaluator.warmup()
     return evaluator
 
 

@@ -57,7 +57,10 @@ class SelfPlayWorker:
         return version
 
     def _sync(self, version: int, weights_box: list) -> None:
+        fresh = version != self.version
         self.version = self._load(self.model, self.version, version, weights_box)
+        if fresh:  # the evaluator runs an export of the weights (learning/export.py): retaken
+            self.evaluator.load(self.model)
 
     def identity(self) -> dict:
         return {

@@ -6,8 +6,9 @@ generator as its plain state dict, python's ``random``), the replay cursor, the 
 ``meta`` dict of the driver's (its counters). It is written atomically as ``ckpt-{step:09d}.pt``;
 the newest few are kept.
 
-A TorchScript export is the model in eval mode with the feature config as an extra file, so a
-planner runs it with torch alone. ``load_evaluator`` reads either kind for inference. Both record
+A TorchScript export is the model in eval mode with the feature config as an extra file.
+``load_evaluator`` reads either kind for inference, whose forward pass runs in the compiled core
+from the weights (learning/export.py). Both record
 the action set the model was trained with (``config["actions"]``, `ActionSet.to_dict`): the
 network's action head means those actions and no others.
 """
@@ -133,31 +134,25 @@ def _is_torchscript(path: str | os.PathLike) -> bool:
         return False
 
 
-def load_evaluator(path: str | os.PathLike, device: str | torch.device = "cpu") -> NetworkEvaluator:
-    """A NetworkEvaluator from a checkpoint (ckpt-*.pt) or a file of write_torchscript."""
+def load_evaluator(path: str | os.PathLike) -> NetworkEvaluator:
+    """A NetworkEvaluator from a checkpoint (ckpt-*.pt) or a file of write_torchscript: the
+    model's weights, exported to the compiled core (learning/export.py), which runs them."""
     if _is_torchscript(path):
         extra = {TORCHSCRIPT_META: ""}
         try:
             with _quiet_torchscript():
-                model = torch.jit.load(str(path), map_location=device, _extra_files=extra)
+                script = torch.jit.load(str(path), map_location="cpu", _extra_files=extra)
             meta = json.loads(extra[TORCHSCRIPT_META])
         except (RuntimeError, ValueError) as err:
             raise CheckpointError(path, f"not a parkzero TorchScript model ({err})") from None
-        # For inference only: freezing folds batch norm into the convolutions and inlines the
-        # weights, a sixth off a batch-1 forward pass of the shipped net
-        # (benchmarks/bench_net.py --shipped).
-        model = torch.jit.freeze(model.eval())
-        return NetworkEvaluator(
-            model,
-            FeatureConfig.from_dict(meta["features"]),
-            device,
-            num_actions=int(meta["num_actions"]),
-            actions=meta.get("actions"),
-        )
+        # The script's state dict has the eager model's keys: only its weights are used.
+        model, features = model_from_config(meta)
+        model.load_state_dict(script.state_dict())
+        return NetworkEvaluator(model, features, actions=meta.get("actions"))
     state = read_checkpoint(path)
     model, features = model_from_config(state["config"])
     model.load_state_dict(state["model"])
-    return NetworkEvaluator(model, features, device, actions=state["config"].get("actions"))
+    return NetworkEvaluator(model, features, actions=state["config"].get("actions"))
 
 
 __all__ = [

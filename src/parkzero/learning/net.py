@@ -18,6 +18,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from parkzero.learning.export import export_model
 from parkzero.learning.features import FeatureConfig, FeatureRenderer
 from parkzero.planning.mcts.evaluators import Evaluation, NodeBatch
 
@@ -124,60 +125,49 @@ def parameter_count(model: nn.Module) -> int:
 
 
 class NetworkEvaluator:
-    """The MCTS Evaluator protocol over a (eager or TorchScript) policy/value model.
+    """The MCTS Evaluator protocol over a policy/value model, run in the compiled core.
 
-    Renders the batch's features, runs the model in eval mode under inference_mode, returns softmax
-    priors [B, A] and values [B] as float64 numpy arrays. max_batch splits very large batches.
+    The model's weights are exported once (learning/export.py: batch norm folded, float32) into
+    ``parkzero._core.PolicyValueNetwork``, which every evaluation runs: torch is the learner's
+    training model only. `load` re-exports after the model's weights change (a self-play worker's
+    broadcast). An evaluation renders the batch's features into a buffer kept between calls and
+    returns softmax priors [B, A] and values [B] as float64 numpy arrays. One thread at a time:
+    the buffer is the evaluator's.
     """
 
     def __init__(
         self,
-        model: nn.Module,
+        model: PolicyValueNet,
         feature_config: FeatureConfig | None = None,
-        device: str | torch.device = "cpu",
         *,
-        num_actions: int | None = None,
-        max_batch: int = 256,
         actions: dict | None = None,
     ) -> None:
-        self.device = torch.device(device)
-        self.model = model.to(self.device)
-        self.model.eval()
         self.renderer = FeatureRenderer(feature_config)
         self.feature_config = self.renderer.config
-        if num_actions is None:
-            # An eager PolicyValueNet and its TorchScript export both carry it as an int attribute.
-            num_actions = int(model.num_actions)  # type: ignore[arg-type]
-        self.num_actions = int(num_actions)
+        self.load(model)
         # The action set (ActionSet.to_dict) the model was trained with; None if not recorded.
         self.actions = actions
-        self.max_batch = max_batch
+        self._features = np.empty((0, *self.renderer.shape), dtype=np.float32)
         self.batches = 0
         self.nodes = 0
 
-    def warmup(self, calls: int = 3) -> None:
-        """Run the model a few times on zeros: TorchScript optimises on its first calls, which is
-        start-up cost, not planning time."""
-        c = self.renderer.num_channels
-        n = self.feature_config.grid_size
-        x = torch.zeros((1, c, n, n), device=self.device)
-        with torch.inference_mode():
-            for _ in range(calls):
-                self.model(x)
+    def load(self, model: PolicyValueNet) -> None:
+        """Export model's current weights; evaluations run them until the next load."""
+        if model.in_channels != self.renderer.num_channels:
+            raise ValueError(
+                f"the model takes {model.in_channels} input planes, the features have "
+                f"{self.renderer.num_channels}"
+            )
+        self.network = export_model(model)
+        self.num_actions = self.network.num_actions
 
     def evaluate(self, batch: NodeBatch) -> Evaluation:
         b = len(batch)
-        priors = np.empty((b, self.num_actions))
-        values = np.empty(b)
-        if self.model.training:  # .eval() walks every submodule: ~0.2 ms a call on a script module
-            self.model.eval()
-        features = self.renderer.render(batch)
-        with torch.inference_mode():
-            for lo in range(0, b, self.max_batch):
-                x = torch.from_numpy(features[lo : lo + self.max_batch]).to(self.device)
-                logits, value = self.model(x)
-                priors[lo : lo + len(x)] = torch.softmax(logits.double(), dim=-1).cpu().numpy()
-                values[lo : lo + len(x)] = value.double().cpu().numpy()
+        if len(self._features) < b:  # grown to the largest batch seen, then reused
+            self._features = np.empty((b, *self.renderer.shape), dtype=np.float32)
+        features = self._features[:b]
+        self.renderer.render_into(batch, features)
+        priors, values = self.network.forward(features)
         self.batches += 1
         self.nodes += b
         return Evaluation(priors, values)
