@@ -243,3 +243,30 @@ class MctsExpander:
     def expand(
         self, tree: MctsTree, world: CollisionCore, leaf: int
     ) -> tuple[bool, tuple[int, int, int, int, int]]: ...
+
+# (weight float32 [out, in, k, k], bias [out], stride, padding); a block's skip conv or None.
+_Conv = tuple[np.ndarray, np.ndarray, int, int]
+_Linear = tuple[np.ndarray, np.ndarray]  # (weight float32 [out, in], bias [out])
+
+class PolicyValueNetwork:
+    in_channels: int
+    num_actions: int
+    def __init__(
+        self,
+        in_channels: int,
+        stem: _Conv,
+        blocks: Sequence[tuple[_Conv, _Conv, _Conv | None]],
+        pool_size: int,
+        feature: _Linear,
+        policy_hidden: _Linear,
+        policy_out: _Linear,
+        value_hidden: _Linear,
+        value_out: _Linear,
+    ) -> None: ...
+    def forward(
+        self,
+        features: np.ndarray,
+        priors: np.ndarray | None = None,
+        values: np.ndarray | None = None,
+        logits: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]: ...
