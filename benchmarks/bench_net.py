@@ -1,11 +1,16 @@
-"""Parameter count and CPU inference time of the policy/value net per batch size.
+"""Per-leaf cost of the policy/value net: render, torch forward and the compiled core's forward.
 
-    .venv/bin/python benchmarks/bench_net.py [--threads 2] [--repeats 20] [--net wide]
+    .venv/bin/python benchmarks/bench_net.py [--threads 1] [--repeats 20] [--net wide]
+    .venv/bin/python benchmarks/bench_net.py --candidates --threads 1   # cheaper nets beside it
+    .venv/bin/python benchmarks/bench_net.py --shipped --threads 1   # the shipped model
     .venv/bin/python benchmarks/bench_net.py --replay-bytes   # replay row size, both layouts
-    .venv/bin/python benchmarks/bench_net.py --shipped --threads 1   # the shipped TorchScript
 
-Times the model alone (features pre-rendered) and the whole NetworkEvaluator (render + model), in
-eval mode under torch.inference_mode, median of --repeats runs after two warm-up runs.
+Per leaf (a batch's time / its size), median of --repeats runs after two warm-up runs, at batch
+1, 8 (planning's leaf batch) and 32 (self-play's lockstep leaves): rendering the features
+(parkzero._core.render_features), the model in torch (frozen TorchScript under inference_mode, as
+planners ran it before the core did; the learner's training model) and in the core
+(parkzero._core.PolicyValueNetwork, learning/export.py: what NetworkEvaluator runs), and the whole
+NetworkEvaluator.evaluate (render + core forward).
 """
 
 from __future__ import annotations
@@ -16,10 +21,28 @@ import harness
 import numpy as np
 import torch
 
+from parkzero.learning.export import export_model
 from parkzero.learning.features import FeatureConfig, FeatureRenderer
 from parkzero.learning.net import NetConfig, NetworkEvaluator, PolicyValueNet, parameter_count
 from parkzero.planning.mcts.evaluators import NodeBatch
 from parkzero.scenario.generator import generate
+
+BATCHES = (1, 8, 32)
+NUM_ACTIONS = 14  # the shipped action set's
+
+# (name, features, net): the shipped net and cheaper ones over the same 32 m crop, coarser
+# cells, fewer channels, a larger stem stride, fewer blocks.
+CANDIDATES = (
+    ("shipped", FeatureConfig(), NetConfig()),
+    ("c8", FeatureConfig(), NetConfig(channels=8)),
+    ("stem4", FeatureConfig(), NetConfig(stem_stride=4, downsample=1)),
+    ("b1", FeatureConfig(), NetConfig(blocks=1, downsample=1)),
+    ("c8-stem4", FeatureConfig(), NetConfig(channels=8, stem_stride=4, downsample=1)),
+    ("g24", FeatureConfig(grid_size=24, resolution_m=4 / 3), NetConfig(downsample=1)),
+    ("g16", FeatureConfig(grid_size=16, resolution_m=2.0), NetConfig(downsample=1)),
+    ("g16-stem1", FeatureConfig(grid_size=16, resolution_m=2.0), NetConfig(stem_stride=1)),
+    ("g16-c8", FeatureConfig(grid_size=16, resolution_m=2.0), NetConfig(channels=8, downsample=1)),
+)
 
 
 def _random_batch(scenario, b: int, rng: np.random.Generator) -> NodeBatch:
@@ -41,9 +64,79 @@ def _random_batch(scenario, b: int, rng: np.random.Generator) -> NodeBatch:
     )
 
 
-def _median_ms(fn, repeats: int) -> float:
-    """Median ms of repeats calls after two warm-up calls."""
-    return 1e3 * float(np.median(harness.time_calls(fn, repeats, warmup=2)))
+def _median_us(fn, repeats: int) -> float:
+    """Median µs of repeats calls after two warm-up calls."""
+    return 1e6 * float(np.median(harness.time_calls(fn, repeats, warmup=2)))
+
+
+def multiply_adds(model: PolicyValueNet, shape: tuple[int, int, int]) -> int:
+    """Multiply-adds of one leaf's forward pass: the capacity a net spends per evaluation."""
+    total = 0
+
+    def count(module, inputs, output) -> None:
+        nonlocal total
+        if isinstance(module, torch.nn.Conv2d):
+            k = module.kernel_size[0] * module.kernel_size[1]
+            total += output.numel() * module.in_channels * k
+        elif isinstance(module, torch.nn.Linear):
+            total += module.in_features * module.out_features
+
+    hooks = [m.register_forward_hook(count) for m in model.modules()]
+    with torch.inference_mode():
+        model(torch.zeros((1, *shape)))
+    for h in hooks:
+        h.remove()
+    return total
+
+
+def leaf_costs(model: PolicyValueNet, fcfg: FeatureConfig, repeats: int) -> list[tuple]:
+    """(batch, render, torch, core, evaluator) µs per leaf at each of BATCHES."""
+    with torch.inference_mode():  # freezing folds batch norm and inlines the weights
+        frozen = torch.jit.freeze(torch.jit.script(model.eval()))
+    network = export_model(model)
+    renderer = FeatureRenderer(fcfg)
+    evaluator = NetworkEvaluator(model, fcfg)
+    scenario = generate("perpendicular", "complex", "train", 0)
+    rng = np.random.default_rng(0)
+    rows = []
+    for b in BATCHES:
+        batch = _random_batch(scenario, b, rng)
+        x = renderer.render(batch)
+        xt = torch.from_numpy(x)
+
+        def run_torch(xt=xt):
+            with torch.inference_mode():
+                frozen(xt)
+
+        for _ in range(20):  # the profiling executor settles on its first calls
+            run_torch()
+        times = [
+            _median_us(lambda batch=batch: renderer.render(batch), repeats),
+            _median_us(run_torch, repeats),
+            _median_us(lambda x=x: network.forward(x), repeats),
+            _median_us(lambda batch=batch: evaluator.evaluate(batch), repeats),
+        ]
+        rows.append((b, *(t / b for t in times)))
+    return rows
+
+
+_HEAD = ("batch", "render", "torch", "core", "evaluator")
+
+
+def _print_costs(rows: list[tuple], indent: str = "") -> None:
+    print(indent + " ".join(f"{h:>9}" for h in _HEAD) + "   (µs per leaf)")
+    for b, *t in rows:
+        print(indent + f"{b:>9} " + " ".join(f"{v:>9.1f}" for v in t))
+
+
+def _describe(fcfg: FeatureConfig, ncfg: NetConfig, model: PolicyValueNet) -> str:
+    macs = multiply_adds(model, (fcfg.num_channels, fcfg.grid_size, fcfg.grid_size))
+    return (
+        f"{fcfg.grid_size}x{fcfg.grid_size} at {fcfg.resolution_m:.3g} m, channels "
+        f"{ncfg.channels}, stem stride {ncfg.stem_stride}, blocks {ncfg.blocks} "
+        f"(downsample {ncfg.downsample}), pool {ncfg.pool_size}, hidden {ncfg.hidden}: "
+        f"{parameter_count(model):,} parameters, {macs / 1e3:,.0f} k multiply-adds per leaf"
+    )
 
 
 def bench_net(args) -> None:
@@ -54,31 +147,21 @@ def bench_net(args) -> None:
     else:  # the defaults: the shipped model's size and input
         fcfg = FeatureConfig()
         ncfg = NetConfig()
-    print(f"net={args.net}: features {fcfg.grid_size}x{fcfg.grid_size} at {fcfg.resolution_m} m")
-    model = PolicyValueNet(fcfg.num_channels, 14, ncfg).eval()
-    print(f"torch {torch.__version__}, threads {torch.get_num_threads()}, features {fcfg}")
-    print(f"net {ncfg}: {parameter_count(model):,} parameters")
-    scenario = generate("perpendicular", "complex", "train", 0)
-    renderer = FeatureRenderer(fcfg)
-    evaluator = NetworkEvaluator(model, fcfg)
-    rng = np.random.default_rng(0)
-    head = ("batch", "model ms", "ms/node", "render ms", "evaluator ms", "ms/node")
-    print(" ".join(f"{h:>{w}}" for h, w in zip(head, (5, 9, 8, 9, 12, 8), strict=True)))
-    for b in (1, 8, 32, 128):
-        batch = _random_batch(scenario, b, rng)
-        x = torch.from_numpy(renderer.render(batch))
+    model = PolicyValueNet(fcfg.num_channels, NUM_ACTIONS, ncfg).eval()
+    print(f"torch {torch.__version__}, threads {torch.get_num_threads()}")
+    print(f"net={args.net}: {_describe(fcfg, ncfg, model)}")
+    _print_costs(leaf_costs(model, fcfg, args.repeats))
 
-        def model_only(x=x):
-            with torch.inference_mode():
-                model(x)
 
-        t_model = _median_ms(model_only, args.repeats)
-        t_render = _median_ms(lambda batch=batch: renderer.render(batch), args.repeats)
-        t_eval = _median_ms(lambda batch=batch: evaluator.evaluate(batch), args.repeats)
-        print(
-            f"{b:>5} {t_model:>9.2f} {t_model / b:>8.3f} {t_render:>9.2f} {t_eval:>12.2f} "
-            f"{t_eval / b:>8.3f}"
-        )
+def bench_candidates(args) -> None:
+    """The shipped net and the cheaper CANDIDATES, untrained (the cost does not depend on the
+    weights' values)."""
+    print(f"torch {torch.__version__}, threads {torch.get_num_threads()}")
+    for name, fcfg, ncfg in CANDIDATES:
+        torch.manual_seed(0)
+        model = PolicyValueNet(fcfg.num_channels, NUM_ACTIONS, ncfg).eval()
+        print(f"{name}: {_describe(fcfg, ncfg, model)}")
+        _print_costs(leaf_costs(model, fcfg, args.repeats), indent="    ")
 
 
 def packed_planes_table(samples, renderer: FeatureRenderer):
@@ -187,24 +270,20 @@ def bench_replay_bytes(args) -> None:
 
 
 def bench_shipped(args) -> None:
-    """The shipped TorchScript model as the planners load it (frozen) against the raw script,
-    batch 1, the size one MCTS iteration evaluates."""
+    """The shipped model (parkzero-default.pt) as the planners load it (load_evaluator)."""
     from parkzero.composition.evaluator import DEFAULT_MODEL
-    from parkzero.learning.checkpoint import load_evaluator
+    from parkzero.learning.checkpoint import load_evaluator, model_from_config
 
     shipped = load_evaluator(DEFAULT_MODEL)
-    frozen, features = shipped.model, shipped.feature_config
-    raw = torch.jit.load(str(DEFAULT_MODEL)).eval()
-    x = torch.zeros((1, features.num_channels, features.grid_size, features.grid_size))
-    for name, model in (("raw TorchScript", raw), ("frozen (load_evaluator)", frozen)):
+    extra = {"parkzero.json": ""}
+    script = torch.jit.load(str(DEFAULT_MODEL), _extra_files=extra)
+    import json
 
-        def call(model=model):
-            with torch.inference_mode():
-                model(x)
-
-        for _ in range(50):  # the profiling executor settles on its first calls
-            call()
-        print(f"{name:>24}: {_median_ms(call, args.repeats):.3f} ms at batch 1")
+    model, features = model_from_config(json.loads(extra["parkzero.json"]))
+    model.load_state_dict(script.state_dict())
+    print(f"torch {torch.__version__}, threads {torch.get_num_threads()}")
+    print(f"shipped: {_describe(features, model.cfg, model)}")
+    _print_costs(leaf_costs(model, shipped.feature_config, args.repeats))
 
 
 def main() -> None:
@@ -214,12 +293,15 @@ def main() -> None:
     parser.add_argument("--replay-bytes", action="store_true")
     parser.add_argument("--net", choices=["default", "wide"], default="default")
     parser.add_argument("--shipped", action="store_true")
+    parser.add_argument("--candidates", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     if args.replay_bytes:
         bench_replay_bytes(args)
     elif args.shipped:
         bench_shipped(args)
+    elif args.candidates:
+        bench_candidates(args)
     else:
         bench_net(args)
 

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -21,9 +22,7 @@ namespace {
 
 // Columns of the stem's product a chunk of the batch holds: its im2col buffer (C*k*k rows of
 // these) and activations stay in L2 while a larger batch goes through chunk by chunk.
-constexpr std::size_t kChunkColumns = 2048;
-// Columns of one pass of the product's inner loop: a tile of `out` rows stays in L1.
-constexpr std::size_t kTileColumns = 256;
+constexpr std::size_t kChunkColumns = 256;
 
 [[noreturn]] void fail(const std::string& layer, const std::string& what) {
     throw std::invalid_argument(layer + ": " + what);
@@ -83,35 +82,71 @@ std::size_t conv_size(const Conv& c, std::size_t n) {
     return (n + 2 * c.padding - c.kernel) / c.stride + 1;
 }
 
+// GCC and Clang build the product and im2col twice, for AVX2 and for the baseline (SSE2 on x86-64), and pick
+// one at load time: the wheel stays portable and still uses the wider registers where they are.
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define PARKZERO_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define PARKZERO_VECTOR_CLONES
+#endif
+
+// dst[x] = src[x * S + offset] for x in [first, end) (every index read >= 0).
+template <std::size_t S>
+inline void strided(const float* src, std::ptrdiff_t offset, float* dst, std::size_t first,
+                    std::size_t end) {
+    for (std::size_t x = first; x < end; ++x) {
+        dst[x] = src[static_cast<std::ptrdiff_t>(x * S) + offset];
+    }
+}
+
+// The size of convolve's staging buffer: one input plane, zero-padded and split by stride phase.
+std::size_t stage_size(const Conv& cv, std::size_t h, std::size_t w) {
+    return cv.stride * (h + 2 * cv.padding) * ((w + 2 * cv.padding + cv.stride - 1) / cv.stride);
+}
+
 // col[(c*k + ky)*k + kx][(b*ho + oy)*wo + ox] = input (c, b) at (oy*s + ky - p, ox*s + kx - p),
 // 0 in the padding. Plane (c, b) starts at in + c*cs + b*bs.
-void im2col(const Conv& cv, const float* in, std::size_t cs, std::size_t bs, std::size_t nb,
-            std::size_t h, std::size_t w, std::size_t ho, std::size_t wo, float* col) {
-    const long k = static_cast<long>(cv.kernel), s = static_cast<long>(cv.stride),
-               p = static_cast<long>(cv.padding), W = static_cast<long>(w),
-               H = static_cast<long>(h), Wo = static_cast<long>(wo);
-    const std::size_t cols = nb * ho * wo;
+//
+// Each plane is first copied into `stage` with its padding, its columns split by phase (column x
+// of the padded plane goes to phase x % s, position x / s): there, the values one im2col row
+// reads along an output row are contiguous (phase kx % s, from kx / s on), so every row of col
+// is a run of plain copies, with no bounds to test and no strided loads.
+PARKZERO_VECTOR_CLONES void im2col(const Conv& cv, const float* in, std::size_t cs, std::size_t bs, std::size_t nb,
+            std::size_t h, std::size_t w, std::size_t ho, std::size_t wo, float* col,
+            float* stage) {
+    const std::size_t k = cv.kernel, s = cv.stride, p = cv.padding, hp = h + 2 * p;
+    const std::size_t wq = (w + 2 * p + s - 1) / s, phase = hp * wq, cols = nb * ho * wo;
     for (std::size_t c = 0; c < cv.in; ++c) {
-        for (long ky = 0; ky < k; ++ky) {
-            for (long kx = 0; kx < k; ++kx) {
-                float* row = col + ((c * cv.kernel + ky) * cv.kernel + kx) * cols;
-                // Output columns [lo, hi) read inside the row: ox*s + kx - p in [0, W).
-                const long lo = std::min(Wo, kx >= p ? 0 : (p - kx + s - 1) / s);
-                const long last = W - 1 + p - kx;
-                const long hi = std::max(lo, last < 0 ? 0 : std::min(Wo, last / s + 1));
-                for (std::size_t b = 0; b < nb; ++b) {
-                    const float* plane = in + c * cs + b * bs;
+        for (std::size_t b = 0; b < nb; ++b) {
+            const float* plane = in + c * cs + b * bs;
+            std::fill(stage, stage + s * phase, 0.0f);
+            for (std::size_t y = 0; y < h; ++y) {
+                const float* src = plane + y * w;
+                for (std::size_t q = 0; q < s; ++q) {
+                    // Padded columns x = x'*s + q holding input column x - p in [0, w).
+                    const std::size_t first = q >= p ? 0 : (p - q + s - 1) / s;
+                    const std::size_t end = w + p > q ? std::min(wq, (w + p - q + s - 1) / s) : 0;
+                    float* dst = stage + q * phase + (y + p) * wq;
+                    const auto off = static_cast<std::ptrdiff_t>(q) - static_cast<std::ptrdiff_t>(p);
+                    switch (s) {  // a stride the compiler knows: loads it can vectorise
+                        case 1: strided<1>(src, off, dst, first, end); break;
+                        case 2: strided<2>(src, off, dst, first, end); break;
+                        case 4: strided<4>(src, off, dst, first, end); break;
+                        default:
+                            for (std::size_t x = first; x < end; ++x) {
+                                dst[x] = src[static_cast<std::ptrdiff_t>(x * s) + off];
+                            }
+                    }
+                }
+            }
+            for (std::size_t ky = 0; ky < k; ++ky) {
+                for (std::size_t kx = 0; kx < k; ++kx) {
+                    const float* from = stage + (kx % s) * phase + ky * wq + kx / s;
+                    float* row = col + ((c * k + ky) * k + kx) * cols + b * ho * wo;
                     for (std::size_t oy = 0; oy < ho; ++oy) {
-                        float* d = row + (b * ho + oy) * wo;
-                        const long iy = static_cast<long>(oy) * s + ky - p;
-                        if (iy < 0 || iy >= H) {
-                            std::fill(d, d + wo, 0.0f);
-                            continue;
-                        }
-                        const float* src = plane + iy * W + kx - p;
-                        std::fill(d, d + lo, 0.0f);
-                        for (long ox = lo; ox < hi; ++ox) d[ox] = src[ox * s];
-                        std::fill(d + hi, d + Wo, 0.0f);
+                        const float* src = from + oy * s * wq;
+                        float* dst = row + oy * wo;
+                        for (std::size_t ox = 0; ox < wo; ++ox) dst[ox] = src[ox];
                     }
                 }
             }
@@ -120,40 +155,61 @@ void im2col(const Conv& cv, const float* in, std::size_t cs, std::size_t bs, std
 }
 
 // out[o][j] += sum_k w[o][k] * col[k][j] for o < rows, j < cols, out already holding the bias.
-// Four rows of out at a time share each load of col; the innermost loop runs over j, independent
-// sums, so it vectorises (AVX2 where the CPU has it, SSE2 otherwise).
-__attribute__((target_clones("avx2", "default"))) void product(
-    const float* __restrict w, const float* __restrict col, float* __restrict out,
-    std::size_t rows, std::size_t depth, std::size_t cols) {
-    for (std::size_t j0 = 0; j0 < cols; j0 += kTileColumns) {
-        const std::size_t n = std::min(kTileColumns, cols - j0);
-        std::size_t o = 0;
-        for (; o + 4 <= rows; o += 4) {
-            float* __restrict r0 = out + o * cols + j0;
-            float* __restrict r1 = r0 + cols;
-            float* __restrict r2 = r1 + cols;
-            float* __restrict r3 = r2 + cols;
-            const float* w0 = w + o * depth;
+// A block of kRows x kBlock sums stays in registers through the whole k loop, as GCC's vector
+// type of 8 floats (one AVX2 register, two SSE2 ones: the compiler lowers it to what the target
+// has); col's block of depth x kBlock floats stays in L1 while every block of rows passes over
+// it. Each sum is still a multiply then an add, in k order, as the scalar loop's. Rows and columns
+// past the last whole block take the plain loop, whose innermost j loop GCC vectorises itself.
+#if defined(__GNUC__)
+using Vec = float __attribute__((vector_size(32)));
+#define PARKZERO_VECTOR_TYPE 1
+#endif
+constexpr std::size_t kRows = 4, kBlock = 16;
+
+PARKZERO_VECTOR_CLONES void product(const float* __restrict w, const float* __restrict col,
+                                    float* __restrict out, std::size_t rows, std::size_t depth,
+                                    std::size_t cols) {
+    std::size_t whole_rows = 0, whole_cols = 0;
+#ifdef PARKZERO_VECTOR_TYPE
+    constexpr std::size_t lanes = sizeof(Vec) / sizeof(float), parts = kBlock / lanes;
+    whole_rows = rows - rows % kRows;
+    whole_cols = cols - cols % kBlock;
+    for (std::size_t j0 = 0; j0 < whole_cols; j0 += kBlock) {
+        for (std::size_t o = 0; o < whole_rows; o += kRows) {
+            Vec acc[kRows][parts];
+            for (std::size_t r = 0; r < kRows; ++r) {
+                for (std::size_t q = 0; q < parts; ++q) {
+                    std::memcpy(&acc[r][q], out + (o + r) * cols + j0 + q * lanes, sizeof(Vec));
+                }
+            }
+            const float* wo = w + o * depth;
             for (std::size_t k = 0; k < depth; ++k) {
-                const float a0 = w0[k], a1 = w0[depth + k], a2 = w0[2 * depth + k],
-                            a3 = w0[3 * depth + k];
-                const float* __restrict c = col + k * cols + j0;
-                for (std::size_t j = 0; j < n; ++j) {
-                    const float v = c[j];
-                    r0[j] += a0 * v;
-                    r1[j] += a1 * v;
-                    r2[j] += a2 * v;
-                    r3[j] += a3 * v;
+                Vec c[parts];
+                for (std::size_t q = 0; q < parts; ++q) {
+                    std::memcpy(&c[q], col + k * cols + j0 + q * lanes, sizeof(Vec));
+                }
+                for (std::size_t r = 0; r < kRows; ++r) {
+                    const float a = wo[r * depth + k];
+                    for (std::size_t q = 0; q < parts; ++q) acc[r][q] += a * c[q];
+                }
+            }
+            for (std::size_t r = 0; r < kRows; ++r) {
+                for (std::size_t q = 0; q < parts; ++q) {
+                    std::memcpy(out + (o + r) * cols + j0 + q * lanes, &acc[r][q], sizeof(Vec));
                 }
             }
         }
-        for (; o < rows; ++o) {
-            float* __restrict r = out + o * cols + j0;
-            for (std::size_t k = 0; k < depth; ++k) {
-                const float a = w[o * depth + k];
-                const float* __restrict c = col + k * cols + j0;
-                for (std::size_t j = 0; j < n; ++j) r[j] += a * c[j];
-            }
+    }
+#endif
+    // The rest: rows past the last block of kRows (all columns), columns past the last kBlock.
+    for (std::size_t o = 0; o < rows; ++o) {
+        const std::size_t j_from = o < whole_rows ? whole_cols : 0;
+        if (j_from == cols) continue;
+        float* __restrict r = out + o * cols;
+        for (std::size_t k = 0; k < depth; ++k) {
+            const float a = w[o * depth + k];
+            const float* __restrict c = col + k * cols;
+            for (std::size_t j = j_from; j < cols; ++j) r[j] += a * c[j];
         }
     }
 }
@@ -161,9 +217,9 @@ __attribute__((target_clones("avx2", "default"))) void product(
 // One convolution of nb samples into out [cv.out][nb][ho][wo], ReLU'd if relu.
 void convolve(const Conv& cv, const float* in, std::size_t cs, std::size_t bs, std::size_t nb,
               std::size_t h, std::size_t w, std::size_t ho, std::size_t wo, float* col,
-              float* out, bool relu) {
+              float* stage, float* out, bool relu) {
     const std::size_t cols = nb * ho * wo;
-    im2col(cv, in, cs, bs, nb, h, w, ho, wo, col);
+    im2col(cv, in, cs, bs, nb, h, w, ho, wo, col, stage);
     for (std::size_t o = 0; o < cv.out; ++o) std::fill(out + o * cols, out + (o + 1) * cols, cv.bias[o]);
     product(cv.weight.data(), col, out, cv.out, cv.in * cv.kernel * cv.kernel, cols);
     if (relu) {
@@ -216,9 +272,18 @@ void pool(const float* x, std::size_t channels, std::size_t nb, std::size_t h, s
     }
 }
 
-// Scratch of one chunk: every buffer sized for the largest layer.
-struct Scratch {
-    std::vector<float> x, y1, y2, skip, col, feat, hidden, head, logits;
+// The buffers of a forward pass, one set per thread, kept from call to call: allocating them
+// afresh costs more than a small batch's whole pass (a buffer past malloc's mmap threshold comes
+// back as fresh pages, every one of them faulted in again).
+struct Workspace {
+    std::vector<float> buffers[11];
+    std::size_t next = 0;
+
+    float* take(std::size_t n) {
+        std::vector<float>& v = buffers[next++];
+        if (v.size() < n) v.resize(n);
+        return v.data();
+    }
 };
 
 }  // namespace
@@ -289,35 +354,45 @@ void forward(const Network& net, const float* input, std::size_t batch, std::siz
     const std::size_t sh = conv_size(net.stem, h), sw = conv_size(net.stem, w);
     const std::size_t chunk = std::clamp<std::size_t>(kChunkColumns / (sh * sw), 1, batch);
 
-    // The largest activation and im2col buffer of any layer, for `chunk` samples.
-    std::size_t act = net.stem.out * sh * sw, col = net.stem.in * net.stem.kernel *
-                                                    net.stem.kernel * sh * sw;
+    // The largest activation, im2col and staging buffer of any layer, for `chunk` samples.
+    std::size_t act = net.stem.out * sh * sw;
+    std::size_t col = net.stem.in * net.stem.kernel * net.stem.kernel * sh * sw;
+    std::size_t stage = stage_size(net.stem, h, w);
     std::size_t ch = sh, cw = sw;
     for (const Block& b : net.blocks) {
         const std::size_t h1 = conv_size(b.conv1, ch), w1 = conv_size(b.conv1, cw);
-        act = std::max(act, std::max(b.conv1.out, b.conv2.out) * h1 * w1);
-        col = std::max(col, b.conv1.in * b.conv1.kernel * b.conv1.kernel * h1 * w1);
         const std::size_t h2 = conv_size(b.conv2, h1), w2 = conv_size(b.conv2, w1);
-        col = std::max(col, b.conv2.in * b.conv2.kernel * b.conv2.kernel * h2 * w2);
-        if (b.projected) col = std::max(col, b.skip.in * b.skip.kernel * b.skip.kernel * h2 * w2);
+        act = std::max({act, b.conv1.out * h1 * w1, b.conv2.out * h2 * w2});
+        for (const Conv* c : {&b.conv1, &b.conv2, &b.skip}) {
+            if (c == &b.skip && !b.projected) continue;
+            const std::size_t in_h = c == &b.conv2 ? h1 : ch, in_w = c == &b.conv2 ? w1 : cw;
+            col = std::max(col, c->in * c->kernel * c->kernel * conv_size(*c, in_h) *
+                                    conv_size(*c, in_w));
+            stage = std::max(stage, stage_size(*c, in_h, in_w));
+        }
         ch = h2;
         cw = w2;
     }
     const std::size_t actions = net.policy_out.out;
-    Scratch s;
-    for (auto* v : {&s.x, &s.y1, &s.y2, &s.skip}) v->resize(act * chunk);
-    s.col.resize(col * chunk);
-    s.feat.resize(net.feature.in * chunk);
-    s.hidden.resize(net.feature.out * chunk);
-    s.head.resize(std::max(net.policy_hidden.out, net.value_hidden.out) * chunk);
-    s.logits.resize(actions * chunk);
-    std::vector<float> value(chunk);
+    thread_local Workspace work;
+    work.next = 0;
+    float* x = work.take(act * chunk);
+    float* y2 = work.take(act * chunk);
+    float* y1 = work.take(act * chunk);
+    float* skip_out = work.take(act * chunk);
+    float* cols = work.take(col * chunk);
+    float* staged = work.take(stage);
+    float* feat = work.take(net.feature.in * chunk);
+    float* hidden = work.take(net.feature.out * chunk);
+    float* head = work.take(std::max(net.policy_hidden.out, net.value_hidden.out) * chunk);
+    float* out_logits = work.take(actions * chunk);
+    float* value = work.take(chunk);
 
     for (std::size_t b0 = 0; b0 < batch; b0 += chunk) {
         const std::size_t nb = std::min(chunk, batch - b0);
         const float* in = input + b0 * net.in_channels * h * w;
-        convolve(net.stem, in, h * w, net.in_channels * h * w, nb, h, w, sh, sw, s.col.data(),
-                 s.x.data(), true);
+        convolve(net.stem, in, h * w, net.in_channels * h * w, nb, h, w, sh, sw, cols,
+                 staged, x, true);
         std::size_t channels = net.stem.out;
         ch = sh;
         cw = sw;
@@ -325,32 +400,33 @@ void forward(const Network& net, const float* input, std::size_t batch, std::siz
             const std::size_t plane = ch * cw;
             const std::size_t h1 = conv_size(b.conv1, ch), w1 = conv_size(b.conv1, cw);
             const std::size_t h2 = conv_size(b.conv2, h1), w2 = conv_size(b.conv2, w1);
-            convolve(b.conv1, s.x.data(), nb * plane, plane, nb, ch, cw, h1, w1, s.col.data(),
-                     s.y1.data(), true);
-            convolve(b.conv2, s.y1.data(), nb * h1 * w1, h1 * w1, nb, h1, w1, h2, w2,
-                     s.col.data(), s.y2.data(), false);
-            const float* skip = s.x.data();
+            convolve(b.conv1, x, nb * plane, plane, nb, ch, cw, h1, w1, cols,
+                     staged, y1, true);
+            convolve(b.conv2, y1, nb * h1 * w1, h1 * w1, nb, h1, w1, h2, w2, cols,
+                     staged, y2, false);
+            const float* skip = x;
             if (b.projected) {
-                convolve(b.skip, s.x.data(), nb * plane, plane, nb, ch, cw, h2, w2, s.col.data(),
-                         s.skip.data(), false);
-                skip = s.skip.data();
+                convolve(b.skip, x, nb * plane, plane, nb, ch, cw, h2, w2, cols,
+                         staged, skip_out, false);
+                skip = skip_out;
             }
+            float* sum = y2;
             const std::size_t n = b.conv2.out * nb * h2 * w2;
-            for (std::size_t i = 0; i < n; ++i) s.y2[i] = std::max(s.y2[i] + skip[i], 0.0f);
-            std::swap(s.x, s.y2);
+            for (std::size_t i = 0; i < n; ++i) sum[i] = std::max(sum[i] + skip[i], 0.0f);
+            std::swap(x, y2);
             ch = h2;
             cw = w2;
             channels = b.conv2.out;
         }
-        pool(s.x.data(), channels, nb, ch, cw, net.pool, s.feat.data());
-        dense(net.feature, s.feat.data(), nb, s.hidden.data(), true);
-        dense(net.policy_hidden, s.hidden.data(), nb, s.head.data(), true);
-        dense(net.policy_out, s.head.data(), nb, s.logits.data(), false);
-        dense(net.value_hidden, s.hidden.data(), nb, s.head.data(), true);
-        dense(net.value_out, s.head.data(), nb, value.data(), false);
+        pool(x, channels, nb, ch, cw, net.pool, feat);
+        dense(net.feature, feat, nb, hidden, true);
+        dense(net.policy_hidden, hidden, nb, head, true);
+        dense(net.policy_out, head, nb, out_logits, false);
+        dense(net.value_hidden, hidden, nb, head, true);
+        dense(net.value_out, head, nb, value, false);
 
         for (std::size_t b = 0; b < nb; ++b) {
-            const float* l = s.logits.data() + b * actions;
+            const float* l = out_logits + b * actions;
             double* p = priors + (b0 + b) * actions;
             // torch.softmax(logits.double()): exp(l - max) / sum.
             const double top = *std::max_element(l, l + actions);
@@ -363,8 +439,7 @@ void forward(const Network& net, const float* input, std::size_t batch, std::siz
             values[b0 + b] = 1.0 / (1.0 + std::exp(-static_cast<double>(value[b])));
         }
         if (logits != nullptr) {
-            std::copy(s.logits.begin(), s.logits.begin() + nb * actions,
-                      logits + b0 * actions);
+            std::copy(out_logits, out_logits + nb * actions, logits + b0 * actions);
         }
     }
 }
