@@ -15,6 +15,7 @@ NetworkEvaluator.evaluate (render + core forward).
 
 from __future__ import annotations
 
+import json
 import tempfile
 
 import harness
@@ -277,8 +278,6 @@ def bench_shipped(args) -> None:
     shipped = load_evaluator(DEFAULT_MODEL)
     extra = {"parkzero.json": ""}
     script = torch.jit.load(str(DEFAULT_MODEL), _extra_files=extra)
-    import json
-
     model, features = model_from_config(json.loads(extra["parkzero.json"]))
     model.load_state_dict(script.state_dict())
     print(f"torch {torch.__version__}, threads {torch.get_num_threads()}")

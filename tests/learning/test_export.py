@@ -65,8 +65,16 @@ def _assert_matches(network, model, x: np.ndarray) -> None:
 @pytest.mark.parametrize(
     ("cfg", "h", "w"),
     [
-        (NetConfig(channels=8, stem_stride=1, blocks=2, downsample=0, pool_size=4, hidden=16), 16, 16),
-        (NetConfig(channels=8, stem_stride=1, blocks=2, downsample=1, pool_size=3, hidden=24), 16, 20),
+        (
+            NetConfig(channels=8, stem_stride=1, blocks=2, downsample=0, pool_size=4, hidden=16),
+            16,
+            16,
+        ),
+        (
+            NetConfig(channels=8, stem_stride=1, blocks=2, downsample=1, pool_size=3, hidden=24),
+            16,
+            20,
+        ),
         (NetConfig(), 32, 32),  # the shipped size
         (NetConfig(channels=12, stem_stride=2, blocks=3, downsample=3, pool_size=3), 32, 32),
         (NetConfig(channels=8, stem_stride=4, blocks=1, downsample=1, pool_size=5), 24, 24),
@@ -111,7 +119,9 @@ def _scenario_batch(scenario, b: int, rng: np.random.Generator) -> NodeBatch:
     parent = pose + rng.normal(0, 0.5, pose.shape)
     target = np.broadcast_to(scenario.goal.as_array(), (b, 3)).copy()
     gear, steer = rng.choice([-1.0, 1.0], b), rng.uniform(-0.75, 0.75, b)
-    return NodeBatch((scenario,), np.zeros(b, np.int64), pose, parent, target, gear, steer, gear, steer)
+    return NodeBatch(
+        (scenario,), np.zeros(b, np.int64), pose, parent, target, gear, steer, gear, steer
+    )
 
 
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -168,13 +178,28 @@ def test_a_valid_small_network_is_accepted():
         ({"blocks": [(_conv(4, 5, 3), _conv(4, 4, 3), None)]}, "blocks.0.conv1: takes 5 channels"),
         ({"blocks": [(_conv(6, 4, 3), _conv(6, 6, 3), None)]}, r"blocks.0.conv2 \(its output"),
         ({"blocks": [(_conv(4, 4, 3), _conv(4, 4, 3), _conv(3, 4, 1, 1, 0))]}, "blocks.0.skip"),
-        ({"feature": _linear(8, 12)}, r"feature: takes 12 features \(channels x pool x pool\) but is fed 16"),
+        (
+            {"feature": _linear(8, 12)},
+            r"feature: takes 12 features \(channels x pool x pool\) but is fed 16",
+        ),
         ({"policy_out": _linear(5, 7)}, "policy_head.2: takes 7 features"),
         ({"value_out": _linear(2, 8)}, "value_head.2: must give one value, gives 2"),
-        ({"stem": (np.zeros((4, 3, 3), np.float32), np.zeros(4, np.float32), 1, 1)}, "stem: weight must have 4 dimensions"),
-        ({"stem": (np.zeros((4, 3, 3, 3), np.float32), np.zeros(5, np.float32), 1, 1)}, "stem: bias holds 5 values, not 4"),
-        ({"stem": (np.zeros((4, 3, 3, 3), np.float32), np.zeros(4, np.float32), 0, 1)}, "stem: stride must be >= 1"),
-        ({"feature": (np.full((8, 16), np.nan, np.float32), np.zeros(8, np.float32))}, "feature: weight element 0 is nan, not finite"),
+        (
+            {"stem": (np.zeros((4, 3, 3), np.float32), np.zeros(4, np.float32), 1, 1)},
+            "stem: weight must have 4 dimensions",
+        ),
+        (
+            {"stem": (np.zeros((4, 3, 3, 3), np.float32), np.zeros(5, np.float32), 1, 1)},
+            "stem: bias holds 5 values, not 4",
+        ),
+        (
+            {"stem": (np.zeros((4, 3, 3, 3), np.float32), np.zeros(4, np.float32), 0, 1)},
+            "stem: stride must be >= 1",
+        ),
+        (
+            {"feature": (np.full((8, 16), np.nan, np.float32), np.zeros(8, np.float32))},
+            "feature: weight element 0 is nan, not finite",
+        ),
         ({"pool_size": 0}, "pool: pool_size must be >= 1"),
     ],
 )
@@ -185,7 +210,9 @@ def test_malformed_weights_are_refused_naming_the_layer(change, message):
 
 def test_bad_inputs_and_outputs_are_refused():
     net = _core.PolicyValueNetwork(**_layers())
-    with pytest.raises(ValueError, match=r"features must have shape \[B, 3, H, W\], got \(2, 4, 8, 8\)"):
+    with pytest.raises(
+        ValueError, match=r"features must have shape \[B, 3, H, W\], got \(2, 4, 8, 8\)"
+    ):
         net.forward(np.zeros((2, 4, 8, 8), np.float32))
     with pytest.raises(TypeError, match="features must be a float32 array"):
         net.forward(np.zeros((2, 3, 8, 8)))
@@ -195,7 +222,9 @@ def test_bad_inputs_and_outputs_are_refused():
     odd = _core.PolicyValueNetwork(
         **_layers(blocks=[(_conv(4, 4, 3, 2), _conv(4, 4, 3), _conv(4, 4, 1, 1, 0))])
     )
-    with pytest.raises(ValueError, match="blocks.0: its skip gives 8 x 8 cells but its convolutions 4 x 4"):
+    with pytest.raises(
+        ValueError, match="blocks.0: its skip gives 8 x 8 cells but its convolutions 4 x 4"
+    ):
         odd.forward(np.zeros((1, 3, 8, 8), np.float32))
 
 

@@ -58,7 +58,8 @@ std::size_t count(const py::handle& obj, const std::string& layer, const char* w
 
 // (weight [out, in, k, k], bias [out], stride, padding)
 net::Conv conv_of(const py::handle& obj, const std::string& name) {
-    const py::tuple t = tuple_of(obj, 4, name, "(weight [out, in, k, k], bias [out], stride, padding)");
+    const py::tuple t =
+        tuple_of(obj, 4, name, "(weight [out, in, k, k], bias [out], stride, padding)");
     const Floats w = weights(t[0], name, "weight", 4);
     const Floats b = weights(t[1], name, "bias", 1);
     if (w.shape(2) != w.shape(3)) {

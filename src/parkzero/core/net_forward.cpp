@@ -1,8 +1,8 @@
 // The policy/value network's forward pass (net_forward.hpp).
 //
-// Activations are laid out channel-major across the batch, [C][B][H][W], so one convolution of a
-// whole (chunk of a) batch is one matrix product out[O][B*H*W] = W[O][C*k*k] x col[C*k*k][B*H*W],
-// its columns (im2col) gathered once, and the late, small layers still run long rows. The product
+// Activations are laid out channel-major across a chunk of the batch, [C][B][H][W], so one
+// convolution of the chunk is one matrix product out[O][B*H*W] = W[O][C*k*k] x col[C*k*k][B*H*W],
+// its columns (im2col) gathered once. The product
 // and the linears sum over a weight index with the independent outputs innermost: that loop is
 // what GCC vectorises under -ffp-contract=off without -ffast-math (a reduction it would not).
 
@@ -20,8 +20,9 @@ namespace parkzero::core::net {
 
 namespace {
 
-// Columns of the stem's product a chunk of the batch holds: its im2col buffer (C*k*k rows of
-// these) and activations stay in L2 while a larger batch goes through chunk by chunk.
+// Columns of the stem's product a chunk of the batch holds, so its im2col buffer (C*k*k rows of
+// these) stays in L2: one sample of the shipped net (16 x 16 after its stem; 8 samples a chunk,
+// 1.4 MB of im2col, ran a fifth slower), several of a net with a smaller stem output.
 constexpr std::size_t kChunkColumns = 256;
 
 [[noreturn]] void fail(const std::string& layer, const std::string& what) {
@@ -82,8 +83,8 @@ std::size_t conv_size(const Conv& c, std::size_t n) {
     return (n + 2 * c.padding - c.kernel) / c.stride + 1;
 }
 
-// GCC and Clang build the product and im2col twice, for AVX2 and for the baseline (SSE2 on x86-64), and pick
-// one at load time: the wheel stays portable and still uses the wider registers where they are.
+// GCC and Clang build the product and im2col twice, for AVX2 and for the baseline (SSE2 on
+// x86-64), and pick one at load time: the wheel stays portable and uses AVX2 where the CPU has it.
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 #define PARKZERO_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
 #else
@@ -110,10 +111,11 @@ std::size_t stage_size(const Conv& cv, std::size_t h, std::size_t w) {
 // Each plane is first copied into `stage` with its padding, its columns split by phase (column x
 // of the padded plane goes to phase x % s, position x / s): there, the values one im2col row
 // reads along an output row are contiguous (phase kx % s, from kx / s on), so every row of col
-// is a run of plain copies, with no bounds to test and no strided loads.
-PARKZERO_VECTOR_CLONES void im2col(const Conv& cv, const float* in, std::size_t cs, std::size_t bs, std::size_t nb,
-            std::size_t h, std::size_t w, std::size_t ho, std::size_t wo, float* col,
-            float* stage) {
+// is a run of plain copies with no bounds to test; the strided loads happen once per plane, not
+// once per kernel tap.
+PARKZERO_VECTOR_CLONES void im2col(const Conv& cv, const float* in, std::size_t cs,
+                                   std::size_t bs, std::size_t nb, std::size_t h, std::size_t w,
+                                   std::size_t ho, std::size_t wo, float* col, float* stage) {
     const std::size_t k = cv.kernel, s = cv.stride, p = cv.padding, hp = h + 2 * p;
     const std::size_t wq = (w + 2 * p + s - 1) / s, phase = hp * wq, cols = nb * ho * wo;
     for (std::size_t c = 0; c < cv.in; ++c) {
@@ -125,9 +127,11 @@ PARKZERO_VECTOR_CLONES void im2col(const Conv& cv, const float* in, std::size_t 
                 for (std::size_t q = 0; q < s; ++q) {
                     // Padded columns x = x'*s + q holding input column x - p in [0, w).
                     const std::size_t first = q >= p ? 0 : (p - q + s - 1) / s;
-                    const std::size_t end = w + p > q ? std::min(wq, (w + p - q + s - 1) / s) : 0;
+                    const std::size_t end =
+                        w + p > q ? std::min(wq, (w + p - q + s - 1) / s) : 0;
                     float* dst = stage + q * phase + (y + p) * wq;
-                    const auto off = static_cast<std::ptrdiff_t>(q) - static_cast<std::ptrdiff_t>(p);
+                    const auto off =
+                        static_cast<std::ptrdiff_t>(q) - static_cast<std::ptrdiff_t>(p);
                     switch (s) {  // a stride the compiler knows: loads it can vectorise
                         case 1: strided<1>(src, off, dst, first, end); break;
                         case 2: strided<2>(src, off, dst, first, end); break;
@@ -220,7 +224,9 @@ void convolve(const Conv& cv, const float* in, std::size_t cs, std::size_t bs, s
               float* stage, float* out, bool relu) {
     const std::size_t cols = nb * ho * wo;
     im2col(cv, in, cs, bs, nb, h, w, ho, wo, col, stage);
-    for (std::size_t o = 0; o < cv.out; ++o) std::fill(out + o * cols, out + (o + 1) * cols, cv.bias[o]);
+    for (std::size_t o = 0; o < cv.out; ++o) {
+        std::fill(out + o * cols, out + (o + 1) * cols, cv.bias[o]);
+    }
     product(cv.weight.data(), col, out, cv.out, cv.in * cv.kernel * cv.kernel, cols);
     if (relu) {
         for (std::size_t i = 0; i < cv.out * cols; ++i) out[i] = std::max(out[i], 0.0f);

@@ -59,9 +59,7 @@ class _Weights:
         )
 
 
-def network_arguments(
-    state: Mapping[str, torch.Tensor], cfg: NetConfig, in_channels: int
-) -> dict:
+def network_arguments(state: Mapping[str, torch.Tensor], cfg: NetConfig, in_channels: int) -> dict:
     """_core.PolicyValueNetwork's keyword arguments for a PolicyValueNet state dict (eager or
     TorchScript: the same keys) of config cfg; ValueError naming the key if they do not fit."""
     w = _Weights(state)
