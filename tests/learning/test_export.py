@@ -14,7 +14,7 @@ from parkzero import _core
 from parkzero.composition.evaluator import DEFAULT_MODEL
 from parkzero.learning.checkpoint import load_evaluator
 from parkzero.learning.export import export_model, export_weights, network_arguments
-from parkzero.learning.features import FeatureRenderer
+from parkzero.learning.features import FeatureConfig, FeatureRenderer
 from parkzero.learning.net import NetConfig, NetworkEvaluator, PolicyValueNet
 from parkzero.planning.mcts.evaluators import NodeBatch
 from parkzero.scenario.generator import generate
@@ -248,8 +248,6 @@ def test_priors_and_values_are_written_into_given_arrays():
 
 
 def test_evaluator_runs_new_weights_only_once_loaded(open_scenario):
-    from parkzero.learning.features import FeatureConfig
-
     features = FeatureConfig(grid_size=32)
     torch.manual_seed(0)
     model = _randomised(PolicyValueNet(features.num_channels, 14, NetConfig(channels=8)), seed=2)
@@ -265,3 +263,8 @@ def test_evaluator_runs_new_weights_only_once_loaded(open_scenario):
     assert np.abs(after.priors - before.priors).max() > 1e-3
     x = FeatureRenderer(features).render(batch)
     assert np.abs(after.priors - _torch_outputs(model, x)[1]).max() <= TOLERANCE
+
+
+def test_evaluator_refuses_a_model_of_other_input_planes():
+    with pytest.raises(ValueError, match="the model takes 17 input planes, the features have 19"):
+        NetworkEvaluator(PolicyValueNet(17, 14, NetConfig(channels=8)), FeatureConfig())

@@ -59,7 +59,7 @@ class SelfPlayWorker:
     def _sync(self, version: int, weights_box: list) -> None:
         fresh = version != self.version
         self.version = self._load(self.model, self.version, version, weights_box)
-        if fresh:  # the evaluator runs an export of the weights (learning/export.py): retaken
+        if fresh:  # the evaluator runs an export of the weights (learning/export.py): redone
             self.evaluator.load(self.model)
 
     def identity(self) -> dict:

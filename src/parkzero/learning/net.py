@@ -1,4 +1,4 @@
-"""The policy/value network of Fig. 4, and the MCTS evaluator that runs it.
+"""The policy/value network of Fig. 4, and the MCTS evaluator that runs it (in the compiled core).
 
 Input [B, C, H, W] -> backbone: a stem conv / batch norm / ReLU (stride stem_stride), then residual
 blocks of conv / batch norm / ReLU, the first `downsample` of them with stride 2 -> adaptive
