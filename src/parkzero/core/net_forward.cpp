@@ -91,66 +91,54 @@ std::size_t conv_size(const Conv& c, std::size_t n) {
 #define PARKZERO_VECTOR_CLONES
 #endif
 
-// dst[x] = src[x * S + offset] for x in [first, end) (every index read >= 0).
+// dst[x] = src[x * S] for x < n: a stride the compiler knows, so it can vectorise the loads.
 template <std::size_t S>
-inline void strided(const float* src, std::ptrdiff_t offset, float* dst, std::size_t first,
-                    std::size_t end) {
-    for (std::size_t x = first; x < end; ++x) {
-        dst[x] = src[static_cast<std::ptrdiff_t>(x * S) + offset];
-    }
+inline void strided(const float* __restrict src, float* __restrict dst, std::size_t n) {
+    for (std::size_t x = 0; x < n; ++x) dst[x] = src[x * S];
 }
 
-// The size of convolve's staging buffer: one input plane, zero-padded and split by stride phase.
+// The size of im2col's staging buffer: one input plane with its zero padding.
 std::size_t stage_size(const Conv& cv, std::size_t h, std::size_t w) {
-    return cv.stride * (h + 2 * cv.padding) * ((w + 2 * cv.padding + cv.stride - 1) / cv.stride);
+    return (h + 2 * cv.padding) * (w + 2 * cv.padding);
 }
 
 // col[(c*k + ky)*k + kx][(b*ho + oy)*wo + ox] = input (c, b) at (oy*s + ky - p, ox*s + kx - p),
 // 0 in the padding. Plane (c, b) starts at in + c*cs + b*bs.
 //
-// Each plane is first copied into `stage` with its padding, its columns split by phase (column x
-// of the padded plane goes to phase x % s, position x / s): there, the values one im2col row
-// reads along an output row are contiguous (phase kx % s, from kx / s on), so every row of col
-// is a run of plain copies with no bounds to test; the strided loads happen once per plane, not
-// once per kernel tap.
+// A padded layer's planes are copied, one at a time, into the middle of `stage`, whose zero border
+// is written once: then every row of col reads inside one plane, with no bounds to test. (Splitting
+// the staged plane by stride phase, so those reads were contiguous, cost more than it saved.)
 PARKZERO_VECTOR_CLONES void im2col(const Conv& cv, const float* in, std::size_t cs,
                                    std::size_t bs, std::size_t nb, std::size_t h, std::size_t w,
                                    std::size_t ho, std::size_t wo, float* col, float* stage) {
-    const std::size_t k = cv.kernel, s = cv.stride, p = cv.padding, hp = h + 2 * p;
-    const std::size_t wq = (w + 2 * p + s - 1) / s, phase = hp * wq, cols = nb * ho * wo;
+    const std::size_t k = cv.kernel, s = cv.stride, p = cv.padding, wp = w + 2 * p;
+    const std::size_t cols = nb * ho * wo;
+    if (p > 0) std::fill(stage, stage + (h + 2 * p) * wp, 0.0f);
     for (std::size_t c = 0; c < cv.in; ++c) {
         for (std::size_t b = 0; b < nb; ++b) {
             const float* plane = in + c * cs + b * bs;
-            std::fill(stage, stage + s * phase, 0.0f);
-            for (std::size_t y = 0; y < h; ++y) {
-                const float* src = plane + y * w;
-                for (std::size_t q = 0; q < s; ++q) {
-                    // Padded columns x = x'*s + q holding input column x - p in [0, w).
-                    const std::size_t first = q >= p ? 0 : (p - q + s - 1) / s;
-                    const std::size_t end =
-                        w + p > q ? std::min(wq, (w + p - q + s - 1) / s) : 0;
-                    float* dst = stage + q * phase + (y + p) * wq;
-                    const auto off =
-                        static_cast<std::ptrdiff_t>(q) - static_cast<std::ptrdiff_t>(p);
-                    switch (s) {  // a stride the compiler knows: loads it can vectorise
-                        case 1: strided<1>(src, off, dst, first, end); break;
-                        case 2: strided<2>(src, off, dst, first, end); break;
-                        case 4: strided<4>(src, off, dst, first, end); break;
-                        default:
-                            for (std::size_t x = first; x < end; ++x) {
-                                dst[x] = src[static_cast<std::ptrdiff_t>(x * s) + off];
-                            }
-                    }
+            const float* padded = plane;
+            std::size_t stride_y = w;
+            if (p > 0) {
+                for (std::size_t y = 0; y < h; ++y) {
+                    std::copy(plane + y * w, plane + (y + 1) * w, stage + (y + p) * wp + p);
                 }
+                padded = stage;
+                stride_y = wp;
             }
             for (std::size_t ky = 0; ky < k; ++ky) {
                 for (std::size_t kx = 0; kx < k; ++kx) {
-                    const float* from = stage + (kx % s) * phase + ky * wq + kx / s;
                     float* row = col + ((c * k + ky) * k + kx) * cols + b * ho * wo;
                     for (std::size_t oy = 0; oy < ho; ++oy) {
-                        const float* src = from + oy * s * wq;
+                        const float* src = padded + (oy * s + ky) * stride_y + kx;
                         float* dst = row + oy * wo;
-                        for (std::size_t ox = 0; ox < wo; ++ox) dst[ox] = src[ox];
+                        switch (s) {  // the strides of the PolicyValueNet family, then any
+                            case 1: strided<1>(src, dst, wo); break;
+                            case 2: strided<2>(src, dst, wo); break;
+                            case 4: strided<4>(src, dst, wo); break;
+                            default:
+                                for (std::size_t x = 0; x < wo; ++x) dst[x] = src[x * s];
+                        }
                     }
                 }
             }
