@@ -11,11 +11,13 @@ import pytest
 import torch
 
 from parkzero import _core
+from parkzero.collision import CollisionWorld
 from parkzero.composition.evaluator import DEFAULT_MODEL
 from parkzero.learning.checkpoint import load_evaluator
 from parkzero.learning.export import export_model, export_weights, network_arguments
 from parkzero.learning.features import FeatureConfig, FeatureRenderer
 from parkzero.learning.net import NetConfig, NetworkEvaluator, PolicyValueNet
+from parkzero.planning.mcts import MCTSConfig, Search, SearchMode, UniformEvaluator, run_lockstep
 from parkzero.planning.mcts.evaluators import NodeBatch
 from parkzero.scenario.generator import generate
 
@@ -105,23 +107,13 @@ def test_the_comparison_sees_a_wrong_fold_or_padding():
         assert error <= TOLERANCE if wrong is args else error > 100 * TOLERANCE
 
 
-def _scenario_batch(scenario, b: int, rng: np.random.Generator) -> NodeBatch:
-    """b nodes spread over the scenario, heading anywhere, each with a nearby parent."""
-    bnd = scenario.bounds
-    pose = np.stack(
-        [
-            rng.uniform(bnd.x_min_m, bnd.x_max_m, b),
-            rng.uniform(bnd.y_min_m, bnd.y_max_m, b),
-            rng.uniform(-np.pi, np.pi, b),
-        ],
-        axis=1,
-    )
-    parent = pose + rng.normal(0, 0.5, pose.shape)
-    target = np.broadcast_to(scenario.goal.as_array(), (b, 3)).copy()
-    gear, steer = rng.choice([-1.0, 1.0], b), rng.uniform(-0.75, 0.75, b)
-    return NodeBatch(
-        (scenario,), np.zeros(b, np.int64), pose, parent, target, gear, steer, gear, steer
-    )
+def _search_batch(scenario, b: int) -> NodeBatch:
+    """b nodes of a short search over scenario: real poses, parents, gears and steering."""
+    cfg = MCTSConfig(mode=SearchMode.TRAINING, max_expansions=30, num_paths=50, time_limit_s=30)
+    search = Search(scenario, CollisionWorld(scenario), cfg, np.random.default_rng(0))
+    run_lockstep([search], UniformEvaluator(cfg.actions.num_actions))
+    assert search.tree.size >= b
+    return search.node_batch(list(range(search.tree.size - b, search.tree.size)))
 
 
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -130,7 +122,7 @@ def test_shipped_model_in_the_core_equals_torch_on_rendered_scenarios(kind):
     evaluator = load_evaluator(DEFAULT_MODEL)
     script = torch.jit.load(str(DEFAULT_MODEL)).eval()
     scenario = generate(kind, "complex", "train", 3)
-    batch = _scenario_batch(scenario, 13, np.random.default_rng(5))
+    batch = _search_batch(scenario, 13)
     x = FeatureRenderer(evaluator.feature_config).render(batch)
     _assert_matches(evaluator.network, script, x)
     ev = evaluator.evaluate(batch)  # the evaluator: rendered into its own buffer, same numbers
@@ -252,7 +244,7 @@ def test_evaluator_runs_new_weights_only_once_loaded(open_scenario):
     torch.manual_seed(0)
     model = _randomised(PolicyValueNet(features.num_channels, 14, NetConfig(channels=8)), seed=2)
     evaluator = NetworkEvaluator(model, features)
-    batch = _scenario_batch(open_scenario, 5, np.random.default_rng(0))
+    batch = _search_batch(open_scenario, 5)
     before = evaluator.evaluate(batch)
     with torch.no_grad():
         for p in model.parameters():

@@ -38,35 +38,38 @@ void check_finite(const std::vector<float>& v, const std::string& layer, const c
     }
 }
 
+// A layer's weight and bias: the sizes its shape gives (weight_shape: "out 16 x in 19 x 3 x 3"),
+// every value finite.
+void check_values(const std::string& layer, const std::vector<float>& weight,
+                  std::size_t weight_size, const std::string& weight_shape,
+                  const std::vector<float>& bias, std::size_t out) {
+    if (weight.size() != weight_size) {
+        fail(layer, "weight holds " + std::to_string(weight.size()) + " values, not " +
+                        weight_shape);
+    }
+    if (bias.size() != out) {
+        fail(layer, "bias holds " + std::to_string(bias.size()) + " values, not " +
+                        std::to_string(out));
+    }
+    check_finite(weight, layer, "weight");
+    check_finite(bias, layer, "bias");
+}
+
 void check(const Conv& c) {
     if (c.in == 0 || c.out == 0 || c.kernel == 0 || c.stride == 0) {
         fail(c.name, "in/out channels, kernel and stride must be >= 1");
     }
-    if (c.weight.size() != c.out * c.in * c.kernel * c.kernel) {
-        fail(c.name, "weight holds " + std::to_string(c.weight.size()) + " values, not out " +
-                         std::to_string(c.out) + " x in " + std::to_string(c.in) + " x " +
-                         std::to_string(c.kernel) + " x " + std::to_string(c.kernel));
-    }
-    if (c.bias.size() != c.out) {
-        fail(c.name, "bias holds " + std::to_string(c.bias.size()) + " values, not " +
-                         std::to_string(c.out));
-    }
-    check_finite(c.weight, c.name, "weight");
-    check_finite(c.bias, c.name, "bias");
+    const std::string k = std::to_string(c.kernel);
+    check_values(c.name, c.weight, c.out * c.in * c.kernel * c.kernel,
+                 "out " + std::to_string(c.out) + " x in " + std::to_string(c.in) + " x " + k +
+                     " x " + k,
+                 c.bias, c.out);
 }
 
 void check(const Linear& l) {
     if (l.in == 0 || l.out == 0) fail(l.name, "in and out features must be >= 1");
-    if (l.weight_t.size() != l.in * l.out) {
-        fail(l.name, "weight holds " + std::to_string(l.weight_t.size()) + " values, not out " +
-                         std::to_string(l.out) + " x in " + std::to_string(l.in));
-    }
-    if (l.bias.size() != l.out) {
-        fail(l.name, "bias holds " + std::to_string(l.bias.size()) + " values, not " +
-                         std::to_string(l.out));
-    }
-    check_finite(l.weight_t, l.name, "weight");
-    check_finite(l.bias, l.name, "bias");
+    check_values(l.name, l.weight_t, l.in * l.out,
+                 "out " + std::to_string(l.out) + " x in " + std::to_string(l.in), l.bias, l.out);
 }
 
 void expect_in(const std::string& layer, std::size_t got, std::size_t want, const char* what) {
