@@ -32,7 +32,7 @@ def phases(evaluator) -> list[harness.Phase]:
         ("    the core's goal shots", GoalConnector, "connect_many", False),
         ("2) expansion (14 arcs, in the core)", Search, "_expand", False),
         ("3) evaluation (whole)", type(evaluator), "evaluate", False),
-        ("    feature render", FeatureRenderer, "render", False),
+        ("    feature render", FeatureRenderer, "render_into", False),
         ("4) priors", Search, "set_priors", False),
         ("   backpropagation", Search, "backpropagate", False),
     ]
