@@ -78,7 +78,7 @@ def _assert_matches(network, model, x: np.ndarray) -> None:
             20,
         ),
         (NetConfig(), 32, 32),  # the shipped size
-        (NetConfig(channels=12, stem_stride=2, blocks=3, downsample=3, pool_size=3), 32, 32),
+        (NetConfig(channels=10, stem_stride=2, blocks=3, downsample=3, pool_size=3), 32, 32),
         (NetConfig(channels=8, stem_stride=4, blocks=1, downsample=1, pool_size=5), 24, 24),
         (NetConfig(channels=16, stem_stride=2, blocks=2, downsample=2, pool_size=2), 18, 18),
     ],

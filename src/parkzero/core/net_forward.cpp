@@ -2,9 +2,10 @@
 //
 // Activations are laid out channel-major across a chunk of the batch, [C][B][H][W], so one
 // convolution of the chunk is one matrix product out[O][B*H*W] = W[O][C*k*k] x col[C*k*k][B*H*W],
-// its columns (im2col) gathered once. The product
-// and the linears sum over a weight index with the independent outputs innermost: that loop is
-// what GCC vectorises under -ffp-contract=off without -ffast-math (a reduction it would not).
+// its columns (im2col) gathered once. Every sum runs over a weight index with independent outputs
+// side by side: the linears' innermost loop over outputs is what GCC vectorises under
+// -ffp-contract=off without -ffast-math (a reduction it would not), and the product holds its
+// block of outputs in GCC's vector type (plain loops of that block it vectorised poorly).
 
 #include "net_forward.hpp"
 
