@@ -214,7 +214,8 @@ class Learner:
         step: int | None = None,
     ) -> Path:
         """A TorchScript file of the model in eval mode, with the feature config as an extra file,
-        so a planner runs it with torch alone (``checkpoint.load_evaluator``). weights and step:
+        so a planner loads it without the training code (``checkpoint.load_evaluator``, which
+        exports its weights to the compiled forward pass). weights and step:
         an earlier version's (export_weights then), e.g. the one an evaluation chose; default
         the model's now."""
         model, _ = model_from_config(self.config_dict())
