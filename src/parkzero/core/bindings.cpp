@@ -24,6 +24,7 @@ void bind_collision(py::module_& m);  // bind_collision.cpp
 void bind_features(py::module_& m);  // bind_features.cpp
 void bind_planning(py::module_& m);  // bind_planning.cpp
 void bind_mcts(py::module_& m);  // bind_mcts.cpp
+void bind_mcts_search(py::module_& m);  // bind_mcts_search.cpp
 using parkzero::core::Pose;
 using parkzero::core::Word;
 namespace sampling = parkzero::core::sampling;
@@ -199,4 +200,5 @@ PYBIND11_MODULE(_core, m) {
     bind_features(m);
     bind_planning(m);
     bind_mcts(m);
+    bind_mcts_search(m);
 }

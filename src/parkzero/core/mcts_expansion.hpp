@@ -47,6 +47,7 @@ public:
                 collision::Counts& counts);
 
     const ExpansionSettings& settings() const { return s_; }
+    std::size_t samples_per_step() const { return k_; }  // K of a whole step's motion
 
 private:
     ExpansionSettings s_;

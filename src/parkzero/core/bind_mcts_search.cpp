@@ -1,0 +1,226 @@
+// parkzero._core's MCTS search loop (mcts_search.hpp) as class MctsSearch, which
+// parkzero.planning.mcts.search.Search drives with one batched evaluation per round, and the
+// path cost (path_cost.hpp) as path_cost, which planning.paths.cost_of reports. Leaves, priors
+// and values are checked here, with errors naming the argument.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "bind_common.hpp"
+#include "mcts_search.hpp"
+#include "path_cost.hpp"
+
+namespace py = pybind11;
+namespace mcts = parkzero::core::mcts;
+namespace costs = parkzero::core::costs;
+namespace collision = parkzero::core::collision;
+namespace analytic = parkzero::core::analytic;
+using parkzero::core::bind::counts_tuple;
+using parkzero::core::bind::shape_of;
+
+namespace {
+
+using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using Ids = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+
+// The weights in connection.cost_weights' order (forward_per_m, reverse_per_m, gear_change,
+// steer_change_per_rad, safety_per_m, safety_threshold_m) and costs.STEER_CHANGE_EPS_RAD.
+costs::PathWeights path_weights(const std::array<double, 6>& w, double steer_change_eps_rad) {
+    return {w[0], w[1], w[2], w[3], {w[4], w[5]}, steer_change_eps_rad};
+}
+
+std::array<double, 3> finite3(const std::array<double, 3>& p, const char* name) {
+    for (double v : p) {
+        if (!std::isfinite(v)) throw py::value_error(std::string(name) + " must be a finite pose");
+    }
+    return p;
+}
+
+py::array_t<double> rows(const std::vector<double>& data, py::ssize_t width) {
+    py::array_t<double> out({static_cast<py::ssize_t>(data.size()) / width, width});
+    std::copy(data.begin(), data.end(), out.mutable_data());
+    return out;
+}
+
+mcts::Search make_search(const mcts::Expander& expander, const analytic::Connector& connector,
+                         std::array<double, 3> root_pose, std::array<double, 3> target,
+                         bool planning, double c_puct, bool fpu_parent, double virtual_loss_value,
+                         int leaf_batch, int connect_children, std::int64_t num_paths,
+                         std::optional<double> target_cost, std::int64_t max_expansions,
+                         double time_limit_s, double value_weight, double cost_scale,
+                         bool forward, double wheelbase_m, std::array<double, 6> weights,
+                         double steer_change_eps_rad) {
+    if (!(std::isfinite(c_puct) && c_puct > 0)) {
+        throw py::value_error("c_puct must be > 0, got " + std::to_string(c_puct));
+    }
+    if (leaf_batch < 1) {
+        throw py::value_error("leaf_batch must be >= 1, got " + std::to_string(leaf_batch));
+    }
+    if (connect_children < 0) {
+        throw py::value_error("connect_children must be >= 0, got " +
+                              std::to_string(connect_children));
+    }
+    if (!(cost_scale > 0)) {
+        throw py::value_error("cost_scale must be > 0, got " + std::to_string(cost_scale));
+    }
+    if (connector.drive_gear.size() != expander.settings().distance_m.size()) {
+        throw py::value_error("connector and expander must have the same number of actions");
+    }
+    mcts::SearchSettings s;
+    s.selection = {c_puct, fpu_parent, virtual_loss_value};
+    s.planning = planning;
+    s.leaf_batch = leaf_batch;
+    s.connect_children = connect_children;
+    s.num_paths = num_paths;
+    if (target_cost) s.target_cost = *target_cost;
+    s.max_expansions = max_expansions;
+    s.time_limit_s = time_limit_s;
+    s.value_weight = value_weight;
+    s.cost_scale = cost_scale;
+    s.forward = forward;
+    s.wheelbase_m = wheelbase_m;
+    s.weights = path_weights(weights, steer_change_eps_rad);
+    root_pose = finite3(root_pose, "root_pose");
+    target = finite3(target, "target");
+    return mcts::Search(std::move(s), expander, connector, root_pose.data(), target.data());
+}
+
+py::tuple collect(mcts::Search& search, const collision::World& world) {
+    collision::Counts counts;
+    const std::vector<std::int32_t> leaves = search.collect(world, counts);
+    py::array_t<std::int64_t> out(static_cast<py::ssize_t>(leaves.size()));
+    std::copy(leaves.begin(), leaves.end(), out.mutable_data());
+    return py::make_tuple(out, counts_tuple(counts));
+}
+
+// The evaluation of the leaves collect returned: priors [n, A] and values [n], finite; each
+// leaf's priors non-negative with a positive sum.
+py::tuple finish(mcts::Search& search, const collision::World& world, py::handle leaves,
+                 py::handle priors, py::handle values) {
+    const Ids ids = Ids::ensure(leaves);
+    const Doubles p = Doubles::ensure(priors), v = Doubles::ensure(values);
+    if (!ids || !p || !v) {
+        PyErr_Clear();
+        throw py::type_error("leaves, priors and values must be numeric arrays");
+    }
+    const mcts::Tree& tree = search.tree;
+    const auto n = ids.size();
+    const int a = tree.num_actions;
+    if (ids.ndim() != 1 || p.ndim() != 2 || p.shape(0) != n || p.shape(1) != a ||
+        v.ndim() != 1 || v.shape(0) != n) {
+        throw py::value_error("for " + std::to_string(n) + " leaves, priors must be [" +
+                              std::to_string(n) + ", " + std::to_string(a) +
+                              "] and values [" + std::to_string(n) + "], got " + shape_of(p) +
+                              " and " + shape_of(v));
+    }
+    std::vector<std::int32_t> nodes(static_cast<std::size_t>(n));
+    for (py::ssize_t i = 0; i < n; ++i) {
+        const std::int64_t leaf = ids.data()[i];
+        if (leaf < 0 || leaf >= static_cast<std::int64_t>(tree.size) ||
+            tree.status[leaf] != mcts::kExplored) {
+            throw py::value_error("leaves[" + std::to_string(i) + "] = " + std::to_string(leaf) +
+                                  " is not an expanded node awaiting its evaluation");
+        }
+        nodes[i] = static_cast<std::int32_t>(leaf);
+        double total = 0.0;
+        for (int j = 0; j < a; ++j) {
+            const double x = p.data()[i * a + j];
+            if (!(std::isfinite(x) && x >= 0.0)) {
+                throw py::value_error("priors[" + std::to_string(i) + ", " + std::to_string(j) +
+                                      "] must be finite and >= 0, got " + std::to_string(x));
+            }
+            total += x;
+        }
+        if (!(total > 0.0)) {
+            throw py::value_error("priors[" + std::to_string(i) + "] must not all be 0");
+        }
+        if (!std::isfinite(v.data()[i])) {
+            throw py::value_error("values[" + std::to_string(i) + "] must be finite, got " +
+                                  std::to_string(v.data()[i]));
+        }
+    }
+    collision::Counts counts;
+    search.finish(world, nodes.data(), nodes.size(), p.data(), v.data(), counts);
+    return counts_tuple(counts);
+}
+
+// The candidates from index `start` on: (node, cost, time_s, path [K, 4]) each.
+py::list candidates(const mcts::Search& search, std::size_t start) {
+    py::list out;
+    for (std::size_t i = start; i < search.candidates.size(); ++i) {
+        const mcts::Candidate& c = search.candidates[i];
+        out.append(py::make_tuple(c.node, c.cost, c.time_s, rows(c.path, 4)));
+    }
+    return out;
+}
+
+py::tuple path_cost(const collision::World& world, py::handle path, double wheelbase_m,
+                    std::array<double, 6> weights, double steer_change_eps_rad, double slack_m) {
+    const Doubles p = Doubles::ensure(path);
+    if (!p || p.ndim() != 2 || p.shape(1) != 4) {
+        PyErr_Clear();
+        throw py::value_error("path must be [K, 4] (x, y, yaw, gear)" +
+                              (p ? ", got shape " + shape_of(p) : std::string()));
+    }
+    const costs::Breakdown b =
+        costs::path_cost(world, p.data(), static_cast<std::size_t>(p.shape(0)), wheelbase_m,
+                         path_weights(weights, steer_change_eps_rad), slack_m);
+    return py::make_tuple(b.efficiency, b.comfort, b.safety, b.length_m, b.reverse_length_m,
+                          b.gear_changes, b.steer_change_rad);
+}
+
+}  // namespace
+
+void bind_mcts_search(py::module_& m) {
+    m.def("path_cost", &path_cost, py::arg("world"), py::arg("path"), py::arg("wheelbase_m"),
+          py::arg("weights"), py::arg("steer_change_eps_rad"), py::arg("slack_m"));
+    py::class_<mcts::Search>(m, "MctsSearch")
+        .def(py::init(&make_search), py::arg("expander"), py::arg("connector"),
+             py::arg("root_pose"), py::arg("target"), py::arg("planning"), py::arg("c_puct"),
+             py::arg("fpu_parent"), py::arg("virtual_loss_value"), py::arg("leaf_batch"),
+             py::arg("connect_children"), py::arg("num_paths"), py::arg("target_cost"),
+             py::arg("max_expansions"), py::arg("time_limit_s"), py::arg("value_weight"),
+             py::arg("cost_scale"), py::arg("forward"), py::arg("wheelbase_m"),
+             py::arg("weights"), py::arg("steer_change_eps_rad"))
+        // The search's own tree: the wrapper keeps the search alive while it is held.
+        .def_property_readonly(
+            "tree", [](mcts::Search& s) { return &s.tree; }, py::return_value_policy::reference_internal)
+        .def("collect", &collect, py::arg("world"))
+        .def("finish", &finish, py::arg("world"), py::arg("leaves"), py::arg("priors"),
+             py::arg("values"))
+        .def("done", &mcts::Search::done)
+        .def("candidates", &candidates, py::arg("start") = 0)
+        .def_readonly("best", &mcts::Search::best)
+        .def_property_readonly("improvements",
+                               [](const mcts::Search& s) {
+                                   py::list out;
+                                   for (const auto& i : s.improvements) {
+                                       out.append(py::make_tuple(i.time_s, i.cost, i.expansions));
+                                   }
+                                   return out;
+                               })
+        .def_readonly("expansions", &mcts::Search::expansions)
+        .def_readonly("simulations", &mcts::Search::simulations)
+        .def_readonly("stop_reason", &mcts::Search::stop_reason)
+        .def("elapsed_s", &mcts::Search::elapsed_s)
+        .def(
+            "tree_poses_to",
+            [](const mcts::Search& s, std::int64_t node) {
+                if (node < 0 || node >= static_cast<std::int64_t>(s.tree.size)) {
+                    throw py::index_error("node must be a node id in [0, " +
+                                          std::to_string(s.tree.size) + "), got " +
+                                          std::to_string(node));
+                }
+                return rows(s.tree_poses_to(static_cast<std::int32_t>(node)), 3);
+            },
+            py::arg("node"));
+}

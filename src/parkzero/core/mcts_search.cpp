@@ -1,0 +1,246 @@
+#include "mcts_search.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "mcts_backup.hpp"
+
+namespace parkzero::core::mcts {
+namespace {
+
+constexpr double kEps = 1e-9;  // motions._EPS
+
+// paths.gears_from_geometry: poses [K, 3] to a path [K', 4], a pose no farther than 1e-9 m from
+// the one before it dropped (segment junctions), each step's gear the sign of its motion along
+// the heading (pose 0 takes step 1's).
+std::vector<double> gears_from_geometry(const std::vector<double>& poses) {
+    const std::size_t k = poses.size() / 3;
+    std::vector<double> out;
+    out.reserve(4 * k);
+    for (std::size_t i = 0; i < k; ++i) {
+        const double* p = &poses[3 * i];
+        if (i > 0 && !(std::hypot(p[0] - p[-3], p[1] - p[-2]) > 1e-9)) continue;
+        out.insert(out.end(), {p[0], p[1], p[2], 1.0});
+    }
+    const std::size_t m = out.size() / 4;
+    for (std::size_t i = 1; i < m; ++i) {
+        const double* a = &out[4 * (i - 1)];
+        const double along = (out[4 * i] - a[0]) * std::cos(a[2]) +
+                             (out[4 * i + 1] - a[1]) * std::sin(a[2]);
+        out[4 * i + 3] = along >= 0 ? 1.0 : -1.0;
+    }
+    if (m >= 2) out[3] = out[7];
+    return out;
+}
+
+// paths.reverse_path: a path searched from the goal, in driving order (poses reversed, every
+// step's gear flipped: gear k belongs to the step arriving at pose k).
+std::vector<double> reverse_path(const std::vector<double>& path) {
+    const std::size_t k = path.size() / 4;
+    std::vector<double> out(path.size());
+    for (std::size_t i = 0; i < k; ++i) std::copy_n(&path[4 * (k - 1 - i)], 4, &out[4 * i]);
+    if (k >= 2) {
+        for (std::size_t i = 1; i < k; ++i) out[4 * i + 3] = -path[4 * (k - i) + 3];
+        out[3] = out[7];
+    }
+    return out;
+}
+
+}  // namespace
+
+Search::Search(SearchSettings settings, Expander expander, analytic::Connector connector,
+               const double* root_pose, const double* target)
+    : tree(static_cast<int>(expander.settings().distance_m.size())),
+      s_(std::move(settings)),
+      expander_(std::move(expander)),
+      connector_(std::move(connector)),
+      target_{target[0], target[1], target[2]},
+      t0_(std::chrono::steady_clock::now()) {
+    const std::int8_t gear = 0;
+    const double zero = 0.0;
+    tree.add_nodes(1, root_pose, &gear, &zero, &zero, kNoParent, &kNoAction, &zero);
+}
+
+double Search::elapsed_s() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+}
+
+// ---------------------------------------------------------------------------- stop rules
+
+const char* Search::path_stop_reason() const {
+    if (!std::isnan(s_.target_cost) && best >= 0 && candidates[best].cost <= s_.target_cost) {
+        return "target_cost";
+    }
+    return static_cast<std::int64_t>(candidates.size()) >= s_.num_paths ? "num_paths" : "";
+}
+
+bool Search::done() {
+    if (!stop_reason.empty()) return true;
+    if (tree.status[kRoot] == kTrimmed) {
+        stop_reason = "exhausted";
+    } else if (const char* reason = path_stop_reason(); *reason) {
+        stop_reason = reason;
+    } else if (expansions >= s_.max_expansions) {
+        stop_reason = "max_expansions";
+    } else if (elapsed_s() >= s_.time_limit_s) {
+        stop_reason = "time_limit";
+    }
+    return !stop_reason.empty();
+}
+
+// ---------------------------------------------------------------------------- 2.1) connection
+
+std::vector<double> Search::tree_poses_to(std::int32_t node) const {
+    const std::vector<std::int32_t> chain = tree.path_to(node);
+    std::vector<double> out(tree.pose.begin(), tree.pose.begin() + 3);
+    const ExpansionSettings& e = expander_.settings();
+    const std::size_t k = expander_.samples_per_step();
+    const double kd = static_cast<double>(k);
+    double pose[3];
+    for (std::size_t c = 1; c < chain.size(); ++c) {
+        const std::int32_t child = chain[c];
+        const double* start = &tree.pose[3 * static_cast<std::size_t>(tree.parent[child])];
+        const auto act = static_cast<std::size_t>(tree.action[child]);
+        const double kappa = e.curvature_per_m[act], d = e.distance_m[act];
+        // motions.motion_poses: the first floor(driven) whole-step samples, then the cut end.
+        const double driven = tree.driven[child];
+        const double whole = std::floor(driven + kEps);
+        for (std::size_t j = 0; j < static_cast<std::size_t>(whole); ++j) {
+            expansion::advance(start, kappa, d * (static_cast<double>(j + 1) / kd), pose);
+            out.insert(out.end(), pose, pose + 3);
+        }
+        if (driven > whole + kEps) {
+            expansion::advance(start, kappa, d * (driven / kd), pose);
+            out.insert(out.end(), pose, pose + 3);
+        }
+    }
+    return out;
+}
+
+void Search::add_candidate(const collision::World& world, std::int32_t node,
+                           const analytic::Shot& shot) {
+    // The shot is in driving order; the tree's poses are in search order, from the root.
+    std::vector<double> poses = tree_poses_to(node);
+    const std::size_t k = shot.size();
+    for (std::size_t i = 1; i < k; ++i) {
+        const double* p = &shot.path[4 * (s_.forward ? i : k - 1 - i)];
+        poses.insert(poses.end(), p, p + 3);
+    }
+    std::vector<double> path = gears_from_geometry(poses);
+    if (!s_.forward) path = reverse_path(path);
+    const double cost = costs::path_cost(world, path.data(), path.size() / 4, s_.wheelbase_m,
+                                         s_.weights, expander_.settings().clearance_slack_m)
+                            .total();
+    tree.connected[node] = 1;
+    connected_cost_[node] = cost;
+    candidates.push_back({node, cost, elapsed_s(), std::move(path)});
+    if (best < 0 || cost < candidates[best].cost) {
+        best = static_cast<std::int64_t>(candidates.size()) - 1;
+        improvements.push_back({candidates.back().time_s, cost, expansions});
+    }
+}
+
+void Search::test_connections(const collision::World& world,
+                              const std::vector<std::int32_t>& nodes,
+                              collision::Counts& counts) {
+    // A shot depends only on the node's pose and arriving action: each node is tested once.
+    analytic::Shot shot;
+    for (std::int32_t node : nodes) {
+        if (!tested_.insert(node).second) continue;
+        const double* p = &tree.pose[3 * static_cast<std::size_t>(node)];
+        const int action = node == kRoot ? analytic::kRootAction : tree.action[node];
+        if (analytic::connect(world, connector_, {p[0], p[1], p[2]}, action, target_,
+                              std::numeric_limits<double>::infinity(), shot, counts)) {
+            add_candidate(world, node, shot);
+        }
+    }
+}
+
+void Search::test_likely_children(const collision::World& world, const std::int32_t* leaves,
+                                  std::size_t n, collision::Counts& counts) {
+    // They belong to this iteration even when it used the last of the budget; only a path that
+    // already satisfies the stop rule makes them pointless.
+    const auto k = static_cast<std::size_t>(s_.connect_children);
+    if (k == 0 || *path_stop_reason()) return;
+    std::vector<std::int32_t> children;
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::int32_t leaf = leaves[i];
+        std::vector<int> living = tree.living_actions(leaf);
+        const double* prior = &tree.prior[tree.edge(leaf, 0)];
+        // Most probable first; ties keep action order, so the choice is deterministic.
+        std::stable_sort(living.begin(), living.end(),
+                         [prior](int a, int b) { return prior[a] > prior[b]; });
+        for (std::size_t j = 0; j < std::min(k, living.size()); ++j) {
+            children.push_back(tree.child(leaf, living[j]));
+        }
+    }
+    test_connections(world, children, counts);
+}
+
+// ---------------------------------------------------------------------------- one iteration
+
+double Search::value(std::int32_t node, double v) const {
+    // eq. (5), a connected node valued as the complete path it closes (r_t = 1).
+    // Costs are scaled by the reciprocal, as the Python expression rounds.
+    const double per_cost = 1.0 / s_.cost_scale;
+    const double value =
+        tree.connected[node] ? s_.value_weight * 1.0 - connected_cost_.at(node) * per_cost
+                             : s_.value_weight * v - tree.cost[node] * per_cost;
+    return std::clamp(value, -1.0, 1.0);
+}
+
+bool Search::prepare(const collision::World& world, std::int32_t leaf,
+                     collision::Counts& counts) {
+    expansions += 1;
+    if (tree.status[leaf] != kUnexplored) return false;  // the root itself was trimmed
+    test_connections(world, {leaf}, counts);
+    if (!expander_.expand(tree, world, leaf, counts)) {
+        // A connected leaf with no room to move is still a solution; value it, then trim it.
+        if (tree.connected[leaf]) backpropagate(tree, leaf, value(leaf, 0.0));
+        trim(tree, leaf);
+        return false;
+    }
+    tree.status[leaf] = kExplored;
+    return true;
+}
+
+std::vector<std::int32_t> Search::collect(const collision::World& world,
+                                          collision::Counts& counts) {
+    // Planning mode: up to leaf_batch leaves under virtual loss; training mode: one. Collecting
+    // stops early at the stop rule, or when a selection lands on a leaf already waiting (the
+    // batch has run out of distinct leaves worth selecting).
+    const std::size_t k = s_.planning ? static_cast<std::size_t>(s_.leaf_batch) : 1;
+    std::vector<std::int32_t> leaves;
+    while (leaves.size() < k && !(!leaves.empty() && done())) {
+        const std::int32_t leaf = select_leaf(tree, s_.selection);
+        if (tree.in_flight[leaf]) break;
+        const bool waits = prepare(world, leaf, counts);
+        if (waits) {
+            leaves.push_back(leaf);
+            add_virtual_loss(tree, leaf, 1);
+        }
+        if (planning_done() || tree.status[kRoot] == kTrimmed) break;
+        if (!waits && leaves.empty()) return {};  // nothing to evaluate: the next round selects
+    }
+    for (std::int32_t leaf : leaves) add_virtual_loss(tree, leaf, -1);
+    // A planning search whose paths already satisfy its stop rule gains nothing from them.
+    if (planning_done()) leaves.clear();
+    return leaves;
+}
+
+void Search::finish(const collision::World& world, const std::int32_t* leaves, std::size_t n,
+                    const double* priors, const double* values, collision::Counts& counts) {
+    // No waiting leaf can have been trimmed meanwhile: selection stops at waiting leaves, so no
+    // later leaf lies below one, and trimming climbs only from a dead leaf upwards.
+    const auto a = static_cast<std::size_t>(tree.num_actions);
+    for (std::size_t i = 0; i < n; ++i) {
+        set_priors(tree, leaves[i], priors + i * a);
+        backpropagate(tree, leaves[i], value(leaves[i], values[i]));
+        simulations += 1;
+    }
+    // The likeliest children's shots in one round, after every leaf has its priors.
+    test_likely_children(world, leaves, n, counts);
+}
+
+}  // namespace parkzero::core::mcts

@@ -1,0 +1,112 @@
+// One MCTS search's iteration loop (Section IV-A), in two halves per batching round so that one
+// network call can serve the leaves of many searches (parkzero.planning.mcts.search._round):
+//   collect: 1) selection under virtual loss, 2.1) the leaf's goal shot, 2) its expansion and
+//            trimming, until leaf_batch leaves await evaluation (one in training mode) or a stop
+//            rule holds;
+//   finish:  the leaves' priors, 3) eq. (5) values, 4) Alg. 1 backup, then 2.1) the shots of
+//            each leaf's connect_children likeliest children.
+// The pieces are the small functions over the tree's arrays (mcts_selection, mcts_backup,
+// mcts_expansion, analytic_expansion); this object owns what ties them together: the tree, the
+// tested / connected bookkeeping, the candidates (a found path's poses and C_path) and the stop
+// rules. tests/planning/mcts/mcts_reference.py's LoopSearch is the Python loop it replaced and
+// equals decision for decision. Time runs on a steady clock from the search's creation.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "analytic_expansion.hpp"
+#include "collision.hpp"
+#include "mcts_expansion.hpp"
+#include "mcts_selection.hpp"
+#include "mcts_tree.hpp"
+#include "path_cost.hpp"
+
+namespace parkzero::core::mcts {
+
+// MCTSConfig's loop settings.
+struct SearchSettings {
+    SelectionParams selection;
+    bool planning = true;  // SearchMode.PLANNING (else TRAINING: one leaf per round)
+    int leaf_batch = 1;
+    int connect_children = 0;
+    std::int64_t num_paths = 1;
+    double target_cost = std::numeric_limits<double>::quiet_NaN();  // NaN: none
+    std::int64_t max_expansions = 0;
+    double time_limit_s = std::numeric_limits<double>::infinity();
+    double value_weight = 1.0;  // alpha0 of eq. (5)
+    double cost_scale = 1.0;
+    bool forward = true;  // Direction.FORWARD (else FROM_GOAL: the tree grows from the goal)
+    double wheelbase_m = 2.8;
+    costs::PathWeights weights;
+};
+
+// A complete path found through a connected node, in driving order [K, 4].
+struct Candidate {
+    std::int32_t node;
+    double cost;
+    double time_s;
+    std::vector<double> path;
+};
+
+struct Improvement {
+    double time_s;
+    double cost;
+    std::int64_t expansions;
+};
+
+class Search {
+public:
+    // The tree starts with the root at root_pose; the shots aim at target.
+    Search(SearchSettings settings, Expander expander, analytic::Connector connector,
+           const double* root_pose, const double* target);
+
+    // The leaves (node ids) awaiting evaluation this round, possibly none. Counts accumulate the
+    // collision queries'.
+    std::vector<std::int32_t> collect(const collision::World& world, collision::Counts& counts);
+    // The evaluation of the collected leaves: priors [n, A] (a training root's already noised)
+    // and values [n].
+    void finish(const collision::World& world, const std::int32_t* leaves, std::size_t n,
+                const double* priors, const double* values, collision::Counts& counts);
+    // A stop rule holds (stop_reason says which; once set it stays).
+    bool done();
+
+    // Poses [K, 3] along the tree's motions from the root to node (the expansion's own samples).
+    std::vector<double> tree_poses_to(std::int32_t node) const;
+    double elapsed_s() const;
+
+    Tree tree;
+    std::vector<Candidate> candidates;  // in the order found
+    std::int64_t best = -1;             // index of the cheapest candidate (the first of equals)
+    std::vector<Improvement> improvements;
+    std::int64_t expansions = 0, simulations = 0;
+    std::string stop_reason;
+    const SearchSettings& settings() const { return s_; }
+
+private:
+    bool prepare(const collision::World& world, std::int32_t leaf, collision::Counts& counts);
+    void test_connections(const collision::World& world, const std::vector<std::int32_t>& nodes,
+                          collision::Counts& counts);
+    void test_likely_children(const collision::World& world, const std::int32_t* leaves,
+                              std::size_t n, collision::Counts& counts);
+    void add_candidate(const collision::World& world, std::int32_t node,
+                       const analytic::Shot& shot);
+    double value(std::int32_t node, double v) const;
+    const char* path_stop_reason() const;
+    bool planning_done() const { return s_.planning && *path_stop_reason() != '\0'; }
+
+    SearchSettings s_;
+    Expander expander_;
+    analytic::Connector connector_;
+    Pose target_;
+    std::unordered_set<std::int32_t> tested_;                // nodes whose shot was tested
+    std::unordered_map<std::int32_t, double> connected_cost_;  // node -> its path's C_path
+    std::chrono::steady_clock::time_point t0_;
+};
+
+}  // namespace parkzero::core::mcts

@@ -1,0 +1,39 @@
+// C_path of a final path (the paper's eq. (2)) from its poses alone: what planning.paths.cost_of
+// reports for both planners, and what an MCTS candidate is ranked by. planning.costs.path_cost
+// is the numpy expression it follows operation for operation (numpy's pairwise sums included),
+// with the clearance every planner uses, the world's distance-field lower bound.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "collision.hpp"
+#include "expansion.hpp"
+
+namespace parkzero::core::costs {
+
+// costs.CostWeights.
+struct PathWeights {
+    double forward_per_m = 1.0;
+    double reverse_per_m = 1.5;
+    double gear_change = 4.0;
+    double steer_change_per_rad = 1.0;
+    expansion::Safety safety;
+    double steer_change_eps_rad = 1e-3;  // costs.STEER_CHANGE_EPS_RAD
+};
+
+// costs.CostBreakdown.
+struct Breakdown {
+    double efficiency = 0.0, comfort = 0.0, safety = 0.0;
+    double length_m = 0.0, reverse_length_m = 0.0;
+    std::int64_t gear_changes = 0;
+    double steer_change_rad = 0.0;
+    double total() const { return efficiency + comfort + safety; }
+};
+
+// The path [k, 4] = (x_m, y_m, yaw_rad, gear) in driving order; gear k is the gear of the step
+// arriving at pose k. Clearance is world.clearance_lower_bound less slack_m.
+Breakdown path_cost(const collision::World& world, const double* path, std::size_t k,
+                    double wheelbase_m, const PathWeights& w, double slack_m);
+
+}  // namespace parkzero::core::costs
