@@ -6,7 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parkzero.planning.costs import CostBreakdown, CostWeights, path_cost
+from parkzero import _core
+from parkzero.planning.connection import cost_weights
+from parkzero.planning.costs import STEER_CHANGE_EPS_RAD, CostBreakdown, CostWeights
 from parkzero.vehicle import VehicleParams, wrap_angle
 
 
@@ -36,8 +38,21 @@ def join(*pieces: np.ndarray) -> np.ndarray:
 
 
 def cost_of(path: np.ndarray, world, vehicle: VehicleParams, weights: CostWeights) -> CostBreakdown:
-    """C_path of a final path, with the clearance every planner uses (the distance-field bound)."""
-    return path_cost(path, world.clearance_lower_bound, vehicle.wheelbase_m, weights)
+    """C_path of a final path, with the clearance every planner uses (the distance-field bound):
+    the core's path_cost (core/path_cost.cpp, which MCTS ranks its candidates by), equal to
+    costs.path_cost with world.clearance_lower_bound."""
+    p = np.asarray(path, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 4:
+        raise ValueError(f"path must be [K, 4] (x, y, yaw, gear), got shape {p.shape}")
+    terms = _core.path_cost(
+        world.core,
+        p,
+        vehicle.wheelbase_m,
+        cost_weights(weights),
+        STEER_CHANGE_EPS_RAD,
+        world.clearance_slack_m,
+    )
+    return CostBreakdown(*terms)
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,15 +1,30 @@
-"""The former numpy implementation of the MCTS tree, selection and backup: the oracle the compiled
-core (parkzero._core.MctsTree) is compared with. ReferenceSearch is the facade's Search on this tree,
-so the two differ only in the code the core replaced."""
+"""The Python implementations the compiled MCTS core replaced, as its oracles.
+
+LoopSearch is the former iteration loop (collect / finish, candidates, stop rules) in Python over
+the core's pieces (its tree, selection, backup, expander and goal connector): the oracle of
+_core.MctsSearch, which parkzero.planning.mcts.search.Search drives. ReferenceTree is the former
+numpy tree, selection and backup, the oracle of _core.MctsTree; ReferenceSearch is LoopSearch on
+that tree with the former numpy expansion, so the two differ only in the code the core replaced."""
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass, field
+
 import numpy as np
 
-from parkzero.planning.costs import motion_cost
-from parkzero.planning.mcts.search import Search
+from parkzero import _core
+from parkzero.collision import CollisionWorld
+from parkzero.planning.common import Direction
+from parkzero.planning.connection import ROOT_ACTION
+from parkzero.planning.costs import motion_cost, path_cost
+from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
+from parkzero.planning.mcts.evaluators import Evaluator
+from parkzero.planning.mcts.search import Candidate, SearchParts, _round
 from parkzero.planning.mcts.tree import EXPLORED, NO_CHILD, ROOT, TRIMMED, TRIMMED_CHILD, UNEXPLORED
-from parkzero.planning.motions import expand
+from parkzero.planning.motions import expand, motion_poses
+from parkzero.planning.paths import gears_from_geometry, reverse_path
+from parkzero.scenario import Scenario
 from parkzero.vehicle import arc_samples
 
 _NODE_ARRAYS = ("pose", "gear", "steer_rad", "cost", "parent", "action", "driven", "status",
@@ -161,13 +176,207 @@ class ReferenceTree:
         return pose, parent_pose, gear, steer, parent_gear, parent_steer
 
 
-class ReferenceSearch(Search):
+@dataclass
+class LoopSearch:
+    """The former Search: the iteration loop in Python over the core's pieces (same decisions as
+    _core.MctsSearch, the same public attributes as the facade's Search)."""
+
+    scenario: Scenario
+    world: CollisionWorld
+    config: MCTSConfig
+    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+
+    def __post_init__(self) -> None:
+        cfg, self.vehicle = self.config, self.scenario.vehicle
+        self.parts = parts = SearchParts.of(self.scenario, self.world, cfg)
+        self.num_actions, self.target = parts.num_actions, parts.target
+        self.action_curvature, self.action_distance = parts.action_curvature, parts.action_distance
+        self.drive_sign = parts.drive_sign
+        self.connector = parts.connector
+        self.tree = self._new_tree()
+        self.tree.add_nodes(parts.root_pose[None], 0, 0.0, 0.0, -1, -1)
+        self.expander = self._new_expander(parts.root_pose)
+        self.candidates: list[Candidate] = []
+        self.best: Candidate | None = None  # kept up to date: done() asks every iteration
+        self._connected_cost: dict[int, float] = {}  # node -> cost of the path it closes
+        self._tested: set[int] = set()  # nodes whose connection has been tested
+        self.improvements: list[tuple[float, float, int]] = []  # (time_s, cost, iterations)
+        self.expansions = 0
+        self.simulations = 0
+        self.t0 = time.perf_counter()
+        self.stop_reason = ""
+        self._cost_scale = 1.0 / cfg.cost_scale
+
+    def _new_tree(self):
+        return _core.MctsTree(self.num_actions)
+
+    def _new_expander(self, root_pose: np.ndarray):
+        return self.parts.expander(self.config, self.world)
+
+    # ------------------------------------------------------------------ stop rule
+    def elapsed_s(self) -> float:
+        return time.perf_counter() - self.t0
+
+    def _path_stop_reason(self) -> str:
+        cfg, best = self.config, self.best
+        if cfg.target_cost is not None and best is not None and best.cost <= cfg.target_cost:
+            return "target_cost"
+        return "num_paths" if len(self.candidates) >= cfg.num_paths else ""
+
+    def done(self) -> bool:
+        if self.stop_reason:
+            return True
+        cfg = self.config
+        if self.tree.status[ROOT] == TRIMMED:
+            self.stop_reason = "exhausted"
+        elif reason := self._path_stop_reason():
+            self.stop_reason = reason
+        elif self.expansions >= cfg.max_expansions:
+            self.stop_reason = "max_expansions"
+        elif self.elapsed_s() >= cfg.time_limit_s:
+            self.stop_reason = "time_limit"
+        return bool(self.stop_reason)
+
+    # ------------------------------------------------------------------ 1) selection, 2) expansion
+    def select(self) -> int:
+        cfg = self.config
+        return self.tree.select(
+            cfg.c_puct, cfg.fpu == FirstPlayUrgency.PARENT, cfg.virtual_loss_value
+        )
+
+    def _expand(self, leaf: int) -> bool:
+        living, counts = self.expander.expand(self.tree, self.world.core, leaf)
+        self.world.stats.add(counts)
+        return living
+
+    # ------------------------------------------------------------------ 2.1) connection
+    def _test_connections(self, nodes: list[int]) -> None:
+        nodes = [n for n in nodes if n not in self._tested]
+        if not nodes:
+            return
+        self._tested.update(nodes)
+        tree = self.tree
+        actions = [ROOT_ACTION if n == ROOT else int(tree.action[n]) for n in nodes]
+        shots = self.connector.connect_many(tree.pose[nodes], actions, self.target)
+        forward = self.config.direction == Direction.FORWARD
+        for node, shot in zip(nodes, shots, strict=True):
+            if shot is None:
+                continue
+            # The shot is in driving order; the candidate wants it in search order, from the node.
+            candidate = self._candidate(node, shot.path[:, :3] if forward else shot.path[::-1, :3])
+            tree.connected[node] = True
+            self.candidates.append(candidate)
+            self._connected_cost[node] = candidate.cost
+            if self.best is None or candidate.cost < self.best.cost:
+                self.best = candidate
+                self.improvements.append((candidate.time_s, candidate.cost, self.expansions))
+
+    def _test_likely_children(self, *leaves: int) -> None:
+        k = self.config.connect_children
+        if k == 0 or self._path_stop_reason():
+            return
+        tree = self.tree
+        children: list[int] = []
+        for leaf in leaves:
+            living = tree.living_actions(leaf)
+            order = living[np.argsort(-tree.prior[leaf, living], kind="stable")][:k]
+            children += [int(c) for c in tree.children[leaf, order]]
+        self._test_connections(children)
+
+    def _candidate(self, leaf: int, shot_poses: np.ndarray) -> Candidate:
+        path = np.concatenate([self.tree_poses_to(leaf), shot_poses[1:]])
+        path = gears_from_geometry(path)
+        if self.config.direction == Direction.FROM_GOAL:
+            path = reverse_path(path)
+        # The former cost_of: numpy's path_cost with the world's clearance bound.
+        clearance = self.world.clearance_lower_bound
+        cost = path_cost(path, clearance, self.vehicle.wheelbase_m, self.config.cost).total
+        return Candidate(leaf, cost, self.elapsed_s(), path)
+
+    def tree_poses_to(self, node: int) -> np.ndarray:
+        tree = self.tree
+        chain = np.asarray(tree.path_to(node), dtype=np.int64)
+        if len(chain) == 1:
+            return tree.pose[ROOT][None].copy()
+        actions = tree.action[chain[1:]]
+        starts = tree.pose[tree.parent[chain[1:]]]
+        kappa, dist = self.action_curvature[actions], self.action_distance[actions]
+        samples = arc_samples(starts, kappa, dist)
+        poses = motion_poses(starts, samples, kappa, dist, tree.driven[chain[1:]])
+        return np.concatenate([tree.pose[ROOT][None], poses])
+
+    # ------------------------------------------------------------------ 3), 4) and one round
+    def set_priors(self, leaf: int, priors: np.ndarray) -> None:
+        p = np.asarray(priors, dtype=float)
+        if leaf == ROOT and self.config.mode == SearchMode.TRAINING:
+            noise = self.rng.dirichlet([self.config.dirichlet_alpha] * len(p))
+            p = (1 - self.config.dirichlet_fraction) * p + self.config.dirichlet_fraction * noise
+        self.tree.set_priors(leaf, p)
+
+    def prepare(self, leaf: int) -> bool:
+        self.expansions += 1
+        tree = self.tree
+        if tree.status[leaf] != UNEXPLORED:
+            return False
+        self._test_connections([leaf])
+        if not self._expand(leaf):
+            if tree.connected[leaf]:
+                tree.backpropagate(leaf, self._value(leaf, 0.0))
+            tree.trim(leaf)
+            return False
+        tree.status[leaf] = EXPLORED
+        return True
+
+    def _value(self, node: int, v: float) -> float:
+        tree, cfg = self.tree, self.config
+        if tree.connected[node]:
+            cost = self._connected_cost[node]
+            value = cfg.value_weight * 1.0 - cost * self._cost_scale
+        else:
+            value = cfg.value_weight * v - tree.cost[node] * self._cost_scale
+        return float(np.clip(value, -1.0, 1.0))
+
+    def collect(self) -> list[int]:
+        k = self.config.leaf_batch if self.config.mode == SearchMode.PLANNING else 1
+        tree = self.tree
+        leaves: list[int] = []
+        while len(leaves) < k and not (leaves and self.done()):
+            leaf = self.select()
+            if tree.in_flight[leaf]:
+                break
+            waits = self.prepare(leaf)
+            if waits:
+                leaves.append(leaf)
+                tree.add_virtual_loss(leaf, 1)
+            if self._planning_done() or tree.status[ROOT] == TRIMMED:
+                break
+            if not waits and not leaves:
+                return []
+        for leaf in leaves:
+            tree.add_virtual_loss(leaf, -1)
+        return [] if self._planning_done() else leaves
+
+    def finish(self, leaves: list[int], priors: np.ndarray, values: np.ndarray) -> None:
+        for i, leaf in enumerate(leaves):
+            self.set_priors(leaf, priors[i])
+            self.tree.backpropagate(leaf, self._value(leaf, float(values[i])))
+            self.simulations += 1
+        self._test_likely_children(*leaves)
+
+    def step(self, evaluator: Evaluator) -> None:
+        _round([self], evaluator)  # type: ignore[list-item]
+
+    def _planning_done(self) -> bool:
+        return self.config.mode == SearchMode.PLANNING and bool(self._path_stop_reason())
+
+
+class ReferenceSearch(LoopSearch):
     """Search on the numpy tree, expanding with numpy."""
 
     def _new_tree(self) -> ReferenceTree:  # type: ignore[override]
         return ReferenceTree(self.num_actions)
 
-    def _new_expander(self, root_pose: np.ndarray):
+    def _new_expander(self, root_pose: np.ndarray):  # type: ignore[override]
         self.cells: set[int] = {int(self.config.discretisation.cell_keys(root_pose[None])[0])}
         return None
 
@@ -200,7 +409,7 @@ class ReferenceSearch(Search):
         prev_gear = np.full(len(living), tree.gear[leaf] * self.drive_sign)
         step_cost = motion_cost(
             self.action_distance[living] * self.drive_sign * (driven / k),
-            self.action_steer[living],
+            self.parts.action_steer[living],
             prev_gear,
             np.full(len(living), tree.steer_rad[leaf]),
             clearance,
@@ -209,8 +418,8 @@ class ReferenceSearch(Search):
         )
         ids = tree.add_nodes(
             motions.ends[alive],
-            self.action_gear[living],
-            self.action_steer[living],
+            self.parts.action_gear[living],
+            self.parts.action_steer[living],
             tree.cost[leaf] + step_cost,
             leaf,
             living,
