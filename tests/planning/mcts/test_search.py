@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from mcts_reference import LoopSearch
 
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Direction
@@ -19,6 +20,7 @@ from parkzero.planning.mcts import (
     plan,
     run_lockstep,
 )
+from parkzero.planning.mcts.config import FirstPlayUrgency
 from parkzero.planning.mcts.tree import TRIMMED_CHILD, Tree
 from parkzero.planning.paths import check_path
 from parkzero.scenario import scenario_from_dict
@@ -65,6 +67,12 @@ def _search(bay, **kw):
     return Search(scenario, world, cfg, np.random.default_rng(0))
 
 
+def _select(search):
+    """The leaf the search's next selection reaches (the core's PUCT with the search's settings)."""
+    cfg = search.config
+    return search.tree.select(cfg.c_puct, cfg.fpu == FirstPlayUrgency.PARENT, cfg.virtual_loss_value)
+
+
 def _hand_tree(search, num_children=3):
     """Root EXPLORED with `num_children` UNEXPLORED children on actions 0..n-1, others trimmed."""
     tree = search.tree
@@ -87,30 +95,30 @@ def test_puct_prefers_high_q_then_explores_unvisited(bay):
     t.edge_visits[ROOT, :3] = [5, 5, 0]
     t.q[ROOT, :3] = [0.9, 0.1, 0.0]
     # eq. (4): Q + c P sqrt((N+1)/(n+1)): 0.9+1.25/3*sqrt(11/6) = 1.464 vs unvisited 0+1.25/3*sqrt(11) = 1.382
-    assert s.select() == ids[0]
+    assert _select(s) == ids[0]
     t.q[ROOT, 0] = 0.5  # now 1.064 < 1.382: the unvisited action wins
-    assert s.select() == ids[2]
+    assert _select(s) == ids[2]
 
 
 def test_puct_follows_priors_when_nothing_visited(bay):
     s = _search(bay, fpu="zero")
     ids = _hand_tree(s)
     s.tree.prior[ROOT, :3] = [0.2, 0.7, 0.1]
-    assert s.select() == ids[1]
+    assert _select(s) == ids[1]
 
 
 def test_trimmed_child_shares_its_prior_evenly_and_is_never_selected(bay):
     s = _search(bay)
     ids = _hand_tree(s)
     s.tree.prior[ROOT, :3] = [0.6, 0.3, 0.1]
-    s.trim(int(ids[0]))
+    s.tree.trim(int(ids[0]))
     assert s.tree.status[ids[0]] == TRIMMED
     assert s.tree.prior[ROOT, 0] == 0.0
     assert s.tree.prior[ROOT, 1] == pytest.approx(0.3 + 0.3)
     assert s.tree.prior[ROOT, 2] == pytest.approx(0.1 + 0.3)
     assert s.tree.prior[ROOT].sum() == pytest.approx(1.0)
     for _ in range(5):
-        assert s.select() != ids[0]
+        assert _select(s) != ids[0]
 
 
 def test_set_priors_redistributes_trimmed_actions(bay):
@@ -118,7 +126,7 @@ def test_set_priors_redistributes_trimmed_actions(bay):
     _hand_tree(s, num_children=2)
     a = s.tree.num_actions
     network = np.full(a, 1.0 / a)
-    s.set_priors(ROOT, network)
+    s.tree.set_priors(ROOT, network)
     living = s.tree.prior[ROOT, :2]
     assert np.allclose(living, 0.5) and s.tree.prior[ROOT, 2:].sum() == 0.0
 
@@ -132,9 +140,9 @@ def test_all_children_trimmed_propagates_to_ancestors(bay):
     t.children[ids[0], :2] = grand
     t.status[ids[0]] = EXPLORED
     t.prior[ids[0], :2] = 0.5
-    s.trim(int(grand[0]))
+    s.tree.trim(int(grand[0]))
     assert t.status[ids[0]] == EXPLORED and t.prior[ids[0], 1] == pytest.approx(1.0)
-    s.trim(int(grand[1]))
+    s.tree.trim(int(grand[1]))
     # The only child's children are all gone: it dies, and the root with it.
     assert t.status[ids[0]] == TRIMMED and t.status[ROOT] == TRIMMED
     assert s.done() and s.stop_reason == "exhausted"
@@ -147,7 +155,7 @@ def test_backpropagation_alg1_chain_and_max_rule(bay):
     a = t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, ROOT, np.array([0]))[0]
     b = t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, a, np.array([1]))[0]
     c = t.add_nodes(np.zeros((1, 3)), 1, 0.0, 0.0, b, np.array([2]))[0]
-    s.backpropagate(int(c), 0.2)
+    s.tree.backpropagate(int(c), 0.2)
     assert t.value[c] == 0.2
     assert t.q[b, 2] == 0.2 and t.q[a, 1] == 0.2 and t.q[ROOT, 0] == 0.2
     assert t.edge_visits[b, 2] == t.edge_visits[a, 1] == t.edge_visits[ROOT, 0] == 1
@@ -155,12 +163,12 @@ def test_backpropagation_alg1_chain_and_max_rule(bay):
     # b is connected with a stored value 0.8: values passing through b are lifted to 0.8 above it.
     t.connected[b] = True
     t.value[b] = 0.8
-    s.backpropagate(int(c), -0.4)
+    s.tree.backpropagate(int(c), -0.4)
     assert t.q[b, 2] == pytest.approx((0.2 - 0.4) / 2)  # below b: the plain value
     assert t.q[a, 1] == pytest.approx((0.2 + 0.8) / 2)  # at and above b: max(V, V(b))
     assert t.q[ROOT, 0] == pytest.approx((0.2 + 0.8) / 2)
     # A better value than b's passes unchanged.
-    s.backpropagate(int(c), 0.95)
+    s.tree.backpropagate(int(c), 0.95)
     assert t.q[a, 1] == pytest.approx((0.2 + 0.8 + 0.95) / 3)
 
 
@@ -268,8 +276,21 @@ class _PreferringEvaluator(UniformEvaluator):
         return ev
 
 
+class _RecordingEvaluator(_PreferringEvaluator):
+    """Ranked priors; keeps every batch's poses."""
+
+    def __init__(self, num_actions):
+        super().__init__(num_actions)
+        self.batches = []
+
+    def evaluate(self, batch: NodeBatch):
+        self.batches.append(np.array(batch.pose))
+        return super().evaluate(batch)
+
+
 def _counting_shots(search):
-    """Wrap the search's connector: returns the list of (pose, action) each shot was asked for."""
+    """Wrap the connector of a LoopSearch (the Python loop the core's equals decision for decision,
+    test_core_search.py): returns the list of (pose, action) each shot was asked for."""
     calls = []
     inner = search.connector.connect_many
 
@@ -281,8 +302,14 @@ def _counting_shots(search):
     return calls
 
 
+def _loop_search(bay, **kw):
+    scenario, world = bay
+    cfg = MCTSConfig(actions=ActionSet(num_steer=3, step_m=1.0), **kw)
+    return LoopSearch(scenario, world, cfg, np.random.default_rng(0))
+
+
 def test_child_connections_test_the_most_probable_children_once(bay):
-    search = _search(
+    search = _loop_search(
         bay,
         direction=Direction.FROM_GOAL,
         connect_children=2,
@@ -310,7 +337,8 @@ def test_child_connections_test_the_most_probable_children_once(bay):
 
 
 def _selections(k, max_expansions):
-    """The leaves a search selects, and its first path's expansion count, with connect_children=k."""
+    """The leaves a search evaluates (one a round: a selected leaf that lives), and its first
+    path's expansion count, with connect_children=k."""
     scenario = _scenario(BAY, start=(-9.0, 6.0, math.pi), name="bay-far")
     world = CollisionWorld(scenario)
     cfg = MCTSConfig(
@@ -321,14 +349,13 @@ def _selections(k, max_expansions):
         num_paths=10**6,
     )
     search = Search(scenario, world, cfg, np.random.default_rng(0))
-    evaluator = _PreferringEvaluator(search.num_actions)
-    leaves, first = [], None
+    evaluator = _RecordingEvaluator(search.num_actions)
+    first = None
     while not search.done():
-        leaves.append(search.select())
         search.step(evaluator)
         if first is None and search.best is not None:
             first = search.expansions
-    return leaves, first, search
+    return [b.tolist() for b in evaluator.batches], first, search
 
 
 def test_child_connections_change_no_selection_and_only_find_paths_sooner():
@@ -350,7 +377,7 @@ def test_connect_children_must_be_a_non_negative_integer():
 
 
 def test_the_last_iteration_of_the_budget_still_tests_the_children(bay):
-    search = _search(bay, direction=Direction.FROM_GOAL, connect_children=2, max_expansions=1)
+    search = _loop_search(bay, direction=Direction.FROM_GOAL, connect_children=2, max_expansions=1)
     calls = _counting_shots(search)
     search.step(_PreferringEvaluator(search.num_actions))
     # The root's own shot finds nothing here, so the budget is what stops the search.
@@ -361,28 +388,16 @@ def test_the_last_iteration_of_the_budget_still_tests_the_children(bay):
 # ---------------------------------------------------------------------------- batched leaves
 
 
-class _RecordingEvaluator(_PreferringEvaluator):
-    """Ranked priors; keeps every batch's poses."""
-
-    def __init__(self, num_actions):
-        super().__init__(num_actions)
-        self.batches = []
-
-    def evaluate(self, batch: NodeBatch):
-        self.batches.append(np.array(batch.pose))
-        return super().evaluate(batch)
-
-
 def test_virtual_loss_sends_the_next_selection_elsewhere(bay):
     search = _search(bay)
     ids = _hand_tree(search)
-    assert search.select() == ids[0]  # equal priors, nothing visited: the first
-    search._add_virtual(int(ids[0]), 1)
+    assert _select(search) == ids[0]  # equal priors, nothing visited: the first
+    search.tree.add_virtual_loss(int(ids[0]), 1)
     assert search.tree.virtual_visits[ROOT, 0] == 1 and search.tree.in_flight[ids[0]]
-    assert search.select() in ids[1:]
-    search._add_virtual(int(ids[0]), -1)
+    assert _select(search) in ids[1:]
+    search.tree.add_virtual_loss(int(ids[0]), -1)
     assert not search.tree.in_flight[ids[0]]
-    assert not search.tree.virtual_visits.any() and search.select() == ids[0]
+    assert not search.tree.virtual_visits.any() and _select(search) == ids[0]
 
 
 def test_batched_search_evaluates_distinct_leaves_and_keeps_the_statistics_whole(bay):

@@ -1,0 +1,136 @@
+"""The core's search loop (_core.MctsSearch behind mcts.Search) against the Python loop it replaced
+(mcts_reference.LoopSearch, over the same core pieces): on fixed seeds, over scenarios of both
+layouts, in planning and training mode, the two make the same decisions."""
+
+import math
+
+import numpy as np
+import pytest
+from mcts_reference import LoopSearch
+
+from parkzero.collision import CollisionWorld
+from parkzero.planning.common import Direction
+from parkzero.planning.mcts import MCTSConfig, Search, SearchMode, run_lockstep
+from parkzero.planning.mcts.evaluators import Evaluation, NodeBatch
+from parkzero.scenario.generator import generate
+from parkzero.scenario.sets import LAYOUTS
+
+
+def _scenarios():
+    return [
+        generate(kind, level, "val", index, layout=layout)
+        for layout in LAYOUTS
+        for kind, level, index in (("parallel", "normal", 1), ("perpendicular", "complex", 0),
+                                   ("diagonal", "normal", 2))
+    ]  # fmt: skip
+
+
+class _PoseEvaluator:
+    """Priors and values that vary with the node, so that selections differ from node to node."""
+
+    def __init__(self, num_actions: int) -> None:
+        self.num_actions = num_actions
+
+    def evaluate(self, batch: NodeBatch) -> Evaluation:
+        w = np.sin(np.arange(1, 3 * self.num_actions + 1)).reshape(3, self.num_actions)
+        logits = np.sin(batch.pose @ w)
+        priors = np.exp(logits) / np.exp(logits).sum(axis=1, keepdims=True)
+        return Evaluation(priors.astype(np.float32), np.tanh(batch.pose.sum(axis=1)))
+
+
+def _same_decisions(core: Search, loop: LoopSearch) -> None:
+    assert (core.expansions, core.simulations, core.stop_reason) == (
+        loop.expansions,
+        loop.simulations,
+        loop.stop_reason,
+    )
+    assert (core.best is None) == (loop.best is None)
+    assert [c.node for c in core.candidates] == [c.node for c in loop.candidates]
+    for a, b in zip(core.candidates, loop.candidates, strict=True):
+        assert math.isclose(a.cost, b.cost, rel_tol=0, abs_tol=1e-9)
+        np.testing.assert_array_equal(a.path, b.path)
+    assert [(c, e) for _, c, e in core.improvements] == [(c, e) for _, c, e in loop.improvements]
+    size = core.tree.size
+    assert size == loop.tree.size
+    for name in ("status", "visits", "value", "connected", "children", "prior", "q"):
+        np.testing.assert_array_equal(getattr(core.tree, name)[:size], getattr(loop.tree, name)[:size])
+    if core.best is not None:
+        np.testing.assert_array_equal(core.result().path, loop.best.path)
+
+
+@pytest.mark.parametrize(
+    ("direction", "leaf_batch", "connect_children"),
+    [(Direction.FROM_GOAL, 1, 0), (Direction.FROM_GOAL, 4, 3), (Direction.FORWARD, 8, 2)],
+)
+def test_planning_searches_decide_as_the_python_loop(direction, leaf_batch, connect_children):
+    found = 0
+    for scenario in _scenarios():
+        cfg = MCTSConfig(
+            direction=direction, leaf_batch=leaf_batch, connect_children=connect_children,
+            max_expansions=150, num_paths=3, time_limit_s=1e6,
+        )  # fmt: skip
+        evaluator = _PoseEvaluator(cfg.actions.num_actions)
+        world = CollisionWorld(scenario)
+        core = Search(scenario, world, cfg, np.random.default_rng(0))
+        loop = LoopSearch(scenario, world, cfg, np.random.default_rng(0))
+        for s in (core, loop):
+            while not s.done():
+                s.step(evaluator)
+        _same_decisions(core, loop)
+        found += core.best is not None
+    assert found >= 2  # the comparison covers found paths, not only empty searches
+
+
+def test_training_lockstep_decides_as_the_python_loop():
+    # Dirichlet noise at each root, drawn from each search's own generator: the same draws.
+    cfg = MCTSConfig(
+        mode=SearchMode.TRAINING, max_expansions=120, num_paths=4, connect_children=3,
+        time_limit_s=1e6,
+    )  # fmt: skip
+    scenarios = _scenarios()
+    evaluator = _PoseEvaluator(cfg.actions.num_actions)
+    pairs = []
+    for i, scenario in enumerate(scenarios):
+        world = CollisionWorld(scenario)
+        pairs.append(
+            (
+                Search(scenario, world, cfg, np.random.default_rng(i)),
+                LoopSearch(scenario, world, cfg, np.random.default_rng(i)),
+            )
+        )
+    run_lockstep([c for c, _ in pairs], evaluator)
+    run_lockstep([loop for _, loop in pairs], evaluator)  # type: ignore[misc]
+    for core, loop in pairs:
+        _same_decisions(core, loop)
+        # the noise was drawn once, at the root, from the same stream
+        assert core.rng.bit_generator.state == loop.rng.bit_generator.state
+    assert sum(core.best is not None for core, _ in pairs) >= 2
+
+
+def test_the_noise_changes_a_training_search_and_its_seed_fixes_it():
+    scenario = _scenarios()[1]
+    cfg = MCTSConfig(mode=SearchMode.TRAINING, max_expansions=40, num_paths=10**6, time_limit_s=1e6)
+    evaluator = _PoseEvaluator(cfg.actions.num_actions)
+    roots = []
+    for seed in (0, 0, 1):
+        search = Search(scenario, CollisionWorld(scenario), cfg, np.random.default_rng(seed))
+        run_lockstep([search], evaluator)
+        roots.append(search.tree.prior[0].copy())
+    np.testing.assert_array_equal(roots[0], roots[1])
+    assert not np.array_equal(roots[0], roots[2])
+
+
+def test_a_malformed_evaluation_is_refused_naming_the_argument():
+    scenario = _scenarios()[0]
+    search = Search(scenario, CollisionWorld(scenario), MCTSConfig(time_limit_s=1e6))
+    leaves = search.collect()
+    assert leaves == [0]
+    a = search.num_actions
+    with pytest.raises(ValueError, match=r"priors\[0, 1\] must be finite and >= 0"):
+        search.finish(leaves, np.array([[1.0, -1.0] + [1.0] * (a - 2)]), np.zeros(1))
+    with pytest.raises(ValueError, match=r"values\[0\] must be finite"):
+        search.finish(leaves, np.ones((1, a)), np.array([np.nan]))
+    with pytest.raises(ValueError, match=r"leaves\[0\] = 5 is not an expanded node"):
+        search.finish([5], np.ones((1, a)), np.zeros(1))
+    with pytest.raises(ValueError, match=r"priors must be \[1, "):
+        search.finish(leaves, np.ones((1, a + 1)), np.zeros(1))
