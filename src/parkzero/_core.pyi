@@ -243,3 +243,59 @@ class MctsExpander:
     def expand(
         self, tree: MctsTree, world: CollisionCore, leaf: int
     ) -> tuple[bool, tuple[int, int, int, int, int]]: ...
+
+# MCTS search loop (core/mcts_search.hpp, bound in core/bind_mcts_search.cpp; parkzero.planning.
+# mcts.search.Search is the facade): one search's tree, expander, goal shots, candidates and stop
+# rules, advanced by collect / finish around one batched evaluation.
+class MctsSearch:
+    tree: MctsTree
+    best: int  # index into candidates(); -1 while none
+    improvements: list[tuple[float, float, int]]
+    expansions: int
+    simulations: int
+    stop_reason: str
+    def __init__(
+        self,
+        *,
+        expander: MctsExpander,
+        connector: GoalConnectorCore,
+        root_pose: tuple[float, float, float],
+        target: tuple[float, float, float],
+        planning: bool,
+        c_puct: float,
+        fpu_parent: bool,
+        virtual_loss_value: float,
+        leaf_batch: int,
+        connect_children: int,
+        num_paths: int,
+        target_cost: float | None,
+        max_expansions: int,
+        time_limit_s: float,
+        value_weight: float,
+        cost_scale: float,
+        forward: bool,
+        wheelbase_m: float,
+        weights: tuple[float, float, float, float, float, float],
+        steer_change_eps_rad: float,
+    ) -> None: ...
+    def collect(
+        self, world: CollisionCore
+    ) -> tuple[np.ndarray, tuple[int, int, int, int, int]]: ...
+    def finish(
+        self, world: CollisionCore, leaves: Any, priors: Any, values: Any
+    ) -> tuple[int, int, int, int, int]: ...
+    def done(self) -> bool: ...
+    def candidates(self, start: int = 0) -> list[tuple[int, float, float, np.ndarray]]: ...
+    def elapsed_s(self) -> float: ...
+    def tree_poses_to(self, node: int) -> np.ndarray: ...
+
+# C_path of a path [K, 4] (core/path_cost.hpp): (efficiency, comfort, safety, length_m,
+# reverse_length_m, gear_changes, steer_change_rad), as planning.paths.cost_of reports it.
+def path_cost(
+    world: CollisionCore,
+    path: Any,
+    wheelbase_m: float,
+    weights: tuple[float, float, float, float, float, float],
+    steer_change_eps_rad: float,
+    slack_m: float,
+) -> tuple[float, float, float, float, float, int, float]: ...

@@ -53,7 +53,9 @@ def _same_decisions(core: Search, loop: LoopSearch) -> None:
     size = core.tree.size
     assert size == loop.tree.size
     for name in ("status", "visits", "value", "connected", "children", "prior", "q"):
-        np.testing.assert_array_equal(getattr(core.tree, name)[:size], getattr(loop.tree, name)[:size])
+        np.testing.assert_array_equal(
+            getattr(core.tree, name)[:size], getattr(loop.tree, name)[:size]
+        )
     if core.best is not None:
         np.testing.assert_array_equal(core.result().path, loop.best.path)
 

@@ -70,7 +70,9 @@ def _search(bay, **kw):
 def _select(search):
     """The leaf the search's next selection reaches (the core's PUCT with the search's settings)."""
     cfg = search.config
-    return search.tree.select(cfg.c_puct, cfg.fpu == FirstPlayUrgency.PARENT, cfg.virtual_loss_value)
+    return search.tree.select(
+        cfg.c_puct, cfg.fpu == FirstPlayUrgency.PARENT, cfg.virtual_loss_value
+    )
 
 
 def _hand_tree(search, num_children=3):

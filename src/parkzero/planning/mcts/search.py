@@ -17,6 +17,7 @@ the evaluator call, and its `finish`. What stays Python is the batching across s
 root's Dirichlet noise (drawn from the search's numpy generator) and the result.
 tests/planning/mcts/mcts_reference.py holds the Python loop the core replaced, as its oracle.
 """
+
 from __future__ import annotations
 
 import math
@@ -226,7 +227,9 @@ class Search:
         if self.config.mode == SearchMode.TRAINING and ROOT in leaves:
             i = leaves.index(ROOT)
             noise = self.rng.dirichlet([self.config.dirichlet_alpha] * self.num_actions)
-            p[i] = (1 - self.config.dirichlet_fraction) * p[i] + self.config.dirichlet_fraction * noise
+            p[i] = (1 - self.config.dirichlet_fraction) * p[
+                i
+            ] + self.config.dirichlet_fraction * noise
         counts = self.core.finish(self.world.core, leaves, p, np.asarray(values, dtype=float))
         self.world.stats.add(counts)
 
