@@ -19,22 +19,20 @@ from parkzero.collision import CollisionWorld
 from parkzero.composition.evaluator import evaluator_from, model_label
 from parkzero.composition.planners import make_planner
 from parkzero.learning.features import FeatureRenderer
-from parkzero.planning.connection import GoalConnector
+from parkzero.planning.mcts import search as search_module
 from parkzero.planning.mcts.search import Search
 from parkzero.scenario.generator import generate_spec
 
 
 def phases(evaluator) -> list[harness.Phase]:
-    """The phases of one planning iteration; indented labels are parts of the phase above."""
+    """The phases of one planning round; indented labels are parts of the phase above. Selection,
+    the goal shots, expansion and backup run inside the core's collect and finish."""
     return [
-        ("1) selection", Search, "select", False),
-        ("2.1) connection tests (leaf + children)", Search, "_test_connections", False),
-        ("    the core's goal shots", GoalConnector, "connect_many", False),
-        ("2) expansion (14 arcs, in the core)", Search, "_expand", False),
+        ("1), 2.1), 2) collect (in the core)", Search, "collect", False),
+        ("3) NodeBatch arrays (batch_of)", search_module, "batch_of", False),
         ("3) evaluation (whole)", type(evaluator), "evaluate", False),
         ("    feature render", FeatureRenderer, "render", False),
-        ("4) priors", Search, "set_priors", False),
-        ("   backpropagation", Search, "backpropagate", False),
+        ("4) finish: priors, backup, children's shots", Search, "finish", False),
     ]
 
 

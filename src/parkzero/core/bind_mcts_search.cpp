@@ -33,9 +33,9 @@ using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
 using Ids = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
 
 // The weights in connection.cost_weights' order (forward_per_m, reverse_per_m, gear_change,
-// steer_change_per_rad, safety_per_m, safety_threshold_m) and costs.STEER_CHANGE_EPS_RAD.
-costs::PathWeights path_weights(const std::array<double, 6>& w, double steer_change_eps_rad) {
-    return {w[0], w[1], w[2], w[3], {w[4], w[5]}, steer_change_eps_rad};
+// steer_change_per_rad, safety_per_m, safety_threshold_m).
+analytic::Weights path_weights(const std::array<double, 6>& w) {
+    return {w[0], w[1], w[2], w[3], {w[4], w[5]}};
 }
 
 std::array<double, 3> finite3(const std::array<double, 3>& p, const char* name) {
@@ -88,7 +88,8 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
     s.cost_scale = cost_scale;
     s.forward = forward;
     s.wheelbase_m = wheelbase_m;
-    s.weights = path_weights(weights, steer_change_eps_rad);
+    s.weights = path_weights(weights);
+    s.steer_change_eps_rad = steer_change_eps_rad;
     root_pose = finite3(root_pose, "root_pose");
     target = finite3(target, "target");
     return mcts::Search(std::move(s), expander, connector, root_pose.data(), target.data());
@@ -173,7 +174,7 @@ py::tuple path_cost(const collision::World& world, py::handle path, double wheel
     }
     const costs::Breakdown b =
         costs::path_cost(world, p.data(), static_cast<std::size_t>(p.shape(0)), wheelbase_m,
-                         path_weights(weights, steer_change_eps_rad), slack_m);
+                         path_weights(weights), steer_change_eps_rad, slack_m);
     return py::make_tuple(b.efficiency, b.comfort, b.safety, b.length_m, b.reverse_length_m,
                           b.gear_changes, b.steer_change_rad);
 }

@@ -129,9 +129,10 @@ void Search::add_candidate(const collision::World& world, std::int32_t node,
     }
     std::vector<double> path = gears_from_geometry(poses);
     if (!s_.forward) path = reverse_path(path);
-    const double cost = costs::path_cost(world, path.data(), path.size() / 4, s_.wheelbase_m,
-                                         s_.weights, expander_.settings().clearance_slack_m)
-                            .total();
+    const double cost =
+        costs::path_cost(world, path.data(), path.size() / 4, s_.wheelbase_m, s_.weights,
+                         s_.steer_change_eps_rad, expander_.settings().clearance_slack_m)
+            .total();
     tree.connected[node] = 1;
     connected_cost_[node] = cost;
     candidates.push_back({node, cost, elapsed_s(), std::move(path)});

@@ -43,7 +43,8 @@ struct SearchSettings {
     double cost_scale = 1.0;
     bool forward = true;  // Direction.FORWARD (else FROM_GOAL: the tree grows from the goal)
     double wheelbase_m = 2.8;
-    costs::PathWeights weights;
+    analytic::Weights weights;  // of C_path
+    double steer_change_eps_rad = 1e-3;
 };
 
 // A complete path found through a connected node, in driving order [K, 4].

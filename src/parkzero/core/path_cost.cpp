@@ -3,12 +3,15 @@
 #include <cmath>
 #include <vector>
 
+#include "expansion.hpp"
+
 namespace parkzero::core::costs {
 
 using expansion::numpy_sum;
 
 Breakdown path_cost(const collision::World& world, const double* path, std::size_t k,
-                    double wheelbase_m, const PathWeights& w, double slack_m) {
+                    double wheelbase_m, const analytic::Weights& w, double steer_change_eps_rad,
+                    double slack_m) {
     Breakdown out;
     if (k < 2) return out;
     const std::size_t n = k - 1;  // steps
@@ -38,7 +41,7 @@ Breakdown path_cost(const collision::World& world, const double* path, std::size
     std::vector<double> changes;
     for (std::size_t i = 0; i < n; ++i) {
         const double change = std::fabs(steer[i] - (i > 0 ? steer[i - 1] : 0.0));
-        if (change > w.steer_change_eps_rad) changes.push_back(change);
+        if (change > steer_change_eps_rad) changes.push_back(change);
     }
     out.steer_change_rad = numpy_sum(changes.data(), changes.size());
     out.comfort = w.gear_change * static_cast<double>(out.gear_changes) +

@@ -7,20 +7,10 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "analytic_expansion.hpp"
 #include "collision.hpp"
-#include "expansion.hpp"
 
 namespace parkzero::core::costs {
-
-// costs.CostWeights.
-struct PathWeights {
-    double forward_per_m = 1.0;
-    double reverse_per_m = 1.5;
-    double gear_change = 4.0;
-    double steer_change_per_rad = 1.0;
-    expansion::Safety safety;
-    double steer_change_eps_rad = 1e-3;  // costs.STEER_CHANGE_EPS_RAD
-};
 
 // costs.CostBreakdown.
 struct Breakdown {
@@ -32,8 +22,11 @@ struct Breakdown {
 };
 
 // The path [k, 4] = (x_m, y_m, yaw_rad, gear) in driving order; gear k is the gear of the step
-// arriving at pose k. Clearance is world.clearance_lower_bound less slack_m.
+// arriving at pose k. Weights are costs.CostWeights (the goal shots' own), steering steps at most
+// steer_change_eps_rad count as sampling noise (costs.STEER_CHANGE_EPS_RAD); clearance is
+// world.clearance_lower_bound less slack_m.
 Breakdown path_cost(const collision::World& world, const double* path, std::size_t k,
-                    double wheelbase_m, const PathWeights& w, double slack_m);
+                    double wheelbase_m, const analytic::Weights& w, double steer_change_eps_rad,
+                    double slack_m);
 
 }  // namespace parkzero::core::costs

@@ -9,7 +9,6 @@ that tree with the former numpy expansion, so the two differ only in the code th
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -176,18 +175,19 @@ class ReferenceTree:
         return pose, parent_pose, gear, steer, parent_gear, parent_steer
 
 
-@dataclass
 class LoopSearch:
     """The former Search: the iteration loop in Python over the core's pieces (same decisions as
     _core.MctsSearch, the same public attributes as the facade's Search)."""
 
-    scenario: Scenario
-    world: CollisionWorld
-    config: MCTSConfig
-    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
-
-    def __post_init__(self) -> None:
-        cfg, self.vehicle = self.config, self.scenario.vehicle
+    def __init__(
+        self,
+        scenario: Scenario,
+        world: CollisionWorld,
+        config: MCTSConfig,
+        rng: np.random.Generator,
+    ) -> None:
+        self.scenario, self.world, self.config, self.rng = scenario, world, config, rng
+        cfg, self.vehicle = config, scenario.vehicle
         self.parts = parts = SearchParts.of(self.scenario, self.world, cfg)
         self.num_actions, self.target = parts.num_actions, parts.target
         self.action_curvature, self.action_distance = parts.action_curvature, parts.action_distance
