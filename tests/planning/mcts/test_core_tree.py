@@ -278,7 +278,7 @@ def test_a_malformed_expander_is_refused_naming_the_setting(change, message):
 
 def test_only_an_unexplored_leaf_expands():
     scenario = _scenarios()[0]
-    search = LoopSearch(scenario, CollisionWorld(scenario), MCTSConfig())
+    search = LoopSearch(scenario, CollisionWorld(scenario), MCTSConfig(), np.random.default_rng(0))
     assert search._expand(ROOT)
     search.tree.status[ROOT] = EXPLORED
     with pytest.raises(ValueError, match="leaf 0 is not UNEXPLORED"):
