@@ -1,6 +1,6 @@
 // parkzero._core's MCTS tree (mcts_tree.hpp) with its selection (mcts_selection.hpp) and backup
 // (mcts_backup.hpp) as methods: class MctsTree, which parkzero.planning.mcts.tree re-exports as
-// Tree and parkzero.planning.mcts.search drives. Its arrays are numpy views of the tree's own
+// Tree and the core's MctsSearch (bind_mcts_search.cpp) drives. Its arrays are numpy views of the tree's own
 // storage (writable; a view is stale once add_nodes grows the tree, so the facade takes a fresh
 // one per use). Node ids, priors and values are checked here, with errors naming the argument.
 
