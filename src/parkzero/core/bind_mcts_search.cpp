@@ -72,6 +72,10 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
     if (!(cost_scale > 0)) {
         throw py::value_error("cost_scale must be > 0, got " + std::to_string(cost_scale));
     }
+    if (connector.forward != forward) {
+        throw py::value_error("the connector's direction must be the search's (forward=" +
+                              std::string(forward ? "True" : "False") + ")");
+    }
     if (connector.drive_gear.size() != expander.settings().distance_m.size()) {
         throw py::value_error("connector and expander must have the same number of actions");
     }
@@ -194,7 +198,8 @@ void bind_mcts_search(py::module_& m) {
              py::arg("weights"), py::arg("steer_change_eps_rad"))
         // The search's own tree: the wrapper keeps the search alive while it is held.
         .def_property_readonly(
-            "tree", [](mcts::Search& s) { return &s.tree; }, py::return_value_policy::reference_internal)
+            "tree", [](mcts::Search& s) { return &s.tree; },
+            py::return_value_policy::reference_internal)
         .def("collect", &collect, py::arg("world"))
         .def("finish", &finish, py::arg("world"), py::arg("leaves"), py::arg("priors"),
              py::arg("values"))

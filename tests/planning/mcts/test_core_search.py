@@ -2,6 +2,7 @@
 (mcts_reference.LoopSearch, over the same core pieces): on fixed seeds, over scenarios of both
 layouts, in planning and training mode, the two make the same decisions."""
 
+import gc
 import math
 
 import numpy as np
@@ -136,3 +137,15 @@ def test_a_malformed_evaluation_is_refused_naming_the_argument():
         search.finish([5], np.ones((1, a)), np.zeros(1))
     with pytest.raises(ValueError, match=r"priors must be \[1, "):
         search.finish(leaves, np.ones((1, a + 1)), np.zeros(1))
+
+
+def test_the_tree_outlives_the_search_that_holds_it():
+    scenario = _scenarios()[0]
+    cfg = MCTSConfig(max_expansions=5, time_limit_s=1e6)
+    search = Search(scenario, CollisionWorld(scenario), cfg)
+    run_lockstep([search], _PoseEvaluator(cfg.actions.num_actions))
+    tree, size = search.tree, search.tree.size
+    del search
+    gc.collect()
+    assert tree.size == size > 1
+    np.testing.assert_array_equal(tree.pose[0], scenario.goal.as_array())  # FROM_GOAL's root
