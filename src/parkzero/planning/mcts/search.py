@@ -41,7 +41,8 @@ _SAMPLE_SPACING_M = 0.1  # vehicle.arc_samples' default: the expander's (and tre
 
 @dataclass(slots=True)
 class Candidate:
-    """A complete path found through a connected node (in search order until finalised)."""
+    """A complete path found through a connected node: its C_path, when it was found (seconds from
+    the search's start) and its poses in driving order."""
 
     node: int
     cost: float
