@@ -37,7 +37,8 @@ bool Expander::expand(Tree& tree, const collision::World& world, std::int32_t le
     expansion::expand(world, pose, samples_.data(), a, k, s_.curvature_per_m.data(),
                       s_.distance_m.data(), s_.cut, motions_, counts);
     // A motion into a cell the tree already holds is trimmed; the first to reach a cell keeps it.
-    std::vector<std::size_t> living;
+    std::vector<std::size_t>& living = living_;
+    living.clear();
     for (std::size_t m = 0; m < motions_.size(); ++m) {
         const bool tight = motions_.driven[m] < kd;
         if (held_.insert(hybrid_astar::cell_key(s_.cells, motions_.end(m), 0.0, tight)).second) {
@@ -55,10 +56,16 @@ bool Expander::expand(Tree& tree, const collision::World& world, std::int32_t le
     const double prev_gear = tree.gear[leaf] * s_.drive_sign;
     const double prev_steer = tree.steer_rad[leaf];
     const double base = tree.cost[leaf];
-    std::vector<double> poses(3 * living.size()), steers(living.size()), costs(living.size()),
-        driven(living.size());
-    std::vector<std::int8_t> gears(living.size());
-    std::vector<std::int16_t> actions(living.size());
+    const std::size_t n = living.size();
+    std::vector<double>&poses = poses_, &steers = steers_, &costs = costs_, &driven = driven_;
+    poses.resize(3 * n);
+    steers.resize(n);
+    costs.resize(n);
+    driven.resize(n);
+    std::vector<std::int8_t>& gears = gears_;
+    gears.resize(n);
+    std::vector<std::int16_t>& actions = actions_;
+    actions.resize(n);
     for (std::size_t i = 0; i < living.size(); ++i) {
         const std::size_t m = living[i];
         const auto act = static_cast<std::size_t>(motions_.actions[m]);

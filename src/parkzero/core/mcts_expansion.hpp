@@ -56,6 +56,10 @@ private:
     // Scratch, reused from leaf to leaf.
     std::vector<double> samples_, clearance_;
     expansion::Motions motions_;
+    std::vector<std::size_t> living_;
+    std::vector<double> poses_, steers_, costs_, driven_;
+    std::vector<std::int8_t> gears_;
+    std::vector<std::int16_t> actions_;
 };
 
 }  // namespace parkzero::core::mcts

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "mcts_backup.hpp"
@@ -134,6 +137,7 @@ void Search::add_candidate(const collision::World& world, std::int32_t node,
                          s_.steer_change_eps_rad, expander_.settings().clearance_slack_m)
             .total();
     tree.connected[node] = 1;
+    connected_cost_.resize(tree.size, std::numeric_limits<double>::quiet_NaN());
     connected_cost_[node] = cost;
     candidates.push_back({node, cost, elapsed_s(), std::move(path)});
     if (best < 0 || cost < candidates[best].cost) {
@@ -147,8 +151,10 @@ void Search::test_connections(const collision::World& world,
                               collision::Counts& counts) {
     // A shot depends only on the node's pose and arriving action: each node is tested once.
     analytic::Shot shot;
+    tested_.resize(tree.size, 0);
     for (std::int32_t node : nodes) {
-        if (!tested_.insert(node).second) continue;
+        if (tested_[node]) continue;
+        tested_[node] = 1;
         const double* p = &tree.pose[3 * static_cast<std::size_t>(node)];
         const int action = node == kRoot ? analytic::kRootAction : tree.action[node];
         if (analytic::connect(world, connector_, {p[0], p[1], p[2]}, action, target_,
@@ -185,9 +191,16 @@ double Search::value(std::int32_t node, double v) const {
     // eq. (5), a connected node valued as the complete path it closes (r_t = 1).
     // Costs are scaled by the reciprocal, as the Python expression rounds.
     const double per_cost = 1.0 / s_.cost_scale;
-    const double value =
-        tree.connected[node] ? s_.value_weight * 1.0 - connected_cost_.at(node) * per_cost
-                             : s_.value_weight * v - tree.cost[node] * per_cost;
+    if (!tree.connected[node]) {
+        return std::clamp(s_.value_weight * v - tree.cost[node] * per_cost, -1.0, 1.0);
+    }
+    const auto id = static_cast<std::size_t>(node);
+    if (id >= connected_cost_.size() || std::isnan(connected_cost_[id])) {
+        // Only a hand-edited tree gets here: connected is the search's own mark.
+        throw std::invalid_argument("node " + std::to_string(node) +
+                                    " is marked connected but closes no path this search found");
+    }
+    const double value = s_.value_weight * 1.0 - connected_cost_[id] * per_cost;
     return std::clamp(value, -1.0, 1.0);
 }
 

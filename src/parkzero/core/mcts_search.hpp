@@ -16,8 +16,6 @@
 #include <cstdint>
 #include <limits>
 #include <string>
-#include <unordered_map>
-#include <unordered_set>
 #include <vector>
 
 #include "analytic_expansion.hpp"
@@ -105,8 +103,10 @@ private:
     Expander expander_;
     analytic::Connector connector_;
     Pose target_;
-    std::unordered_set<std::int32_t> tested_;                // nodes whose shot was tested
-    std::unordered_map<std::int32_t, double> connected_cost_;  // node -> its path's C_path
+    // Per node id, grown with the tree: was its shot tested; the C_path of the path it closes
+    // (read only for connected nodes).
+    std::vector<std::uint8_t> tested_;
+    std::vector<double> connected_cost_;
     std::chrono::steady_clock::time_point t0_;
 };
 

@@ -137,6 +137,9 @@ def test_a_malformed_evaluation_is_refused_naming_the_argument():
         search.finish([5], np.ones((1, a)), np.zeros(1))
     with pytest.raises(ValueError, match=r"priors must be \[1, "):
         search.finish(leaves, np.ones((1, a + 1)), np.zeros(1))
+    search.tree.connected[0] = True  # by hand: no path of the search's closes there
+    with pytest.raises(ValueError, match="node 0 is marked connected but closes no path"):
+        search.finish(leaves, np.ones((1, a)), np.zeros(1))
 
 
 def test_the_tree_outlives_the_search_that_holds_it():
