@@ -25,6 +25,7 @@ void bind_features(py::module_& m);  // bind_features.cpp
 void bind_planning(py::module_& m);  // bind_planning.cpp
 void bind_mcts(py::module_& m);  // bind_mcts.cpp
 void bind_net(py::module_& m);  // bind_net.cpp
+void bind_mcts_search(py::module_& m);  // bind_mcts_search.cpp
 using parkzero::core::Pose;
 using parkzero::core::Word;
 namespace sampling = parkzero::core::sampling;
@@ -34,7 +35,7 @@ namespace {
 using parkzero::core::bind::shape_of;
 
 // Bumped whenever a signature or result changes: the facade refuses a stale build.
-constexpr int kCoreVersion = 1;
+constexpr int kCoreVersion = 2;
 
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
@@ -201,4 +202,5 @@ PYBIND11_MODULE(_core, m) {
     bind_planning(m);
     bind_mcts(m);
     bind_net(m);
+    bind_mcts_search(m);
 }

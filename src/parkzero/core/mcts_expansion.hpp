@@ -47,6 +47,7 @@ public:
                 collision::Counts& counts);
 
     const ExpansionSettings& settings() const { return s_; }
+    std::size_t samples_per_step() const { return k_; }  // K of a whole step's motion
 
 private:
     ExpansionSettings s_;
@@ -55,6 +56,10 @@ private:
     // Scratch, reused from leaf to leaf.
     std::vector<double> samples_, clearance_;
     expansion::Motions motions_;
+    std::vector<std::size_t> living_;
+    std::vector<double> poses_, steers_, costs_, driven_;
+    std::vector<std::int8_t> gears_;
+    std::vector<std::int16_t> actions_;
 };
 
 }  // namespace parkzero::core::mcts

@@ -51,7 +51,7 @@ __all__ = [
 ]
 
 # The calling convention this module speaks; a build from other sources is refused.
-_CORE_VERSION = 1
+_CORE_VERSION = 2
 if getattr(_core, "CORE_VERSION", None) != _CORE_VERSION:
     raise ImportError(
         f"parkzero._core is a stale build (version {getattr(_core, 'CORE_VERSION', None)}, this "
