@@ -1,5 +1,6 @@
 #include "collision.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -11,6 +12,16 @@ namespace {
 // The obstacle boxes are culled against the footprint's box grown by this much, so that rounding
 // in the box never culls an obstacle the exact test would find touching.
 constexpr double kCullPadM = 1e-9;
+
+// 2.3 skips a point whose Lipschitz bound from the circles is above -tol by this much: the bound
+// and the point's own test differ by the rounding of node values and placed points (~1e-14 m).
+constexpr double kLipschitzPadM = 1e-9;
+
+// Per-thread scratch of stage 2.2's bounds [open, k], reused across queries.
+std::vector<double>& scratch_centre_lower() {
+    thread_local std::vector<double> buffer;
+    return buffer;
+}
 
 // The yaws' cosines and sines, once per query.
 struct Trig {
@@ -41,6 +52,13 @@ public:
         }
     }
 
+    // Whether pose i's motion leaves it in play (survivors' test, less the verdict's).
+    bool alive(std::size_t i) const {
+        if (per_motion_ == 0) return true;
+        const std::ptrdiff_t cut = cut_[i / per_motion_];
+        return prefix_ ? static_cast<std::ptrdiff_t>(i) < cut : cut >= 0;
+    }
+
     // The open poses of a stage (idx [n], in order) that stay in play, compacted in place; the
     // others become kSkipped. Run after every hit of the stage is recorded.
     std::size_t survivors(std::size_t* idx, std::size_t n) const {
@@ -48,12 +66,7 @@ public:
         for (std::size_t j = 0; j < n; ++j) {
             const std::size_t i = idx[j];
             if (verdict_[i] != kUndecided) continue;
-            bool alive = true;
-            if (per_motion_) {
-                const std::ptrdiff_t cut = cut_[i / per_motion_];
-                alive = prefix_ ? static_cast<std::ptrdiff_t>(i) < cut : cut >= 0;
-            }
-            if (alive) {
+            if (alive(i)) {
                 idx[out++] = i;
             } else {
                 verdict_[i] = kSkipped;
@@ -113,12 +126,15 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
     const double free_one = fp.bounding_radius + tol, neg_tol = -tol;
     for (std::size_t j = 0; j < open; ++j) {
         const std::size_t i = idx[j];
-        double value, gap;
-        field.nearest(poses[3 * i] + fp.centre_offset * cs[i],
-                      poses[3 * i + 1] + fp.centre_offset * sn[i], value, gap);
-        if (value - gap > free_one) {
+        double squared;
+        const double value = field.nearest_node(poses[3 * i] + fp.centre_offset * cs[i],
+                                                poses[3 * i + 1] + fp.centre_offset * sn[i],
+                                                squared);
+        // the gap only where it can decide (distance_field.hpp: value <= free_one is never free,
+        // value >= -tol never a hit)
+        if (value > free_one && value - field.gap_of(squared) > free_one) {
             verdict[i] = kFree;
-        } else if (value + gap < neg_tol) {
+        } else if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
             verdict[i] = kHit;
             skip.record_hit(i);
         }
@@ -126,20 +142,27 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
     open = skip.survivors(idx.data(), open);
 
     // 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
-    //      radius; hit if a centre is certainly inside an obstacle.
+    //      radius; hit if a centre is certainly inside an obstacle. Each circle's lower bound
+    //      value - gap of f at its centre is kept, per pose, for 2.3.
     const double free_k = fp.circle_radius + tol;
+    const std::size_t num_circles = fp.circle_offsets.size();
+    std::vector<double>& centre_lower = scratch_centre_lower();
+    centre_lower.resize(open * num_circles);
     for (std::size_t j = 0; j < open; ++j) {
         const std::size_t i = idx[j];
         const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
         bool all_free = true, any_hit = false;
-        for (const double off : fp.circle_offsets) {
+        double* lower = &centre_lower[j * num_circles];
+        for (std::size_t q = 0; q < num_circles; ++q) {
+            const double off = fp.circle_offsets[q];
             double value, gap;
             field.nearest(x + c * off, y + s * off, value, gap);
             if (value + gap < neg_tol) {
                 any_hit = true;  // then not every circle is clear either
                 break;
             }
-            if (!(value - gap > free_k)) all_free = false;
+            lower[q] = value - gap;
+            if (!(lower[q] > free_k)) all_free = false;
         }
         if (any_hit) {
             verdict[i] = kHit;
@@ -148,11 +171,32 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
             verdict[i] = kFree;
         }
     }
+    // 2.3 reads the bounds of the poses still open: they are compacted as survivors compacts idx
+    // (the same test, in order; a pose still open went through the whole circle loop).
+    auto keep_bounds = [&] {
+        for (std::size_t j = 0, kept = 0; j < open; ++j) {
+            if (!(verdict[idx[j]] == kUndecided && skip.alive(idx[j]))) continue;
+            if (kept != j) {
+                std::copy_n(&centre_lower[j * num_circles], num_circles,
+                            &centre_lower[kept * num_circles]);
+            }
+            ++kept;
+        }
+    };
+    keep_bounds();
     open = skip.survivors(idx.data(), open);
 
     // 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly inside
     //      means the areas overlap): the corners, then points along the edges, which catch thin
     //      walls and curbs crossing the car that no axis point or corner is in.
+    //      A point is looked up only when the circles' bounds leave it possible: f is
+    //      1-Lipschitz, so at a point p, value + gap >= f(p) >= (value_q - gap_q) - |p - c_q|
+    //      for every circle centre c_q (distance_field.hpp); where that is above -tol by
+    //      kLipschitzPadM (far more than the rounding of the nodes' values and of the placed
+    //      points), p's own test cannot find it inside, and the verdict is the same.
+    const double* to_centre = point_to_centre_.data();
+    const double skip_above = neg_tol + kLipschitzPadM;
+    std::size_t first_point = 0;  // corners first, then the edge points, in point_to_centre_
     for (const std::vector<double>* points : {&fp.corners, &fp.edge_points}) {
         if (open == 0) break;
         const std::size_t num_points = points->size() / 2;
@@ -160,23 +204,35 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
         for (std::size_t j = 0; j < open; ++j) {
             const std::size_t i = idx[j];
             const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
+            const double* lower = &centre_lower[j * num_circles];
             for (std::size_t p = 0; p < num_points; ++p) {
+                const double* d = &to_centre[(first_point + p) * num_circles];
+                bool possible = true;
+                for (std::size_t q = 0; q < num_circles; ++q) {
+                    if (lower[q] - d[q] > skip_above) {
+                        possible = false;
+                        break;
+                    }
+                }
+                if (!possible) continue;
                 const double lx = pts[2 * p], ly = pts[2 * p + 1];
                 // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
                 double px = x + c * lx;
                 px = px - s * ly;
                 double py = y + s * lx;
                 py = py + c * ly;
-                double value, gap;
-                field.nearest(px, py, value, gap);
-                if (value + gap < neg_tol) {
+                double squared;
+                const double value = field.nearest_node(px, py, squared);
+                if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
                     verdict[i] = kHit;
                     skip.record_hit(i);
                     break;
                 }
             }
         }
+        keep_bounds();
         open = skip.survivors(idx.data(), open);
+        first_point += num_points;
     }
     // what is still open stays kUndecided
 }
@@ -199,6 +255,16 @@ World::World(distance_field::Field field, Bounds bounds, Footprint footprint, do
         throw std::invalid_argument("corners and edge points are [P, 2]");
     }
     field_.inv_resolution = 1.0 / field_.resolution;
+    // |p - c_q| in the body frame, where placing the footprint at a pose keeps it (a rotation
+    // and a shift, up to rounding that kLipschitzPadM covers).
+    for (const std::vector<double>* points : {&fp_.corners, &fp_.edge_points}) {
+        for (std::size_t p = 0; p < points->size() / 2; ++p) {
+            for (const double off : fp_.circle_offsets) {
+                point_to_centre_.push_back(
+                    std::hypot((*points)[2 * p] - off, (*points)[2 * p + 1]));
+            }
+        }
+    }
 }
 
 bool World::inside_bounds(double x, double y, double c, double s) const {

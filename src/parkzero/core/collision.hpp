@@ -97,6 +97,8 @@ private:
     Footprint fp_;
     double tol_;
     PolygonIndex obstacles_;
+    // [corners + edge points, k]: each outline point's distance to each circle centre (2.3).
+    std::vector<double> point_to_centre_;
 };
 
 }  // namespace parkzero::core::collision

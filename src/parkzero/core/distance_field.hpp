@@ -29,6 +29,16 @@ struct Field {
     // `nearest_node_xy` step for step (grid units, rint, clip, squared offsets summed, sqrt,
     // times the spacing). x and y must be finite.
     void nearest(double x, double y, double& value, double& gap) const {
+        double squared;
+        value = nearest_node(x, y, squared);
+        gap = gap_of(squared);
+    }
+
+    // `nearest` in two steps: f at the nearest node, with the squared offset to it in grid units
+    // (squared), and then, only where a test needs it, gap_of(squared) = |p - g|. A test of
+    // value + gap < t with value >= t (or value - gap > t with value <= t) is decided without
+    // the square root: gap >= 0, and adding it cannot cross t the other way.
+    double nearest_node(double x, double y, double& squared) const {
         double u = (x - origin_x) * inv_resolution;
         double v = (y - origin_y) * inv_resolution;
         double iu = std::rint(u), iv = std::rint(v);
@@ -43,9 +53,10 @@ struct Field {
         u *= u;
         v *= v;
         u += v;
-        gap = std::sqrt(u) * resolution;
-        value = values[static_cast<std::ptrdiff_t>(iv * static_cast<double>(nx) + iu)];
+        squared = u;
+        return values[static_cast<std::ptrdiff_t>(iv * static_cast<double>(nx) + iu)];
     }
+    double gap_of(double squared) const { return std::sqrt(squared) * resolution; }
 };
 
 // field [ny, nx] (row = y, holding the walls' distance) becomes, in place, the minimum of itself
