@@ -17,6 +17,15 @@ constexpr double kCullPadM = 1e-9;
 // and the point's own test differ by the rounding of node values and placed points (~1e-14 m).
 constexpr double kLipschitzPadM = 1e-9;
 
+// The prefilter's and the clearance bound's loops, built twice where GCC can pick at load time:
+// for AVX2 machines (rint and floor become one instruction each, roundsd) and for any x86-64.
+// Both round alike (IEEE operations, no contraction: setup.py), so the verdicts are the same.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define PARKZERO_HOT_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define PARKZERO_HOT_CLONES
+#endif
+
 // Per-thread scratch of stage 2.2's bounds [open, k], reused across queries.
 std::vector<double>& scratch_centre_lower() {
     thread_local std::vector<double> buffer;
@@ -98,7 +107,7 @@ Counts count(const std::int8_t* verdict, std::size_t n) {
 
 }  // namespace
 
-void World::stages(const double* poses, std::size_t n, const double* cs, const double* sn,
+PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const double* cs, const double* sn,
                    std::size_t per_motion, bool prefix, std::int8_t* verdict) const {
     const distance_field::Field& field = field_;
     const Footprint& fp = fp_;
@@ -191,12 +200,12 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
     //      walls and curbs crossing the car that no axis point or corner is in.
     //      A point is looked up only when the circles' bounds leave it possible: f is
     //      1-Lipschitz, so at a point p, value + gap >= f(p) >= (value_q - gap_q) - |p - c_q|
-    //      for every circle centre c_q (distance_field.hpp); where that is above -tol by
-    //      kLipschitzPadM (far more than the rounding of the nodes' values and of the placed
-    //      points), p's own test cannot find it inside, and the verdict is the same.
-    const double* to_centre = point_to_centre_.data();
+    //      for every circle centre c_q (distance_field.hpp), taken at p's nearest centre; where
+    //      that is above -tol by kLipschitzPadM (far more than the rounding of the nodes' values
+    //      and of the placed points), p's own test cannot find it inside: the verdict is the same.
+    const NearestCircle* near_circle = near_circle_.data();
     const double skip_above = neg_tol + kLipschitzPadM;
-    std::size_t first_point = 0;  // corners first, then the edge points, in point_to_centre_
+    std::size_t first_point = 0;  // corners first, then the edge points, in near_circle_
     for (const std::vector<double>* points : {&fp.corners, &fp.edge_points}) {
         if (open == 0) break;
         const std::size_t num_points = points->size() / 2;
@@ -206,15 +215,8 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
             const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
             const double* lower = &centre_lower[j * num_circles];
             for (std::size_t p = 0; p < num_points; ++p) {
-                const double* d = &to_centre[(first_point + p) * num_circles];
-                bool possible = true;
-                for (std::size_t q = 0; q < num_circles; ++q) {
-                    if (lower[q] - d[q] > skip_above) {
-                        possible = false;
-                        break;
-                    }
-                }
-                if (!possible) continue;
+                const NearestCircle& near = near_circle[first_point + p];
+                if (lower[near.circle] - near.distance > skip_above) continue;
                 const double lx = pts[2 * p], ly = pts[2 * p + 1];
                 // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
                 double px = x + c * lx;
@@ -259,10 +261,13 @@ World::World(distance_field::Field field, Bounds bounds, Footprint footprint, do
     // and a shift, up to rounding that kLipschitzPadM covers).
     for (const std::vector<double>* points : {&fp_.corners, &fp_.edge_points}) {
         for (std::size_t p = 0; p < points->size() / 2; ++p) {
-            for (const double off : fp_.circle_offsets) {
-                point_to_centre_.push_back(
-                    std::hypot((*points)[2 * p] - off, (*points)[2 * p + 1]));
+            NearestCircle near{0, std::numeric_limits<double>::infinity()};
+            for (std::size_t q = 0; q < fp_.circle_offsets.size(); ++q) {
+                const double d =
+                    std::hypot((*points)[2 * p] - fp_.circle_offsets[q], (*points)[2 * p + 1]);
+                if (d < near.distance) near = {q, d};
             }
+            near_circle_.push_back(near);
         }
     }
 }
@@ -316,14 +321,19 @@ Counts World::collides(const double* poses, std::size_t n, bool* out) const {
 
 Counts World::first_hits(const double* poses, std::size_t m, std::size_t k, bool prefix,
                          std::int64_t* first) const {
+    const Trig t(poses, m * k);
+    return first_hits(poses, t.c.data(), t.s.data(), m, k, prefix, first);
+}
+
+Counts World::first_hits(const double* poses, const double* cs, const double* sn, std::size_t m,
+                         std::size_t k, bool prefix, std::int64_t* first) const {
     if (k == 0) {
         for (std::size_t j = 0; j < m; ++j) first[j] = 0;
         return {};
     }
     const std::size_t n = m * k;
-    const Trig t(poses, n);
     std::vector<std::int8_t> verdict(n);
-    stages(poses, n, t.c.data(), t.s.data(), k, prefix, verdict.data());
+    stages(poses, n, cs, sn, k, prefix, verdict.data());
     Counts counts = count(verdict.data(), n);
     for (std::size_t j = 0; j < m; ++j) {
         const std::int8_t* v = verdict.data() + j * k;
@@ -344,7 +354,7 @@ Counts World::first_hits(const double* poses, std::size_t m, std::size_t k, bool
             if (hit != known) continue;  // found: the rest are never tested
             ++tested;
             const std::size_t p = j * k + i;
-            if (meets_obstacle(poses[3 * p], poses[3 * p + 1], t.c[p], t.s[p])) hit = i;
+            if (meets_obstacle(poses[3 * p], poses[3 * p + 1], cs[p], sn[p])) hit = i;
         }
         counts.exact += tested;
         counts.skipped += open - tested;
@@ -364,20 +374,32 @@ void World::collides_exact(const double* poses, std::size_t n, bool* out) const 
 void World::clearance_lower_bound(const double* poses, std::size_t n, double slack,
                                   double* out) const {
     const Trig t(poses, n);
+    clearance_lower_bound(poses, t.c.data(), t.s.data(), n, slack, out);
+}
+
+PARKZERO_HOT_CLONES void World::clearance_lower_bound(const double* poses, const double* cs,
+                                                      const double* sn, std::size_t n,
+                                                      double slack, double* out,
+                                                      double enough) const {
     for (std::size_t i = 0; i < n; ++i) {
-        const double x = poses[3 * i], y = poses[3 * i + 1], c = t.c[i], s = t.s[i];
+        const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
+        double value, gap;
+        // the one circle about the footprint centre holding the whole footprint
+        field_.nearest(x + fp_.centre_offset * c, y + fp_.centre_offset * s, value, gap);
+        const double one = value - gap - fp_.bounding_radius;
+        // max(circles, one) - slack >= one - slack (rounding is monotonic): enough already
+        if (one - slack >= enough) {
+            out[i] = one - slack;
+            continue;
+        }
         // every footprint point lies in one of the k circles: min over them of f(g) - |c - g|
         double lower = std::numeric_limits<double>::infinity();
-        double value, gap;
         for (const double off : fp_.circle_offsets) {
             field_.nearest(x + c * off, y + s * off, value, gap);
             const double b = value - gap;
             if (b < lower) lower = b;
         }
         double bound = lower - fp_.circle_radius;
-        // the one circle about the footprint centre holding the whole footprint
-        field_.nearest(x + fp_.centre_offset * c, y + fp_.centre_offset * s, value, gap);
-        const double one = value - gap - fp_.bounding_radius;
         if (one > bound) bound = one;
         bound = bound - slack;
         out[i] = bound > 0.0 ? bound : 0.0;

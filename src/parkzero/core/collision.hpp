@@ -17,6 +17,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "collision_polygon.hpp"
@@ -70,6 +71,10 @@ public:
     // first known hit, and stops at its first hit.
     Counts first_hits(const double* poses, std::size_t m, std::size_t k, bool prefix,
                       std::int64_t* first) const;
+    // The same with the yaws' cosines cs [m * k] and sines sn [m * k] given (std::cos and
+    // std::sin of the poses' yaws, which a caller that already has them need not recompute).
+    Counts first_hits(const double* poses, const double* cs, const double* sn, std::size_t m,
+                      std::size_t k, bool prefix, std::int64_t* first) const;
 
     // Stage 1 and stage 3 alone, for every pose [n, 3]: the exact answer without the prefilter
     // (what the tests set against fcl).
@@ -79,6 +84,13 @@ public:
     // better of the k circles' and the one circle's field bound, less `slack`.
     void clearance_lower_bound(const double* poses, std::size_t n, double slack,
                                double* out) const;
+    // The same with the yaws' cosines cs [n] and sines sn [n] given, as first_hits takes them.
+    // A pose whose one-circle bound (less slack) already reaches `enough` gets that instead: the
+    // k circles could only raise it, and a caller that passes `enough` only needs to know that
+    // the bound reaches it (the safety rate is 0 from its threshold on), so their lookups go.
+    void clearance_lower_bound(const double* poses, const double* cs, const double* sn,
+                               std::size_t n, double slack, double* out,
+                               double enough = std::numeric_limits<double>::infinity()) const;
 
     const distance_field::Field& field() const { return field_; }
 
@@ -97,8 +109,12 @@ private:
     Footprint fp_;
     double tol_;
     PolygonIndex obstacles_;
-    // [corners + edge points, k]: each outline point's distance to each circle centre (2.3).
-    std::vector<double> point_to_centre_;
+    // Per outline point (corners, then edge points): its nearest circle centre (2.3).
+    struct NearestCircle {
+        std::size_t circle;
+        double distance;
+    };
+    std::vector<NearestCircle> near_circle_;
 };
 
 }  // namespace parkzero::core::collision

@@ -74,25 +74,35 @@ namespace {
 // longer stretches of the motions still open: most motions from a node collide early, and their
 // later poses are never tested. Per motion the answer is first_hits' (each pose's verdict is its
 // own): with prefix the first colliding pose, without it whether one collides (some hit, or k).
+// The yaws' cosines and sines of every pose looked at land in cs and sn [a, k] (a motion's poses
+// up to and with its first hit, or all k), for the motions' clearance bound to reuse.
 void first_hits_in_steps(const collision::World& world, const double* samples, std::size_t a,
-                         std::size_t k, bool prefix, std::int64_t* first,
+                         std::size_t k, bool prefix, std::int64_t* first, double* cs, double* sn,
                          collision::Counts& counts) {
     std::vector<std::size_t> open(a);
     for (std::size_t i = 0; i < a; ++i) {
         open[i] = i;
         first[i] = static_cast<std::int64_t>(k);
     }
-    std::vector<double> stretch;
+    std::vector<double> stretch, stretch_cs, stretch_sn;
     std::vector<std::int64_t> hit;
     for (std::size_t lo = 0, len = 2; lo < k && !open.empty(); lo += len, len *= 2) {
         const std::size_t n = std::min(len, k - lo);
         stretch.resize(open.size() * n * 3);
+        stretch_cs.resize(open.size() * n);
+        stretch_sn.resize(open.size() * n);
         for (std::size_t j = 0; j < open.size(); ++j) {
-            const double* from = samples + (open[j] * k + lo) * 3;
+            const std::size_t row = open[j] * k + lo;
+            const double* from = samples + row * 3;
             std::copy(from, from + n * 3, &stretch[j * n * 3]);
+            for (std::size_t q = 0; q < n; ++q) {
+                cs[row + q] = stretch_cs[j * n + q] = std::cos(from[3 * q + 2]);
+                sn[row + q] = stretch_sn[j * n + q] = std::sin(from[3 * q + 2]);
+            }
         }
         hit.resize(open.size());
-        accumulate(counts, world.first_hits(stretch.data(), open.size(), n, prefix, hit.data()));
+        accumulate(counts, world.first_hits(stretch.data(), stretch_cs.data(), stretch_sn.data(),
+                                            open.size(), n, prefix, hit.data()));
         std::size_t kept = 0;
         for (std::size_t j = 0; j < open.size(); ++j) {
             if (hit[j] < static_cast<std::int64_t>(n)) {
@@ -115,8 +125,18 @@ void expand(const collision::World& world, const double* start, const double* sa
     out.driven.clear();
     out.num_poses.clear();
     out.poses.clear();
+    out.cos.clear();
+    out.sin.clear();
     std::vector<std::int64_t> whole(a);
-    first_hits_in_steps(world, samples, a, k, rule.shortens, whole.data(), counts);
+    std::vector<double> cs(a * k), sn(a * k);
+    first_hits_in_steps(world, samples, a, k, rule.shortens, whole.data(), cs.data(), sn.data(),
+                        counts);
+    // A living motion's row: its samples and their trig (filled for every pose it keeps).
+    auto add_row = [&](std::size_t i) {
+        out.poses.insert(out.poses.end(), samples + i * k * 3, samples + (i + 1) * k * 3);
+        out.cos.insert(out.cos.end(), &cs[i * k], &cs[(i + 1) * k]);
+        out.sin.insert(out.sin.end(), &sn[i * k], &sn[(i + 1) * k]);
+    };
     std::vector<double> driven(a);
     for (std::size_t i = 0; i < a; ++i) driven[i] = static_cast<double>(whole[i]);
     if (!rule.shortens) {
@@ -126,7 +146,7 @@ void expand(const collision::World& world, const double* start, const double* sa
             out.actions.push_back(static_cast<std::int64_t>(i));
             out.driven.push_back(static_cast<double>(k));
             out.num_poses.push_back(static_cast<std::int64_t>(k));
-            out.poses.insert(out.poses.end(), samples + i * k * 3, samples + (i + 1) * k * 3);
+            add_row(i);
         }
         return;
     }
@@ -164,16 +184,23 @@ void expand(const collision::World& world, const double* start, const double* sa
         out.actions.push_back(static_cast<std::int64_t>(i));
         out.driven.push_back(driven[i]);
         out.num_poses.push_back(num);
-        const std::size_t row = out.poses.size();
-        out.poses.insert(out.poses.end(), samples + i * k * 3, samples + (i + 1) * k * 3);
-        double* p = &out.poses[row];
+        const std::size_t row = out.size() - 1;
+        add_row(i);
+        double* p = &out.poses[row * k * 3];
+        double* c = &out.cos[row * k];
+        double* s = &out.sin[row * k];
         if (refined) {
             // The refined end replaces the first colliding sample: the poses stay <= spacing apart.
-            advance(start, curvature[i], distance[i] * (driven[i] / kd), p + 3 * whole[i]);
+            const std::size_t end = static_cast<std::size_t>(whole[i]);
+            advance(start, curvature[i], distance[i] * (driven[i] / kd), p + 3 * end);
+            c[end] = std::cos(p[3 * end + 2]);
+            s[end] = std::sin(p[3 * end + 2]);
         }
         // Pad after the end with the end pose: later batched queries see no stray poses.
         for (std::size_t q = static_cast<std::size_t>(num); q < k; ++q) {
             std::copy(p + 3 * (num - 1), p + 3 * num, p + 3 * q);
+            c[q] = c[num - 1];
+            s[q] = s[num - 1];
         }
     }
 }
@@ -203,16 +230,21 @@ void child_costs(const collision::World& world, const Motions& motions, double g
     // The rate at every pose with a weight in driven_mean (q < driven), in one query; the
     // padding after a cut motion's end weighs nothing and stays 0.
     std::vector<std::size_t> weighed(motions.size());
-    std::vector<double> poses;
+    std::vector<double> poses, cs, sn;
     for (std::size_t i = 0; i < motions.size(); ++i) {
         weighed[i] = wanted && !wanted[i]
                          ? 0
                          : std::min(k, static_cast<std::size_t>(std::ceil(motions.driven[i])));
         const double* from = &motions.poses[i * k * 3];
         poses.insert(poses.end(), from, from + weighed[i] * 3);
+        cs.insert(cs.end(), &motions.cos[i * k], &motions.cos[i * k] + weighed[i]);
+        sn.insert(sn.end(), &motions.sin[i * k], &motions.sin[i * k] + weighed[i]);
     }
-    std::vector<double> clear(poses.size() / 3);
-    world.clearance_lower_bound(poses.data(), clear.size(), slack_m, clear.data());
+    // A clearance at or above the safety threshold rates 0 (safety_rate): beyond that the bound
+    // need not be exact.
+    std::vector<double> clear(cs.size());
+    world.clearance_lower_bound(poses.data(), cs.data(), sn.data(), clear.size(), slack_m,
+                                clear.data(), safety.threshold_m);
     std::vector<double> rate(motions.size() * k, 0.0);
     for (std::size_t i = 0, c = 0; i < motions.size(); ++i) {
         for (std::size_t q = 0; q < weighed[i]; ++q) rate[i * k + q] = safety_rate(clear[c++], safety);

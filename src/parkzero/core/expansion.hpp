@@ -42,6 +42,7 @@ struct Motions {
     std::vector<std::int64_t> actions;  // [M]
     std::vector<double> driven;         // [M] sample pieces driven (k for a whole step)
     std::vector<double> poses;          // [M, k, 3], the end pose repeated after the last one
+    std::vector<double> cos, sin;       // [M, k] std::cos and std::sin of the poses' yaws
     std::vector<std::int64_t> num_poses;  // [M]
     std::size_t size() const { return actions.size(); }
     const double* end(std::size_t i) const { return &poses[(i * k + num_poses[i] - 1) * 3]; }
