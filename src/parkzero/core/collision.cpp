@@ -26,10 +26,18 @@ constexpr double kLipschitzPadM = 1e-9;
 #define PARKZERO_HOT_CLONES
 #endif
 
-// Per-thread scratch of stage 2.2's bounds [open, k], reused across queries.
-std::vector<double>& scratch_centre_lower() {
-    thread_local std::vector<double> buffer;
-    return buffer;
+// Per-thread buffers of a query, reused across queries (a search makes thousands, each of a few
+// hundred poses): the open poses' indices, stage 2.2's bounds [open, k], the motions' cuts, and
+// the verdicts first_hits reads.
+struct Scratch {
+    std::vector<std::size_t> idx;
+    std::vector<double> centre_lower;
+    std::vector<std::ptrdiff_t> cut;
+    std::vector<std::int8_t> verdict;
+};
+Scratch& scratch() {
+    thread_local Scratch buffers;
+    return buffers;
 }
 
 // The yaws' cosines and sines, once per query.
@@ -47,9 +55,11 @@ struct Trig {
 // outside or hitting pose (prefix), or -1 once it has one (no prefix: the whole motion collides).
 class Skip {
 public:
-    Skip(std::size_t n, std::size_t per_motion, bool prefix, std::int8_t* verdict)
-        : per_motion_(per_motion), prefix_(prefix), verdict_(verdict),
-          cut_(per_motion ? n / per_motion : 0, static_cast<std::ptrdiff_t>(n)) {}
+    Skip(std::size_t n, std::size_t per_motion, bool prefix, std::int8_t* verdict,
+         std::vector<std::ptrdiff_t>& cut)
+        : per_motion_(per_motion), prefix_(prefix), verdict_(verdict), cut_(cut) {
+        cut_.assign(per_motion ? n / per_motion : 0, static_cast<std::ptrdiff_t>(n));
+    }
 
     void record_hit(std::size_t i) {
         if (per_motion_ == 0) return;
@@ -88,7 +98,7 @@ private:
     std::size_t per_motion_;
     bool prefix_;
     std::int8_t* verdict_;
-    std::vector<std::ptrdiff_t> cut_;
+    std::vector<std::ptrdiff_t>& cut_;
 };
 
 Counts count(const std::int8_t* verdict, std::size_t n) {
@@ -112,8 +122,10 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
     const distance_field::Field& field = field_;
     const Footprint& fp = fp_;
     const double tol = tol_;
-    Skip skip(n, per_motion, prefix, verdict);
-    std::vector<std::size_t> idx(n);
+    Scratch& buffers = scratch();
+    Skip skip(n, per_motion, prefix, verdict, buffers.cut);
+    std::vector<std::size_t>& idx = buffers.idx;
+    idx.resize(n);
 
     // 1) bounds, from the footprint's axis-aligned box: the footprint and the bounds are convex,
     //    so it is inside iff its corners are, i.e. iff this box is (equal up to rounding).
@@ -155,7 +167,7 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
     //      value - gap of f at its centre is kept, per pose, for 2.3.
     const double free_k = fp.circle_radius + tol;
     const std::size_t num_circles = fp.circle_offsets.size();
-    std::vector<double>& centre_lower = scratch_centre_lower();
+    std::vector<double>& centre_lower = buffers.centre_lower;
     centre_lower.resize(open * num_circles);
     for (std::size_t j = 0; j < open; ++j) {
         const std::size_t i = idx[j];
@@ -303,7 +315,8 @@ Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_moti
 
 Counts World::collides(const double* poses, std::size_t n, bool* out) const {
     const Trig t(poses, n);
-    std::vector<std::int8_t> verdict(n);
+    std::vector<std::int8_t>& verdict = scratch().verdict;
+    verdict.resize(n);
     stages(poses, n, t.c.data(), t.s.data(), 0, false, verdict.data());
     Counts counts = count(verdict.data(), n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -332,7 +345,8 @@ Counts World::first_hits(const double* poses, const double* cs, const double* sn
         return {};
     }
     const std::size_t n = m * k;
-    std::vector<std::int8_t> verdict(n);
+    std::vector<std::int8_t>& verdict = scratch().verdict;
+    verdict.resize(n);
     stages(poses, n, cs, sn, k, prefix, verdict.data());
     Counts counts = count(verdict.data(), n);
     for (std::size_t j = 0; j < m; ++j) {

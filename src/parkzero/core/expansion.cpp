@@ -70,6 +70,21 @@ void accumulate(collision::Counts& total, const collision::Counts& c) {
 
 namespace {
 
+// Per-thread buffers of one expansion, reused by the next (an expansion is a few hundred poses,
+// and a search makes thousands).
+struct Scratch {
+    std::vector<std::size_t> open;
+    std::vector<double> stretch, stretch_cs, stretch_sn;  // first_hits_in_steps' stretch
+    std::vector<std::int64_t> hit, whole;
+    std::vector<double> cs, sn;                    // [a, k], expand's
+    std::vector<double> poses, pose_cs, pose_sn;  // child_costs' weighed poses
+    std::vector<double> clear, rate;
+};
+Scratch& scratch() {
+    thread_local Scratch buffers;
+    return buffers;
+}
+
 // World::first_hits over motions [a, k, 3], looked at a few leading poses first and then ever
 // longer stretches of the motions still open: most motions from a node collide early, and their
 // later poses are never tested. Per motion the answer is first_hits' (each pose's verdict is its
@@ -79,13 +94,17 @@ namespace {
 void first_hits_in_steps(const collision::World& world, const double* samples, std::size_t a,
                          std::size_t k, bool prefix, std::int64_t* first, double* cs, double* sn,
                          collision::Counts& counts) {
-    std::vector<std::size_t> open(a);
+    Scratch& buffers = scratch();
+    std::vector<std::size_t>& open = buffers.open;
+    open.resize(a);
     for (std::size_t i = 0; i < a; ++i) {
         open[i] = i;
         first[i] = static_cast<std::int64_t>(k);
     }
-    std::vector<double> stretch, stretch_cs, stretch_sn;
-    std::vector<std::int64_t> hit;
+    std::vector<double>& stretch = buffers.stretch;
+    std::vector<double>& stretch_cs = buffers.stretch_cs;
+    std::vector<double>& stretch_sn = buffers.stretch_sn;
+    std::vector<std::int64_t>& hit = buffers.hit;
     for (std::size_t lo = 0, len = 2; lo < k && !open.empty(); lo += len, len *= 2) {
         const std::size_t n = std::min(len, k - lo);
         stretch.resize(open.size() * n * 3);
@@ -127,8 +146,13 @@ void expand(const collision::World& world, const double* start, const double* sa
     out.poses.clear();
     out.cos.clear();
     out.sin.clear();
-    std::vector<std::int64_t> whole(a);
-    std::vector<double> cs(a * k), sn(a * k);
+    Scratch& buffers = scratch();
+    std::vector<std::int64_t>& whole = buffers.whole;
+    std::vector<double>& cs = buffers.cs;
+    std::vector<double>& sn = buffers.sn;
+    whole.resize(a);
+    cs.resize(a * k);
+    sn.resize(a * k);
     first_hits_in_steps(world, samples, a, k, rule.shortens, whole.data(), cs.data(), sn.data(),
                         counts);
     // A living motion's row: its samples and their trig (filled for every pose it keeps).
@@ -229,8 +253,14 @@ void child_costs(const collision::World& world, const Motions& motions, double g
     const double kd = static_cast<double>(k);
     // The rate at every pose with a weight in driven_mean (q < driven), in one query; the
     // padding after a cut motion's end weighs nothing and stays 0.
+    Scratch& buffers = scratch();
     std::vector<std::size_t> weighed(motions.size());
-    std::vector<double> poses, cs, sn;
+    std::vector<double>& poses = buffers.poses;
+    std::vector<double>& cs = buffers.pose_cs;
+    std::vector<double>& sn = buffers.pose_sn;
+    poses.clear();
+    cs.clear();
+    sn.clear();
     for (std::size_t i = 0; i < motions.size(); ++i) {
         weighed[i] = wanted && !wanted[i]
                          ? 0
@@ -242,10 +272,12 @@ void child_costs(const collision::World& world, const Motions& motions, double g
     }
     // A clearance at or above the safety threshold rates 0 (safety_rate): beyond that the bound
     // need not be exact.
-    std::vector<double> clear(cs.size());
+    std::vector<double>& clear = buffers.clear;
+    clear.resize(cs.size());
     world.clearance_lower_bound(poses.data(), cs.data(), sn.data(), clear.size(), slack_m,
                                 clear.data(), safety.threshold_m);
-    std::vector<double> rate(motions.size() * k, 0.0);
+    std::vector<double>& rate = buffers.rate;
+    rate.assign(motions.size() * k, 0.0);
     for (std::size_t i = 0, c = 0; i < motions.size(); ++i) {
         for (std::size_t q = 0; q < weighed[i]; ++q) rate[i * k + q] = safety_rate(clear[c++], safety);
     }

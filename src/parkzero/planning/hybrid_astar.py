@@ -20,6 +20,7 @@ it replaced, whose searches it reproduces decision for decision.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -148,7 +149,10 @@ class Primitives:
     per_m: np.ndarray  # efficiency weight per metre of each action (its driving gear's)
 
     @staticmethod
+    @functools.lru_cache(maxsize=16)
     def build(config: HybridAStarConfig, vehicle: VehicleParams) -> Primitives:
+        """The constants of one (config, vehicle): built once and shared, since every array is
+        read-only and a search's set-up counts in its planning time (~0.5 ms a plan)."""
         acts = config.actions
         steer = acts.steer_rad(vehicle.max_steer_rad)
         dist = acts.distance_m()
@@ -178,11 +182,10 @@ class Primitives:
         ).reshape(a + 1, a)
         w = config.cost
         per_m = np.where(drive_gear < 0, w.reverse_per_m, w.forward_per_m)
-        for arr in (steer, dist, kappa, search_gear, drive_gear, local, base, per_m):
+        length = np.abs(dist)
+        for arr in (steer, dist, kappa, search_gear, drive_gear, local, base, length, per_m):
             arr.setflags(write=False)
-        return Primitives(
-            steer, dist, kappa, search_gear, drive_gear, local, base, np.abs(dist), per_m
-        )
+        return Primitives(steer, dist, kappa, search_gear, drive_gear, local, base, length, per_m)
 
     def child_samples(self, pose: np.ndarray) -> np.ndarray:
         """Arc samples [A, K, 3] of every action from one pose (body-frame samples moved there)."""
