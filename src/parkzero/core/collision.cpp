@@ -33,6 +33,7 @@ struct Scratch {
     std::vector<std::size_t> idx;
     std::vector<double> centre_lower;
     std::vector<std::ptrdiff_t> cut;
+    std::vector<std::size_t> motion;
     std::vector<std::int8_t> verdict;
 };
 Scratch& scratch() {
@@ -56,14 +57,24 @@ struct Trig {
 class Skip {
 public:
     Skip(std::size_t n, std::size_t per_motion, bool prefix, std::int8_t* verdict,
-         std::vector<std::ptrdiff_t>& cut)
-        : per_motion_(per_motion), prefix_(prefix), verdict_(verdict), cut_(cut) {
+         std::vector<std::ptrdiff_t>& cut, std::vector<std::size_t>& motion)
+        : per_motion_(per_motion), prefix_(prefix), verdict_(verdict), cut_(cut),
+          motion_(motion) {
         cut_.assign(per_motion ? n / per_motion : 0, static_cast<std::ptrdiff_t>(n));
+        // i / per_motion for every pose, counted up (a division per test is dearer)
+        motion_.resize(per_motion ? n : 0);
+        for (std::size_t i = 0, m = 0, left = per_motion; i < motion_.size(); ++i) {
+            motion_[i] = m;
+            if (--left == 0) {
+                ++m;
+                left = per_motion;
+            }
+        }
     }
 
     void record_hit(std::size_t i) {
         if (per_motion_ == 0) return;
-        std::ptrdiff_t& cut = cut_[i / per_motion_];
+        std::ptrdiff_t& cut = cut_[motion_[i]];
         if (prefix_) {
             if (static_cast<std::ptrdiff_t>(i) < cut) cut = static_cast<std::ptrdiff_t>(i);
         } else {
@@ -74,18 +85,21 @@ public:
     // Whether pose i's motion leaves it in play (survivors' test, less the verdict's).
     bool alive(std::size_t i) const {
         if (per_motion_ == 0) return true;
-        const std::ptrdiff_t cut = cut_[i / per_motion_];
+        const std::ptrdiff_t cut = cut_[motion_[i]];
         return prefix_ ? static_cast<std::ptrdiff_t>(i) < cut : cut >= 0;
     }
 
     // The open poses of a stage (idx [n], in order) that stay in play, compacted in place; the
-    // others become kSkipped. Run after every hit of the stage is recorded.
-    std::size_t survivors(std::size_t* idx, std::size_t n) const {
+    // others become kSkipped. Run after every hit of the stage is recorded. rows [n, width]
+    // (if given) are compacted along with idx.
+    std::size_t survivors(std::size_t* idx, std::size_t n, double* rows = nullptr,
+                          std::size_t width = 0) const {
         std::size_t out = 0;
         for (std::size_t j = 0; j < n; ++j) {
             const std::size_t i = idx[j];
             if (verdict_[i] != kUndecided) continue;
             if (alive(i)) {
+                if (rows && out != j) std::copy_n(rows + j * width, width, rows + out * width);
                 idx[out++] = i;
             } else {
                 verdict_[i] = kSkipped;
@@ -99,6 +113,7 @@ private:
     bool prefix_;
     std::int8_t* verdict_;
     std::vector<std::ptrdiff_t>& cut_;
+    std::vector<std::size_t>& motion_;  // [n] each pose's motion
 };
 
 Counts count(const std::int8_t* verdict, std::size_t n) {
@@ -123,7 +138,7 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
     const Footprint& fp = fp_;
     const double tol = tol_;
     Scratch& buffers = scratch();
-    Skip skip(n, per_motion, prefix, verdict, buffers.cut);
+    Skip skip(n, per_motion, prefix, verdict, buffers.cut, buffers.motion);
     std::vector<std::size_t>& idx = buffers.idx;
     idx.resize(n);
 
@@ -192,20 +207,9 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
             verdict[i] = kFree;
         }
     }
-    // 2.3 reads the bounds of the poses still open: they are compacted as survivors compacts idx
-    // (the same test, in order; a pose still open went through the whole circle loop).
-    auto keep_bounds = [&] {
-        for (std::size_t j = 0, kept = 0; j < open; ++j) {
-            if (!(verdict[idx[j]] == kUndecided && skip.alive(idx[j]))) continue;
-            if (kept != j) {
-                std::copy_n(&centre_lower[j * num_circles], num_circles,
-                            &centre_lower[kept * num_circles]);
-            }
-            ++kept;
-        }
-    };
-    keep_bounds();
-    open = skip.survivors(idx.data(), open);
+    // 2.3 reads the bounds of the poses still open (each went through the whole circle loop),
+    // compacted along with them.
+    open = skip.survivors(idx.data(), open, centre_lower.data(), num_circles);
 
     // 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly inside
     //      means the areas overlap): the corners, then points along the edges, which catch thin
@@ -244,8 +248,7 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
                 }
             }
         }
-        keep_bounds();
-        open = skip.survivors(idx.data(), open);
+        open = skip.survivors(idx.data(), open, centre_lower.data(), num_circles);
         first_point += num_points;
     }
     // what is still open stays kUndecided
