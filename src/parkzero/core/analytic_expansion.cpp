@@ -113,20 +113,20 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
         const Word& w = words[i];
         for (std::size_t s = 0; s < w.size; ++s) segs[s] = {w.kinds[s], w.lengths_m[s]};
         const std::size_t n = sampling::rows(segs, w.size, c.radius_m, c.spacing_m);
+        // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
+        // The coarse poses are sampled alone (the same rows of the full sampling, to the bit):
+        // the full sampling is for the few words they leave free.
+        coarse.resize(3 * ((n + kCoarseStride - 1) / kCoarseStride));
+        const std::size_t nc = sampling::sample_every(start, segs, w.size, c.radius_m,
+                                                      c.spacing_m, kCoarseStride, coarse.data());
+        std::int64_t first = 0;
+        accumulate_hits(world, coarse.data(), nc, first, counts);
+        if (first < static_cast<std::int64_t>(nc)) continue;
         poses.resize(3 * n);
         gears.resize(n);
         curvature.resize(n);
         sampling::sample(start, segs, w.size, c.radius_m, c.spacing_m, poses.data(), gears.data(),
                          curvature.data());
-        // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
-        coarse.clear();
-        for (std::size_t q = 0; q < n; q += kCoarseStride) {
-            coarse.insert(coarse.end(), &poses[3 * q], &poses[3 * q + 3]);
-        }
-        std::int64_t first = 0;
-        const std::size_t nc = coarse.size() / 3;
-        accumulate_hits(world, coarse.data(), nc, first, counts);
-        if (first < static_cast<std::int64_t>(nc)) continue;
         accumulate_hits(world, poses.data(), n, first, counts);
         if (first < static_cast<std::int64_t>(n)) continue;
         // Safety: each pose after the start charges the step arriving at it; from the goal the

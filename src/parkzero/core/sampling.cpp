@@ -1,5 +1,6 @@
 #include "sampling.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -54,8 +55,15 @@ std::size_t rows(const Segment* segments, std::size_t count, double radius_m, do
     return n;
 }
 
-void sample(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
-            double spacing_m, double* poses, std::int8_t* gears, double* curvatures) {
+namespace {
+
+// sample()'s walk along the segments, computing only rows 0, stride, 2 stride, ...: each row is a
+// function of its segment's start alone (which every segment end advances exactly, sampled or
+// not), so a row comes out the same whatever the stride. emit(row, x, y, yaw, gear, kappa) for
+// each computed row; then at(row, x, y, yaw) for the last row, which is the exact end.
+template <class Emit, class End>
+void walk(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
+          double spacing_m, std::size_t stride, Emit&& emit, End&& at_end) {
     // The start pose takes the first real segment's gear and curvature (a straight forward
     // stand-in when there is none).
     Segment first{'S', 0.0};
@@ -68,15 +76,7 @@ void sample(const Pose& start, const Segment* segments, std::size_t count, doubl
     }
     double x0 = start.x, y0 = start.y, th0 = start.yaw;
     std::size_t row = 0;
-    auto emit = [&](double x, double y, double th, std::int8_t gear, double kappa) {
-        poses[3 * row] = x;
-        poses[3 * row + 1] = y;
-        poses[3 * row + 2] = wrap_angle(th);
-        gears[row] = gear;
-        curvatures[row] = kappa;
-        ++row;
-    };
-    emit(x0, y0, th0, gear_of(first.length_m), curvature(first.kind, radius_m));
+    emit(row++, x0, y0, th0, gear_of(first.length_m), curvature(first.kind, radius_m));
     for (std::size_t i = 0; i < count; ++i) {
         const Segment& seg = segments[i];
         const double kappa = curvature(seg.kind, radius_m);
@@ -84,17 +84,21 @@ void sample(const Pose& start, const Segment* segments, std::size_t count, doubl
         if (!is_noise(seg)) {
             const std::size_t n = samples_of(seg, spacing_m);
             const std::int8_t gear = gear_of(seg.length_m);
-            for (std::size_t k = 1; k <= n; ++k) {
+            // sample k of the segment is row r0 + k - 1: the first on the stride, then every one
+            const std::size_t r0 = row;
+            for (std::size_t k = 1 + (stride - r0 % stride) % stride; k <= n; k += stride) {
                 // k/n is exactly 1 at k = n: the segment end is hit exactly.
                 const double sl = seg.length_m * (static_cast<double>(k) / static_cast<double>(n));
                 const double th = th0 + kappa * sl;
+                const std::size_t r = r0 + k - 1;
                 if (kappa == 0.0) {
-                    emit(x0 + sl * c0, y0 + sl * s0, th, gear, kappa);
+                    emit(r, x0 + sl * c0, y0 + sl * s0, th, gear, kappa);
                 } else {
-                    emit(x0 + (std::sin(th) - s0) / kappa, y0 - (std::cos(th) - c0) / kappa, th,
-                         gear, kappa);
+                    emit(r, x0 + (std::sin(th) - s0) / kappa, y0 - (std::cos(th) - c0) / kappa,
+                         th, gear, kappa);
                 }
             }
+            row = r0 + n;
         }
         // Continue from the exact segment end (noise segments move it too); the unwrapped yaw
         // avoids wrap jumps inside arcs.
@@ -109,10 +113,45 @@ void sample(const Pose& start, const Segment* segments, std::size_t count, doubl
         }
     }
     // Trailing noise segments moved only the pose: the last row is the exact end.
-    --row;
-    poses[3 * row] = x0;
-    poses[3 * row + 1] = y0;
-    poses[3 * row + 2] = wrap_angle(th0);
+    at_end(row - 1, x0, y0, th0);
+}
+
+}  // namespace
+
+void sample(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
+            double spacing_m, double* poses, std::int8_t* gears, double* curvatures) {
+    auto put = [poses](std::size_t row, double x, double y, double th) {
+        poses[3 * row] = x;
+        poses[3 * row + 1] = y;
+        poses[3 * row + 2] = wrap_angle(th);
+    };
+    walk(start, segments, count, radius_m, spacing_m, 1,
+         [&](std::size_t row, double x, double y, double th, std::int8_t gear, double kappa) {
+             put(row, x, y, th);
+             gears[row] = gear;
+             curvatures[row] = kappa;
+         },
+         put);
+}
+
+std::size_t sample_every(const Pose& start, const Segment* segments, std::size_t count,
+                         double radius_m, double spacing_m, std::size_t stride, double* poses) {
+    if (stride < 1) throw std::invalid_argument("the stride must be >= 1");
+    std::size_t written = 0;
+    auto put = [&](std::size_t row, double x, double y, double th) {
+        if (row % stride != 0) return;
+        const std::size_t out = row / stride;
+        poses[3 * out] = x;
+        poses[3 * out + 1] = y;
+        poses[3 * out + 2] = wrap_angle(th);
+        written = std::max(written, out + 1);
+    };
+    walk(start, segments, count, radius_m, spacing_m, stride,
+         [&](std::size_t row, double x, double y, double th, std::int8_t, double) {
+             put(row, x, y, th);
+         },
+         put);
+    return written;
 }
 
 }  // namespace parkzero::core::sampling

@@ -30,4 +30,10 @@ std::size_t rows(const Segment* segments, std::size_t count, double radius_m, do
 void sample(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
             double spacing_m, double* poses, std::int8_t* gears, double* curvatures);
 
+// The poses of sample()'s rows 0, stride, 2 stride, ... alone, the same to the bit, into poses
+// [ceil(rows() / stride), 3]; returns how many. A goal shot checks these first, and most shots
+// collide there: the other rows' arcs are never computed.
+std::size_t sample_every(const Pose& start, const Segment* segments, std::size_t count,
+                         double radius_m, double spacing_m, std::size_t stride, double* poses);
+
 }  // namespace parkzero::core::sampling
