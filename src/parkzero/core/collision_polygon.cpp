@@ -1,10 +1,17 @@
 #include "collision_polygon.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
 
 namespace parkzero::core::collision {
+namespace {
+
+// Far above the rounding of a crossing's x (~1e-14 m at car-park coordinates).
+constexpr double kOutsideBoxM = 1e-9;
+
+}  // namespace
 
 Polygon::Polygon(std::vector<double> vertices_xy) : xy(std::move(vertices_xy)) {
     if (xy.size() < 2 || xy.size() % 2 != 0) {
@@ -85,9 +92,10 @@ bool rectangle_meets_polygon(const Rectangle& r, const Polygon& p) {
     for (std::size_t k = 0; k < n; ++k) {
         double bu, bv;
         local(k, bu, bv);
-        // The rectangle's axes: the edge's extent against the half extents.
-        const bool overlaps = std::fmax(au, bu) >= -hl && std::fmin(au, bu) <= hl &&
-                              std::fmax(av, bv) >= -hw && std::fmin(av, bv) <= hw;
+        // The rectangle's axes: the edge's extent against the half extents (std::max/min, not
+        // fmax/fmin, which are libm calls: equal here, where nothing is NaN).
+        const bool overlaps = std::max(au, bu) >= -hl && std::min(au, bu) <= hl &&
+                              std::max(av, bv) >= -hw && std::min(av, bv) <= hw;
         if (overlaps) {
             // The edge's normal (-dv, du): the edge projects to one point there, the rectangle
             // to +-(hl |dv| + hw |du|). A zero-length edge passes (it is a point in the box).
@@ -99,7 +107,15 @@ bool rectangle_meets_polygon(const Rectangle& r, const Polygon& p) {
         au = bu;
         av = bv;
     }
-    // No edge meets it: the rectangle is wholly inside the polygon or wholly outside.
+    // No edge meets it: the rectangle is wholly inside the polygon or wholly outside. A centre
+    // outside the polygon's box by more than kOutsideBoxM is outside it: no edge crosses its
+    // row (above or below the box), or every crossing lies on one side of it (left or right;
+    // a crossing is within rounding of its edge's x range), an even number: the crossing test
+    // answers false, and need not run.
+    if (r.cx < p.x0 - kOutsideBoxM || r.cx > p.x1 + kOutsideBoxM ||
+        r.cy < p.y0 - kOutsideBoxM || r.cy > p.y1 + kOutsideBoxM) {
+        return false;
+    }
     return p.contains(r.cx, r.cy);
 }
 

@@ -105,7 +105,7 @@ void first_hits_in_steps(const collision::World& world, const double* samples, s
     std::vector<double>& stretch_cs = buffers.stretch_cs;
     std::vector<double>& stretch_sn = buffers.stretch_sn;
     std::vector<std::int64_t>& hit = buffers.hit;
-    for (std::size_t lo = 0, len = 2; lo < k && !open.empty(); lo += len, len *= 2) {
+    for (std::size_t lo = 0, len = 1; lo < k && !open.empty(); lo += len, len *= 2) {
         const std::size_t n = std::min(len, k - lo);
         stretch.resize(open.size() * n * 3);
         stretch_cs.resize(open.size() * n);
