@@ -5,7 +5,6 @@
 #include <cmath>
 #include <limits>
 #include <queue>
-#include <unordered_map>
 
 #include "angles.hpp"
 #include "reeds_shepp.hpp"
@@ -26,6 +25,56 @@ std::int64_t keys_of(double x, double y, double yaw, double xy_m, std::int64_t n
                                      (static_cast<std::uint64_t>(iy) << 21)) |
            iyaw;
 }
+
+// The state holding each closed-set cell: cell key -> tree node, open addressing with linear
+// probing (a search looks a key up twice per child; only lookups, never iteration order, reach
+// its decisions).
+class CellMap {
+public:
+    CellMap() : keys_(kInitial), nodes_(kInitial, kEmpty) {}
+
+    // The node holding key, or kEmpty.
+    std::int64_t find(std::int64_t key) const {
+        for (std::size_t i = slot(key);; i = (i + 1) & (keys_.size() - 1)) {
+            if (nodes_[i] == kEmpty || keys_[i] == key) return nodes_[i];
+        }
+    }
+
+    void set(std::int64_t key, std::int64_t node) {
+        if (2 * (size_ + 1) > keys_.size()) grow();
+        std::size_t i = slot(key);
+        while (nodes_[i] != kEmpty && keys_[i] != key) i = (i + 1) & (keys_.size() - 1);
+        if (nodes_[i] == kEmpty) ++size_;
+        keys_[i] = key;
+        nodes_[i] = node;
+    }
+
+    static constexpr std::int64_t kEmpty = -1;  // tree nodes are >= 0
+
+private:
+    static constexpr std::size_t kInitial = 1024;  // a power of two, as every size after
+
+    std::size_t slot(std::int64_t key) const {
+        // splitmix64's finaliser: the packed keys' low bits alone cluster
+        auto z = static_cast<std::uint64_t>(key);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+        return static_cast<std::size_t>(z ^ (z >> 31)) & (keys_.size() - 1);
+    }
+
+    void grow() {
+        std::vector<std::int64_t> keys(2 * keys_.size()), nodes(2 * keys_.size(), kEmpty);
+        keys.swap(keys_);
+        nodes.swap(nodes_);
+        size_ = 0;
+        for (std::size_t i = 0; i < keys.size(); ++i) {
+            if (nodes[i] != kEmpty) set(keys[i], nodes[i]);
+        }
+    }
+
+    std::vector<std::int64_t> keys_, nodes_;
+    std::size_t size_ = 0;
+};
 
 struct Entry {
     double f;
@@ -95,7 +144,8 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
     const double root_pose[3] = {root.x, root.y, root.yaw};
     tree.add(root_pose, g0, h0, -1, analytic::kRootAction, root_key, 0.0);
     tree.h_done[0] = 1;
-    std::unordered_map<std::int64_t, std::int64_t> cell{{root_key, 0}};
+    CellMap cell;
+    cell.set(root_key, 0);
     std::priority_queue<Entry> heap;
     heap.push({h0 * s.h_scale, 0, 0});
     std::int64_t seq = 1;
@@ -106,8 +156,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
     std::vector<std::int64_t> expanded;
     auto live = [&](std::int64_t node) {
         if (tree.closed[node]) return false;
-        const auto it = cell.find(tree.key[node]);
-        return it != cell.end() && it->second == node;
+        return cell.find(tree.key[node]) == node;
     };
     auto rs_m = [&](std::int64_t node) {
         const Pose p{tree.pose[3 * node], tree.pose[3 * node + 1], tree.pose[3 * node + 2]};
@@ -118,7 +167,6 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
     std::vector<std::int64_t> keys, pending, accept;
     std::vector<char> wanted;
     std::vector<Entry> held;
-    std::unordered_map<std::int64_t, std::size_t> slot_of;
     expansion::Motions motions;
     analytic::Shot shot;
     while (!heap.empty()) {
@@ -217,9 +265,9 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
             h_child[j] = s.grid.lookup(end[0], end[1]);
             keys[j] = cell_key(s.cells, end, s.search_gear[motions.actions[j]],
                                motions.driven[j] < static_cast<double>(k));
-            const auto holder = cell.find(keys[j]);
+            const std::int64_t holder = cell.find(keys[j]);
             wanted[j] = std::isfinite(h_child[j]) &&
-                        !(holder != cell.end() && tree.closed[holder->second]);
+                        !(holder != CellMap::kEmpty && tree.closed[holder]);
         }
         lap(kOpenList);
         g_child.resize(m);
@@ -233,29 +281,28 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
         // the holder; a child whose f cannot beat the best path is dropped, as is one whose
         // cell's state is closed or no worse; of siblings in one cell the cheapest wins.
         accept.clear();
-        slot_of.clear();
         for (std::size_t j = 0; j < m; ++j) {
             if (!wanted[j] || !(f_child[j] < best_cost)) continue;
-            const auto slot = slot_of.find(keys[j]);
-            if (slot != slot_of.end()) {
-                if (g_child[accept[slot->second]] > g_child[j]) {
-                    accept[slot->second] = static_cast<std::int64_t>(j);
-                }
+            // a sibling accepted into the same cell: at most A of them, looked through in turn
+            const auto sibling = std::find_if(accept.begin(), accept.end(), [&](std::int64_t o) {
+                return keys[o] == keys[j];
+            });
+            if (sibling != accept.end()) {
+                if (g_child[*sibling] > g_child[j]) *sibling = static_cast<std::int64_t>(j);
                 continue;
             }
-            const auto holder = cell.find(keys[j]);
-            if (holder != cell.end() &&
-                (tree.closed[holder->second] || tree.g[holder->second] <= g_child[j])) {
+            const std::int64_t holder = cell.find(keys[j]);
+            if (holder != CellMap::kEmpty &&
+                (tree.closed[holder] || tree.g[holder] <= g_child[j])) {
                 continue;
             }
-            slot_of.emplace(keys[j], accept.size());
             accept.push_back(static_cast<std::int64_t>(j));
         }
         for (std::int64_t j : accept) {
             const std::int64_t id =
                 tree.add(motions.end(j), g_child[j], h_child[j], node, motions.actions[j],
                          keys[j], motions.driven[j]);
-            cell[keys[j]] = id;  // the old holder's heap entry is now stale
+            cell.set(keys[j], id);  // the old holder's heap entry is now stale
             heap.push({f_child[j], seq++, id});
         }
         lap(kOpenList);
