@@ -132,8 +132,9 @@ Counts count(const std::int8_t* verdict, std::size_t n) {
 
 }  // namespace
 
-PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const double* cs, const double* sn,
-                   std::size_t per_motion, bool prefix, std::int8_t* verdict) const {
+PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const double* cs,
+                                       const double* sn, std::size_t per_motion, bool prefix,
+                                       std::int8_t* verdict) const {
     const distance_field::Field& field = field_;
     const Footprint& fp = fp_;
     const double tol = tol_;

@@ -6,7 +6,8 @@
 //   2) distance-field prefilter (conservative both ways, decides only with `tol` to spare):
 //      2.1) one circle holding the footprint is certainly clear, or its centre certainly inside;
 //      2.2) k circles covering the footprint are all certainly clear, or a centre certainly inside;
-//      2.3) a corner, then a point along an edge, is certainly inside an obstacle;
+//      2.3) a corner, then a point along an edge, is certainly inside an obstacle (looked up
+//           only where 2.2's circle bounds leave that possible: the same verdict);
 //   3) the exact test (collision_polygon.hpp) against the obstacles whose box meets the
 //      footprint's (a coarse grid of the boxes finds them), for the poses neither stage decided.
 // Stages 1-2 and the clearance bound are tests/collision/oracles.py's numpy reference operation
@@ -85,9 +86,10 @@ public:
     void clearance_lower_bound(const double* poses, std::size_t n, double slack,
                                double* out) const;
     // The same with the yaws' cosines cs [n] and sines sn [n] given, as first_hits takes them.
-    // A pose whose one-circle bound (less slack) already reaches `enough` gets that instead: the
-    // k circles could only raise it, and a caller that passes `enough` only needs to know that
-    // the bound reaches it (the safety rate is 0 from its threshold on), so their lookups go.
+    // A pose whose one-circle bound (less slack) already reaches `enough` (> 0) gets that
+    // instead: the k circles could only raise it, and a caller that passes `enough` only needs
+    // to know that the bound reaches it (the safety rate is 0 from its threshold on), so their
+    // lookups go.
     void clearance_lower_bound(const double* poses, const double* cs, const double* sn,
                                std::size_t n, double slack, double* out,
                                double enough = std::numeric_limits<double>::infinity()) const;

@@ -71,7 +71,8 @@ double driven_mean(const double* values, std::size_t k, double driven);
 // mean safety rate over the driven poses (their clearance bound, less slack_m) times the length.
 // per_m and length_m are [A]: the driving gear's cost per metre and the step length. With
 // `wanted` [M], only the motions it marks are costed (the others get inf): a search skips the
-// clearance of children it drops whatever their cost.
+// clearance of children it drops whatever their cost. motions as expand fills them: the
+// clearance bound reads their poses' trig (cos, sin) instead of recomputing it.
 void child_costs(const collision::World& world, const Motions& motions, double g,
                  const double* base_row, const double* per_m, const double* length_m,
                  const Safety& safety, double slack_m, double* out,
