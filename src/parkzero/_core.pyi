@@ -111,6 +111,7 @@ def rasterise_obstacles(
 # facades). Counts as CollisionCore's.
 HYBRID_ASTAR_PHASES: tuple[str, ...]  # the phases hybrid_astar_search times, in order
 
+def sample_path_every(start: Any, path: Any, max_spacing_m: float, stride: int) -> np.ndarray: ...
 def expand_motions(
     world: CollisionCore,
     start: Any,

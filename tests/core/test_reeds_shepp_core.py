@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import reeds_shepp_reference as ref
 
+from parkzero import _core
 from parkzero.planning import reeds_shepp as rs
 
 RADIUS_M = 4.5
@@ -108,6 +109,40 @@ def test_sampled_poses_equal_the_reference(rng):
     _assert_same_samples(rs.sample_paths(per_word, paths), ref.sample_paths(per_word, paths))
     assert checked > 5_000
     assert rs.sample_paths((0.0, 0.0, 0.0), []) == []
+
+
+def test_goal_shots_coarse_poses_are_every_strideth_row_of_the_full_sampling(rng):
+    """The coarse check of a goal shot samples its rows alone: the very floats of the full
+    sampling's rows 0, s, 2s, ... (its last row, the exact end, included when on the stride)."""
+    starts, goals = planner_pairs(rng, 300)
+    # a noise segment inside and one at the end, which moves only the exact end
+    noise = rs.RSPath(
+        "LSRS",
+        (
+            rs.Segment("L", 2.0),
+            rs.Segment("S", 1e-12),
+            rs.Segment("R", -1.3),
+            rs.Segment("S", 1e-12),
+        ),
+        RADIUS_M,
+    )
+    checked = 0
+    for i, (s, g) in enumerate(zip(starts, goals, strict=True)):
+        spacing = (0.1, 0.05, 0.37)[i % 3]
+        for path in [
+            *rs.all_paths(s, g, RADIUS_M)[:4],
+            *rs.dubins_all_paths(s, g, RADIUS_M)[:1],
+            noise,
+        ]:
+            full = rs.sample_path(s, path, spacing).poses
+            for stride in (1, 2, 5, 7):
+                np.testing.assert_array_equal(
+                    _core.sample_path_every(s, path, spacing, stride), full[::stride]
+                )
+                checked += 1
+    assert checked > 5_000
+    with pytest.raises(ValueError, match=r"^stride must be >= 1, got 0"):
+        _core.sample_path_every(starts[0], noise, 0.1, 0)
 
 
 # ------------------------------------------------------------------------- malformed input

@@ -1,5 +1,6 @@
 // parkzero._core's planning part: node expansion (expand_motions), goal shots
-// (GoalConnectorCore) and the Hybrid A* search (hybrid_astar_search), bound for
+// (GoalConnectorCore, and their coarse sampling: sample_path_every) and the Hybrid A* search
+// (hybrid_astar_search), bound for
 // parkzero.planning (motions.py, connection.py and hybrid_astar.py are their facades; _core.pyi
 // types them). Input is checked here, once per call, with errors naming the argument.
 
@@ -19,12 +20,14 @@
 #include "collision.hpp"
 #include "expansion.hpp"
 #include "hybrid_astar.hpp"
+#include "sampling.hpp"
 
 namespace py = pybind11;
 namespace collision = parkzero::core::collision;
 namespace expansion = parkzero::core::expansion;
 namespace analytic = parkzero::core::analytic;
 namespace hybrid_astar = parkzero::core::hybrid_astar;
+namespace sampling = parkzero::core::sampling;
 using parkzero::core::Pose;
 
 namespace {
@@ -85,6 +88,30 @@ double positive(double v, const char* name) {
 expansion::CutRule cut_rule(bool shortens, int levels, double step_m, double min_step_m) {
     if (levels < 0) throw py::value_error("cut_levels must be >= 0, got " + std::to_string(levels));
     return {shortens, levels, positive(step_m, "step_m"), positive(min_step_m, "min_step_m")};
+}
+
+// A goal shot's coarse poses (sampling::sample_every) for one word (anything with .radius_m and
+// .segments, each with .kind and .length_m: planning.reeds_shepp.RSPath): rows 0, stride,
+// 2 stride, ... of its sampling [N, 3], which the tests set against the full sampling's.
+py::array_t<double> sample_path_every(py::handle start, py::handle path, double spacing_m,
+                                      long long stride) {
+    const Pose p = pose_of(start, "start");
+    positive(spacing_m, "max_spacing_m");
+    if (stride < 1) throw py::value_error("stride must be >= 1, got " + std::to_string(stride));
+    const double radius_m = positive(path.attr("radius_m").cast<double>(), "radius_m");
+    std::vector<sampling::Segment> segments;
+    for (py::handle seg : path.attr("segments")) {
+        const std::string kind = seg.attr("kind").cast<std::string>();
+        if (kind.size() != 1) throw py::value_error("unknown segment kind '" + kind + "'");
+        segments.push_back({kind[0], seg.attr("length_m").cast<double>()});
+    }
+    const auto every = static_cast<std::size_t>(stride);
+    const std::size_t rows = sampling::rows(segments.data(), segments.size(), radius_m, spacing_m);
+    py::array_t<double> poses({static_cast<py::ssize_t>((rows + every - 1) / every),
+                               py::ssize_t{3}});
+    sampling::sample_every(p, segments.data(), segments.size(), radius_m, spacing_m, every,
+                           poses.mutable_data());
+    return poses;
 }
 
 // motions.expand: (actions, driven, poses [M, K, 3], num_poses, counts).
@@ -307,6 +334,8 @@ void bind_planning(py::module_& m) {
         phases[p] = py::str(hybrid_astar::kPhaseNames[p]);
     }
     m.attr("HYBRID_ASTAR_PHASES") = phases;
+    m.def("sample_path_every", &sample_path_every, py::arg("start"), py::arg("path"),
+          py::arg("max_spacing_m"), py::arg("stride"));
     m.def("expand_motions", &expand_motions, py::arg("world"), py::arg("start"),
           py::arg("samples"), py::arg("curvature_per_m"), py::arg("distance_m"),
           py::arg("shortens"), py::arg("cut_levels"), py::arg("step_m"), py::arg("min_step_m"));

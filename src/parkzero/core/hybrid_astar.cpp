@@ -158,10 +158,13 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
         if (tree.closed[node]) return false;
         return cell.find(tree.key[node]) == node;
     };
-    auto rs_m = [&](std::int64_t node) {
+    // The node's h: the larger of its grid term and its Reeds–Shepp length; the length is solved
+    // only until it is known to be no longer than the grid term (reeds_shepp.hpp), which is then h.
+    auto full_h_m = [&](std::int64_t node) {
         const Pose p{tree.pose[3 * node], tree.pose[3 * node + 1], tree.pose[3 * node + 2]};
-        return s.forward ? reeds_shepp::shortest_length(p, target, s.connector.radius_m)
-                         : reeds_shepp::shortest_length(target, p, s.connector.radius_m);
+        const double grid_m = tree.h_m[node], r = s.connector.radius_m;
+        return std::max(grid_m, s.forward ? reeds_shepp::shortest_length(p, target, r, grid_m)
+                                          : reeds_shepp::shortest_length(target, p, r, grid_m));
     };
     std::vector<double> samples(a * k * 3), g_child, h_child, f_child;
     std::vector<std::int64_t> keys, pending, accept;
@@ -202,7 +205,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
             }
             for (const Entry& e : held) heap.push(e);
             for (std::int64_t id : pending) {
-                const double h_new = std::max(tree.h_m[id], rs_m(id));
+                const double h_new = full_h_m(id);
                 tree.h_m[id] = h_new;
                 tree.h_done[id] = 1;
                 const double fn = tree.g[id] + h_new * s.h_scale;

@@ -248,7 +248,7 @@ std::vector<Word> all_words(const Pose& start, const Pose& goal, double radius_m
     return words;
 }
 
-double shortest_length(const Pose& start, const Pose& goal, double radius_m) {
+double shortest_length(const Pose& start, const Pose& goal, double radius_m, double enough) {
     const Transforms tf = transforms(normalise(start, goal, radius_m));
     double best = std::numeric_limits<double>::infinity();
     for (const Family& fam : kFamilies) {
@@ -259,6 +259,8 @@ double shortest_length(const Pose& start, const Pose& goal, double radius_m) {
                 best = std::min(best, fam.driven(sol));
             }
         }
+        // the final minimum is <= best, and x * radius_m rounds monotonically
+        if (best * radius_m <= enough) break;
     }
     return best * radius_m;
 }

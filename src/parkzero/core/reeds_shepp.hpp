@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "paths.hpp"
@@ -20,6 +21,10 @@ std::vector<Word> all_words(const Pose& start, const Pose& goal, double radius_m
 // The shortest driven length (m). Each family's length is summed as the planners' heuristic
 // has always summed it (e.g. |t| + 2|u| + |v| for CCCC), which can differ from the word's
 // segment-order sum in the last bit: the heuristic's values, and so the search, stay as they were.
-double shortest_length(const Pose& start, const Pose& goal, double radius_m);
+// With `enough`: once a family's best so far is no longer than enough, that length (<= enough)
+// instead, the remaining families unsolved. The shortest is no longer still, so a caller that
+// takes max(h, length) with h >= enough gets h either way.
+double shortest_length(const Pose& start, const Pose& goal, double radius_m,
+                       double enough = -std::numeric_limits<double>::infinity());
 
 }  // namespace parkzero::core::reeds_shepp
