@@ -1,5 +1,6 @@
 #include "collision.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -11,6 +12,34 @@ namespace {
 // The obstacle boxes are culled against the footprint's box grown by this much, so that rounding
 // in the box never culls an obstacle the exact test would find touching.
 constexpr double kCullPadM = 1e-9;
+
+// 2.3 skips a point whose Lipschitz bound from the circles is above -tol by this much: the bound
+// and the point's own test differ by the rounding of node values and placed points (~1e-14 m).
+constexpr double kLipschitzPadM = 1e-9;
+
+// The prefilter's and the clearance bound's loops, built twice where GCC can pick at load time:
+// for AVX2 machines (rint and floor become one instruction each, roundsd) and for any x86-64.
+// Both round alike (IEEE operations, no contraction: setup.py), so the verdicts are the same.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define PARKZERO_HOT_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define PARKZERO_HOT_CLONES
+#endif
+
+// Per-thread buffers of a query, reused across queries (a search makes thousands, each of a few
+// hundred poses): the open poses' indices, stage 2.2's bounds [open, k], the motions' cuts, and
+// the verdicts first_hits reads.
+struct Scratch {
+    std::vector<std::size_t> idx;
+    std::vector<double> centre_lower;
+    std::vector<std::ptrdiff_t> cut;
+    std::vector<std::size_t> motion;
+    std::vector<std::int8_t> verdict;
+};
+Scratch& scratch() {
+    thread_local Scratch buffers;
+    return buffers;
+}
 
 // The yaws' cosines and sines, once per query.
 struct Trig {
@@ -27,13 +56,25 @@ struct Trig {
 // outside or hitting pose (prefix), or -1 once it has one (no prefix: the whole motion collides).
 class Skip {
 public:
-    Skip(std::size_t n, std::size_t per_motion, bool prefix, std::int8_t* verdict)
-        : per_motion_(per_motion), prefix_(prefix), verdict_(verdict),
-          cut_(per_motion ? n / per_motion : 0, static_cast<std::ptrdiff_t>(n)) {}
+    Skip(std::size_t n, std::size_t per_motion, bool prefix, std::int8_t* verdict,
+         std::vector<std::ptrdiff_t>& cut, std::vector<std::size_t>& motion)
+        : per_motion_(per_motion), prefix_(prefix), verdict_(verdict), cut_(cut),
+          motion_(motion) {
+        cut_.assign(per_motion ? n / per_motion : 0, static_cast<std::ptrdiff_t>(n));
+        // i / per_motion for every pose, counted up (a division per test is dearer)
+        motion_.resize(per_motion ? n : 0);
+        for (std::size_t i = 0, m = 0, left = per_motion; i < motion_.size(); ++i) {
+            motion_[i] = m;
+            if (--left == 0) {
+                ++m;
+                left = per_motion;
+            }
+        }
+    }
 
     void record_hit(std::size_t i) {
         if (per_motion_ == 0) return;
-        std::ptrdiff_t& cut = cut_[i / per_motion_];
+        std::ptrdiff_t& cut = cut_[motion_[i]];
         if (prefix_) {
             if (static_cast<std::ptrdiff_t>(i) < cut) cut = static_cast<std::ptrdiff_t>(i);
         } else {
@@ -41,19 +82,24 @@ public:
         }
     }
 
+    // Whether pose i's motion leaves it in play (survivors' test, less the verdict's).
+    bool alive(std::size_t i) const {
+        if (per_motion_ == 0) return true;
+        const std::ptrdiff_t cut = cut_[motion_[i]];
+        return prefix_ ? static_cast<std::ptrdiff_t>(i) < cut : cut >= 0;
+    }
+
     // The open poses of a stage (idx [n], in order) that stay in play, compacted in place; the
-    // others become kSkipped. Run after every hit of the stage is recorded.
-    std::size_t survivors(std::size_t* idx, std::size_t n) const {
+    // others become kSkipped. Run after every hit of the stage is recorded. rows [n, width]
+    // (if given) are compacted along with idx.
+    std::size_t survivors(std::size_t* idx, std::size_t n, double* rows = nullptr,
+                          std::size_t width = 0) const {
         std::size_t out = 0;
         for (std::size_t j = 0; j < n; ++j) {
             const std::size_t i = idx[j];
             if (verdict_[i] != kUndecided) continue;
-            bool alive = true;
-            if (per_motion_) {
-                const std::ptrdiff_t cut = cut_[i / per_motion_];
-                alive = prefix_ ? static_cast<std::ptrdiff_t>(i) < cut : cut >= 0;
-            }
-            if (alive) {
+            if (alive(i)) {
+                if (rows && out != j) std::copy_n(rows + j * width, width, rows + out * width);
                 idx[out++] = i;
             } else {
                 verdict_[i] = kSkipped;
@@ -66,7 +112,8 @@ private:
     std::size_t per_motion_;
     bool prefix_;
     std::int8_t* verdict_;
-    std::vector<std::ptrdiff_t> cut_;
+    std::vector<std::ptrdiff_t>& cut_;
+    std::vector<std::size_t>& motion_;  // [n] each pose's motion
 };
 
 Counts count(const std::int8_t* verdict, std::size_t n) {
@@ -85,13 +132,16 @@ Counts count(const std::int8_t* verdict, std::size_t n) {
 
 }  // namespace
 
-void World::stages(const double* poses, std::size_t n, const double* cs, const double* sn,
-                   std::size_t per_motion, bool prefix, std::int8_t* verdict) const {
+PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const double* cs,
+                                       const double* sn, std::size_t per_motion, bool prefix,
+                                       std::int8_t* verdict) const {
     const distance_field::Field& field = field_;
     const Footprint& fp = fp_;
     const double tol = tol_;
-    Skip skip(n, per_motion, prefix, verdict);
-    std::vector<std::size_t> idx(n);
+    Scratch& buffers = scratch();
+    Skip skip(n, per_motion, prefix, verdict, buffers.cut, buffers.motion);
+    std::vector<std::size_t>& idx = buffers.idx;
+    idx.resize(n);
 
     // 1) bounds, from the footprint's axis-aligned box: the footprint and the bounds are convex,
     //    so it is inside iff its corners are, i.e. iff this box is (equal up to rounding).
@@ -113,12 +163,15 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
     const double free_one = fp.bounding_radius + tol, neg_tol = -tol;
     for (std::size_t j = 0; j < open; ++j) {
         const std::size_t i = idx[j];
-        double value, gap;
-        field.nearest(poses[3 * i] + fp.centre_offset * cs[i],
-                      poses[3 * i + 1] + fp.centre_offset * sn[i], value, gap);
-        if (value - gap > free_one) {
+        double squared;
+        const double value = field.nearest_node(poses[3 * i] + fp.centre_offset * cs[i],
+                                                poses[3 * i + 1] + fp.centre_offset * sn[i],
+                                                squared);
+        // the gap only where it can decide (distance_field.hpp: value <= free_one is never free,
+        // value >= -tol never a hit)
+        if (value > free_one && value - field.gap_of(squared) > free_one) {
             verdict[i] = kFree;
-        } else if (value + gap < neg_tol) {
+        } else if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
             verdict[i] = kHit;
             skip.record_hit(i);
         }
@@ -126,20 +179,27 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
     open = skip.survivors(idx.data(), open);
 
     // 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
-    //      radius; hit if a centre is certainly inside an obstacle.
+    //      radius; hit if a centre is certainly inside an obstacle. Each circle's lower bound
+    //      value - gap of f at its centre is kept, per pose, for 2.3.
     const double free_k = fp.circle_radius + tol;
+    const std::size_t num_circles = fp.circle_offsets.size();
+    std::vector<double>& centre_lower = buffers.centre_lower;
+    centre_lower.resize(open * num_circles);
     for (std::size_t j = 0; j < open; ++j) {
         const std::size_t i = idx[j];
         const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
         bool all_free = true, any_hit = false;
-        for (const double off : fp.circle_offsets) {
+        double* lower = &centre_lower[j * num_circles];
+        for (std::size_t q = 0; q < num_circles; ++q) {
+            const double off = fp.circle_offsets[q];
             double value, gap;
             field.nearest(x + c * off, y + s * off, value, gap);
             if (value + gap < neg_tol) {
                 any_hit = true;  // then not every circle is clear either
                 break;
             }
-            if (!(value - gap > free_k)) all_free = false;
+            lower[q] = value - gap;
+            if (!(lower[q] > free_k)) all_free = false;
         }
         if (any_hit) {
             verdict[i] = kHit;
@@ -148,11 +208,21 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
             verdict[i] = kFree;
         }
     }
-    open = skip.survivors(idx.data(), open);
+    // 2.3 reads the bounds of the poses still open (each went through the whole circle loop),
+    // compacted along with them.
+    open = skip.survivors(idx.data(), open, centre_lower.data(), num_circles);
 
     // 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly inside
     //      means the areas overlap): the corners, then points along the edges, which catch thin
     //      walls and curbs crossing the car that no axis point or corner is in.
+    //      A point is looked up only when the circles' bounds leave it possible: f is
+    //      1-Lipschitz, so at a point p, value + gap >= f(p) >= (value_q - gap_q) - |p - c_q|
+    //      for every circle centre c_q (distance_field.hpp), taken at p's nearest centre; where
+    //      that is above -tol by kLipschitzPadM (far more than the rounding of the nodes' values
+    //      and of the placed points), p's own test cannot find it inside: the verdict is the same.
+    const NearestCircle* near_circle = near_circle_.data();
+    const double skip_above = neg_tol + kLipschitzPadM;
+    std::size_t first_point = 0;  // corners first, then the edge points, in near_circle_
     for (const std::vector<double>* points : {&fp.corners, &fp.edge_points}) {
         if (open == 0) break;
         const std::size_t num_points = points->size() / 2;
@@ -160,23 +230,27 @@ void World::stages(const double* poses, std::size_t n, const double* cs, const d
         for (std::size_t j = 0; j < open; ++j) {
             const std::size_t i = idx[j];
             const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
+            const double* lower = &centre_lower[j * num_circles];
             for (std::size_t p = 0; p < num_points; ++p) {
+                const NearestCircle& near = near_circle[first_point + p];
+                if (lower[near.circle] - near.distance > skip_above) continue;
                 const double lx = pts[2 * p], ly = pts[2 * p + 1];
                 // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
                 double px = x + c * lx;
                 px = px - s * ly;
                 double py = y + s * lx;
                 py = py + c * ly;
-                double value, gap;
-                field.nearest(px, py, value, gap);
-                if (value + gap < neg_tol) {
+                double squared;
+                const double value = field.nearest_node(px, py, squared);
+                if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
                     verdict[i] = kHit;
                     skip.record_hit(i);
                     break;
                 }
             }
         }
-        open = skip.survivors(idx.data(), open);
+        open = skip.survivors(idx.data(), open, centre_lower.data(), num_circles);
+        first_point += num_points;
     }
     // what is still open stays kUndecided
 }
@@ -199,6 +273,19 @@ World::World(distance_field::Field field, Bounds bounds, Footprint footprint, do
         throw std::invalid_argument("corners and edge points are [P, 2]");
     }
     field_.inv_resolution = 1.0 / field_.resolution;
+    // |p - c_q| in the body frame, where placing the footprint at a pose keeps it (a rotation
+    // and a shift, up to rounding that kLipschitzPadM covers).
+    for (const std::vector<double>* points : {&fp_.corners, &fp_.edge_points}) {
+        for (std::size_t p = 0; p < points->size() / 2; ++p) {
+            NearestCircle near{0, std::numeric_limits<double>::infinity()};
+            for (std::size_t q = 0; q < fp_.circle_offsets.size(); ++q) {
+                const double d =
+                    std::hypot((*points)[2 * p] - fp_.circle_offsets[q], (*points)[2 * p + 1]);
+                if (d < near.distance) near = {q, d};
+            }
+            near_circle_.push_back(near);
+        }
+    }
 }
 
 bool World::inside_bounds(double x, double y, double c, double s) const {
@@ -232,7 +319,8 @@ Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_moti
 
 Counts World::collides(const double* poses, std::size_t n, bool* out) const {
     const Trig t(poses, n);
-    std::vector<std::int8_t> verdict(n);
+    std::vector<std::int8_t>& verdict = scratch().verdict;
+    verdict.resize(n);
     stages(poses, n, t.c.data(), t.s.data(), 0, false, verdict.data());
     Counts counts = count(verdict.data(), n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -250,14 +338,20 @@ Counts World::collides(const double* poses, std::size_t n, bool* out) const {
 
 Counts World::first_hits(const double* poses, std::size_t m, std::size_t k, bool prefix,
                          std::int64_t* first) const {
+    const Trig t(poses, m * k);
+    return first_hits(poses, t.c.data(), t.s.data(), m, k, prefix, first);
+}
+
+Counts World::first_hits(const double* poses, const double* cs, const double* sn, std::size_t m,
+                         std::size_t k, bool prefix, std::int64_t* first) const {
     if (k == 0) {
         for (std::size_t j = 0; j < m; ++j) first[j] = 0;
         return {};
     }
     const std::size_t n = m * k;
-    const Trig t(poses, n);
-    std::vector<std::int8_t> verdict(n);
-    stages(poses, n, t.c.data(), t.s.data(), k, prefix, verdict.data());
+    std::vector<std::int8_t>& verdict = scratch().verdict;
+    verdict.resize(n);
+    stages(poses, n, cs, sn, k, prefix, verdict.data());
     Counts counts = count(verdict.data(), n);
     for (std::size_t j = 0; j < m; ++j) {
         const std::int8_t* v = verdict.data() + j * k;
@@ -278,7 +372,7 @@ Counts World::first_hits(const double* poses, std::size_t m, std::size_t k, bool
             if (hit != known) continue;  // found: the rest are never tested
             ++tested;
             const std::size_t p = j * k + i;
-            if (meets_obstacle(poses[3 * p], poses[3 * p + 1], t.c[p], t.s[p])) hit = i;
+            if (meets_obstacle(poses[3 * p], poses[3 * p + 1], cs[p], sn[p])) hit = i;
         }
         counts.exact += tested;
         counts.skipped += open - tested;
@@ -298,20 +392,32 @@ void World::collides_exact(const double* poses, std::size_t n, bool* out) const 
 void World::clearance_lower_bound(const double* poses, std::size_t n, double slack,
                                   double* out) const {
     const Trig t(poses, n);
+    clearance_lower_bound(poses, t.c.data(), t.s.data(), n, slack, out);
+}
+
+PARKZERO_HOT_CLONES void World::clearance_lower_bound(const double* poses, const double* cs,
+                                                      const double* sn, std::size_t n,
+                                                      double slack, double* out,
+                                                      double enough) const {
     for (std::size_t i = 0; i < n; ++i) {
-        const double x = poses[3 * i], y = poses[3 * i + 1], c = t.c[i], s = t.s[i];
+        const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
+        double value, gap;
+        // the one circle about the footprint centre holding the whole footprint
+        field_.nearest(x + fp_.centre_offset * c, y + fp_.centre_offset * s, value, gap);
+        const double one = value - gap - fp_.bounding_radius;
+        // max(circles, one) - slack >= one - slack (rounding is monotonic): enough already
+        if (one - slack >= enough) {
+            out[i] = one - slack;
+            continue;
+        }
         // every footprint point lies in one of the k circles: min over them of f(g) - |c - g|
         double lower = std::numeric_limits<double>::infinity();
-        double value, gap;
         for (const double off : fp_.circle_offsets) {
             field_.nearest(x + c * off, y + s * off, value, gap);
             const double b = value - gap;
             if (b < lower) lower = b;
         }
         double bound = lower - fp_.circle_radius;
-        // the one circle about the footprint centre holding the whole footprint
-        field_.nearest(x + fp_.centre_offset * c, y + fp_.centre_offset * s, value, gap);
-        const double one = value - gap - fp_.bounding_radius;
         if (one > bound) bound = one;
         bound = bound - slack;
         out[i] = bound > 0.0 ? bound : 0.0;

@@ -6,7 +6,8 @@
 //   2) distance-field prefilter (conservative both ways, decides only with `tol` to spare):
 //      2.1) one circle holding the footprint is certainly clear, or its centre certainly inside;
 //      2.2) k circles covering the footprint are all certainly clear, or a centre certainly inside;
-//      2.3) a corner, then a point along an edge, is certainly inside an obstacle;
+//      2.3) a corner, then a point along an edge, is certainly inside an obstacle (looked up
+//           only where 2.2's circle bounds leave that possible: the same verdict);
 //   3) the exact test (collision_polygon.hpp) against the obstacles whose box meets the
 //      footprint's (a coarse grid of the boxes finds them), for the poses neither stage decided.
 // Stages 1-2 and the clearance bound are tests/collision/oracles.py's numpy reference operation
@@ -17,6 +18,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "collision_polygon.hpp"
@@ -70,6 +72,10 @@ public:
     // first known hit, and stops at its first hit.
     Counts first_hits(const double* poses, std::size_t m, std::size_t k, bool prefix,
                       std::int64_t* first) const;
+    // The same with the yaws' cosines cs [m * k] and sines sn [m * k] given (std::cos and
+    // std::sin of the poses' yaws, which a caller that already has them need not recompute).
+    Counts first_hits(const double* poses, const double* cs, const double* sn, std::size_t m,
+                      std::size_t k, bool prefix, std::int64_t* first) const;
 
     // Stage 1 and stage 3 alone, for every pose [n, 3]: the exact answer without the prefilter
     // (what the tests set against fcl).
@@ -79,6 +85,14 @@ public:
     // better of the k circles' and the one circle's field bound, less `slack`.
     void clearance_lower_bound(const double* poses, std::size_t n, double slack,
                                double* out) const;
+    // The same with the yaws' cosines cs [n] and sines sn [n] given, as first_hits takes them.
+    // A pose whose one-circle bound (less slack) already reaches `enough` (> 0) gets that
+    // instead: the k circles could only raise it, and a caller that passes `enough` only needs
+    // to know that the bound reaches it (the safety rate is 0 from its threshold on), so their
+    // lookups go.
+    void clearance_lower_bound(const double* poses, const double* cs, const double* sn,
+                               std::size_t n, double slack, double* out,
+                               double enough = std::numeric_limits<double>::infinity()) const;
 
     const distance_field::Field& field() const { return field_; }
 
@@ -97,6 +111,12 @@ private:
     Footprint fp_;
     double tol_;
     PolygonIndex obstacles_;
+    // Per outline point (corners, then edge points): its nearest circle centre (2.3).
+    struct NearestCircle {
+        std::size_t circle;
+        double distance;
+    };
+    std::vector<NearestCircle> near_circle_;
 };
 
 }  // namespace parkzero::core::collision
