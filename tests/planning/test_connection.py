@@ -7,11 +7,12 @@ import math
 import numpy as np
 import pytest
 from connection_reference import GoalConnectorReference
+from costs_reference import path_cost
 
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Connector, Direction
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector
-from parkzero.planning.costs import CostWeights, path_cost
+from parkzero.planning.costs import CostWeights
 from parkzero.planning.reeds_shepp import all_words, sample_path, word_path
 from parkzero.scenario.generator import generate
 

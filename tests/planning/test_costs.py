@@ -2,8 +2,9 @@ import math
 
 import numpy as np
 import pytest
+from costs_reference import path_cost
 
-from parkzero.planning.costs import CostWeights, motion_cost, path_cost
+from parkzero.planning.costs import CostWeights, motion_cost
 from parkzero.vehicle import VehicleParams, advance, arc_samples
 
 FAR = lambda poses: np.full(len(poses), 10.0)  # noqa: E731 - clearance far above the threshold

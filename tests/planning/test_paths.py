@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
+from costs_reference import path_cost
 
 from parkzero.collision import CollisionWorld
-from parkzero.planning.costs import CostWeights, path_cost
+from parkzero.planning.costs import CostWeights
 from parkzero.planning.paths import cost_of, gears_from_geometry
 from parkzero.scenario.generator import generate
 from parkzero.vehicle import arc_samples

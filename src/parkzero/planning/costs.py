@@ -1,14 +1,13 @@
 """Path cost C_path (the paper's eq. (2)): efficiency + comfort + safety, lower is better.
 
 Both planners accumulate the same per-motion terms while searching (`motion_cost`) and report
-`path_cost` of the final path, computed from its poses alone, so their reported costs are the same
-quantity whatever produced the path.
+the C_path of the final path computed from its poses alone (`paths.cost_of`, the compiled core's
+path_cost), so their reported costs are the same quantity whatever produced the path.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -118,7 +117,7 @@ def driven_mean(values_nk: np.ndarray, driven: np.ndarray) -> np.ndarray:
     """Mean [N] of per-pose values [N, K] over the driven part of each motion, each pose weighted
     by the piece of motion it ends: whole pieces for the first floor(driven) poses, the remaining
     fraction for the cut end after them. A whole step (driven = K) gets exactly `mean`, so whole
-    motions cost what they always have, and a cut motion's safety is what `path_cost` charges."""
+    motions cost what they always have, and a cut motion's safety is what `paths.cost_of` charges."""
     v = np.asarray(values_nk, dtype=float)
     d = np.asarray(driven, dtype=float)
     k = v.shape[-1]
@@ -126,52 +125,3 @@ def driven_mean(values_nk: np.ndarray, driven: np.ndarray) -> np.ndarray:
     weight = np.clip(d[:, None] - pos, 0.0, 1.0)  # 1, .., 1, fraction, 0, ..
     partial = (weight * v).sum(axis=-1) / np.maximum(d, 1e-12)
     return np.where(d >= k, v.mean(axis=-1), partial)
-
-
-def path_steering(path: np.ndarray, wheelbase_m: float) -> np.ndarray:
-    """Front-wheel angle [K-1] of each step of a path [K, >=3], from its heading change per metre."""
-    p = np.asarray(path, dtype=float)
-    step = np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1]))
-    dyaw = np.angle(np.exp(1j * np.diff(p[:, 2])))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        curvature = np.where(step > 1e-9, dyaw / np.maximum(step, 1e-12), 0.0)
-    if p.shape[1] > 3:
-        # A reversing car turns the other way for the same wheel angle.
-        curvature = curvature * np.where(p[1:, 3] < 0, -1.0, 1.0)
-    return np.arctan(curvature * wheelbase_m)
-
-
-def path_cost(
-    path: np.ndarray,
-    clearance_fn: Callable[[np.ndarray], np.ndarray],
-    wheelbase_m: float,
-    weights: CostWeights,
-) -> CostBreakdown:
-    """C_path of a path [K, 4] = (x_m, y_m, yaw_rad, gear) in driving order, from its poses alone.
-
-    The gear of pose k is the gear of the step arriving at it (pose 0 takes step 1's gear).
-    """
-    p = np.asarray(path, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 4:
-        raise ValueError(f"path must be [K, 4] (x, y, yaw, gear), got shape {p.shape}")
-    if len(p) < 2:
-        return CostBreakdown(0.0, 0.0, 0.0, 0.0, 0.0, 0, 0.0)
-    step = np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1]))
-    gear = p[1:, 3]
-    reverse = gear < 0
-    length = float(step.sum())
-    reverse_length = float(step[reverse].sum())
-    efficiency = (
-        weights.forward_per_m * (length - reverse_length) + weights.reverse_per_m * reverse_length
-    )
-    gear_changes = int(np.count_nonzero(np.diff(gear) != 0))
-    steer = path_steering(p, wheelbase_m)
-    # The car starts with straight wheels, as the planners' roots do.
-    steer_steps = np.abs(np.diff(np.concatenate([[0.0], steer])))
-    steer_change = float(steer_steps[steer_steps > STEER_CHANGE_EPS_RAD].sum())
-    comfort = weights.gear_change * gear_changes + weights.steer_change_per_rad * steer_change
-    clearance = np.asarray(clearance_fn(p[1:, :3]), dtype=float)
-    safety = float((safety_rate(clearance, weights) * step).sum())
-    return CostBreakdown(
-        efficiency, comfort, safety, length, reverse_length, gear_changes, steer_change
-    )

@@ -163,7 +163,7 @@ class Primitives:
         drive_dist = dist if forward else -dist
         a = len(steer)
         local = arc_samples(np.zeros((a, 3)), kappa, dist, config.sample_spacing_m)
-        # Row 0: the root. Searching forward the car starts with straight wheels (as path_cost
+        # Row 0: the root. Searching forward the car starts with straight wheels (as cost_of
         # assumes); from the goal the root's wheels are whatever the last motion used: no change.
         prev_gear = np.concatenate([[0], drive_gear]).astype(float)
         prev_steer = np.concatenate([[0.0], steer])
