@@ -130,9 +130,11 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
         accumulate_hits(world, poses.data(), n, first, counts);
         if (first < static_cast<std::int64_t>(n)) continue;
         // Safety: each pose after the start charges the step arriving at it; from the goal the
-        // last pose is the node, which the tree already charged.
+        // last pose is the node, which the tree already charged. A clearance at or above the
+        // safety threshold rates 0 whatever its value, so the bound may stop once it proves that.
         clear.assign(n - 1, 0.0);
-        world.clearance_lower_bound(&poses[3], n - 1, c.slack_m, clear.data());
+        world.clearance_lower_bound(&poses[3], n - 1, c.slack_m, clear.data(),
+                                    c.weights.safety.threshold_m);
         const std::size_t charged = c.forward ? n - 1 : (n >= 2 ? n - 2 : 0);
         rate.assign(charged, 0.0);
         for (std::size_t q = 0; q < charged; ++q) {

@@ -389,10 +389,10 @@ void World::collides_exact(const double* poses, std::size_t n, bool* out) const 
     }
 }
 
-void World::clearance_lower_bound(const double* poses, std::size_t n, double slack,
-                                  double* out) const {
+void World::clearance_lower_bound(const double* poses, std::size_t n, double slack, double* out,
+                                  double enough) const {
     const Trig t(poses, n);
-    clearance_lower_bound(poses, t.c.data(), t.s.data(), n, slack, out);
+    clearance_lower_bound(poses, t.c.data(), t.s.data(), n, slack, out, enough);
 }
 
 PARKZERO_HOT_CLONES void World::clearance_lower_bound(const double* poses, const double* cs,

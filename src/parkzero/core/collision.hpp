@@ -82,9 +82,9 @@ public:
     void collides_exact(const double* poses, std::size_t n, bool* out) const;
 
     // A lower bound (m, >= 0) of the footprint's distance to the obstacles and bound walls: the
-    // better of the k circles' and the one circle's field bound, less `slack`.
-    void clearance_lower_bound(const double* poses, std::size_t n, double slack,
-                               double* out) const;
+    // better of the k circles' and the one circle's field bound, less `slack`. `enough` as below.
+    void clearance_lower_bound(const double* poses, std::size_t n, double slack, double* out,
+                               double enough = std::numeric_limits<double>::infinity()) const;
     // The same with the yaws' cosines cs [n] and sines sn [n] given, as first_hits takes them.
     // A pose whose one-circle bound (less slack) already reaches `enough` (> 0) gets that
     // instead: the k circles could only raise it, and a caller that passes `enough` only needs
