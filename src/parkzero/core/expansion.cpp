@@ -38,16 +38,22 @@ double numpy_sum(const double* a, std::size_t n) {
     return numpy_sum(a, n2) + numpy_sum(a + n2, n - n2);
 }
 
-void advance(const double* pose, double kappa, double d, double* out) {
+Arc arc(double kappa, double d) {
     const double dyaw = d * kappa;
-    const double yaw_new = pose[2] + dyaw;
     const double half = 0.5 * dyaw;
-    const double chord =
-        std::fabs(kappa) < kStraightCurvature ? d : 2.0 * std::sin(half) / kappa;
-    const double mid = pose[2] + half;
-    out[0] = pose[0] + chord * std::cos(mid);
-    out[1] = pose[1] + chord * std::sin(mid);
+    return {dyaw, half, std::fabs(kappa) < kStraightCurvature ? d : 2.0 * std::sin(half) / kappa};
+}
+
+void advance(const double* pose, const Arc& step, double* out) {
+    const double yaw_new = pose[2] + step.dyaw;
+    const double mid = pose[2] + step.half;
+    out[0] = pose[0] + step.chord * std::cos(mid);
+    out[1] = pose[1] + step.chord * std::sin(mid);
     out[2] = wrap_angle(yaw_new);
+}
+
+void advance(const double* pose, double kappa, double d, double* out) {
+    advance(pose, arc(kappa, d), out);
 }
 
 void move_samples(const double* local, std::size_t n, const double* pose, double* out) {

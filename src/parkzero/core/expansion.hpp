@@ -25,6 +25,15 @@ double numpy_sum(const double* a, std::size_t n);
 // parkzero.vehicle.advance for one pose: signed distance d along an arc of curvature kappa.
 void advance(const double* pose, double kappa, double d, double* out);
 
+// The part of advance that depends on the arc (kappa, d) alone, not on the pose: a search that
+// drives the same arcs from many poses works it out once per arc (the chord costs a sine).
+struct Arc {
+    double dyaw, half, chord;
+};
+Arc arc(double kappa, double d);
+// advance along an arc from arc(kappa, d): the same operations, so the same bits.
+void advance(const double* pose, const Arc& step, double* out);
+
 // Body-frame samples local [n, 3] placed at pose (x, y, yaw), as planning/hybrid_astar's _move.
 void move_samples(const double* local, std::size_t n, const double* pose, double* out);
 

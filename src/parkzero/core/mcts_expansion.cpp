@@ -18,6 +18,15 @@ Expander::Expander(ExpansionSettings settings, const double* root_pose)
     for (double d : s_.distance_m) longest = std::max(longest, std::fabs(d));
     // vehicle.arc_samples: K = ceil(max|d| / spacing) equal pieces, at least one.
     k_ = static_cast<std::size_t>(std::max(1.0, std::ceil(longest / s_.spacing_m - 1e-9)));
+    // Every leaf drives the same arcs: their pose-free part once, here.
+    const double kd = static_cast<double>(k_);
+    arcs_.resize(a * k_);
+    for (std::size_t i = 0; i < a; ++i) {
+        for (std::size_t j = 0; j < k_; ++j) {
+            const double fraction = static_cast<double>(j + 1) / kd;
+            arcs_[i * k_ + j] = expansion::arc(s_.curvature_per_m[i], s_.distance_m[i] * fraction);
+        }
+    }
     held_.insert(hybrid_astar::cell_key(s_.cells, root_pose, 0.0, false));
 }
 
@@ -27,13 +36,7 @@ bool Expander::expand(Tree& tree, const collision::World& world, std::int32_t le
     const double* pose = &tree.pose[3 * static_cast<std::size_t>(leaf)];
     samples_.resize(a * k * 3);
     const double kd = static_cast<double>(k);
-    for (std::size_t i = 0; i < a; ++i) {
-        for (std::size_t j = 0; j < k; ++j) {
-            const double fraction = static_cast<double>(j + 1) / kd;
-            expansion::advance(pose, s_.curvature_per_m[i], s_.distance_m[i] * fraction,
-                               &samples_[(i * k + j) * 3]);
-        }
-    }
+    for (std::size_t q = 0; q < a * k; ++q) expansion::advance(pose, arcs_[q], &samples_[q * 3]);
     expansion::expand(world, pose, samples_.data(), a, k, s_.curvature_per_m.data(),
                       s_.distance_m.data(), s_.cut, motions_, counts);
     // A motion into a cell the tree already holds is trimmed; the first to reach a cell keeps it.

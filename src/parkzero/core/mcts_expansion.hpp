@@ -52,6 +52,7 @@ public:
 private:
     ExpansionSettings s_;
     std::size_t k_ = 1;                    // samples of a whole step
+    std::vector<expansion::Arc> arcs_;     // [A, K]: each action's arc to its j-th sample
     std::unordered_set<std::int64_t> held_;  // cells the tree holds
     // Scratch, reused from leaf to leaf.
     std::vector<double> samples_, clearance_;
