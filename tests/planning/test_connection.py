@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 from connection_reference import GoalConnectorReference
-from costs_reference import path_cost
 
+from costs_reference import path_cost
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import ActionSet, Connector, Direction
 from parkzero.planning.connection import ROOT_ACTION, GoalConnector

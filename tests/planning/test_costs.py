@@ -2,8 +2,8 @@ import math
 
 import numpy as np
 import pytest
-from costs_reference import path_cost
 
+from costs_reference import path_cost
 from parkzero.planning.costs import CostWeights, motion_cost
 from parkzero.vehicle import VehicleParams, advance, arc_samples
 

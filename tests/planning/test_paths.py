@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-from costs_reference import path_cost
 
+from costs_reference import path_cost
 from parkzero.collision import CollisionWorld
 from parkzero.planning.costs import CostWeights
 from parkzero.planning.paths import cost_of, gears_from_geometry

@@ -40,7 +40,7 @@ def join(*pieces: np.ndarray) -> np.ndarray:
 def cost_of(path: np.ndarray, world, vehicle: VehicleParams, weights: CostWeights) -> CostBreakdown:
     """C_path of a final path, with the clearance every planner uses (the distance-field bound):
     the core's path_cost (core/path_cost.cpp, which MCTS ranks its candidates by), equal to
-    the numpy oracle (tests/planning/costs_reference.py) with world.clearance_lower_bound."""
+    the numpy oracle (tests/costs_reference.py) with world.clearance_lower_bound."""
     p = np.asarray(path, dtype=float)
     if p.ndim != 2 or p.shape[1] != 4:
         raise ValueError(f"path must be [K, 4] (x, y, yaw, gear), got shape {p.shape}")

@@ -8,12 +8,11 @@ that tree with the former numpy expansion, so the two differ only in the code th
 
 from __future__ import annotations
 
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
+from costs_reference import path_cost  # tests/costs_reference.py
 from parkzero import _core
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction
@@ -27,11 +26,6 @@ from parkzero.planning.motions import expand, motion_poses
 from parkzero.planning.paths import gears_from_geometry, reverse_path
 from parkzero.scenario import Scenario
 from parkzero.vehicle import arc_samples
-
-# numpy's whole-path C_path is an oracle of tests/planning (not the product's any more), and this
-# directory's modules are imported with only this directory on the path.
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from costs_reference import path_cost  # noqa: E402
 
 _NODE_ARRAYS = ("pose", "gear", "steer_rad", "cost", "parent", "action", "driven", "status",
                 "visits", "value", "connected", "in_flight")  # fmt: skip
