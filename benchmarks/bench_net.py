@@ -31,18 +31,34 @@ from parkzero.scenario.generator import generate
 BATCHES = (1, 8, 32)
 NUM_ACTIONS = 14  # the shipped action set's
 
-# (name, features, net): the shipped net and cheaper ones over the same 32 m crop, coarser
-# cells, fewer channels, a larger stem stride, fewer blocks.
+# (name, features, net): the shipped net (NetConfig's defaults: a stride-4 stem, one downsampling
+# block) and the others measured beside it over the same 32 m crop: the stride-2 stem the earlier
+# model had (stem2), coarser cells, fewer channels, fewer blocks. Written out in full, so a change
+# of the defaults does not change what a name measures.
+_STEM2 = {"stem_stride": 2, "downsample": 2}
+_STEM4 = {"stem_stride": 4, "downsample": 1}
 CANDIDATES = (
     ("shipped", FeatureConfig(), NetConfig()),
-    ("c8", FeatureConfig(), NetConfig(channels=8)),
-    ("stem4", FeatureConfig(), NetConfig(stem_stride=4, downsample=1)),
-    ("b1", FeatureConfig(), NetConfig(blocks=1, downsample=1)),
-    ("c8-stem4", FeatureConfig(), NetConfig(channels=8, stem_stride=4, downsample=1)),
-    ("g24", FeatureConfig(grid_size=24, resolution_m=4 / 3), NetConfig(downsample=1)),
-    ("g16", FeatureConfig(grid_size=16, resolution_m=2.0), NetConfig(downsample=1)),
-    ("g16-stem1", FeatureConfig(grid_size=16, resolution_m=2.0), NetConfig(stem_stride=1)),
-    ("g16-c8", FeatureConfig(grid_size=16, resolution_m=2.0), NetConfig(channels=8, downsample=1)),
+    ("stem2", FeatureConfig(), NetConfig(**_STEM2)),
+    ("c8", FeatureConfig(), NetConfig(channels=8, **_STEM2)),
+    ("b1", FeatureConfig(), NetConfig(blocks=1, stem_stride=2, downsample=1)),
+    ("c8-stem4", FeatureConfig(), NetConfig(channels=8, **_STEM4)),
+    (
+        "g24",
+        FeatureConfig(grid_size=24, resolution_m=4 / 3),
+        NetConfig(stem_stride=2, downsample=1),
+    ),
+    ("g16", FeatureConfig(grid_size=16, resolution_m=2.0), NetConfig(stem_stride=2, downsample=1)),
+    (
+        "g16-stem1",
+        FeatureConfig(grid_size=16, resolution_m=2.0),
+        NetConfig(stem_stride=1, downsample=2),
+    ),
+    (
+        "g16-c8",
+        FeatureConfig(grid_size=16, resolution_m=2.0),
+        NetConfig(channels=8, stem_stride=2, downsample=1),
+    ),
 )
 
 

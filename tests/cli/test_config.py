@@ -137,6 +137,7 @@ def test_group_yaml_keeps_only_what_differs_from_the_dataclass_defaults():
         ("planner/mcts_paper", MCTSConfig()),
         ("net/default", NetConfig()),
         ("net/wide", NetConfig()),
+        ("net/stem2", NetConfig()),
         ("train/default", TrainConfig()),
         ("train/long", TrainConfig()),
         ("cluster/local", ClusterConfig()),

@@ -27,12 +27,15 @@ from parkzero.planning.mcts.evaluators import Evaluation, NodeBatch
 class NetConfig:
     """Network size (``net.*``)."""
 
-    # The shipped model's size (conf/net/wide.yaml: the wider net measured beside it): a small net
-    # keeps each leaf's evaluation cheap, and planning time is the metric.
+    # The shipped model's size, chosen by what a leaf costs (benchmarks/bench_net.py --candidates):
+    # a stride-4 stem and one downsampling block (32 -> 8 -> 4 cells), 352 k multiply-adds a leaf,
+    # about 60 us with its render at planning's batch of 8, against 110 us for the stride-2 stem
+    # of the model before it (conf/net/stem2.yaml) -- planning time is the metric, and the
+    # retrained model lost nothing by it. conf/net/wide.yaml is the wider net measured beside it.
     channels: int = 16  # backbone width
-    stem_stride: int = 2  # the stem conv's stride (2: the costly full-resolution layers go)
+    stem_stride: int = 4  # the stem conv's stride (the costly full-resolution layers go)
     blocks: int = 2  # residual blocks
-    downsample: int = 2  # the first this many blocks halve the resolution (stride 2)
+    downsample: int = 1  # the first this many blocks halve the resolution (stride 2)
     pool_size: int = 4  # the backbone output is pooled to pool_size x pool_size before flattening
     hidden: int = 64  # the 1-D feature and the heads' hidden width
 

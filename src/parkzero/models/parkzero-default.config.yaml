@@ -21,7 +21,7 @@ collision:
 generator:
   size_per_cell: 1000
   seed: 0
-run_dir: /work/main/runs/long
+run_dir: runs/stem4-long
 resume: null
 display: true
 hybrid_astar:
@@ -69,13 +69,15 @@ mcts:
   value_weight: 1.0
   cost_scale: 60.0
   fpu: parent
-  time_limit_s: 5.0
+  time_limit_s: 10.0
   max_expansions: 50000
   num_paths: 1
   target_cost: null
   max_connect_words: 3
   max_connect_length_m: 40.0
   connect_children: 3
+  leaf_batch: 8
+  virtual_loss_value: -1.0
   dirichlet_alpha: 0.3
   dirichlet_fraction: 0.25
   seed: 0
@@ -95,6 +97,8 @@ selfplay:
   max_connect_words: 3
   max_connect_length_m: 40.0
   connect_children: 0
+  leaf_batch: 8
+  virtual_loss_value: -1.0
   dirichlet_alpha: 0.3
   dirichlet_fraction: 0.25
   seed: 0
@@ -120,14 +124,14 @@ demonstrator:
   heuristic_batch: 32
 net:
   channels: 16
-  stem_stride: 2
+  stem_stride: 4
   blocks: 2
-  downsample: 2
+  downsample: 1
   pool_size: 4
   hidden: 64
 train:
   max_learner_steps: 1000000
-  time_budget_s: 6000.0
+  time_budget_s: 2400.0
   num_workers: 2
   episodes_per_task: 4
   inflight_per_worker: 1
@@ -178,13 +182,12 @@ train:
     - normal
     - complex
     - extreme
-    split: val
+    split: test
     start_index: 0
     baselines:
     - hybrid_astar_tuned
     epsilon: 0.05
-    mcts_time_limit_s: 5.0
-    hybrid_time_limit_s: 10.0
+    time_limit_s: 5.0
     worker_share: 0.5
     best_group: hard
     plots: 3
