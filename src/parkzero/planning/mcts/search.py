@@ -228,9 +228,8 @@ class Search:
         if self.config.mode == SearchMode.TRAINING and ROOT in leaves:
             i = leaves.index(ROOT)
             noise = self.rng.dirichlet([self.config.dirichlet_alpha] * self.num_actions)
-            p[i] = (1 - self.config.dirichlet_fraction) * p[
-                i
-            ] + self.config.dirichlet_fraction * noise
+            share = self.config.dirichlet_fraction
+            p[i] = (1 - share) * p[i] + share * noise
         counts = self.core.finish(self.world.core, leaves, p, np.asarray(values, dtype=float))
         self.world.stats.add(counts)
 
