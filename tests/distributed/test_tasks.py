@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import torch
 from helpers import compose_train
 
 from parkzero.distributed import tasks
@@ -18,7 +19,9 @@ def ctx():
     return training_setup(compose_train(["train=smoke", "selfplay.max_expansions=60"])).ctx
 
 
-def _evaluator(ctx):
+def _evaluator(ctx, seed=0):
+    # A seeded untrained net: what a search does with it is then the same on every run.
+    torch.manual_seed(seed)
     model = PolicyValueNet(
         ctx.features.num_channels, ctx.selfplay_mcts.actions.num_actions, ctx.net
     )
@@ -52,12 +55,14 @@ def test_selfplay_shards_train_the_learner_and_a_checkpoint_resumes_it(ctx, tmp_
     writer = ReplayWriter(tmp_path / "replay", "w0")
     reader = ReplayReader(tmp_path / "replay")
     worlds, total = tasks.WorldCache(ctx), 0
+    # Four episodes a round over two kinds: a short search's tree may hold no bad node to pair
+    # with its good ones (no samples), so a round of two could write nothing at all.
     for r in range(2):
         specs = random_round_robin(
-            ("perpendicular",),
+            ("parallel", "perpendicular"),
             ("normal",),
             "train",
-            2,
+            4,
             ctx.generator.split_size("train"),
             np.random.default_rng(r),
         )
