@@ -1,6 +1,6 @@
 import numpy as np
 import torch
-from learning_helpers import cluttered, make_scenario
+from learning_helpers import cluttered, make_scenario, square
 
 from parkzero.learning.episodes import run_episodes
 from parkzero.learning.features import FeatureConfig
@@ -114,3 +114,68 @@ def test_a_search_that_finds_no_path_is_completed_by_a_demonstration():
         np.random.default_rng(0), **kwargs,
     )  # fmt: skip
     assert not plain.demonstrated and len(plain.samples) == 0
+
+
+def _priced_teacher(total_cost):
+    """The tuned Hybrid A*'s real path on the scene, reported at a chosen C_path."""
+    from dataclasses import replace
+
+    from parkzero.planning import hybrid_astar
+    from parkzero.planning.hybrid_astar import HybridAStarConfig
+
+    teacher = HybridAStarConfig(direction="from_goal", heuristic_weight=2.0)
+
+    def demonstrator(scenario, world):
+        result = hybrid_astar.plan(scenario, world, teacher)
+        assert result.found
+        cost = replace(result.cost, efficiency=total_cost, comfort=0.0, safety=0.0)
+        return replace(result, cost=cost)
+
+    return demonstrator
+
+
+def test_a_demonstration_cheaper_than_the_trees_path_replaces_its_good_nodes():
+    """A search that found a path is taught by the demonstration only when the demonstration
+    costs less than (1 - demonstrate_cheaper_by) x the tree's best; the labels then are its
+    moves (one-hot), otherwise the tree's visit distributions."""
+    from parkzero.scenario import Obstacle, ObstacleKind
+
+    # A pillar on the straight line from start to goal: neither planner connects from its
+    # root, so the demonstration has moves to teach, and a detour is short.
+    pillar = Obstacle(ObstacleKind.PILLAR, square(6.0, 0.0, 0.5))
+    scene = make_scenario("pillar-000", [pillar], goal=(12.0, 0.0, 0.0))
+    cfg = _mcts(max_expansions=200, direction="from_goal")
+
+    def episode(total_cost, by):
+        (e,) = run_episodes(
+            [scene],
+            UniformEvaluator(14),
+            cfg,
+            SampleConfig(max_per_class=50, demonstrate_cheaper_by=by),
+            np.random.default_rng(0),
+            demonstrator=_priced_teacher(total_cost),
+        )
+        assert e.found and e.best_cost is not None
+        return e
+
+    own = episode(1e9, 0.05)  # a costlier demonstration: the tree's labels stay
+    assert not own.demonstrated
+    best = own.best_cost
+    taught = episode(0.9 * best, 0.05)
+    assert taught.demonstrated
+    good = taught.samples.value == 1
+    assert good.any() and (taught.samples.policy[good].max(axis=1) == 1).all()
+    # Within the margin, or with the option off, the tree keeps its own labels.
+    assert not episode(0.97 * best, 0.05).demonstrated
+    assert not episode(0.5 * best, None).demonstrated
+    assert own.samples.equals(episode(0.5 * best, None).samples)
+
+
+def test_demonstrate_cheaper_by_is_checked():
+    import pytest
+
+    for bad in (-0.1, 1.0, True, "half"):
+        with pytest.raises(ValueError, match="demonstrate_cheaper_by"):
+            SampleConfig(demonstrate_cheaper_by=bad)
+    assert SampleConfig(demonstrate_cheaper_by=None).teaches(1.0, None)
+    assert not SampleConfig(demonstrate_cheaper_by=None).teaches(1.0, 100.0)

@@ -40,7 +40,8 @@ class EpisodeResult:
     num_good: int  # good / bad nodes with a policy target, before FPS
     num_bad: int
     samples: SampleSet
-    demonstrated: bool = False  # no path found: the good samples are a demonstration's
+    # the good samples are a demonstration's: no path found, or a costlier one than it
+    demonstrated: bool = False
 
 
 def run_episodes(
@@ -60,7 +61,8 @@ def run_episodes(
     (a layout's own node budget). Randomness: one child generator per search / episode.
 
     demonstrator (with sample_cfg.demonstrations): a planner over the same action set and search
-    direction whose path completes a search that found none (`demonstrated_episode_samples`).
+    direction whose path completes a search that found none, or replaces the tree's good nodes
+    when it is cheaper by sample_cfg.demonstrate_cheaper_by (`demonstrated_episode_samples`).
     """
     if world_factory is None:
         world_factory = CollisionWorld
@@ -85,9 +87,12 @@ def run_episodes(
             split = split_nodes(search, sample_cfg.mask_trimmed)
             best = search.best
             demo = None
-            if best is None and demonstrator is not None and sample_cfg.demonstrations:
+            tree_cost = None if best is None else float(best.cost)
+            wanted = best is None or sample_cfg.demonstrate_cheaper_by is not None
+            if wanted and demonstrator is not None and sample_cfg.demonstrations:
                 shown = demonstrator(search.scenario, search.world)
-                demo = shown.lineage if shown.found else None
+                if shown.found and sample_cfg.teaches(shown.cost.total, tree_cost):
+                    demo = shown.lineage
             if demo is not None and len(demo) >= 2:
                 samples = demonstrated_episode_samples(
                     search, demo, sample_cfg, sample_rngs[i], weights_version

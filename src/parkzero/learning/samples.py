@@ -36,6 +36,11 @@ class SampleConfig:
     # A*'s path on the same scene (`demonstrator` block): its states are the good samples (policy
     # one-hot on the action it took), the tree's nodes the bad ones.
     demonstrations: bool = True
+    # A search that did find a path is also taught by the demonstration when its path costs less
+    # than (1 - this) x the tree's best: in car parks the tree's first routes are often reversed
+    # down a whole aisle (reverse costs 1.5 / m), and its own labels would teach that route again.
+    # None: demonstrations only complete searches that found nothing.
+    demonstrate_cheaper_by: float | None = 0.05
 
     def __post_init__(self) -> None:
         t = self.temperature
@@ -47,6 +52,20 @@ class SampleConfig:
         r = self.heading_scale_m
         if isinstance(r, bool) or not isinstance(r, (int, float)) or not math.isfinite(r) or r < 0:
             raise ValueError(f"samples.heading_scale_m must be a finite number >= 0, got {r!r}")
+        c = self.demonstrate_cheaper_by
+        if c is not None and (
+            isinstance(c, bool) or not isinstance(c, (int, float)) or not 0 <= c < 1
+        ):
+            raise ValueError(
+                f"samples.demonstrate_cheaper_by must be a number in [0, 1) or null, got {c!r}"
+            )
+
+    def teaches(self, demonstration_cost: float, tree_best_cost: float | None) -> bool:
+        """Whether a demonstration of this cost replaces the tree's own good nodes."""
+        if tree_best_cost is None:
+            return True
+        c = self.demonstrate_cheaper_by
+        return c is not None and demonstration_cost < (1.0 - c) * tree_best_cost
 
 
 # ---------------------------------------------------------------------------- FPS
@@ -364,8 +383,10 @@ def demonstrated_episode_samples(
     rng: np.random.Generator,
     weights_version: int = -1,
 ) -> SampleSet:
-    """A search that found no path, completed by a demonstration: FPS picks as many of the
-    demonstration's states (good) as of the tree's expanded nodes (bad), at most max_per_class."""
+    """A search that found no path (or only a costlier one), completed by a demonstration: FPS
+    picks as many of the demonstration's states (good) as of the tree's expanded nodes off its
+    own paths (bad), at most max_per_class. The tree's own path nodes are neither: feasible, yet
+    not the route to teach."""
     demo = demonstration_samples(
         search.scenario, search.target, lineage, search.config.actions, weights_version
     )
