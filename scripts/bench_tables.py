@@ -8,7 +8,9 @@ Prints, hard tier first, then each layout by level (hardest first):
 - with a second run (the same scenarios, `checkpoint=none`): trained against untrained MCTS
   (success, quality met, median iterations to quality, censored median), and the iterations of
   the scenarios where both met the quality, paired;
-- MCTS's success by the length of the tuned Hybrid A*'s path on the same scene (what limits it).
+- MCTS's success by the length of the tuned Hybrid A*'s path on the same scene (what limits it);
+- how each planner drives the long lot approaches (tuned path >= 35 m): metres in reverse and
+  gear changes, and how many of its paths back down most of the way (>= half the path reversed).
 
 Censored: a miss counts at its time limit, and MCTS's time is its time to the best baseline's
 quality, so no median looks better by dropping failures.
@@ -142,6 +144,33 @@ def length_table(rows: list[Row], layout: str = "lot") -> str:
     return "\n".join(lines)
 
 
+def driving_table(rows: list[Row], layout: str = "lot", min_length_m: float = 35.0) -> str:
+    """Each planner's paths on the `layout` scenes whose tuned Hybrid A* path is at least
+    min_length_m long: median metres reversed and gear changes, and the paths reversed for at
+    least half their length (a car backing down an aisle to the spot). Rows from before the
+    reverse_length_m field are refused by name."""
+    tuned = {r["key"]: r for r in rows if r["planner"] == "hybrid_astar_tuned" and r["found"]}
+    keys = {k for k, r in tuned.items() if r["layout"] == layout and r["length_m"] >= min_length_m}
+    lines = [
+        f"| planner ({layout}, tuned path ≥ {min_length_m:.0f} m) | paths | median m reversed "
+        "| median gear changes | reversed ≥ half the path |",
+        "|---|---|---|---|---|",
+    ]
+    for planner, label in PLANNER_LABELS.items():
+        sel = [r for r in rows if r["planner"] == planner and r["key"] in keys and r["found"]]
+        if not sel:
+            continue
+        if any(r.get("reverse_length_m") is None for r in sel):
+            raise SystemExit("rows without reverse_length_m: rerun the benchmark on this version")
+        back = [r["reverse_length_m"] for r in sel]
+        mostly = sum(r["reverse_length_m"] >= 0.5 * r["length_m"] for r in sel)
+        lines.append(
+            f"| {label} | {len(sel)} | {np.median(back):.1f} "
+            f"| {np.median([r['gear_changes'] for r in sel]):.0f} | {mostly}/{len(sel)} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("trained", type=Path, help="results.json of the run with the model")
@@ -154,7 +183,9 @@ def main(argv: list[str] | None = None) -> None:
         print(planners_table(untrained, "untrained MCTS"), end="\n\n")
         print(effect_table(trained, untrained), end="\n\n")
     if any(r["planner"] == "hybrid_astar_tuned" for r in trained):
-        print(length_table(trained))
+        print(length_table(trained), end="\n\n")
+        if all("reverse_length_m" in r for r in trained):
+            print(driving_table(trained))
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ def protocol_row(
     limit_s: float = 10.0,
     expansions: int = 10,
     length_m: float | None = None,
+    reverse_length_m: float | None = None,
     **extra,
 ) -> dict:
     """A row of `planner` on scenario `key` that took time_s (and met `target` at ttq, after
@@ -52,6 +53,7 @@ def protocol_row(
         "cost": cost if found else None,
         "length_m": length_m,
         "gear_changes": 0,
+        "reverse_length_m": reverse_length_m,
         "expansions": expansions,
         "stop_reason": "found" if found else "time_limit",
         **extra,

@@ -59,3 +59,18 @@ def test_a_file_that_is_not_a_results_file_is_named(bt, tmp_path):
     bad.write_text(json.dumps({"rows": []}))
     with pytest.raises(SystemExit, match="results.json"):
         bt.load_rows(bad)
+
+
+def test_driving_table_counts_paths_that_back_down_the_aisle(bt):
+    rows = []
+    # (key, tuned path m, tuned m reversed, MCTS m reversed): scene c is short, so left out
+    for key, length, tuned_back, mcts_back in (("a", 40.0, 6.0, 36.0), ("b", 60.0, 30.0, 8.0),
+                                               ("c", 20.0, 20.0, 20.0)):  # fmt: skip
+        for planner, back in (("hybrid_astar_tuned", tuned_back), ("mcts", mcts_back)):
+            rows.append(protocol_row(key, planner, layout="lot", length_m=length,
+                                     reverse_length_m=back))  # fmt: skip
+    table = bt.driving_table(rows).splitlines()
+    assert "| Hybrid A* tuned | 2 | 18.0 | 0 | 1/2 |" in table
+    assert "| MCTS | 2 | 22.0 | 0 | 1/2 |" in table
+    with pytest.raises(SystemExit, match="reverse_length_m"):
+        bt.driving_table([dict(r, reverse_length_m=None) for r in rows])

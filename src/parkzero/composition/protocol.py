@@ -107,6 +107,8 @@ def result_row(
         "cost": None if result.cost is None else result.cost.total,
         "length_m": result.length_m,
         "gear_changes": result.gear_changes,
+        # metres driven in reverse: how a path approaches a spot (a whole aisle backwards or not)
+        "reverse_length_m": None if result.cost is None else result.cost.reverse_length_m,
         "expansions": result.expansions,
         "stop_reason": result.stop_reason,
     }
