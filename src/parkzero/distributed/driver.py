@@ -308,6 +308,8 @@ class Driver:
         return {
             "selfplay/paths_per_episode": stats["paths"] / max(1, stats["episodes"]),
             "selfplay/path_rate": stats["episodes_with_path"] / max(1, stats["episodes"]),
+            # episodes taught by the demonstrator: none found, or its path the cheaper one
+            "selfplay/demonstrated_rate": stats["demonstrated"] / max(1, stats["episodes"]),
             "selfplay/samples_per_task": stats["samples"],
             "selfplay/expansions_per_s": stats["expansions"] / max(1e-9, stats["search_s"]),
             "selfplay/weights_lag": self.learner.step - stats["weights_version"],
