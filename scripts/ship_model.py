@@ -38,11 +38,15 @@ def main() -> None:
         "evaluation_history": history,
         "summary": json.loads((args.run_dir / "summary.json").read_text()),
     }
+    # The shipped files name the run's places relative to the working directory (the checkout):
+    # the absolute paths of the machine that trained it mean nothing in a clone.
+    here = f"{Path.cwd().resolve()}/"
     DEFAULT_MODEL.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(src, DEFAULT_MODEL)
-    shutil.copyfile(args.run_dir / "config.yaml", DEFAULT_MODEL.with_suffix(".config.yaml"))
+    config = (args.run_dir / "config.yaml").read_text()
+    DEFAULT_MODEL.with_suffix(".config.yaml").write_text(config.replace(here, ""))
     DEFAULT_MODEL.with_suffix(".run.json").write_text(
-        json.dumps(summary, indent=1, default=str) + "\n"
+        json.dumps(summary, indent=1, default=str).replace(here, "") + "\n"
     )
     print(f"shipped {src} -> {DEFAULT_MODEL} ({DEFAULT_MODEL.stat().st_size / 1e6:.2f} MB)")
 

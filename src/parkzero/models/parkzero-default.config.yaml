@@ -21,7 +21,7 @@ collision:
 generator:
   size_per_cell: 1000
   seed: 0
-run_dir: runs/stem4-long
+run_dir: runs/demo-long
 resume: null
 display: true
 hybrid_astar:
@@ -216,6 +216,7 @@ samples:
   heading_scale_m: 2.0
   mask_trimmed: true
   demonstrations: true
+  demonstrate_cheaper_by: 0.05
 learner:
   lr: 0.001
   weight_decay: 0.0001
