@@ -36,7 +36,9 @@ struct Scratch {
     std::vector<std::size_t> motion;
     std::vector<std::int8_t> verdict;
 };
-Scratch& scratch() {
+// Not inlined: GCC would otherwise look the thread-local address up again (__tls_get_addr, in a
+// shared library) at every loop that uses a buffer.
+[[gnu::noinline]] Scratch& scratch() {
     thread_local Scratch buffers;
     return buffers;
 }
@@ -134,7 +136,7 @@ Counts count(const std::int8_t* verdict, std::size_t n) {
 
 PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const double* cs,
                                        const double* sn, std::size_t per_motion, bool prefix,
-                                       std::int8_t* verdict) const {
+                                       std::int8_t* verdict, Lookups looked) const {
     const distance_field::Field& field = field_;
     const Footprint& fp = fp_;
     const double tol = tol_;
@@ -157,6 +159,10 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
         idx[open++] = i;
     }
     open = skip.survivors(idx.data(), open);
+    if (looked.one) {
+        std::fill_n(looked.one, n, std::numeric_limits<double>::quiet_NaN());
+        std::fill_n(looked.circles, n, std::numeric_limits<double>::quiet_NaN());
+    }
 
     // 2.1) one circle about the footprint centre holding the whole footprint, or its centre
     //      certainly inside an obstacle: one lookup decides most poses away from obstacles.
@@ -167,6 +173,7 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
         const double value = field.nearest_node(poses[3 * i] + fp.centre_offset * cs[i],
                                                 poses[3 * i + 1] + fp.centre_offset * sn[i],
                                                 squared);
+        if (looked.one) looked.one[i] = value - field.gap_of(squared);
         // the gap only where it can decide (distance_field.hpp: value <= free_one is never free,
         // value >= -tol never a hit)
         if (value > free_one && value - field.gap_of(squared) > free_one) {
@@ -204,8 +211,16 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
         if (any_hit) {
             verdict[i] = kHit;
             skip.record_hit(i);
-        } else if (all_free) {
-            verdict[i] = kFree;
+            continue;
+        }
+        if (all_free) verdict[i] = kFree;
+        if (looked.circles) {
+            // the least, in the clearance bound's order and comparison
+            double least = std::numeric_limits<double>::infinity();
+            for (std::size_t q = 0; q < num_circles; ++q) {
+                if (lower[q] < least) least = lower[q];
+            }
+            looked.circles[i] = least;
         }
     }
     // 2.3 reads the bounds of the poses still open (each went through the whole circle loop),
@@ -220,37 +235,41 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
     //      for every circle centre c_q (distance_field.hpp), taken at p's nearest centre; where
     //      that is above -tol by kLipschitzPadM (far more than the rounding of the nodes' values
     //      and of the placed points), p's own test cannot find it inside: the verdict is the same.
-    const NearestCircle* near_circle = near_circle_.data();
+    //      The points are grouped by their nearest centre, farthest first (World::outline_):
+    //      once a group's point passes that bound, its nearer ones do too (rounding is monotonic),
+    //      and the group's rest is not looked at.
     const double skip_above = neg_tol + kLipschitzPadM;
-    std::size_t first_point = 0;  // corners first, then the edge points, in near_circle_
-    for (const std::vector<double>* points : {&fp.corners, &fp.edge_points}) {
+    for (const OutlinePass& pass : outline_) {
         if (open == 0) break;
-        const std::size_t num_points = points->size() / 2;
-        const double* pts = points->data();
+        const OutlinePoint* pts = pass.points.data();
         for (std::size_t j = 0; j < open; ++j) {
             const std::size_t i = idx[j];
             const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
             const double* lower = &centre_lower[j * num_circles];
-            for (std::size_t p = 0; p < num_points; ++p) {
-                const NearestCircle& near = near_circle[first_point + p];
-                if (lower[near.circle] - near.distance > skip_above) continue;
-                const double lx = pts[2 * p], ly = pts[2 * p + 1];
-                // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
-                double px = x + c * lx;
-                px = px - s * ly;
-                double py = y + s * lx;
-                py = py + c * ly;
-                double squared;
-                const double value = field.nearest_node(px, py, squared);
-                if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
-                    verdict[i] = kHit;
-                    skip.record_hit(i);
-                    break;
+            bool hit = false;
+            for (std::size_t q = 0; q < num_circles && !hit; ++q) {
+                for (std::size_t p = pass.begin[q]; p < pass.begin[q + 1]; ++p) {
+                    if (lower[q] - pts[p].distance > skip_above) break;
+                    const double lx = pts[p].x, ly = pts[p].y;
+                    // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
+                    double px = x + c * lx;
+                    px = px - s * ly;
+                    double py = y + s * lx;
+                    py = py + c * ly;
+                    double squared;
+                    const double value = field.nearest_node(px, py, squared);
+                    if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
+                        hit = true;
+                        break;
+                    }
                 }
+            }
+            if (hit) {
+                verdict[i] = kHit;
+                skip.record_hit(i);
             }
         }
         open = skip.survivors(idx.data(), open, centre_lower.data(), num_circles);
-        first_point += num_points;
     }
     // what is still open stays kUndecided
 }
@@ -258,7 +277,7 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
 World::World(distance_field::Field field, Bounds bounds, Footprint footprint, double tol,
              std::vector<Polygon> obstacles)
     : field_(std::move(field)), bounds_(bounds), fp_(std::move(footprint)), tol_(tol),
-      obstacles_(std::move(obstacles), 2.0 * fp_.bounding_radius) {
+      obstacles_(std::move(obstacles), fp_.bounding_radius) {
     if (field_.nx < 1 || field_.ny < 1 ||
         field_.values.size() != static_cast<std::size_t>(field_.nx * field_.ny)) {
         throw std::invalid_argument("the field must be a non-empty [ny, nx] grid");
@@ -275,16 +294,31 @@ World::World(distance_field::Field field, Bounds bounds, Footprint footprint, do
     field_.inv_resolution = 1.0 / field_.resolution;
     // |p - c_q| in the body frame, where placing the footprint at a pose keeps it (a rotation
     // and a shift, up to rounding that kLipschitzPadM covers).
-    for (const std::vector<double>* points : {&fp_.corners, &fp_.edge_points}) {
-        for (std::size_t p = 0; p < points->size() / 2; ++p) {
-            NearestCircle near{0, std::numeric_limits<double>::infinity()};
-            for (std::size_t q = 0; q < fp_.circle_offsets.size(); ++q) {
-                const double d =
-                    std::hypot((*points)[2 * p] - fp_.circle_offsets[q], (*points)[2 * p + 1]);
-                if (d < near.distance) near = {q, d};
+    const std::size_t num_circles = fp_.circle_offsets.size();
+    const std::vector<double>* passes[2] = {&fp_.corners, &fp_.edge_points};
+    for (std::size_t pass = 0; pass < 2; ++pass) {
+        const std::vector<double>& points = *passes[pass];
+        std::vector<std::pair<std::size_t, OutlinePoint>> nearest;  // (circle, point)
+        for (std::size_t p = 0; p < points.size() / 2; ++p) {
+            std::size_t circle = 0;
+            OutlinePoint near{points[2 * p], points[2 * p + 1],
+                              std::numeric_limits<double>::infinity()};
+            for (std::size_t q = 0; q < num_circles; ++q) {
+                const double d = std::hypot(near.x - fp_.circle_offsets[q], near.y);
+                if (d < near.distance) circle = q, near.distance = d;
             }
-            near_circle_.push_back(near);
+            nearest.emplace_back(circle, near);
         }
+        std::stable_sort(nearest.begin(), nearest.end(), [](const auto& a, const auto& b) {
+            return a.first < b.first || (a.first == b.first && a.second.distance > b.second.distance);
+        });
+        OutlinePass& out = outline_[pass];
+        out.begin.assign(num_circles + 1, 0);
+        for (const auto& [circle, point] : nearest) {
+            out.points.push_back(point);
+            ++out.begin[circle + 1];
+        }
+        for (std::size_t q = 0; q < num_circles; ++q) out.begin[q + 1] += out.begin[q];
     }
 }
 
@@ -303,8 +337,14 @@ bool World::meets_obstacle(double x, double y, double c, double s) const {
     const double ac = std::fabs(c), as = std::fabs(s);
     const double half_x = 0.5 * (fp_.length * ac + fp_.width * as) + kCullPadM;
     const double half_y = 0.5 * (fp_.length * as + fp_.width * ac) + kCullPadM;
-    return obstacles_.any(r.cx - half_x, r.cx + half_x, r.cy - half_y, r.cy + half_y,
-                          [&r](const Polygon& p) { return rectangle_meets_polygon(r, p); });
+    // A centre whose field bound is above tol lies outside every obstacle by more than the
+    // crossing test's rounding: the rectangle can be inside none (the field is built from these
+    // polygons), and the containment tests go.
+    double squared;
+    const double value = field_.nearest_node(r.cx, r.cy, squared);
+    const bool centre_outside = value > tol_ && value - field_.gap_of(squared) > tol_;
+    return obstacles_.meet(r, {r.cx - half_x, r.cx + half_x, r.cy - half_y, r.cy + half_y},
+                           centre_outside);
 }
 
 Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
@@ -343,7 +383,7 @@ Counts World::first_hits(const double* poses, std::size_t m, std::size_t k, bool
 }
 
 Counts World::first_hits(const double* poses, const double* cs, const double* sn, std::size_t m,
-                         std::size_t k, bool prefix, std::int64_t* first) const {
+                         std::size_t k, bool prefix, std::int64_t* first, Lookups looked) const {
     if (k == 0) {
         for (std::size_t j = 0; j < m; ++j) first[j] = 0;
         return {};
@@ -351,7 +391,7 @@ Counts World::first_hits(const double* poses, const double* cs, const double* sn
     const std::size_t n = m * k;
     std::vector<std::int8_t>& verdict = scratch().verdict;
     verdict.resize(n);
-    stages(poses, n, cs, sn, k, prefix, verdict.data());
+    stages(poses, n, cs, sn, k, prefix, verdict.data(), looked);
     Counts counts = count(verdict.data(), n);
     for (std::size_t j = 0; j < m; ++j) {
         const std::int8_t* v = verdict.data() + j * k;
@@ -398,24 +438,32 @@ void World::clearance_lower_bound(const double* poses, std::size_t n, double sla
 PARKZERO_HOT_CLONES void World::clearance_lower_bound(const double* poses, const double* cs,
                                                       const double* sn, std::size_t n,
                                                       double slack, double* out,
-                                                      double enough) const {
+                                                      double enough, const double* known_one,
+                                                      const double* known_circles) const {
     for (std::size_t i = 0; i < n; ++i) {
         const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
         double value, gap;
         // the one circle about the footprint centre holding the whole footprint
-        field_.nearest(x + fp_.centre_offset * c, y + fp_.centre_offset * s, value, gap);
-        const double one = value - gap - fp_.bounding_radius;
+        double centre = known_one ? known_one[i] : std::numeric_limits<double>::quiet_NaN();
+        if (std::isnan(centre)) {
+            field_.nearest(x + fp_.centre_offset * c, y + fp_.centre_offset * s, value, gap);
+            centre = value - gap;
+        }
+        const double one = centre - fp_.bounding_radius;
         // max(circles, one) - slack >= one - slack (rounding is monotonic): enough already
         if (one - slack >= enough) {
             out[i] = one - slack;
             continue;
         }
         // every footprint point lies in one of the k circles: min over them of f(g) - |c - g|
-        double lower = std::numeric_limits<double>::infinity();
-        for (const double off : fp_.circle_offsets) {
-            field_.nearest(x + c * off, y + s * off, value, gap);
-            const double b = value - gap;
-            if (b < lower) lower = b;
+        double lower = known_circles ? known_circles[i] : std::numeric_limits<double>::quiet_NaN();
+        if (std::isnan(lower)) {
+            lower = std::numeric_limits<double>::infinity();
+            for (const double off : fp_.circle_offsets) {
+                field_.nearest(x + c * off, y + s * off, value, gap);
+                const double b = value - gap;
+                if (b < lower) lower = b;
+            }
         }
         double bound = lower - fp_.circle_radius;
         if (one > bound) bound = one;

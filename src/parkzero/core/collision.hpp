@@ -51,6 +51,15 @@ struct Bounds {
     double x_min, x_max, y_min, y_max;
 };
 
+// What stages 2.1 and 2.2 read of the field at a pose, for the clearance bound to reuse instead
+// of reading it again (the same lookups, so the same bound, bit for bit): the field's lower bound
+// value - gap at the footprint centre (one) and the least of it over the k circle centres
+// (circles), each [n], NaN where the stage did not look (the bound then looks itself).
+struct Lookups {
+    double* one = nullptr;
+    double* circles = nullptr;
+};
+
 class World {
 public:
     World(distance_field::Field field, Bounds bounds, Footprint footprint, double tol,
@@ -74,8 +83,10 @@ public:
                       std::int64_t* first) const;
     // The same with the yaws' cosines cs [m * k] and sines sn [m * k] given (std::cos and
     // std::sin of the poses' yaws, which a caller that already has them need not recompute).
+    // With `looked` (arrays [m * k]), also what stages 2.1-2.2 read at each pose.
     Counts first_hits(const double* poses, const double* cs, const double* sn, std::size_t m,
-                      std::size_t k, bool prefix, std::int64_t* first) const;
+                      std::size_t k, bool prefix, std::int64_t* first,
+                      Lookups looked = {}) const;
 
     // Stage 1 and stage 3 alone, for every pose [n, 3]: the exact answer without the prefilter
     // (what the tests set against fcl).
@@ -89,18 +100,23 @@ public:
     // A pose whose one-circle bound (less slack) already reaches `enough` (> 0) gets that
     // instead: the k circles could only raise it, and a caller that passes `enough` only needs
     // to know that the bound reaches it (the safety rate is 0 from its threshold on), so their
-    // lookups go.
+    // lookups go. known_one and known_circles (arrays [n], as first_hits fills a Lookups)
+    // hold lookups already made.
     void clearance_lower_bound(const double* poses, const double* cs, const double* sn,
                                std::size_t n, double slack, double* out,
-                               double enough = std::numeric_limits<double>::infinity()) const;
+                               double enough = std::numeric_limits<double>::infinity(),
+                               const double* known_one = nullptr,
+                               const double* known_circles = nullptr) const;
 
     const distance_field::Field& field() const { return field_; }
 
 private:
     // Stages 1-2 on the yaws' cosines cs [n] and sines sn [n]; verdict [n] ends kFree, kOutside,
     // kHit, kSkipped or kUndecided (the poses left open).
+    // With `looked`, what 2.1 and 2.2 read (NaN where they did not).
     void stages(const double* poses, std::size_t n, const double* cs, const double* sn,
-                std::size_t per_motion, bool prefix, std::int8_t* verdict) const;
+                std::size_t per_motion, bool prefix, std::int8_t* verdict,
+                Lookups looked = {}) const;
     // Stage 1 for one pose: is its footprint's axis-aligned box inside the bounds.
     bool inside_bounds(double x, double y, double c, double s) const;
     // Stage 3 for one pose inside the bounds: does the footprint meet an obstacle.
@@ -110,13 +126,18 @@ private:
     Bounds bounds_;
     Footprint fp_;
     double tol_;
-    PolygonIndex obstacles_;
-    // Per outline point (corners, then edge points): its nearest circle centre (2.3).
-    struct NearestCircle {
-        std::size_t circle;
-        double distance;
+    Obstacles obstacles_;
+    // 2.3's two passes (the corners, then the edge points): each pass's points grouped by their
+    // nearest circle centre (circle q's are points[begin[q], begin[q + 1])), each group farthest
+    // from its centre first, with that distance.
+    struct OutlinePoint {
+        double x, y, distance;
     };
-    std::vector<NearestCircle> near_circle_;
+    struct OutlinePass {
+        std::vector<OutlinePoint> points;
+        std::vector<std::size_t> begin;  // [k + 1]
+    };
+    std::array<OutlinePass, 2> outline_;
 };
 
 }  // namespace parkzero::core::collision

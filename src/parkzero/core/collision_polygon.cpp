@@ -40,83 +40,106 @@ bool Polygon::contains(double x, double y) const {
     return inside;
 }
 
-PolygonIndex::PolygonIndex(std::vector<Polygon> polygons, double cell_m)
-    : polygons_(std::move(polygons)) {
+BoxGrid::BoxGrid(std::vector<Box> boxes, double cell_m) : boxes_(std::move(boxes)) {
     if (!(std::isfinite(cell_m) && cell_m > 0.0)) {
         throw std::invalid_argument("the index's cell size must be finite and > 0");
     }
-    if (polygons_.empty()) return;
-    gx0_ = gx1_ = polygons_[0].x0;
-    gy0_ = gy1_ = polygons_[0].y0;
-    for (const Polygon& p : polygons_) {
-        gx0_ = std::fmin(gx0_, p.x0);
-        gx1_ = std::fmax(gx1_, p.x1);
-        gy0_ = std::fmin(gy0_, p.y0);
-        gy1_ = std::fmax(gy1_, p.y1);
+    if (boxes_.empty()) return;
+    gx0_ = gx1_ = boxes_[0].x0;
+    gy0_ = gy1_ = boxes_[0].y0;
+    for (const Box& b : boxes_) {
+        gx0_ = std::fmin(gx0_, b.x0);
+        gx1_ = std::fmax(gx1_, b.x1);
+        gy0_ = std::fmin(gy0_, b.y0);
+        gy1_ = std::fmax(gy1_, b.y1);
     }
     inv_cell_ = 1.0 / cell_m;
     nx_ = static_cast<std::ptrdiff_t>((gx1_ - gx0_) * inv_cell_) + 1;
     ny_ = static_cast<std::ptrdiff_t>((gy1_ - gy0_) * inv_cell_) + 1;
     cells_.resize(static_cast<std::size_t>(nx_ * ny_));
-    for (std::size_t k = 0; k < polygons_.size(); ++k) {
-        const Polygon& p = polygons_[k];
-        first_col_.push_back(col(p.x0));
-        first_row_.push_back(row(p.y0));
-        for (std::ptrdiff_t j = row(p.y0); j <= row(p.y1); ++j) {
-            for (std::ptrdiff_t i = col(p.x0); i <= col(p.x1); ++i) {
+    for (std::size_t k = 0; k < boxes_.size(); ++k) {
+        const Box& b = boxes_[k];
+        first_col_.push_back(col(b.x0));
+        first_row_.push_back(row(b.y0));
+        for (std::ptrdiff_t j = row(b.y0); j <= row(b.y1); ++j) {
+            for (std::ptrdiff_t i = col(b.x0); i <= col(b.x1); ++i) {
                 cells_[j * nx_ + i].push_back(static_cast<std::uint32_t>(k));
             }
         }
     }
 }
 
-// The cell of a coordinate along one axis of n cells from `origin`, clamped to the grid: monotonic,
-// so a box's cells are a range.
-std::ptrdiff_t PolygonIndex::cell(double v, double origin, std::ptrdiff_t n) const {
-    const double u = std::floor((v - origin) * inv_cell_);
-    if (u <= 0.0) return 0;
-    return u >= static_cast<double>(n - 1) ? n - 1 : static_cast<std::ptrdiff_t>(u);
+namespace {
+
+std::vector<Segment> edges_of(const std::vector<Polygon>& polygons) {
+    std::vector<Segment> edges;
+    for (const Polygon& p : polygons) {
+        const std::size_t n = p.size();
+        for (std::size_t k = 0, prev = n - 1; k < n; prev = k++) {
+            edges.push_back({p.xy[2 * prev], p.xy[2 * prev + 1], p.xy[2 * k], p.xy[2 * k + 1]});
+        }
+    }
+    return edges;
 }
 
-bool rectangle_meets_polygon(const Rectangle& r, const Polygon& p) {
+std::vector<Box> boxes_of(const std::vector<Segment>& edges) {
+    std::vector<Box> boxes;
+    for (const Segment& e : edges) {
+        boxes.push_back({std::min(e.ax, e.bx), std::max(e.ax, e.bx), std::min(e.ay, e.by),
+                         std::max(e.ay, e.by)});
+    }
+    return boxes;
+}
+
+std::vector<Box> boxes_of(const std::vector<Polygon>& polygons) {
+    std::vector<Box> boxes;
+    for (const Polygon& p : polygons) boxes.push_back({p.x0, p.x1, p.y0, p.y1});
+    return boxes;
+}
+
+}  // namespace
+
+Obstacles::Obstacles(std::vector<Polygon> polygons, double cell_m)
+    : polygons_(std::move(polygons)), edges_(edges_of(polygons_)),
+      edge_grid_(boxes_of(edges_), cell_m), polygon_grid_(boxes_of(polygons_), cell_m) {}
+
+bool segment_meets_rectangle(const Rectangle& r, const Segment& e) {
     const double hl = r.half_length, hw = r.half_width;
-    const std::size_t n = p.size();
-    // Vertices in the rectangle's frame: centred on it, its heading along +x.
-    auto local = [&r, &p](std::size_t k, double& u, double& v) {
-        const double dx = p.xy[2 * k] - r.cx, dy = p.xy[2 * k + 1] - r.cy;
+    // The end points in the rectangle's frame: centred on it, its heading along +x.
+    auto local = [&r](double x, double y, double& u, double& v) {
+        const double dx = x - r.cx, dy = y - r.cy;
         u = r.c * dx + r.s * dy;
         v = r.c * dy - r.s * dx;
     };
-    double au, av;
-    local(n - 1, au, av);
-    for (std::size_t k = 0; k < n; ++k) {
-        double bu, bv;
-        local(k, bu, bv);
-        // The rectangle's axes: the edge's extent against the half extents (std::max/min, not
-        // fmax/fmin, which are libm calls: equal here, where nothing is NaN).
-        const bool overlaps = std::max(au, bu) >= -hl && std::min(au, bu) <= hl &&
-                              std::max(av, bv) >= -hw && std::min(av, bv) <= hw;
-        if (overlaps) {
-            // The edge's normal (-dv, du): the edge projects to one point there, the rectangle
-            // to +-(hl |dv| + hw |du|). A zero-length edge passes (it is a point in the box).
-            const double du = bu - au, dv = bv - av;
-            if (std::fabs(du * av - dv * au) <= hl * std::fabs(dv) + hw * std::fabs(du)) {
-                return true;
-            }
-        }
-        au = bu;
-        av = bv;
+    double au, av, bu, bv;
+    local(e.ax, e.ay, au, av);
+    local(e.bx, e.by, bu, bv);
+    // The rectangle's axes: the edge's extent against the half extents (std::max/min, not
+    // fmax/fmin, which are libm calls: equal here, where nothing is NaN).
+    const bool overlaps = std::max(au, bu) >= -hl && std::min(au, bu) <= hl &&
+                          std::max(av, bv) >= -hw && std::min(av, bv) <= hw;
+    if (!overlaps) return false;
+    // The edge's normal (-dv, du): the edge projects to one point there, the rectangle to
+    // +-(hl |dv| + hw |du|). A zero-length edge passes (it is a point in the box).
+    const double du = bu - au, dv = bv - av;
+    return std::fabs(du * av - dv * au) <= hl * std::fabs(dv) + hw * std::fabs(du);
+}
+
+bool Obstacles::meet(const Rectangle& r, const Box& box, bool centre_outside) const {
+    if (edge_grid_.any(box.x0, box.x1, box.y0, box.y1,
+                       [&](std::uint32_t k) { return segment_meets_rectangle(r, edges_[k]); })) {
+        return true;
     }
-    // No edge meets it: the rectangle is wholly inside the polygon or wholly outside. A centre
-    // outside the polygon's box by more than kOutsideBoxM is outside it: no edge crosses its
-    // row (above or below the box), or every crossing lies on one side of it (left or right;
-    // a crossing is within rounding of its edge's x range), an even number: the crossing test
+    if (centre_outside) return false;
+    // No edge meets it: the rectangle is wholly inside a polygon or outside them all. A centre
+    // outside a polygon's box by more than kOutsideBoxM is outside it: no edge crosses its row
+    // (above or below the box), or every crossing lies on one side of it (left or right; a
+    // crossing is within rounding of its edge's x range), an even number: the crossing test
     // answers false, and need not run.
-    if (r.cx < p.x0 - kOutsideBoxM || r.cx > p.x1 + kOutsideBoxM ||
-        r.cy < p.y0 - kOutsideBoxM || r.cy > p.y1 + kOutsideBoxM) {
-        return false;
-    }
-    return p.contains(r.cx, r.cy);
+    return polygon_grid_.any(r.cx - kOutsideBoxM, r.cx + kOutsideBoxM, r.cy - kOutsideBoxM,
+                             r.cy + kOutsideBoxM, [&](std::uint32_t k) {
+                                 return polygons_[k].contains(r.cx, r.cy);
+                             });
 }
 
 }  // namespace parkzero::core::collision

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -25,47 +26,56 @@ struct Polygon {
     bool contains(double x, double y) const;
 };
 
-// The polygons on a coarse uniform grid of their boxes: a query box visits only the polygons
-// listed in the cells it covers, each once, instead of all of them (a car park has ~100).
-class PolygonIndex {
+// An axis-aligned box [x0, x1] x [y0, y1].
+struct Box {
+    double x0, x1, y0, y1;
+};
+
+// Items (by their index) on a coarse uniform grid of their boxes: a query box visits only the
+// items listed in the cells it covers, each once, instead of all of them.
+class BoxGrid {
 public:
     // cell_m > 0: about the query boxes' size, so that a query covers a few cells.
-    PolygonIndex(std::vector<Polygon> polygons, double cell_m);
+    BoxGrid(std::vector<Box> boxes, double cell_m);
 
-    // Calls hit(polygon) for each polygon whose box meets the closed box [x0, x1] x [y0, y1],
-    // until one returns true; returns whether one did.
+    // Calls hit(index) for each item whose box meets the closed box [x0, x1] x [y0, y1], until
+    // one returns true; returns whether one did.
     template <class Hit>
     bool any(double x0, double x1, double y0, double y1, Hit&& hit) const {
-        if (polygons_.empty() || x1 < gx0_ || y1 < gy0_ || x0 > gx1_ || y0 > gy1_) return false;
+        if (boxes_.empty() || x1 < gx0_ || y1 < gy0_ || x0 > gx1_ || y0 > gy1_) return false;
         const std::ptrdiff_t i0 = col(x0), i1 = col(x1), j0 = row(y0), j1 = row(y1);
         for (std::ptrdiff_t j = j0; j <= j1; ++j) {
             for (std::ptrdiff_t i = i0; i <= i1; ++i) {
                 for (const std::uint32_t k : cells_[j * nx_ + i]) {
-                    const Polygon& p = polygons_[k];
-                    // Once per query: in the first cell of the query the polygon's box is in.
+                    // Once per query: in the first cell of the query the item's box is in.
                     const bool first = i == std::max(i0, first_col_[k]) &&
                                        j == std::max(j0, first_row_[k]);
                     if (!first) continue;
-                    if (p.x1 < x0 || p.x0 > x1 || p.y1 < y0 || p.y0 > y1) continue;
-                    if (hit(p)) return true;
+                    const Box& b = boxes_[k];
+                    if (b.x1 < x0 || b.x0 > x1 || b.y1 < y0 || b.y0 > y1) continue;
+                    if (hit(k)) return true;
                 }
             }
         }
         return false;
     }
 
-    const std::vector<Polygon>& polygons() const { return polygons_; }
-
 private:
-    std::ptrdiff_t cell(double v, double origin, std::ptrdiff_t n) const;
+    // The cell of a coordinate along one axis of n cells from `origin`, clamped to the grid:
+    // monotonic, so a box's cells are a range.
+    std::ptrdiff_t cell(double v, double origin, std::ptrdiff_t n) const {
+        const double u = std::floor((v - origin) * inv_cell_);
+        if (u <= 0.0) return 0;
+        return u >= static_cast<double>(n - 1) ? n - 1 : static_cast<std::ptrdiff_t>(u);
+    }
     std::ptrdiff_t col(double x) const { return cell(x, gx0_, nx_); }
     std::ptrdiff_t row(double y) const { return cell(y, gy0_, ny_); }
 
-    std::vector<Polygon> polygons_;
+    std::vector<Box> boxes_;
     double gx0_ = 0.0, gy0_ = 0.0, gx1_ = 0.0, gy1_ = 0.0, inv_cell_ = 1.0;
     std::ptrdiff_t nx_ = 0, ny_ = 0;
-    std::vector<std::vector<std::uint32_t>> cells_;  // [ny * nx]: polygons whose box meets it
-    std::vector<std::ptrdiff_t> first_col_, first_row_;  // per polygon: its box's first cell
+    std::vector<std::vector<std::uint32_t>> cells_;  // [ny * nx]: items whose box meets it
+    std::vector<std::ptrdiff_t> first_col_, first_row_;  // per item: its box's first cell
 };
 
 // An oriented rectangle: centre, unit heading (c, s) and half extents along and across it.
@@ -73,10 +83,35 @@ struct Rectangle {
     double cx, cy, c, s, half_length, half_width;
 };
 
-// Does the closed rectangle meet the closed polygon: does an edge of the polygon meet the
-// rectangle (separating axes: the rectangle's two and the edge's normal), or, failing that, is
-// the rectangle wholly inside (its centre is)? Exact up to the rounding of the rectangle's frame
-// (~1e-15 relative), so it errs only where the two touch to within that.
-bool rectangle_meets_polygon(const Rectangle& r, const Polygon& p);
+// An edge of a polygon, from a to b (a == b for a one-vertex polygon's).
+struct Segment {
+    double ax, ay, bx, by;
+};
+
+// Does the closed segment meet the closed rectangle (separating axes: the rectangle's two and the
+// segment's normal)? Exact up to the rounding of the rectangle's frame (~1e-15 relative), so it
+// errs only where the two touch to within that.
+bool segment_meets_rectangle(const Rectangle& r, const Segment& e);
+
+// The obstacle polygons for the exact test of a rectangle: their edges and the polygons
+// themselves, each on a BoxGrid.
+class Obstacles {
+public:
+    // cell_m > 0: about the query rectangles' size.
+    Obstacles(std::vector<Polygon> polygons, double cell_m);
+
+    // Does the closed rectangle meet a closed polygon: does an edge of one meet it, or, failing
+    // that, is it wholly inside one (its centre is)? box: the rectangle's axis-aligned box,
+    // grown by more than the rounding of the frame (an edge whose box misses it is separated
+    // from the rectangle by more than that, and no edge test would find them touching).
+    // centre_outside: the caller knows the centre outside every polygon (by more than the
+    // rounding of the crossing test), so the containment test need not run.
+    bool meet(const Rectangle& r, const Box& box, bool centre_outside) const;
+
+private:
+    std::vector<Polygon> polygons_;
+    std::vector<Segment> edges_;
+    BoxGrid edge_grid_, polygon_grid_;
+};
 
 }  // namespace parkzero::core::collision

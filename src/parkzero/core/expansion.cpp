@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <utility>
 
 #include "angles.hpp"
 
@@ -81,12 +82,14 @@ namespace {
 struct Scratch {
     std::vector<std::size_t> open;
     std::vector<double> stretch, stretch_cs, stretch_sn;  // first_hits_in_steps' stretch
+    std::vector<double> stretch_one, stretch_circles;     // and its lookups
     std::vector<std::int64_t> hit, whole;
-    std::vector<double> cs, sn;                    // [a, k], expand's
-    std::vector<double> poses, pose_cs, pose_sn;  // child_costs' weighed poses
+    std::vector<double> cs, sn, one, circles;  // [a, k], expand's
+    std::vector<double> poses, pose_cs, pose_sn, pose_one, pose_circles;  // child_costs' weighed poses
     std::vector<double> clear, rate;
 };
-Scratch& scratch() {
+// Not inlined, as collision.cpp's: one thread-local address lookup per call.
+[[gnu::noinline]] Scratch& scratch() {
     thread_local Scratch buffers;
     return buffers;
 }
@@ -96,10 +99,11 @@ Scratch& scratch() {
 // later poses are never tested. Per motion the answer is first_hits' (each pose's verdict is its
 // own): with prefix the first colliding pose, without it whether one collides (some hit, or k).
 // The yaws' cosines and sines of every pose looked at land in cs and sn [a, k] (a motion's poses
-// up to and with its first hit, or all k), for the motions' clearance bound to reuse.
+// up to and with its first hit, or all k), and the field lookups made there in looked ([a, k]
+// each), for the motions' clearance bound to reuse.
 void first_hits_in_steps(const collision::World& world, const double* samples, std::size_t a,
                          std::size_t k, bool prefix, std::int64_t* first, double* cs, double* sn,
-                         collision::Counts& counts) {
+                         collision::Lookups looked, collision::Counts& counts) {
     Scratch& buffers = scratch();
     std::vector<std::size_t>& open = buffers.open;
     open.resize(a);
@@ -110,12 +114,16 @@ void first_hits_in_steps(const collision::World& world, const double* samples, s
     std::vector<double>& stretch = buffers.stretch;
     std::vector<double>& stretch_cs = buffers.stretch_cs;
     std::vector<double>& stretch_sn = buffers.stretch_sn;
+    std::vector<double>& stretch_one = buffers.stretch_one;
+    std::vector<double>& stretch_circles = buffers.stretch_circles;
     std::vector<std::int64_t>& hit = buffers.hit;
     for (std::size_t lo = 0, len = 1; lo < k && !open.empty(); lo += len, len *= 2) {
         const std::size_t n = std::min(len, k - lo);
         stretch.resize(open.size() * n * 3);
         stretch_cs.resize(open.size() * n);
         stretch_sn.resize(open.size() * n);
+        stretch_one.resize(open.size() * n);
+        stretch_circles.resize(open.size() * n);
         for (std::size_t j = 0; j < open.size(); ++j) {
             const std::size_t row = open[j] * k + lo;
             const double* from = samples + row * 3;
@@ -127,9 +135,13 @@ void first_hits_in_steps(const collision::World& world, const double* samples, s
         }
         hit.resize(open.size());
         accumulate(counts, world.first_hits(stretch.data(), stretch_cs.data(), stretch_sn.data(),
-                                            open.size(), n, prefix, hit.data()));
+                                            open.size(), n, prefix, hit.data(),
+                                            {stretch_one.data(), stretch_circles.data()}));
         std::size_t kept = 0;
         for (std::size_t j = 0; j < open.size(); ++j) {
+            const std::size_t row = open[j] * k + lo;
+            std::copy_n(&stretch_one[j * n], n, looked.one + row);
+            std::copy_n(&stretch_circles[j * n], n, looked.circles + row);
             if (hit[j] < static_cast<std::int64_t>(n)) {
                 first[open[j]] = static_cast<std::int64_t>(lo) + hit[j];
             } else {
@@ -152,20 +164,28 @@ void expand(const collision::World& world, const double* start, const double* sa
     out.poses.clear();
     out.cos.clear();
     out.sin.clear();
+    out.one.clear();
+    out.circles.clear();
     Scratch& buffers = scratch();
     std::vector<std::int64_t>& whole = buffers.whole;
     std::vector<double>& cs = buffers.cs;
     std::vector<double>& sn = buffers.sn;
+    std::vector<double>& one = buffers.one;
+    std::vector<double>& circles = buffers.circles;
     whole.resize(a);
     cs.resize(a * k);
     sn.resize(a * k);
+    one.resize(a * k);
+    circles.resize(a * k);
     first_hits_in_steps(world, samples, a, k, rule.shortens, whole.data(), cs.data(), sn.data(),
-                        counts);
-    // A living motion's row: its samples and their trig (filled for every pose it keeps).
+                        {one.data(), circles.data()}, counts);
+    // A living motion's row: its samples, their trig and lookups (filled for every pose it keeps).
     auto add_row = [&](std::size_t i) {
         out.poses.insert(out.poses.end(), samples + i * k * 3, samples + (i + 1) * k * 3);
-        out.cos.insert(out.cos.end(), &cs[i * k], &cs[(i + 1) * k]);
-        out.sin.insert(out.sin.end(), &sn[i * k], &sn[(i + 1) * k]);
+        for (auto [to, from] : {std::pair{&out.cos, &cs}, std::pair{&out.sin, &sn},
+                                std::pair{&out.one, &one}, std::pair{&out.circles, &circles}}) {
+            to->insert(to->end(), from->begin() + i * k, from->begin() + (i + 1) * k);
+        }
     };
     std::vector<double> driven(a);
     for (std::size_t i = 0; i < a; ++i) driven[i] = static_cast<double>(whole[i]);
@@ -219,18 +239,24 @@ void expand(const collision::World& world, const double* start, const double* sa
         double* p = &out.poses[row * k * 3];
         double* c = &out.cos[row * k];
         double* s = &out.sin[row * k];
+        double* o = &out.one[row * k];
+        double* r = &out.circles[row * k];
         if (refined) {
             // The refined end replaces the first colliding sample: the poses stay <= spacing apart.
+            // Its lookups are the bound's to make.
             const std::size_t end = static_cast<std::size_t>(whole[i]);
             advance(start, curvature[i], distance[i] * (driven[i] / kd), p + 3 * end);
             c[end] = std::cos(p[3 * end + 2]);
             s[end] = std::sin(p[3 * end + 2]);
+            o[end] = r[end] = std::numeric_limits<double>::quiet_NaN();
         }
         // Pad after the end with the end pose: later batched queries see no stray poses.
         for (std::size_t q = static_cast<std::size_t>(num); q < k; ++q) {
             std::copy(p + 3 * (num - 1), p + 3 * num, p + 3 * q);
             c[q] = c[num - 1];
             s[q] = s[num - 1];
+            o[q] = o[num - 1];
+            r[q] = r[num - 1];
         }
     }
 }
@@ -264,9 +290,13 @@ void child_costs(const collision::World& world, const Motions& motions, double g
     std::vector<double>& poses = buffers.poses;
     std::vector<double>& cs = buffers.pose_cs;
     std::vector<double>& sn = buffers.pose_sn;
+    std::vector<double>& one = buffers.pose_one;
+    std::vector<double>& circles = buffers.pose_circles;
     poses.clear();
     cs.clear();
     sn.clear();
+    one.clear();
+    circles.clear();
     for (std::size_t i = 0; i < motions.size(); ++i) {
         weighed[i] = wanted && !wanted[i]
                          ? 0
@@ -275,13 +305,16 @@ void child_costs(const collision::World& world, const Motions& motions, double g
         poses.insert(poses.end(), from, from + weighed[i] * 3);
         cs.insert(cs.end(), &motions.cos[i * k], &motions.cos[i * k] + weighed[i]);
         sn.insert(sn.end(), &motions.sin[i * k], &motions.sin[i * k] + weighed[i]);
+        one.insert(one.end(), &motions.one[i * k], &motions.one[i * k] + weighed[i]);
+        circles.insert(circles.end(), &motions.circles[i * k],
+                       &motions.circles[i * k] + weighed[i]);
     }
     // A clearance at or above the safety threshold rates 0 (safety_rate): beyond that the bound
     // need not be exact.
     std::vector<double>& clear = buffers.clear;
     clear.resize(cs.size());
     world.clearance_lower_bound(poses.data(), cs.data(), sn.data(), clear.size(), slack_m,
-                                clear.data(), safety.threshold_m);
+                                clear.data(), safety.threshold_m, one.data(), circles.data());
     std::vector<double>& rate = buffers.rate;
     rate.assign(motions.size() * k, 0.0);
     for (std::size_t i = 0, c = 0; i < motions.size(); ++i) {

@@ -52,6 +52,9 @@ struct Motions {
     std::vector<double> driven;         // [M] sample pieces driven (k for a whole step)
     std::vector<double> poses;          // [M, k, 3], the end pose repeated after the last one
     std::vector<double> cos, sin;       // [M, k] std::cos and std::sin of the poses' yaws
+    // [M, k] the field lookups the collision checks made at the poses (collision::Lookups),
+    // which the clearance bound reuses.
+    std::vector<double> one, circles;
     std::vector<std::int64_t> num_poses;  // [M]
     std::size_t size() const { return actions.size(); }
     const double* end(std::size_t i) const { return &poses[(i * k + num_poses[i] - 1) * 3]; }

@@ -51,14 +51,16 @@ bool Expander::expand(Tree& tree, const collision::World& world, std::int32_t le
     std::fill_n(tree.children.begin() + tree.edge(leaf, 0), a, kTrimmedChild);
     if (living.empty()) return false;
     clearance_.resize(living.size() * k);
-    // The poses' trig is expand's (the bound would recompute the same std::cos/std::sin), and
-    // a clearance at or above the safety threshold rates 0 whatever its value (safety_rate), so
-    // the bound stops at the one circle once that proves it.
+    // The poses' trig and field lookups are expand's (the bound would recompute the same
+    // std::cos/std::sin and read the same nodes), and a clearance at or above the safety
+    // threshold rates 0 whatever its value (safety_rate), so the bound stops at the one circle
+    // once that proves it.
     for (std::size_t i = 0; i < living.size(); ++i) {
         const std::size_t row = living[i] * k;
         world.clearance_lower_bound(&motions_.poses[row * 3], &motions_.cos[row],
                                     &motions_.sin[row], k, s_.clearance_slack_m,
-                                    &clearance_[i * k], s_.safety.threshold_m);
+                                    &clearance_[i * k], s_.safety.threshold_m,
+                                    &motions_.one[row], &motions_.circles[row]);
     }
     for (double& c : clearance_) c = expansion::safety_rate(c, s_.safety);
     const double prev_gear = tree.gear[leaf] * s_.drive_sign;
