@@ -134,28 +134,96 @@ Counts count(const std::int8_t* verdict, std::size_t n) {
 
 }  // namespace
 
+// 2.1) one circle about the footprint centre holding the whole footprint, or its centre
+//      certainly inside an obstacle: one lookup decides most poses away from obstacles.
+inline Verdict World::centre_circle(double x, double y, double c, double s, double* one) const {
+    const double free_one = fp_.bounding_radius + tol_, neg_tol = -tol_;
+    double squared;
+    const double value =
+        field_.nearest_node(x + fp_.centre_offset * c, y + fp_.centre_offset * s, squared);
+    if (one) *one = value - field_.gap_of(squared);
+    // the gap only where it can decide (distance_field.hpp: value <= free_one is never free,
+    // value >= -tol never a hit)
+    if (value > free_one && value - field_.gap_of(squared) > free_one) return kFree;
+    if (value < neg_tol && value + field_.gap_of(squared) < neg_tol) return kHit;
+    return kUndecided;
+}
+
+// 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
+//      radius; hit if a centre is certainly inside an obstacle. Each circle's lower bound
+//      value - gap of f at its centre lands in lower [k], for 2.3 (all k unless a hit), and
+//      their least in *least (if given, and unless a hit).
+inline Verdict World::axis_circles(double x, double y, double c, double s, double* lower,
+                                   double* least) const {
+    const double free_k = fp_.circle_radius + tol_, neg_tol = -tol_;
+    const std::size_t num_circles = fp_.circle_offsets.size();
+    bool all_free = true;
+    double m = std::numeric_limits<double>::infinity();  // in the clearance bound's comparison
+    for (std::size_t q = 0; q < num_circles; ++q) {
+        const double off = fp_.circle_offsets[q];
+        double value, gap;
+        field_.nearest(x + c * off, y + s * off, value, gap);
+        if (value + gap < neg_tol) return kHit;  // then not every circle is clear either
+        lower[q] = value - gap;
+        if (!(lower[q] > free_k)) all_free = false;
+        if (lower[q] < m) m = lower[q];
+    }
+    if (least) *least = m;
+    return all_free ? kFree : kUndecided;
+}
+
+// 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly inside
+//      means the areas overlap): the corners, then points along the edges (two passes), which
+//      catch thin walls and curbs crossing the car that no axis point or corner is in.
+//      A point is looked up only when the circles' bounds lower [k] leave it possible: f is
+//      1-Lipschitz, so at a point p, value + gap >= f(p) >= (value_q - gap_q) - |p - c_q|
+//      for every circle centre c_q (distance_field.hpp), taken at p's nearest centre; where
+//      that is above -tol by kLipschitzPadM (far more than the rounding of the nodes' values
+//      and of the placed points), p's own test cannot find it inside: the verdict is the same.
+//      The points are grouped by their nearest centre, farthest first (World::outline_):
+//      once a group's point passes that bound, its nearer ones do too (rounding is monotonic),
+//      and the group's rest is not looked at.
+inline bool World::outline_hit(const OutlinePass& pass, double x, double y, double c, double s,
+                               const double* lower) const {
+    const double neg_tol = -tol_, skip_above = neg_tol + kLipschitzPadM;
+    const OutlinePoint* pts = pass.points.data();
+    for (std::size_t q = 0; q + 1 < pass.begin.size(); ++q) {
+        for (std::size_t p = pass.begin[q]; p < pass.begin[q + 1]; ++p) {
+            if (lower[q] - pts[p].distance > skip_above) break;
+            const double lx = pts[p].x, ly = pts[p].y;
+            // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
+            double px = x + c * lx;
+            px = px - s * ly;
+            double py = y + s * lx;
+            py = py + c * ly;
+            double squared;
+            const double value = field_.nearest_node(px, py, squared);
+            if (value < neg_tol && value + field_.gap_of(squared) < neg_tol) return true;
+        }
+    }
+    return false;
+}
+
 PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const double* cs,
                                        const double* sn, std::size_t per_motion, bool prefix,
                                        std::int8_t* verdict, Lookups looked) const {
-    const distance_field::Field& field = field_;
-    const Footprint& fp = fp_;
-    const double tol = tol_;
     Scratch& buffers = scratch();
     Skip skip(n, per_motion, prefix, verdict, buffers.cut, buffers.motion);
     std::vector<std::size_t>& idx = buffers.idx;
     idx.resize(n);
+    // Each stage over the poses still open, which a hit of their motion takes out of play.
+    auto decide = [&](std::size_t i, Verdict v) {
+        if (v == kUndecided) return;
+        verdict[i] = v;
+        if (v != kFree) skip.record_hit(i);
+    };
 
-    // 1) bounds, from the footprint's axis-aligned box: the footprint and the bounds are convex,
-    //    so it is inside iff its corners are, i.e. iff this box is (equal up to rounding).
+    // 1) bounds
     std::size_t open = 0;
     for (std::size_t i = 0; i < n; ++i) {
-        const bool inside = inside_bounds(poses[3 * i], poses[3 * i + 1], cs[i], sn[i]);
-        if (inside) {
-            verdict[i] = kUndecided;
-        } else {
-            verdict[i] = kOutside;
-            skip.record_hit(i);
-        }
+        verdict[i] = kUndecided;
+        decide(i, inside_bounds(poses[3 * i], poses[3 * i + 1], cs[i], sn[i]) ? kUndecided
+                                                                               : kOutside);
         idx[open++] = i;
     }
     open = skip.survivors(idx.data(), open);
@@ -164,114 +232,65 @@ PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const
         std::fill_n(looked.circles, n, std::numeric_limits<double>::quiet_NaN());
     }
 
-    // 2.1) one circle about the footprint centre holding the whole footprint, or its centre
-    //      certainly inside an obstacle: one lookup decides most poses away from obstacles.
-    const double free_one = fp.bounding_radius + tol, neg_tol = -tol;
+    // 2.1) one circle
     for (std::size_t j = 0; j < open; ++j) {
         const std::size_t i = idx[j];
-        double squared;
-        const double value = field.nearest_node(poses[3 * i] + fp.centre_offset * cs[i],
-                                                poses[3 * i + 1] + fp.centre_offset * sn[i],
-                                                squared);
-        if (looked.one) looked.one[i] = value - field.gap_of(squared);
-        // the gap only where it can decide (distance_field.hpp: value <= free_one is never free,
-        // value >= -tol never a hit)
-        if (value > free_one && value - field.gap_of(squared) > free_one) {
-            verdict[i] = kFree;
-        } else if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
-            verdict[i] = kHit;
-            skip.record_hit(i);
-        }
+        decide(i, centre_circle(poses[3 * i], poses[3 * i + 1], cs[i], sn[i],
+                                looked.one ? looked.one + i : nullptr));
     }
     open = skip.survivors(idx.data(), open);
 
-    // 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
-    //      radius; hit if a centre is certainly inside an obstacle. Each circle's lower bound
-    //      value - gap of f at its centre is kept, per pose, for 2.3.
-    const double free_k = fp.circle_radius + tol;
-    const std::size_t num_circles = fp.circle_offsets.size();
+    // 2.2) k circles, each pose's bounds kept for 2.3
+    const std::size_t num_circles = fp_.circle_offsets.size();
     std::vector<double>& centre_lower = buffers.centre_lower;
     centre_lower.resize(open * num_circles);
     for (std::size_t j = 0; j < open; ++j) {
         const std::size_t i = idx[j];
-        const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
-        bool all_free = true, any_hit = false;
-        double* lower = &centre_lower[j * num_circles];
-        for (std::size_t q = 0; q < num_circles; ++q) {
-            const double off = fp.circle_offsets[q];
-            double value, gap;
-            field.nearest(x + c * off, y + s * off, value, gap);
-            if (value + gap < neg_tol) {
-                any_hit = true;  // then not every circle is clear either
-                break;
-            }
-            lower[q] = value - gap;
-            if (!(lower[q] > free_k)) all_free = false;
-        }
-        if (any_hit) {
-            verdict[i] = kHit;
-            skip.record_hit(i);
-            continue;
-        }
-        if (all_free) verdict[i] = kFree;
-        if (looked.circles) {
-            // the least, in the clearance bound's order and comparison
-            double least = std::numeric_limits<double>::infinity();
-            for (std::size_t q = 0; q < num_circles; ++q) {
-                if (lower[q] < least) least = lower[q];
-            }
-            looked.circles[i] = least;
-        }
+        decide(i, axis_circles(poses[3 * i], poses[3 * i + 1], cs[i], sn[i],
+                               &centre_lower[j * num_circles],
+                               looked.circles ? looked.circles + i : nullptr));
     }
     // 2.3 reads the bounds of the poses still open (each went through the whole circle loop),
     // compacted along with them.
     open = skip.survivors(idx.data(), open, centre_lower.data(), num_circles);
 
-    // 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly inside
-    //      means the areas overlap): the corners, then points along the edges, which catch thin
-    //      walls and curbs crossing the car that no axis point or corner is in.
-    //      A point is looked up only when the circles' bounds leave it possible: f is
-    //      1-Lipschitz, so at a point p, value + gap >= f(p) >= (value_q - gap_q) - |p - c_q|
-    //      for every circle centre c_q (distance_field.hpp), taken at p's nearest centre; where
-    //      that is above -tol by kLipschitzPadM (far more than the rounding of the nodes' values
-    //      and of the placed points), p's own test cannot find it inside: the verdict is the same.
-    //      The points are grouped by their nearest centre, farthest first (World::outline_):
-    //      once a group's point passes that bound, its nearer ones do too (rounding is monotonic),
-    //      and the group's rest is not looked at.
-    const double skip_above = neg_tol + kLipschitzPadM;
+    // 2.3) the outline points, a pass at a time
     for (const OutlinePass& pass : outline_) {
         if (open == 0) break;
-        const OutlinePoint* pts = pass.points.data();
         for (std::size_t j = 0; j < open; ++j) {
             const std::size_t i = idx[j];
-            const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
-            const double* lower = &centre_lower[j * num_circles];
-            bool hit = false;
-            for (std::size_t q = 0; q < num_circles && !hit; ++q) {
-                for (std::size_t p = pass.begin[q]; p < pass.begin[q + 1]; ++p) {
-                    if (lower[q] - pts[p].distance > skip_above) break;
-                    const double lx = pts[p].x, ly = pts[p].y;
-                    // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
-                    double px = x + c * lx;
-                    px = px - s * ly;
-                    double py = y + s * lx;
-                    py = py + c * ly;
-                    double squared;
-                    const double value = field.nearest_node(px, py, squared);
-                    if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
-                        hit = true;
-                        break;
-                    }
-                }
-            }
-            if (hit) {
-                verdict[i] = kHit;
-                skip.record_hit(i);
+            if (outline_hit(pass, poses[3 * i], poses[3 * i + 1], cs[i], sn[i],
+                            &centre_lower[j * num_circles])) {
+                decide(i, kHit);
             }
         }
         open = skip.survivors(idx.data(), open, centre_lower.data(), num_circles);
     }
     // what is still open stays kUndecided
+}
+
+PARKZERO_HOT_CLONES bool World::pose_collides(double x, double y, double c, double s,
+                                              double* lower, Counts& counts, double* one,
+                                              double* least) const {
+    if (!inside_bounds(x, y, c, s)) {
+        ++counts.outside;
+        return true;
+    }
+    Verdict v = centre_circle(x, y, c, s, one);
+    if (v == kUndecided) v = axis_circles(x, y, c, s, lower, least);
+    if (v == kUndecided) {
+        for (const OutlinePass& pass : outline_) {
+            if (outline_hit(pass, x, y, c, s, lower)) {
+                v = kHit;
+                break;
+            }
+        }
+    }
+    switch (v) {
+        case kFree: ++counts.free; return false;
+        case kHit: ++counts.hit; return true;
+        default: ++counts.exact; return meets_obstacle(x, y, c, s);
+    }
 }
 
 World::World(distance_field::Field field, Bounds bounds, Footprint footprint, double tol,
@@ -291,7 +310,7 @@ World::World(distance_field::Field field, Bounds bounds, Footprint footprint, do
     if (fp_.corners.size() % 2 != 0 || fp_.edge_points.size() % 2 != 0) {
         throw std::invalid_argument("corners and edge points are [P, 2]");
     }
-    field_.inv_resolution = 1.0 / field_.resolution;
+    field_.finish();
     // |p - c_q| in the body frame, where placing the footprint at a pose keeps it (a rotation
     // and a shift, up to rounding that kLipschitzPadM covers).
     const std::size_t num_circles = fp_.circle_offsets.size();
@@ -322,6 +341,8 @@ World::World(distance_field::Field field, Bounds bounds, Footprint footprint, do
     }
 }
 
+// 1) bounds, from the footprint's axis-aligned box: the footprint and the bounds are convex, so
+//    it is inside iff its corners are, i.e. iff this box is (equal up to rounding).
 bool World::inside_bounds(double x, double y, double c, double s) const {
     const double ac = std::fabs(c), as = std::fabs(s);
     const double half_x = 0.5 * (fp_.length * ac + fp_.width * as);
@@ -357,21 +378,14 @@ Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_moti
     return count(verdict, n);
 }
 
-Counts World::collides(const double* poses, std::size_t n, bool* out) const {
+PARKZERO_HOT_CLONES Counts World::collides(const double* poses, std::size_t n, bool* out) const {
     const Trig t(poses, n);
-    std::vector<std::int8_t>& verdict = scratch().verdict;
-    verdict.resize(n);
-    stages(poses, n, t.c.data(), t.s.data(), 0, false, verdict.data());
-    Counts counts = count(verdict.data(), n);
+    std::vector<double>& lower = scratch().centre_lower;
+    lower.resize(fp_.circle_offsets.size());
+    Counts counts;
     for (std::size_t i = 0; i < n; ++i) {
-        const std::int8_t v = verdict[i];
-        if (v == kUndecided) {
-            // inside the bounds here, so the walls cannot be met: obstacles only
-            out[i] = meets_obstacle(poses[3 * i], poses[3 * i + 1], t.c[i], t.s[i]);
-            ++counts.exact;
-        } else {
-            out[i] = v == kOutside || v == kHit;
-        }
+        out[i] = pose_collides(poses[3 * i], poses[3 * i + 1], t.c[i], t.s[i], lower.data(),
+                               counts);
     }
     return counts;
 }
@@ -382,12 +396,61 @@ Counts World::first_hits(const double* poses, std::size_t m, std::size_t k, bool
     return first_hits(poses, t.c.data(), t.s.data(), m, k, prefix, first);
 }
 
+Counts World::free_prefixes(const double* poses, std::size_t m, std::size_t k,
+                            std::int64_t* first, double* cs, double* sn, Lookups looked) const {
+    return prefixes(poses, m, k, first, nullptr, nullptr, cs, sn, looked);
+}
+
+PARKZERO_HOT_CLONES Counts World::prefixes(const double* poses, std::size_t m, std::size_t k,
+                                           std::int64_t* first, const double* cs_in,
+                                           const double* sn_in, double* cs_out, double* sn_out,
+                                           Lookups looked) const {
+    std::vector<double>& lower = scratch().centre_lower;
+    lower.resize(fp_.circle_offsets.size());
+    Counts counts;
+    for (std::size_t j = 0; j < m; ++j) {
+        std::size_t hit = k;
+        for (std::size_t i = 0; i < k; ++i) {
+            const std::size_t p = j * k + i;
+            double c, s;
+            if (cs_in) {
+                c = cs_in[p];
+                s = sn_in[p];
+            } else {
+                const double yaw = poses[3 * p + 2];  // one yaw for both: one sincos
+                c = cs_out[p] = std::cos(yaw);
+                s = sn_out[p] = std::sin(yaw);
+            }
+            double *one = nullptr, *least = nullptr;
+            if (looked.one) {
+                one = looked.one + p;
+                least = looked.circles + p;
+                *one = *least = std::numeric_limits<double>::quiet_NaN();
+            }
+            if (pose_collides(poses[3 * p], poses[3 * p + 1], c, s, lower.data(), counts, one,
+                              least)) {
+                hit = i;
+                break;
+            }
+        }
+        // the poses after the first hit are never looked at
+        if (hit < k) counts.skipped += static_cast<std::int64_t>(k - hit - 1);
+        first[j] = static_cast<std::int64_t>(hit);
+    }
+    return counts;
+}
+
 Counts World::first_hits(const double* poses, const double* cs, const double* sn, std::size_t m,
                          std::size_t k, bool prefix, std::int64_t* first, Lookups looked) const {
     if (k == 0) {
         for (std::size_t j = 0; j < m; ++j) first[j] = 0;
         return {};
     }
+    // The first hit: each pose in driving order, through every stage, up to the first that
+    // collides; a later one is never looked at.
+    if (prefix) return prefixes(poses, m, k, first, cs, sn, nullptr, nullptr, looked);
+    // Some hit: every pose through each stage in turn, the cheap stages first, so that a hit a
+    // cheap stage finds spares the motion's other poses the dearer ones.
     const std::size_t n = m * k;
     std::vector<std::int8_t>& verdict = scratch().verdict;
     verdict.resize(n);

@@ -88,6 +88,12 @@ public:
                       std::size_t k, bool prefix, std::int64_t* first,
                       Lookups looked = {}) const;
 
+    // first_hits with prefix, the yaws' trig not known yet: its cosines and sines land in cs and
+    // sn [m * k] for the poses looked at (each motion's up to and with its first hit; the rest
+    // are left as they were), and with `looked` the lookups there.
+    Counts free_prefixes(const double* poses, std::size_t m, std::size_t k, std::int64_t* first,
+                         double* cs, double* sn, Lookups looked = {}) const;
+
     // Stage 1 and stage 3 alone, for every pose [n, 3]: the exact answer without the prefilter
     // (what the tests set against fcl).
     void collides_exact(const double* poses, std::size_t n, bool* out) const;
@@ -117,6 +123,22 @@ private:
     void stages(const double* poses, std::size_t n, const double* cs, const double* sn,
                 std::size_t per_motion, bool prefix, std::int8_t* verdict,
                 Lookups looked = {}) const;
+    // Stages 2.1, 2.2 and 2.3 (one pass) for one pose (collision.cpp says what each decides).
+    Verdict centre_circle(double x, double y, double c, double s, double* one) const;
+    Verdict axis_circles(double x, double y, double c, double s, double* lower,
+                         double* least) const;
+    struct OutlinePass;
+    bool outline_hit(const OutlinePass& pass, double x, double y, double c, double s,
+                     const double* lower) const;
+    // Stages 1-3 for one pose, in turn, to its answer, tallied in counts (lower: [k] room for
+    // 2.2's bounds; one, least: as Lookups', where given).
+    bool pose_collides(double x, double y, double c, double s, double* lower, Counts& counts,
+                       double* one = nullptr, double* least = nullptr) const;
+    // Per motion [m, k, 3], its first colliding pose (k: none), the poses in driving order up to
+    // it: the yaws' trig read from cs_in and sn_in, or (cs_in null) computed into cs_out, sn_out.
+    Counts prefixes(const double* poses, std::size_t m, std::size_t k, std::int64_t* first,
+                    const double* cs_in, const double* sn_in, double* cs_out, double* sn_out,
+                    Lookups looked) const;
     // Stage 1 for one pose: is its footprint's axis-aligned box inside the bounds.
     bool inside_bounds(double x, double y, double c, double s) const;
     // Stage 3 for one pose inside the bounds: does the footprint meet an obstacle.

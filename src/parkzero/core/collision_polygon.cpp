@@ -40,14 +40,14 @@ bool Polygon::contains(double x, double y) const {
     return inside;
 }
 
-BoxGrid::BoxGrid(std::vector<Box> boxes, double cell_m) : boxes_(std::move(boxes)) {
+BoxGrid::BoxGrid(const std::vector<Box>& boxes, double cell_m) : empty_(boxes.empty()) {
     if (!(std::isfinite(cell_m) && cell_m > 0.0)) {
         throw std::invalid_argument("the index's cell size must be finite and > 0");
     }
-    if (boxes_.empty()) return;
-    gx0_ = gx1_ = boxes_[0].x0;
-    gy0_ = gy1_ = boxes_[0].y0;
-    for (const Box& b : boxes_) {
+    if (boxes.empty()) return;
+    gx0_ = gx1_ = boxes[0].x0;
+    gy0_ = gy1_ = boxes[0].y0;
+    for (const Box& b : boxes) {
         gx0_ = std::fmin(gx0_, b.x0);
         gx1_ = std::fmax(gx1_, b.x1);
         gy0_ = std::fmin(gy0_, b.y0);
@@ -57,14 +57,11 @@ BoxGrid::BoxGrid(std::vector<Box> boxes, double cell_m) : boxes_(std::move(boxes
     nx_ = static_cast<std::ptrdiff_t>((gx1_ - gx0_) * inv_cell_) + 1;
     ny_ = static_cast<std::ptrdiff_t>((gy1_ - gy0_) * inv_cell_) + 1;
     cells_.resize(static_cast<std::size_t>(nx_ * ny_));
-    for (std::size_t k = 0; k < boxes_.size(); ++k) {
-        const Box& b = boxes_[k];
-        first_col_.push_back(col(b.x0));
-        first_row_.push_back(row(b.y0));
+    for (std::size_t k = 0; k < boxes.size(); ++k) {
+        const Box& b = boxes[k];
+        const Entry e{b, col(b.x0), row(b.y0), static_cast<std::uint32_t>(k)};
         for (std::ptrdiff_t j = row(b.y0); j <= row(b.y1); ++j) {
-            for (std::ptrdiff_t i = col(b.x0); i <= col(b.x1); ++i) {
-                cells_[j * nx_ + i].push_back(static_cast<std::uint32_t>(k));
-            }
+            for (std::ptrdiff_t i = col(b.x0); i <= col(b.x1); ++i) cells_[j * nx_ + i].push_back(e);
         }
     }
 }

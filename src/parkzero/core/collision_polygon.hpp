@@ -36,24 +36,23 @@ struct Box {
 class BoxGrid {
 public:
     // cell_m > 0: about the query boxes' size, so that a query covers a few cells.
-    BoxGrid(std::vector<Box> boxes, double cell_m);
+    BoxGrid(const std::vector<Box>& boxes, double cell_m);
 
     // Calls hit(index) for each item whose box meets the closed box [x0, x1] x [y0, y1], until
     // one returns true; returns whether one did.
     template <class Hit>
     bool any(double x0, double x1, double y0, double y1, Hit&& hit) const {
-        if (boxes_.empty() || x1 < gx0_ || y1 < gy0_ || x0 > gx1_ || y0 > gy1_) return false;
+        if (empty_ || x1 < gx0_ || y1 < gy0_ || x0 > gx1_ || y0 > gy1_) return false;
         const std::ptrdiff_t i0 = col(x0), i1 = col(x1), j0 = row(y0), j1 = row(y1);
         for (std::ptrdiff_t j = j0; j <= j1; ++j) {
             for (std::ptrdiff_t i = i0; i <= i1; ++i) {
-                for (const std::uint32_t k : cells_[j * nx_ + i]) {
-                    // Once per query: in the first cell of the query the item's box is in.
-                    const bool first = i == std::max(i0, first_col_[k]) &&
-                                       j == std::max(j0, first_row_[k]);
-                    if (!first) continue;
-                    const Box& b = boxes_[k];
+                for (const Entry& e : cells_[j * nx_ + i]) {
+                    const Box& b = e.box;
                     if (b.x1 < x0 || b.x0 > x1 || b.y1 < y0 || b.y0 > y1) continue;
-                    if (hit(k)) return true;
+                    // Once per query: in the first cell of the query the item's box is in.
+                    const bool first = i == std::max(i0, e.first_col) &&
+                                       j == std::max(j0, e.first_row);
+                    if (first && hit(e.index)) return true;
                 }
             }
         }
@@ -71,11 +70,17 @@ private:
     std::ptrdiff_t col(double x) const { return cell(x, gx0_, nx_); }
     std::ptrdiff_t row(double y) const { return cell(y, gy0_, ny_); }
 
-    std::vector<Box> boxes_;
+    // An item in a cell's list, with what a query reads of it at hand (no lookup elsewhere).
+    struct Entry {
+        Box box;
+        std::ptrdiff_t first_col, first_row;  // its box's first cell
+        std::uint32_t index;
+    };
+
+    bool empty_ = true;
     double gx0_ = 0.0, gy0_ = 0.0, gx1_ = 0.0, gy1_ = 0.0, inv_cell_ = 1.0;
     std::ptrdiff_t nx_ = 0, ny_ = 0;
-    std::vector<std::vector<std::uint32_t>> cells_;  // [ny * nx]: items whose box meets it
-    std::vector<std::ptrdiff_t> first_col_, first_row_;  // per item: its box's first cell
+    std::vector<std::vector<Entry>> cells_;  // [ny * nx]: items whose box meets it
 };
 
 // An oriented rectangle: centre, unit heading (c, s) and half extents along and across it.

@@ -10,6 +10,7 @@
 // its order (no contraction: setup.py), so the values and lookups equal it bit for bit.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <vector>
@@ -23,7 +24,17 @@ namespace parkzero::core::distance_field {
 struct Field {
     std::vector<double> values;
     std::ptrdiff_t nx = 0, ny = 0;
-    double origin_x = 0.0, origin_y = 0.0, resolution = 1.0, inv_resolution = 1.0;
+    double origin_x = 0.0, origin_y = 0.0, resolution = 1.0;
+    // 1 / resolution, nx - 1, ny - 1 and nx as doubles: what every lookup would recompute
+    // (finish() sets them).
+    double inv_resolution = 1.0, u_max = 0.0, v_max = 0.0, row_stride = 0.0;
+
+    void finish() {
+        inv_resolution = 1.0 / resolution;
+        u_max = static_cast<double>(nx - 1);
+        v_max = static_cast<double>(ny - 1);
+        row_stride = static_cast<double>(nx);
+    }
 
     // f at the nearest (clamped) node and the distance |p - g| to it: the reference's
     // `nearest_node_xy` step for step (grid units, rint, clip, squared offsets summed, sqrt,
@@ -41,20 +52,17 @@ struct Field {
     double nearest_node(double x, double y, double& squared) const {
         double u = (x - origin_x) * inv_resolution;
         double v = (y - origin_y) * inv_resolution;
-        double iu = std::rint(u), iv = std::rint(v);
-        const double u_max = static_cast<double>(nx - 1), v_max = static_cast<double>(ny - 1);
-        // np.clip(a, 0, hi) = minimum(maximum(a, 0), hi)
-        if (iu < 0.0) iu = 0.0;
-        if (iu > u_max) iu = u_max;
-        if (iv < 0.0) iv = 0.0;
-        if (iv > v_max) iv = v_max;
+        // np.clip(a, 0, hi) = minimum(maximum(a, 0), hi), branch-free: nothing here is NaN, and
+        // of 0 and -0 either may stay (the offset and the index come out the same).
+        const double iu = std::min(std::max(std::rint(u), 0.0), u_max);
+        const double iv = std::min(std::max(std::rint(v), 0.0), v_max);
         u -= iu;
         v -= iv;
         u *= u;
         v *= v;
         u += v;
         squared = u;
-        return values[static_cast<std::ptrdiff_t>(iv * static_cast<double>(nx) + iu)];
+        return values[static_cast<std::ptrdiff_t>(iv * row_stride + iu)];
     }
     double gap_of(double squared) const { return std::sqrt(squared) * resolution; }
 };

@@ -104,6 +104,11 @@ struct Scratch {
 void first_hits_in_steps(const collision::World& world, const double* samples, std::size_t a,
                          std::size_t k, bool prefix, std::int64_t* first, double* cs, double* sn,
                          collision::Lookups looked, collision::Counts& counts) {
+    if (prefix) {
+        // the first hit: each motion's poses in driving order, up to it (World::free_prefixes)
+        accumulate(counts, world.free_prefixes(samples, a, k, first, cs, sn, looked));
+        return;
+    }
     Scratch& buffers = scratch();
     std::vector<std::size_t>& open = buffers.open;
     open.resize(a);
@@ -129,8 +134,10 @@ void first_hits_in_steps(const collision::World& world, const double* samples, s
             const double* from = samples + row * 3;
             std::copy(from, from + n * 3, &stretch[j * n * 3]);
             for (std::size_t q = 0; q < n; ++q) {
-                cs[row + q] = stretch_cs[j * n + q] = std::cos(from[3 * q + 2]);
-                sn[row + q] = stretch_sn[j * n + q] = std::sin(from[3 * q + 2]);
+                // one yaw for both: GCC makes the two calls one sincos
+                const double yaw = from[3 * q + 2];
+                cs[row + q] = stretch_cs[j * n + q] = std::cos(yaw);
+                sn[row + q] = stretch_sn[j * n + q] = std::sin(yaw);
             }
         }
         hit.resize(open.size());
@@ -246,8 +253,9 @@ void expand(const collision::World& world, const double* start, const double* sa
             // Its lookups are the bound's to make.
             const std::size_t end = static_cast<std::size_t>(whole[i]);
             advance(start, curvature[i], distance[i] * (driven[i] / kd), p + 3 * end);
-            c[end] = std::cos(p[3 * end + 2]);
-            s[end] = std::sin(p[3 * end + 2]);
+            const double yaw = p[3 * end + 2];
+            c[end] = std::cos(yaw);
+            s[end] = std::sin(yaw);
             o[end] = r[end] = std::numeric_limits<double>::quiet_NaN();
         }
         // Pad after the end with the end pose: later batched queries see no stray poses.

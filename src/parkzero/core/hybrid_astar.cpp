@@ -249,9 +249,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
 
         // 3) expansion: every primitive at once, a colliding one cut back to its free prefix
         last = Clock::now();
-        for (std::size_t i = 0; i < a; ++i) {
-            expansion::move_samples(&s.local[i * k * 3], k, pose, &samples[i * k * 3]);
-        }
+        expansion::move_samples(s.local.data(), a * k, pose, samples.data());
         lap(kSamples);
         expansion::expand(world, pose, samples.data(), a, k, s.curvature.data(),
                           s.distance.data(), s.cut, motions, res.counts);
