@@ -28,25 +28,27 @@ std::int64_t keys_of(double x, double y, double yaw, double xy_m, std::int64_t n
 
 // The state holding each closed-set cell: cell key -> tree node, open addressing with linear
 // probing (a search looks a key up twice per child; only lookups, never iteration order, reach
-// its decisions).
+// its decisions). A slot holds its key and node side by side: a probe reads one cache line.
 class CellMap {
 public:
-    CellMap() : keys_(kInitial), nodes_(kInitial, kEmpty) {}
+    CellMap() : slots_(kInitial) {}
 
     // The node holding key, or kEmpty.
     std::int64_t find(std::int64_t key) const {
-        for (std::size_t i = slot(key);; i = (i + 1) & (keys_.size() - 1)) {
-            if (nodes_[i] == kEmpty || keys_[i] == key) return nodes_[i];
+        for (std::size_t i = slot(key);; i = (i + 1) & (slots_.size() - 1)) {
+            const Slot& e = slots_[i];
+            if (e.node == kEmpty || e.key == key) return e.node;
         }
     }
 
     void set(std::int64_t key, std::int64_t node) {
-        if (2 * (size_ + 1) > keys_.size()) grow();
+        if (2 * (size_ + 1) > slots_.size()) grow();
         std::size_t i = slot(key);
-        while (nodes_[i] != kEmpty && keys_[i] != key) i = (i + 1) & (keys_.size() - 1);
-        if (nodes_[i] == kEmpty) ++size_;
-        keys_[i] = key;
-        nodes_[i] = node;
+        while (slots_[i].node != kEmpty && slots_[i].key != key) {
+            i = (i + 1) & (slots_.size() - 1);
+        }
+        if (slots_[i].node == kEmpty) ++size_;
+        slots_[i] = {key, node};
     }
 
     static constexpr std::int64_t kEmpty = -1;  // tree nodes are >= 0
@@ -54,25 +56,28 @@ public:
 private:
     static constexpr std::size_t kInitial = 1024;  // a power of two, as every size after
 
+    struct Slot {
+        std::int64_t key = 0, node = kEmpty;
+    };
+
     std::size_t slot(std::int64_t key) const {
         // splitmix64's finaliser: the packed keys' low bits alone cluster
         auto z = static_cast<std::uint64_t>(key);
         z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
         z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-        return static_cast<std::size_t>(z ^ (z >> 31)) & (keys_.size() - 1);
+        return static_cast<std::size_t>(z ^ (z >> 31)) & (slots_.size() - 1);
     }
 
     void grow() {
-        std::vector<std::int64_t> keys(2 * keys_.size()), nodes(2 * keys_.size(), kEmpty);
-        keys.swap(keys_);
-        nodes.swap(nodes_);
+        std::vector<Slot> old(2 * slots_.size());
+        old.swap(slots_);
         size_ = 0;
-        for (std::size_t i = 0; i < keys.size(); ++i) {
-            if (nodes[i] != kEmpty) set(keys[i], nodes[i]);
+        for (const Slot& e : old) {
+            if (e.node != kEmpty) set(e.key, e.node);
         }
     }
 
-    std::vector<std::int64_t> keys_, nodes_;
+    std::vector<Slot> slots_;
     std::size_t size_ = 0;
 };
 
