@@ -329,7 +329,8 @@ World::World(distance_field::Field field, Bounds bounds, Footprint footprint, do
             nearest.emplace_back(circle, near);
         }
         std::stable_sort(nearest.begin(), nearest.end(), [](const auto& a, const auto& b) {
-            return a.first < b.first || (a.first == b.first && a.second.distance > b.second.distance);
+            return a.first < b.first ||
+                   (a.first == b.first && a.second.distance > b.second.distance);
         });
         OutlinePass& out = outline_[pass];
         out.begin.assign(num_circles + 1, 0);

@@ -77,7 +77,9 @@ public:
 
     // For motions [m, k, 3]: per motion, with prefix, the index of its first colliding pose (k:
     // none); without, the index of some colliding pose, or k (whether it collides, found with the
-    // fewest tests). Stage 3 runs, in driving order, only for a motion's open poses before its
+    // fewest tests). With prefix each pose goes through stages 1-3 in turn, in driving order,
+    // up to the first hit (none after it is looked at); without, the poses go through each stage
+    // together, and stage 3 runs, in driving order, only for a motion's open poses before its
     // first known hit, and stops at its first hit.
     Counts first_hits(const double* poses, std::size_t m, std::size_t k, bool prefix,
                       std::int64_t* first) const;

@@ -61,7 +61,9 @@ BoxGrid::BoxGrid(const std::vector<Box>& boxes, double cell_m) : empty_(boxes.em
         const Box& b = boxes[k];
         const Entry e{b, col(b.x0), row(b.y0), static_cast<std::uint32_t>(k)};
         for (std::ptrdiff_t j = row(b.y0); j <= row(b.y1); ++j) {
-            for (std::ptrdiff_t i = col(b.x0); i <= col(b.x1); ++i) cells_[j * nx_ + i].push_back(e);
+            for (std::ptrdiff_t i = col(b.x0); i <= col(b.x1); ++i) {
+                cells_[j * nx_ + i].push_back(e);
+            }
         }
     }
 }

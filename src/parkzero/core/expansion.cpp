@@ -85,7 +85,8 @@ struct Scratch {
     std::vector<double> stretch_one, stretch_circles;     // and its lookups
     std::vector<std::int64_t> hit, whole;
     std::vector<double> cs, sn, one, circles;  // [a, k], expand's
-    std::vector<double> poses, pose_cs, pose_sn, pose_one, pose_circles;  // child_costs' weighed poses
+    // child_costs' weighed poses, their trig and lookups
+    std::vector<double> poses, pose_cs, pose_sn, pose_one, pose_circles;
     std::vector<double> clear, rate;
 };
 // Not inlined, as collision.cpp's: one thread-local address lookup per call.
@@ -94,13 +95,14 @@ struct Scratch {
     return buffers;
 }
 
-// World::first_hits over motions [a, k, 3], looked at a few leading poses first and then ever
-// longer stretches of the motions still open: most motions from a node collide early, and their
-// later poses are never tested. Per motion the answer is first_hits' (each pose's verdict is its
-// own): with prefix the first colliding pose, without it whether one collides (some hit, or k).
-// The yaws' cosines and sines of every pose looked at land in cs and sn [a, k] (a motion's poses
-// up to and with its first hit, or all k), and the field lookups made there in looked ([a, k]
-// each), for the motions' clearance bound to reuse.
+// World::first_hits over motions [a, k, 3]. With prefix (the first colliding pose) each motion's
+// poses are looked at in driving order up to it (World::free_prefixes); without (whether one
+// collides: some hit, or k), a few leading poses first and then ever longer stretches of the
+// motions still open, each stretch stage by stage: most motions from a node collide early, and
+// their later poses are never tested. Per motion the answer is first_hits' (each pose's verdict
+// is its own). The yaws' cosines and sines of every pose looked at land in cs and sn [a, k] (a
+// motion's poses up to and with its first hit, or all k), and the field lookups made there in
+// looked ([a, k] each), for the motions' clearance bound to reuse.
 void first_hits_in_steps(const collision::World& world, const double* samples, std::size_t a,
                          std::size_t k, bool prefix, std::int64_t* first, double* cs, double* sn,
                          collision::Lookups looked, collision::Counts& counts) {
