@@ -186,20 +186,23 @@ inline Verdict World::axis_circles(double x, double y, double c, double s, doubl
 inline bool World::outline_hit(const OutlinePass& pass, double x, double y, double c, double s,
                                const double* lower) const {
     const double neg_tol = -tol_, skip_above = neg_tol + kLipschitzPadM;
-    const OutlinePoint* pts = pass.points.data();
-    for (std::size_t q = 0; q + 1 < pass.begin.size(); ++q) {
-        for (std::size_t p = pass.begin[q]; p < pass.begin[q + 1]; ++p) {
-            if (lower[q] - pts[p].distance > skip_above) break;
-            const double lx = pts[p].x, ly = pts[p].y;
-            // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
-            double px = x + c * lx;
-            px = px - s * ly;
-            double py = y + s * lx;
-            py = py + c * ly;
-            double squared;
-            const double value = field_.nearest_node(px, py, squared);
-            if (value < neg_tol && value + field_.gap_of(squared) < neg_tol) return true;
+    const OutlinePoint* pts = pass.data();
+    for (std::size_t p = 0; p < pass.size();) {
+        const OutlinePoint& point = pts[p];
+        if (lower[point.circle] - point.distance > skip_above) {
+            p = point.group_end;  // and so the rest of its group
+            continue;
         }
+        const double lx = point.x, ly = point.y;
+        // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
+        double px = x + c * lx;
+        px = px - s * ly;
+        double py = y + s * lx;
+        py = py + c * ly;
+        double squared;
+        const double value = field_.nearest_node(px, py, squared);
+        if (value < neg_tol && value + field_.gap_of(squared) < neg_tol) return true;
+        ++p;
     }
     return false;
 }
@@ -317,28 +320,23 @@ World::World(distance_field::Field field, Bounds bounds, Footprint footprint, do
     const std::vector<double>* passes[2] = {&fp_.corners, &fp_.edge_points};
     for (std::size_t pass = 0; pass < 2; ++pass) {
         const std::vector<double>& points = *passes[pass];
-        std::vector<std::pair<std::size_t, OutlinePoint>> nearest;  // (circle, point)
+        OutlinePass& out = outline_[pass];
         for (std::size_t p = 0; p < points.size() / 2; ++p) {
-            std::size_t circle = 0;
             OutlinePoint near{points[2 * p], points[2 * p + 1],
-                              std::numeric_limits<double>::infinity()};
+                              std::numeric_limits<double>::infinity(), 0, 0};
             for (std::size_t q = 0; q < num_circles; ++q) {
                 const double d = std::hypot(near.x - fp_.circle_offsets[q], near.y);
-                if (d < near.distance) circle = q, near.distance = d;
+                if (d < near.distance) near.circle = q, near.distance = d;
             }
-            nearest.emplace_back(circle, near);
+            out.push_back(near);
         }
-        std::stable_sort(nearest.begin(), nearest.end(), [](const auto& a, const auto& b) {
-            return a.first < b.first ||
-                   (a.first == b.first && a.second.distance > b.second.distance);
+        std::stable_sort(out.begin(), out.end(), [](const OutlinePoint& a, const OutlinePoint& b) {
+            return a.circle < b.circle || (a.circle == b.circle && a.distance > b.distance);
         });
-        OutlinePass& out = outline_[pass];
-        out.begin.assign(num_circles + 1, 0);
-        for (const auto& [circle, point] : nearest) {
-            out.points.push_back(point);
-            ++out.begin[circle + 1];
+        for (std::size_t p = out.size(); p-- > 0;) {
+            const bool last = p + 1 == out.size() || out[p + 1].circle != out[p].circle;
+            out[p].group_end = last ? p + 1 : out[p + 1].group_end;
         }
-        for (std::size_t q = 0; q < num_circles; ++q) out.begin[q + 1] += out.begin[q];
     }
 }
 
@@ -379,14 +377,28 @@ Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_moti
     return count(verdict, n);
 }
 
-PARKZERO_HOT_CLONES Counts World::collides(const double* poses, std::size_t n, bool* out) const {
-    const Trig t(poses, n);
+Counts World::collides(const double* poses, std::size_t n, bool* out) const {
+    std::vector<double> cs(n), sn(n);
+    return collides(poses, n, out, cs.data(), sn.data());
+}
+
+PARKZERO_HOT_CLONES Counts World::collides(const double* poses, std::size_t n, bool* out,
+                                           double* cs, double* sn, Lookups looked) const {
     std::vector<double>& lower = scratch().centre_lower;
     lower.resize(fp_.circle_offsets.size());
     Counts counts;
     for (std::size_t i = 0; i < n; ++i) {
-        out[i] = pose_collides(poses[3 * i], poses[3 * i + 1], t.c[i], t.s[i], lower.data(),
-                               counts);
+        const double yaw = poses[3 * i + 2];  // one yaw for both: one sincos
+        cs[i] = std::cos(yaw);
+        sn[i] = std::sin(yaw);
+        double *one = nullptr, *least = nullptr;
+        if (looked.one) {
+            one = looked.one + i;
+            least = looked.circles + i;
+            *one = *least = std::numeric_limits<double>::quiet_NaN();
+        }
+        out[i] = pose_collides(poses[3 * i], poses[3 * i + 1], cs[i], sn[i], lower.data(), counts,
+                               one, least);
     }
     return counts;
 }

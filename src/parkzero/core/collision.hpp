@@ -74,6 +74,10 @@ public:
 
     // Does the footprint at each pose [n, 3] leave the bounds or meet an obstacle (stages 1-3).
     Counts collides(const double* poses, std::size_t n, bool* out) const;
+    // The same, the yaws' cosines and sines computed into cs and sn [n], and with `looked` (arrays
+    // [n]) what stages 2.1-2.2 read at each pose.
+    Counts collides(const double* poses, std::size_t n, bool* out, double* cs, double* sn,
+                    Lookups looked = {}) const;
 
     // For motions [m, k, 3]: per motion, with prefix, the index of its first colliding pose (k:
     // none); without, the index of some colliding pose, or k (whether it collides, found with the
@@ -129,7 +133,8 @@ private:
     Verdict centre_circle(double x, double y, double c, double s, double* one) const;
     Verdict axis_circles(double x, double y, double c, double s, double* lower,
                          double* least) const;
-    struct OutlinePass;
+    struct OutlinePoint;
+    using OutlinePass = std::vector<OutlinePoint>;
     bool outline_hit(const OutlinePass& pass, double x, double y, double c, double s,
                      const double* lower) const;
     // Stages 1-3 for one pose, in turn, to its answer, tallied in counts (lower: [k] room for
@@ -152,14 +157,11 @@ private:
     double tol_;
     Obstacles obstacles_;
     // 2.3's two passes (the corners, then the edge points): each pass's points grouped by their
-    // nearest circle centre (circle q's are points[begin[q], begin[q + 1])), each group farthest
-    // from its centre first, with that distance.
+    // nearest circle centre, each group farthest from it first; a point holds that distance and
+    // where its group ends.
     struct OutlinePoint {
         double x, y, distance;
-    };
-    struct OutlinePass {
-        std::vector<OutlinePoint> points;
-        std::vector<std::size_t> begin;  // [k + 1]
+        std::size_t circle, group_end;
     };
     std::array<OutlinePass, 2> outline_;
 };

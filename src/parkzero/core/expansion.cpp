@@ -88,6 +88,11 @@ struct Scratch {
     // child_costs' weighed poses, their trig and lookups
     std::vector<double> poses, pose_cs, pose_sn, pose_one, pose_circles;
     std::vector<double> clear, rate;
+    // expand's cut motions: their indices, bisection bounds, probes (poses, trig, lookups) and
+    // each one's last free probe [cut, 7]: pose, cos, sin and the two lookups
+    std::vector<std::size_t> cut, cut_of;
+    std::vector<double> driven, lo, hi, probe, probe_cs, probe_sn, probe_one, probe_circles;
+    std::vector<double> last_free;
 };
 // Not inlined, as collision.cpp's: one thread-local address lookup per call.
 [[gnu::noinline]] Scratch& scratch() {
@@ -196,7 +201,8 @@ void expand(const collision::World& world, const double* start, const double* sa
             to->insert(to->end(), from->begin() + i * k, from->begin() + (i + 1) * k);
         }
     };
-    std::vector<double> driven(a);
+    std::vector<double>& driven = buffers.driven;
+    driven.resize(a);
     for (std::size_t i = 0; i < a; ++i) driven[i] = static_cast<double>(whole[i]);
     if (!rule.shortens) {
         // Whole steps only: a motion lives when no pose collides (first_hits says k).
@@ -211,29 +217,57 @@ void expand(const collision::World& world, const double* start, const double* sa
     }
     // Bisect each cut motion between its last free sample and its first colliding one, every
     // cut motion's probe of one level in one query.
-    std::vector<std::size_t> cut;
+    std::vector<std::size_t>& cut = buffers.cut;
+    std::vector<std::size_t>& cut_of = buffers.cut_of;  // motion -> its place in cut
+    cut.clear();
+    cut_of.assign(a, 0);
     for (std::size_t i = 0; i < a; ++i) {
-        if (whole[i] < static_cast<std::int64_t>(k)) cut.push_back(i);
+        if (whole[i] < static_cast<std::int64_t>(k)) {
+            cut_of[i] = cut.size();
+            cut.push_back(i);
+        }
     }
+    const std::size_t nc = cut.size();
     const double kd = static_cast<double>(k);
-    std::vector<double> lo(cut.size()), hi(cut.size()), probe(3 * cut.size());
-    std::unique_ptr<bool[]> hit(new bool[cut.size() + 1]);
-    for (std::size_t j = 0; j < cut.size(); ++j) {
+    std::vector<double>&lo = buffers.lo, &hi = buffers.hi, &probe = buffers.probe;
+    std::vector<double>&probe_cs = buffers.probe_cs, &probe_sn = buffers.probe_sn;
+    std::vector<double>&probe_one = buffers.probe_one, &probe_circles = buffers.probe_circles;
+    std::vector<double>& last_free = buffers.last_free;
+    std::unique_ptr<bool[]> hit(new bool[nc + 1]);
+    lo.resize(nc);
+    hi.resize(nc);
+    probe.resize(3 * nc);
+    for (std::vector<double>* v : {&probe_cs, &probe_sn, &probe_one, &probe_circles}) {
+        v->resize(nc);
+    }
+    last_free.resize(7 * nc);
+    for (std::size_t j = 0; j < nc; ++j) {
         lo[j] = driven[cut[j]];
         hi[j] = driven[cut[j]] + 1.0;
     }
-    for (int level = 0; level < rule.levels && !cut.empty(); ++level) {
-        for (std::size_t j = 0; j < cut.size(); ++j) {
+    for (int level = 0; level < rule.levels && nc > 0; ++level) {
+        for (std::size_t j = 0; j < nc; ++j) {
             const double mid = 0.5 * (lo[j] + hi[j]);
             advance(start, curvature[cut[j]], distance[cut[j]] * (mid / kd), &probe[3 * j]);
         }
-        accumulate(counts, world.collides(probe.data(), cut.size(), hit.get()));
-        for (std::size_t j = 0; j < cut.size(); ++j) {
+        accumulate(counts, world.collides(probe.data(), nc, hit.get(), probe_cs.data(),
+                                          probe_sn.data(), {probe_one.data(), probe_circles.data()}));
+        for (std::size_t j = 0; j < nc; ++j) {
             const double mid = 0.5 * (lo[j] + hi[j]);
-            (hit[j] ? hi[j] : lo[j]) = mid;
+            if (hit[j]) {
+                hi[j] = mid;
+                continue;
+            }
+            lo[j] = mid;
+            double* keep = &last_free[7 * j];
+            std::copy_n(&probe[3 * j], 3, keep);
+            keep[3] = probe_cs[j];
+            keep[4] = probe_sn[j];
+            keep[5] = probe_one[j];
+            keep[6] = probe_circles[j];
         }
     }
-    for (std::size_t j = 0; j < cut.size(); ++j) driven[cut[j]] = lo[j];
+    for (std::size_t j = 0; j < nc; ++j) driven[cut[j]] = lo[j];
     const double piece_m = rule.step_m / kd;
     for (std::size_t i = 0; i < a; ++i) {
         const double whole_d = static_cast<double>(whole[i]);
@@ -252,13 +286,15 @@ void expand(const collision::World& world, const double* start, const double* sa
         double* r = &out.circles[row * k];
         if (refined) {
             // The refined end replaces the first colliding sample: the poses stay <= spacing apart.
-            // Its lookups are the bound's to make.
+            // It is the motion's last free probe (driven is that probe's fraction, and the same
+            // advance of it gives the same pose), with that probe's trig and lookups.
             const std::size_t end = static_cast<std::size_t>(whole[i]);
-            advance(start, curvature[i], distance[i] * (driven[i] / kd), p + 3 * end);
-            const double yaw = p[3 * end + 2];
-            c[end] = std::cos(yaw);
-            s[end] = std::sin(yaw);
-            o[end] = r[end] = std::numeric_limits<double>::quiet_NaN();
+            const double* keep = &last_free[7 * cut_of[i]];
+            std::copy_n(keep, 3, p + 3 * end);
+            c[end] = keep[3];
+            s[end] = keep[4];
+            o[end] = keep[5];
+            r[end] = keep[6];
         }
         // Pad after the end with the end pose: later batched queries see no stray poses.
         for (std::size_t q = static_cast<std::size_t>(num); q < k; ++q) {
