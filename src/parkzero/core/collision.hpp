@@ -8,8 +8,10 @@
 //      2.2) k circles covering the footprint are all certainly clear, or a centre certainly inside;
 //      2.3) a corner, then a point along an edge, is certainly inside an obstacle (looked up
 //           only where 2.2's circle bounds leave that possible: the same verdict);
-//   3) the exact test (collision_polygon.hpp) against the obstacles whose box meets the
-//      footprint's (a coarse grid of the boxes finds them), for the poses neither stage decided.
+//   3) the exact test (collision_polygon.hpp) against the obstacle edges whose box meets the
+//      footprint's (a coarse grid of the boxes finds them), and, unless the field puts the
+//      footprint's centre outside every obstacle, the containment test, for the poses neither
+//      stage decided.
 // Stages 1-2 and the clearance bound are tests/collision/oracles.py's numpy reference operation
 // for operation (no contraction: setup.py), so their verdicts and bounds equal it bit for bit.
 // The yaws' cosines and sines are libm's (std::cos, std::sin), as numpy's are where it calls libm.
