@@ -36,7 +36,9 @@ struct Scratch {
     std::vector<std::size_t> motion;
     std::vector<std::int8_t> verdict;
 };
-Scratch& scratch() {
+// Not inlined: GCC would otherwise look the thread-local address up again (__tls_get_addr, in a
+// shared library) at every loop that uses a buffer.
+[[gnu::noinline]] Scratch& scratch() {
     thread_local Scratch buffers;
     return buffers;
 }
@@ -132,133 +134,172 @@ Counts count(const std::int8_t* verdict, std::size_t n) {
 
 }  // namespace
 
+// 2.1) one circle about the footprint centre holding the whole footprint, or its centre
+//      certainly inside an obstacle: one lookup decides most poses away from obstacles.
+inline Verdict World::centre_circle(double x, double y, double c, double s, double* one) const {
+    const double free_one = fp_.bounding_radius + tol_, neg_tol = -tol_;
+    double squared;
+    const double value =
+        field_.nearest_node(x + fp_.centre_offset * c, y + fp_.centre_offset * s, squared);
+    if (one) *one = value - field_.gap_of(squared);
+    // the gap only where it can decide (distance_field.hpp: value <= free_one is never free,
+    // value >= -tol never a hit)
+    if (value > free_one && value - field_.gap_of(squared) > free_one) return kFree;
+    if (value < neg_tol && value + field_.gap_of(squared) < neg_tol) return kHit;
+    return kUndecided;
+}
+
+// 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
+//      radius; hit if a centre is certainly inside an obstacle. Each circle's lower bound
+//      value - gap of f at its centre lands in lower [k], for 2.3 (all k unless a hit), and
+//      their least in *least (if given, and unless a hit).
+inline Verdict World::axis_circles(double x, double y, double c, double s, double* lower,
+                                   double* least) const {
+    const double free_k = fp_.circle_radius + tol_, neg_tol = -tol_;
+    const std::size_t num_circles = fp_.circle_offsets.size();
+    bool all_free = true;
+    double m = std::numeric_limits<double>::infinity();  // in the clearance bound's comparison
+    for (std::size_t q = 0; q < num_circles; ++q) {
+        const double off = fp_.circle_offsets[q];
+        double value, gap;
+        field_.nearest(x + c * off, y + s * off, value, gap);
+        if (value + gap < neg_tol) return kHit;  // then not every circle is clear either
+        lower[q] = value - gap;
+        if (!(lower[q] > free_k)) all_free = false;
+        if (lower[q] < m) m = lower[q];
+    }
+    if (least) *least = m;
+    return all_free ? kFree : kUndecided;
+}
+
+// 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly inside
+//      means the areas overlap): the corners, then points along the edges (two passes), which
+//      catch thin walls and curbs crossing the car that no axis point or corner is in.
+//      A point is looked up only when the circles' bounds lower [k] leave it possible: f is
+//      1-Lipschitz, so at a point p, value + gap >= f(p) >= (value_q - gap_q) - |p - c_q|
+//      for every circle centre c_q (distance_field.hpp), taken at p's nearest centre; where
+//      that is above -tol by kLipschitzPadM (far more than the rounding of the nodes' values
+//      and of the placed points), p's own test cannot find it inside: the verdict is the same.
+//      The points are grouped by their nearest centre, farthest first (World::outline_):
+//      once a group's point passes that bound, its nearer ones do too (rounding is monotonic),
+//      and the group's rest is not looked at.
+inline bool World::outline_hit(const OutlinePass& pass, double x, double y, double c, double s,
+                               const double* lower) const {
+    const double neg_tol = -tol_, skip_above = neg_tol + kLipschitzPadM;
+    const OutlinePoint* pts = pass.data();
+    for (std::size_t p = 0; p < pass.size();) {
+        const OutlinePoint& point = pts[p];
+        if (lower[point.circle] - point.distance > skip_above) {
+            p = point.group_end;  // and so the rest of its group
+            continue;
+        }
+        const double lx = point.x, ly = point.y;
+        // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
+        double px = x + c * lx;
+        px = px - s * ly;
+        double py = y + s * lx;
+        py = py + c * ly;
+        double squared;
+        const double value = field_.nearest_node(px, py, squared);
+        if (value < neg_tol && value + field_.gap_of(squared) < neg_tol) return true;
+        ++p;
+    }
+    return false;
+}
+
 PARKZERO_HOT_CLONES void World::stages(const double* poses, std::size_t n, const double* cs,
                                        const double* sn, std::size_t per_motion, bool prefix,
-                                       std::int8_t* verdict) const {
-    const distance_field::Field& field = field_;
-    const Footprint& fp = fp_;
-    const double tol = tol_;
+                                       std::int8_t* verdict, Lookups looked) const {
     Scratch& buffers = scratch();
     Skip skip(n, per_motion, prefix, verdict, buffers.cut, buffers.motion);
     std::vector<std::size_t>& idx = buffers.idx;
     idx.resize(n);
+    // Each stage over the poses still open, which a hit of their motion takes out of play.
+    auto decide = [&](std::size_t i, Verdict v) {
+        if (v == kUndecided) return;
+        verdict[i] = v;
+        if (v != kFree) skip.record_hit(i);
+    };
 
-    // 1) bounds, from the footprint's axis-aligned box: the footprint and the bounds are convex,
-    //    so it is inside iff its corners are, i.e. iff this box is (equal up to rounding).
+    // 1) bounds
     std::size_t open = 0;
     for (std::size_t i = 0; i < n; ++i) {
-        const bool inside = inside_bounds(poses[3 * i], poses[3 * i + 1], cs[i], sn[i]);
-        if (inside) {
-            verdict[i] = kUndecided;
-        } else {
-            verdict[i] = kOutside;
-            skip.record_hit(i);
-        }
+        verdict[i] = kUndecided;
+        decide(i, inside_bounds(poses[3 * i], poses[3 * i + 1], cs[i], sn[i]) ? kUndecided
+                                                                               : kOutside);
         idx[open++] = i;
     }
     open = skip.survivors(idx.data(), open);
+    if (looked.one) {
+        std::fill_n(looked.one, n, std::numeric_limits<double>::quiet_NaN());
+        std::fill_n(looked.circles, n, std::numeric_limits<double>::quiet_NaN());
+    }
 
-    // 2.1) one circle about the footprint centre holding the whole footprint, or its centre
-    //      certainly inside an obstacle: one lookup decides most poses away from obstacles.
-    const double free_one = fp.bounding_radius + tol, neg_tol = -tol;
+    // 2.1) one circle
     for (std::size_t j = 0; j < open; ++j) {
         const std::size_t i = idx[j];
-        double squared;
-        const double value = field.nearest_node(poses[3 * i] + fp.centre_offset * cs[i],
-                                                poses[3 * i + 1] + fp.centre_offset * sn[i],
-                                                squared);
-        // the gap only where it can decide (distance_field.hpp: value <= free_one is never free,
-        // value >= -tol never a hit)
-        if (value > free_one && value - field.gap_of(squared) > free_one) {
-            verdict[i] = kFree;
-        } else if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
-            verdict[i] = kHit;
-            skip.record_hit(i);
-        }
+        decide(i, centre_circle(poses[3 * i], poses[3 * i + 1], cs[i], sn[i],
+                                looked.one ? looked.one + i : nullptr));
     }
     open = skip.survivors(idx.data(), open);
 
-    // 2.2) k circles along the axis: free if every circle's clearance lower bound exceeds its
-    //      radius; hit if a centre is certainly inside an obstacle. Each circle's lower bound
-    //      value - gap of f at its centre is kept, per pose, for 2.3.
-    const double free_k = fp.circle_radius + tol;
-    const std::size_t num_circles = fp.circle_offsets.size();
+    // 2.2) k circles, each pose's bounds kept for 2.3
+    const std::size_t num_circles = fp_.circle_offsets.size();
     std::vector<double>& centre_lower = buffers.centre_lower;
     centre_lower.resize(open * num_circles);
     for (std::size_t j = 0; j < open; ++j) {
         const std::size_t i = idx[j];
-        const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
-        bool all_free = true, any_hit = false;
-        double* lower = &centre_lower[j * num_circles];
-        for (std::size_t q = 0; q < num_circles; ++q) {
-            const double off = fp.circle_offsets[q];
-            double value, gap;
-            field.nearest(x + c * off, y + s * off, value, gap);
-            if (value + gap < neg_tol) {
-                any_hit = true;  // then not every circle is clear either
-                break;
-            }
-            lower[q] = value - gap;
-            if (!(lower[q] > free_k)) all_free = false;
-        }
-        if (any_hit) {
-            verdict[i] = kHit;
-            skip.record_hit(i);
-        } else if (all_free) {
-            verdict[i] = kFree;
-        }
+        decide(i, axis_circles(poses[3 * i], poses[3 * i + 1], cs[i], sn[i],
+                               &centre_lower[j * num_circles],
+                               looked.circles ? looked.circles + i : nullptr));
     }
     // 2.3 reads the bounds of the poses still open (each went through the whole circle loop),
     // compacted along with them.
     open = skip.survivors(idx.data(), open, centre_lower.data(), num_circles);
 
-    // 2.3) a point of the outline certainly inside an obstacle (a boundary point strictly inside
-    //      means the areas overlap): the corners, then points along the edges, which catch thin
-    //      walls and curbs crossing the car that no axis point or corner is in.
-    //      A point is looked up only when the circles' bounds leave it possible: f is
-    //      1-Lipschitz, so at a point p, value + gap >= f(p) >= (value_q - gap_q) - |p - c_q|
-    //      for every circle centre c_q (distance_field.hpp), taken at p's nearest centre; where
-    //      that is above -tol by kLipschitzPadM (far more than the rounding of the nodes' values
-    //      and of the placed points), p's own test cannot find it inside: the verdict is the same.
-    const NearestCircle* near_circle = near_circle_.data();
-    const double skip_above = neg_tol + kLipschitzPadM;
-    std::size_t first_point = 0;  // corners first, then the edge points, in near_circle_
-    for (const std::vector<double>* points : {&fp.corners, &fp.edge_points}) {
+    // 2.3) the outline points, a pass at a time
+    for (const OutlinePass& pass : outline_) {
         if (open == 0) break;
-        const std::size_t num_points = points->size() / 2;
-        const double* pts = points->data();
         for (std::size_t j = 0; j < open; ++j) {
             const std::size_t i = idx[j];
-            const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
-            const double* lower = &centre_lower[j * num_circles];
-            for (std::size_t p = 0; p < num_points; ++p) {
-                const NearestCircle& near = near_circle[first_point + p];
-                if (lower[near.circle] - near.distance > skip_above) continue;
-                const double lx = pts[2 * p], ly = pts[2 * p + 1];
-                // x + c * lx - s * ly and y + s * lx + c * ly, left to right as numpy does
-                double px = x + c * lx;
-                px = px - s * ly;
-                double py = y + s * lx;
-                py = py + c * ly;
-                double squared;
-                const double value = field.nearest_node(px, py, squared);
-                if (value < neg_tol && value + field.gap_of(squared) < neg_tol) {
-                    verdict[i] = kHit;
-                    skip.record_hit(i);
-                    break;
-                }
+            if (outline_hit(pass, poses[3 * i], poses[3 * i + 1], cs[i], sn[i],
+                            &centre_lower[j * num_circles])) {
+                decide(i, kHit);
             }
         }
         open = skip.survivors(idx.data(), open, centre_lower.data(), num_circles);
-        first_point += num_points;
     }
     // what is still open stays kUndecided
+}
+
+PARKZERO_HOT_CLONES bool World::pose_collides(double x, double y, double c, double s,
+                                              double* lower, Counts& counts, double* one,
+                                              double* least) const {
+    if (!inside_bounds(x, y, c, s)) {
+        ++counts.outside;
+        return true;
+    }
+    Verdict v = centre_circle(x, y, c, s, one);
+    if (v == kUndecided) v = axis_circles(x, y, c, s, lower, least);
+    if (v == kUndecided) {
+        for (const OutlinePass& pass : outline_) {
+            if (outline_hit(pass, x, y, c, s, lower)) {
+                v = kHit;
+                break;
+            }
+        }
+    }
+    switch (v) {
+        case kFree: ++counts.free; return false;
+        case kHit: ++counts.hit; return true;
+        default: ++counts.exact; return meets_obstacle(x, y, c, s);
+    }
 }
 
 World::World(distance_field::Field field, Bounds bounds, Footprint footprint, double tol,
              std::vector<Polygon> obstacles)
     : field_(std::move(field)), bounds_(bounds), fp_(std::move(footprint)), tol_(tol),
-      obstacles_(std::move(obstacles), 2.0 * fp_.bounding_radius) {
+      obstacles_(std::move(obstacles), fp_.bounding_radius) {
     if (field_.nx < 1 || field_.ny < 1 ||
         field_.values.size() != static_cast<std::size_t>(field_.nx * field_.ny)) {
         throw std::invalid_argument("the field must be a non-empty [ny, nx] grid");
@@ -272,22 +313,35 @@ World::World(distance_field::Field field, Bounds bounds, Footprint footprint, do
     if (fp_.corners.size() % 2 != 0 || fp_.edge_points.size() % 2 != 0) {
         throw std::invalid_argument("corners and edge points are [P, 2]");
     }
-    field_.inv_resolution = 1.0 / field_.resolution;
+    field_.finish();
     // |p - c_q| in the body frame, where placing the footprint at a pose keeps it (a rotation
     // and a shift, up to rounding that kLipschitzPadM covers).
-    for (const std::vector<double>* points : {&fp_.corners, &fp_.edge_points}) {
-        for (std::size_t p = 0; p < points->size() / 2; ++p) {
-            NearestCircle near{0, std::numeric_limits<double>::infinity()};
-            for (std::size_t q = 0; q < fp_.circle_offsets.size(); ++q) {
-                const double d =
-                    std::hypot((*points)[2 * p] - fp_.circle_offsets[q], (*points)[2 * p + 1]);
-                if (d < near.distance) near = {q, d};
+    const std::size_t num_circles = fp_.circle_offsets.size();
+    const std::vector<double>* passes[2] = {&fp_.corners, &fp_.edge_points};
+    for (std::size_t pass = 0; pass < 2; ++pass) {
+        const std::vector<double>& points = *passes[pass];
+        OutlinePass& out = outline_[pass];
+        for (std::size_t p = 0; p < points.size() / 2; ++p) {
+            OutlinePoint near{points[2 * p], points[2 * p + 1],
+                              std::numeric_limits<double>::infinity(), 0, 0};
+            for (std::size_t q = 0; q < num_circles; ++q) {
+                const double d = std::hypot(near.x - fp_.circle_offsets[q], near.y);
+                if (d < near.distance) near.circle = q, near.distance = d;
             }
-            near_circle_.push_back(near);
+            out.push_back(near);
+        }
+        std::stable_sort(out.begin(), out.end(), [](const OutlinePoint& a, const OutlinePoint& b) {
+            return a.circle < b.circle || (a.circle == b.circle && a.distance > b.distance);
+        });
+        for (std::size_t p = out.size(); p-- > 0;) {
+            const bool last = p + 1 == out.size() || out[p + 1].circle != out[p].circle;
+            out[p].group_end = last ? p + 1 : out[p + 1].group_end;
         }
     }
 }
 
+// 1) bounds, from the footprint's axis-aligned box: the footprint and the bounds are convex, so
+//    it is inside iff its corners are, i.e. iff this box is (equal up to rounding).
 bool World::inside_bounds(double x, double y, double c, double s) const {
     const double ac = std::fabs(c), as = std::fabs(s);
     const double half_x = 0.5 * (fp_.length * ac + fp_.width * as);
@@ -303,8 +357,14 @@ bool World::meets_obstacle(double x, double y, double c, double s) const {
     const double ac = std::fabs(c), as = std::fabs(s);
     const double half_x = 0.5 * (fp_.length * ac + fp_.width * as) + kCullPadM;
     const double half_y = 0.5 * (fp_.length * as + fp_.width * ac) + kCullPadM;
-    return obstacles_.any(r.cx - half_x, r.cx + half_x, r.cy - half_y, r.cy + half_y,
-                          [&r](const Polygon& p) { return rectangle_meets_polygon(r, p); });
+    // A centre whose field bound is above tol lies outside every obstacle by more than the
+    // crossing test's rounding: the rectangle can be inside none (the field is built from these
+    // polygons), and the containment tests go.
+    double squared;
+    const double value = field_.nearest_node(r.cx, r.cy, squared);
+    const bool centre_outside = value > tol_ && value - field_.gap_of(squared) > tol_;
+    return obstacles_.meet(r, {r.cx - half_x, r.cx + half_x, r.cy - half_y, r.cy + half_y},
+                           centre_outside);
 }
 
 Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
@@ -318,20 +378,27 @@ Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_moti
 }
 
 Counts World::collides(const double* poses, std::size_t n, bool* out) const {
-    const Trig t(poses, n);
-    std::vector<std::int8_t>& verdict = scratch().verdict;
-    verdict.resize(n);
-    stages(poses, n, t.c.data(), t.s.data(), 0, false, verdict.data());
-    Counts counts = count(verdict.data(), n);
+    std::vector<double> cs(n), sn(n);
+    return collides(poses, n, out, cs.data(), sn.data());
+}
+
+PARKZERO_HOT_CLONES Counts World::collides(const double* poses, std::size_t n, bool* out,
+                                           double* cs, double* sn, Lookups looked) const {
+    std::vector<double>& lower = scratch().centre_lower;
+    lower.resize(fp_.circle_offsets.size());
+    Counts counts;
     for (std::size_t i = 0; i < n; ++i) {
-        const std::int8_t v = verdict[i];
-        if (v == kUndecided) {
-            // inside the bounds here, so the walls cannot be met: obstacles only
-            out[i] = meets_obstacle(poses[3 * i], poses[3 * i + 1], t.c[i], t.s[i]);
-            ++counts.exact;
-        } else {
-            out[i] = v == kOutside || v == kHit;
+        const double yaw = poses[3 * i + 2];  // one yaw for both: one sincos
+        cs[i] = std::cos(yaw);
+        sn[i] = std::sin(yaw);
+        double *one = nullptr, *least = nullptr;
+        if (looked.one) {
+            one = looked.one + i;
+            least = looked.circles + i;
+            *one = *least = std::numeric_limits<double>::quiet_NaN();
         }
+        out[i] = pose_collides(poses[3 * i], poses[3 * i + 1], cs[i], sn[i], lower.data(), counts,
+                               one, least);
     }
     return counts;
 }
@@ -342,16 +409,65 @@ Counts World::first_hits(const double* poses, std::size_t m, std::size_t k, bool
     return first_hits(poses, t.c.data(), t.s.data(), m, k, prefix, first);
 }
 
+Counts World::free_prefixes(const double* poses, std::size_t m, std::size_t k,
+                            std::int64_t* first, double* cs, double* sn, Lookups looked) const {
+    return prefixes(poses, m, k, first, nullptr, nullptr, cs, sn, looked);
+}
+
+PARKZERO_HOT_CLONES Counts World::prefixes(const double* poses, std::size_t m, std::size_t k,
+                                           std::int64_t* first, const double* cs_in,
+                                           const double* sn_in, double* cs_out, double* sn_out,
+                                           Lookups looked) const {
+    std::vector<double>& lower = scratch().centre_lower;
+    lower.resize(fp_.circle_offsets.size());
+    Counts counts;
+    for (std::size_t j = 0; j < m; ++j) {
+        std::size_t hit = k;
+        for (std::size_t i = 0; i < k; ++i) {
+            const std::size_t p = j * k + i;
+            double c, s;
+            if (cs_in) {
+                c = cs_in[p];
+                s = sn_in[p];
+            } else {
+                const double yaw = poses[3 * p + 2];  // one yaw for both: one sincos
+                c = cs_out[p] = std::cos(yaw);
+                s = sn_out[p] = std::sin(yaw);
+            }
+            double *one = nullptr, *least = nullptr;
+            if (looked.one) {
+                one = looked.one + p;
+                least = looked.circles + p;
+                *one = *least = std::numeric_limits<double>::quiet_NaN();
+            }
+            if (pose_collides(poses[3 * p], poses[3 * p + 1], c, s, lower.data(), counts, one,
+                              least)) {
+                hit = i;
+                break;
+            }
+        }
+        // the poses after the first hit are never looked at
+        if (hit < k) counts.skipped += static_cast<std::int64_t>(k - hit - 1);
+        first[j] = static_cast<std::int64_t>(hit);
+    }
+    return counts;
+}
+
 Counts World::first_hits(const double* poses, const double* cs, const double* sn, std::size_t m,
-                         std::size_t k, bool prefix, std::int64_t* first) const {
+                         std::size_t k, bool prefix, std::int64_t* first, Lookups looked) const {
     if (k == 0) {
         for (std::size_t j = 0; j < m; ++j) first[j] = 0;
         return {};
     }
+    // The first hit: each pose in driving order, through every stage, up to the first that
+    // collides; a later one is never looked at.
+    if (prefix) return prefixes(poses, m, k, first, cs, sn, nullptr, nullptr, looked);
+    // Some hit: every pose through each stage in turn, the cheap stages first, so that a hit a
+    // cheap stage finds spares the motion's other poses the dearer ones.
     const std::size_t n = m * k;
     std::vector<std::int8_t>& verdict = scratch().verdict;
     verdict.resize(n);
-    stages(poses, n, cs, sn, k, prefix, verdict.data());
+    stages(poses, n, cs, sn, k, prefix, verdict.data(), looked);
     Counts counts = count(verdict.data(), n);
     for (std::size_t j = 0; j < m; ++j) {
         const std::int8_t* v = verdict.data() + j * k;
@@ -398,24 +514,32 @@ void World::clearance_lower_bound(const double* poses, std::size_t n, double sla
 PARKZERO_HOT_CLONES void World::clearance_lower_bound(const double* poses, const double* cs,
                                                       const double* sn, std::size_t n,
                                                       double slack, double* out,
-                                                      double enough) const {
+                                                      double enough, const double* known_one,
+                                                      const double* known_circles) const {
     for (std::size_t i = 0; i < n; ++i) {
         const double x = poses[3 * i], y = poses[3 * i + 1], c = cs[i], s = sn[i];
         double value, gap;
         // the one circle about the footprint centre holding the whole footprint
-        field_.nearest(x + fp_.centre_offset * c, y + fp_.centre_offset * s, value, gap);
-        const double one = value - gap - fp_.bounding_radius;
+        double centre = known_one ? known_one[i] : std::numeric_limits<double>::quiet_NaN();
+        if (std::isnan(centre)) {
+            field_.nearest(x + fp_.centre_offset * c, y + fp_.centre_offset * s, value, gap);
+            centre = value - gap;
+        }
+        const double one = centre - fp_.bounding_radius;
         // max(circles, one) - slack >= one - slack (rounding is monotonic): enough already
         if (one - slack >= enough) {
             out[i] = one - slack;
             continue;
         }
         // every footprint point lies in one of the k circles: min over them of f(g) - |c - g|
-        double lower = std::numeric_limits<double>::infinity();
-        for (const double off : fp_.circle_offsets) {
-            field_.nearest(x + c * off, y + s * off, value, gap);
-            const double b = value - gap;
-            if (b < lower) lower = b;
+        double lower = known_circles ? known_circles[i] : std::numeric_limits<double>::quiet_NaN();
+        if (std::isnan(lower)) {
+            lower = std::numeric_limits<double>::infinity();
+            for (const double off : fp_.circle_offsets) {
+                field_.nearest(x + c * off, y + s * off, value, gap);
+                const double b = value - gap;
+                if (b < lower) lower = b;
+            }
         }
         double bound = lower - fp_.circle_radius;
         if (one > bound) bound = one;
