@@ -296,6 +296,17 @@ PARKZERO_HOT_CLONES bool World::pose_collides(double x, double y, double c, doub
     }
 }
 
+inline bool World::collides_at(const double* poses, std::size_t p, double c, double s,
+                               double* lower, Counts& counts, Lookups looked) const {
+    double *one = nullptr, *least = nullptr;
+    if (looked.one) {
+        one = looked.one + p;
+        least = looked.circles + p;
+        *one = *least = std::numeric_limits<double>::quiet_NaN();
+    }
+    return pose_collides(poses[3 * p], poses[3 * p + 1], c, s, lower, counts, one, least);
+}
+
 World::World(distance_field::Field field, Bounds bounds, Footprint footprint, double tol,
              std::vector<Polygon> obstacles)
     : field_(std::move(field)), bounds_(bounds), fp_(std::move(footprint)), tol_(tol),
@@ -391,14 +402,7 @@ PARKZERO_HOT_CLONES Counts World::collides(const double* poses, std::size_t n, b
         const double yaw = poses[3 * i + 2];  // one yaw for both: one sincos
         cs[i] = std::cos(yaw);
         sn[i] = std::sin(yaw);
-        double *one = nullptr, *least = nullptr;
-        if (looked.one) {
-            one = looked.one + i;
-            least = looked.circles + i;
-            *one = *least = std::numeric_limits<double>::quiet_NaN();
-        }
-        out[i] = pose_collides(poses[3 * i], poses[3 * i + 1], cs[i], sn[i], lower.data(), counts,
-                               one, least);
+        out[i] = collides_at(poses, i, cs[i], sn[i], lower.data(), counts, looked);
     }
     return counts;
 }
@@ -434,14 +438,7 @@ PARKZERO_HOT_CLONES Counts World::prefixes(const double* poses, std::size_t m, s
                 c = cs_out[p] = std::cos(yaw);
                 s = sn_out[p] = std::sin(yaw);
             }
-            double *one = nullptr, *least = nullptr;
-            if (looked.one) {
-                one = looked.one + p;
-                least = looked.circles + p;
-                *one = *least = std::numeric_limits<double>::quiet_NaN();
-            }
-            if (pose_collides(poses[3 * p], poses[3 * p + 1], c, s, lower.data(), counts, one,
-                              least)) {
+            if (collides_at(poses, p, c, s, lower.data(), counts, looked)) {
                 hit = i;
                 break;
             }

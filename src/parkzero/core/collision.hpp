@@ -143,6 +143,9 @@ private:
     // 2.2's bounds; one, least: as Lookups', where given).
     bool pose_collides(double x, double y, double c, double s, double* lower, Counts& counts,
                        double* one = nullptr, double* least = nullptr) const;
+    // pose_collides for pose p of poses [.., 3], its lookups (NaN where none) at looked's [p].
+    bool collides_at(const double* poses, std::size_t p, double c, double s, double* lower,
+                     Counts& counts, Lookups looked) const;
     // Per motion [m, k, 3], its first colliding pose (k: none), the poses in driving order up to
     // it: the yaws' trig read from cs_in and sn_in, or (cs_in null) computed into cs_out, sn_out.
     Counts prefixes(const double* poses, std::size_t m, std::size_t k, std::int64_t* first,

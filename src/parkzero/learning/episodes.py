@@ -88,8 +88,7 @@ def run_episodes(
             best = search.best
             demo = None
             tree_cost = None if best is None else float(best.cost)
-            wanted = best is None or sample_cfg.demonstrate_cheaper_by is not None
-            if wanted and demonstrator is not None and sample_cfg.demonstrations:
+            if demonstrator is not None and sample_cfg.asks_demonstration(tree_cost):
                 shown = demonstrator(search.scenario, search.world)
                 if shown.found and sample_cfg.teaches(shown.cost.total, tree_cost):
                     demo = shown.lineage

@@ -60,6 +60,13 @@ class SampleConfig:
                 f"samples.demonstrate_cheaper_by must be a number in [0, 1) or null, got {c!r}"
             )
 
+    def asks_demonstration(self, tree_best_cost: float | None) -> bool:
+        """Whether a finished search (its best path's cost, None if it found none) is shown a
+        demonstration at all: it found nothing, or a cheaper one could teach it."""
+        return self.demonstrations and (
+            tree_best_cost is None or self.demonstrate_cheaper_by is not None
+        )
+
     def teaches(self, demonstration_cost: float, tree_best_cost: float | None) -> bool:
         """Whether a demonstration of this cost replaces the tree's own good nodes."""
         if tree_best_cost is None:
