@@ -12,6 +12,7 @@ defaults:
   # (the evaluation's planners plan with its one time limit, train.eval.time_limit_s)
   - planner@selfplay: mcts               # MCTS in training mode, for self-play
   - planner@demonstrator: hybrid_astar_tuned  # completes self-play searches that find no path
+  - planner@forward_demonstrator: hybrid_astar_tuned  # where the best path backs down an aisle
   - _self_
   - net: default
   - train: default
@@ -23,6 +24,10 @@ defaults:
 
 # A demonstration is a teacher, not a timing: a budget long enough for hard car parks.
 demonstrator: {time_limit_s: 5.0}
+# Unweighted, the tuned Hybrid A* drives past the slot instead of backing down the aisle (lot
+# approaches >= 35 m: a median 8 m reversed against 39 m), at ~20x the planning time: a shorter
+# budget, since it is asked only where the best path so far backs down.
+forward_demonstrator: {heuristic_weight: 1.0, time_limit_s: 2.0}
 
 selfplay:
   mode: training        # root noise on, runs to the paper's termination, keeps the tree

@@ -185,3 +185,15 @@ def test_invalid_values_name_the_setting(override, message):
 def test_unknown_key_is_refused():
     with pytest.raises(ConfigError, match=r"mcts.c_pcut is not a setting"):
         build(MCTSConfig, {"c_pcut": 1.0}, "mcts")
+
+
+def test_the_demonstrators_build_in_selfplays_direction():
+    setup = training_setup(compose_plain("train"))
+    demo, forward = setup.ctx.demonstrator, setup.ctx.forward_demonstrator
+    assert demo is not None and forward is not None
+    assert forward.heuristic_weight == 1.0 < demo.heuristic_weight  # drives forward past slots
+    assert forward.direction == demo.direction == setup.ctx.selfplay_mcts.direction
+    off = training_setup(compose_plain("train", ["samples.forward_demonstration_above=null"]))
+    assert off.ctx.forward_demonstrator is None and off.ctx.demonstrator is not None
+    with pytest.raises(ConfigError, match=r"forward_demonstrator.direction must be self-play's"):
+        training_setup(compose_plain("train", ["forward_demonstrator.direction=forward"]))

@@ -82,15 +82,27 @@ def test_metrics_per_group_censor_misses_at_the_time_limit():
     assert m["eval/all/scenarios"] == 4
 
 
-def test_the_best_model_is_chosen_by_the_hard_tier_then_success():
+def test_the_best_model_is_chosen_by_the_hard_tiers_geometric_mean_then_success():
     m = eval_metrics(REFS, ROWS)
-    assert best_key(m, "hard") == ("hard", pytest.approx(2.0), pytest.approx(-2 / 3))
+    geomean = (0.4 * 5.0 * 2.0) ** (1 / 3)  # b, c's miss at the 5 s limit, d
+    assert m["eval/hard/mcts_censored_geomean_s"] == pytest.approx(geomean)
+    assert best_key(m, "hard") == ("hard", pytest.approx(geomean), pytest.approx(-2 / 3))
     aisle_only = eval_metrics(REFS, ROWS[:1])  # no hard-tier scene: the key falls back to all
     assert best_key(aisle_only, "hard")[0] == "all"
-    faster = dict(m, **{"eval/hard/mcts_censored_median_s": 1.0})
+    faster = dict(m, **{"eval/hard/mcts_censored_geomean_s": geomean / 2})
     assert best_key(faster, "hard")[1:] < best_key(m, "hard")[1:]
-    surer = dict(m, **{"eval/hard/mcts_success_rate": 1.0})  # the same median, more success
+    surer = dict(m, **{"eval/hard/mcts_success_rate": 1.0})  # the same times, more success
     assert best_key(surer, "hard")[1:] < best_key(m, "hard")[1:]
+
+
+def test_the_geometric_mean_counts_every_time_and_stays_finite_at_zero():
+    from parkzero.composition.statistics import geometric_mean
+
+    assert geometric_mean([]) is None
+    assert geometric_mean([1.0, 100.0]) == pytest.approx(10.0)
+    # A median of these three is the same; the geometric mean sees the miss at 5 s.
+    assert geometric_mean([0.1, 0.2, 5.0]) > geometric_mean([0.1, 0.2, 0.3])
+    assert np.isfinite(geometric_mean([0.0, 1.0]))
 
 
 def test_a_round_resends_a_lost_call_and_completes_in_call_order():

@@ -88,7 +88,12 @@ def test_kill9_of_the_whole_tree_then_resume_loses_nothing(tmp_path):
     assert resumed_at >= 5  # it went on from the checkpoint, not from zero
     steps = [m.step for m in client.get_metric_history(run_id, "eval/all/mcts_censored_median_s")]
     assert steps[0] == 0 and max(steps) == 30  # planning-time metrics before and after the crash
-    for rate in ("selfplay/path_rate", "selfplay/demonstrated_rate"):  # shares of episodes
+    rates = (
+        "selfplay/path_rate",
+        "selfplay/demonstrated_rate",
+        "selfplay/forward_demonstrated_rate",
+    )
+    for rate in rates:  # shares of episodes
         values = [m.value for m in client.get_metric_history(run_id, rate)]
         assert values and all(0.0 <= v <= 1.0 for v in values), rate
     after = {p.name: p.stat().st_size for p in (run_dir / "replay").glob("shard-*.parquet")}

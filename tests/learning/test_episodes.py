@@ -116,8 +116,9 @@ def test_a_search_that_finds_no_path_is_completed_by_a_demonstration():
     assert not plain.demonstrated and len(plain.samples) == 0
 
 
-def _priced_teacher(total_cost):
-    """The tuned Hybrid A*'s real path on the scene, reported at a chosen C_path."""
+def _priced_teacher(total_cost, reversed_share=None, calls=None):
+    """The tuned Hybrid A*'s real path on the scene, reported at a chosen C_path (and share of
+    its length reversed); calls, if given, counts the plans."""
     from dataclasses import replace
 
     from parkzero.planning import hybrid_astar
@@ -129,6 +130,10 @@ def _priced_teacher(total_cost):
         result = hybrid_astar.plan(scenario, world, teacher)
         assert result.found
         cost = replace(result.cost, efficiency=total_cost, comfort=0.0, safety=0.0)
+        if reversed_share is not None:
+            cost = replace(cost, reverse_length_m=reversed_share * cost.length_m)
+        if calls is not None:
+            calls.append(scenario.name)
         return replace(result, cost=cost)
 
     return demonstrator
@@ -169,6 +174,61 @@ def test_a_demonstration_cheaper_than_the_trees_path_replaces_its_good_nodes():
     assert not episode(0.97 * best, 0.05).demonstrated
     assert not episode(0.5 * best, None).demonstrated
     assert own.samples.equals(episode(0.5 * best, None).samples)
+
+
+def test_a_demonstration_that_backs_down_is_shown_the_forward_demonstrator():
+    """The forward demonstrator is asked only where the cheapest path so far reverses for more
+    than forward_demonstration_above of its length, and teaches only when cheaper still by
+    demonstrate_cheaper_by; its lineage then gives the good samples."""
+    from parkzero.scenario import Obstacle, ObstacleKind
+
+    pillar = Obstacle(ObstacleKind.PILLAR, square(6.0, 0.0, 0.5))
+    scene = make_scenario("pillar-000", [pillar], goal=(12.0, 0.0, 0.0))
+    cfg = _mcts(max_expansions=200, direction="from_goal")
+    best = run_episodes(
+        [scene], UniformEvaluator(14), cfg, SampleConfig(demonstrations=False),
+        np.random.default_rng(0),
+    )[0].best_cost  # fmt: skip
+    assert best is not None
+
+    def episode(share, forward_cost, above=0.5):
+        calls: list[str] = []
+        (e,) = run_episodes(
+            [scene],
+            UniformEvaluator(14),
+            cfg,
+            SampleConfig(max_per_class=50, forward_demonstration_above=above),
+            np.random.default_rng(0),
+            demonstrator=_priced_teacher(0.9 * best, reversed_share=share),
+            forward_demonstrator=_priced_teacher(forward_cost * best, calls=calls),
+        )
+        assert e.demonstrated  # the first demonstration (0.9 x) teaches in every case
+        return e, len(calls)
+
+    e, asked = episode(share=1.0, forward_cost=0.8)
+    assert asked == 1 and e.forward_demonstrated
+    good = e.samples.value == 1
+    assert good.any() and (e.samples.policy[good].max(axis=1) == 1).all()
+    # Within the margin of the demonstration it would replace: asked, not taught.
+    e, asked = episode(share=1.0, forward_cost=0.88)
+    assert asked == 1 and not e.forward_demonstrated
+    # A demonstration that drives mostly forward, or the option off: never asked.
+    for share, above in ((0.3, 0.5), (1.0, None)):
+        e, asked = episode(share=share, forward_cost=0.5, above=above)
+        assert asked == 0 and not e.forward_demonstrated
+
+
+def test_forward_demonstration_above_is_checked():
+    import pytest
+
+    for bad in (-0.1, 1.0, True, "half"):
+        with pytest.raises(ValueError, match="forward_demonstration_above"):
+            SampleConfig(forward_demonstration_above=bad)
+    assert SampleConfig().asks_forward_demonstration(0.6)
+    assert not SampleConfig().asks_forward_demonstration(0.5)
+    assert not SampleConfig().asks_forward_demonstration(None)
+    assert not SampleConfig(demonstrate_cheaper_by=None).asks_forward_demonstration(1.0)
+    assert not SampleConfig(demonstrations=False).asks_forward_demonstration(1.0)
 
 
 def test_demonstrate_cheaper_by_is_checked():

@@ -155,6 +155,7 @@ def _train_nodes() -> dict[str, Any]:
         "mcts": Any,
         "selfplay": Any,
         "demonstrator": Any,
+        "forward_demonstrator": Any,
         "net": NetConfig,
         "train": TrainConfig,
         "cluster": ClusterConfig,

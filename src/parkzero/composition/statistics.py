@@ -31,6 +31,15 @@ def median(values: Sequence[float]) -> float | None:
     return float(np.median(values)) if len(values) else None
 
 
+def geometric_mean(values: Sequence[float], floor: float = 1e-4) -> float | None:
+    """exp(mean(log(max(v, floor)))); None without values. Every value counts and a tenfold
+    slower plan weighs the same wherever it lies, so it ranks a model's times over a few dozen
+    scenes more steadily than one median, tail included (floor: a 0 s plan stays finite)."""
+    if not len(values):
+        return None
+    return float(np.exp(np.mean(np.log(np.maximum(np.asarray(values, float), floor)))))
+
+
 def ratio(a: float | None, b: float | None) -> float | None:
     """a / b where both are defined and b is not 0 (a time ratio of two medians)."""
     return None if a is None or not b else a / b
@@ -78,6 +87,7 @@ def planner_stats(rows: Sequence[Row]) -> dict:
         "n": len(rows),
         "success_rate": success_rate(rows),
         "censored_median_s": median(censored),
+        "censored_geomean_s": geometric_mean(censored),
         "censored_p10_s": percentile(censored, 10),
         "censored_p90_s": percentile(censored, 90),
         "median_expansions": median([r["expansions"] for r in rows]),

@@ -14,6 +14,7 @@ in flight.
 from __future__ import annotations
 
 import logging
+import math
 import sys
 import time
 import traceback
@@ -52,7 +53,7 @@ class Counters:
     worker_restarts: int = 0
     evaluations: int = 0
     eval_calls_resubmitted: int = 0  # evaluation calls whose worker died, sent again
-    # What best.pt was chosen by: {"step", "group", "censored_median_s", "success_rate"}
+    # What best.pt was chosen by: {"step", "group", "censored_geomean_s", "success_rate"}
     best_eval: dict | None = None
     elapsed_s: float = 0.0
     nodes: list = field(default_factory=list)  # Ray node ids that ran self-play tasks
@@ -310,6 +311,9 @@ class Driver:
             "selfplay/path_rate": stats["episodes_with_path"] / max(1, stats["episodes"]),
             # episodes taught by the demonstrator: none found, or its path the cheaper one
             "selfplay/demonstrated_rate": stats["demonstrated"] / max(1, stats["episodes"]),
+            # ... by the forward (unweighted) demonstrator, where the best path backed down
+            "selfplay/forward_demonstrated_rate": stats["forward_demonstrated"]
+            / max(1, stats["episodes"]),
             "selfplay/samples_per_task": stats["samples"],
             "selfplay/expansions_per_s": stats["expansions"] / max(1e-9, stats["search_s"]),
             "selfplay/weights_lag": self.learner.step - stats["weights_version"],
@@ -370,21 +374,19 @@ class Driver:
         metrics["eval/learner_steps_during"] = float(self.learner.step - r.step)
         metrics["eval/wall_s"] = facts["wall_s"]
         self.counters.evaluations += 1
-        group, median, neg_success = best_key(metrics, self.cfg.eval.best_group)
+        group, geomean, neg_success = best_key(metrics, self.cfg.eval.best_group)
         best = self.counters.best_eval
         if (
             best is None
             or best.get("group") != group
-            or (median, neg_success)
-            < (
-                best["censored_median_s"],
-                -best["success_rate"],
-            )
+            # a best chosen by an older rule (the median) gives way to the next evaluation
+            or (geomean, neg_success)
+            < (best.get("censored_geomean_s", math.inf), -best["success_rate"])
         ):
             self.counters.best_eval = {
                 "step": r.step,
                 "group": group,
-                "censored_median_s": median,
+                "censored_geomean_s": geomean,
                 "success_rate": -neg_success,
             }
             out = self.learner.export_torchscript(

@@ -78,6 +78,7 @@ def group_metrics(
         "mcts_success_rate": mcts["success_rate"],
         "mcts_quality_rate": quality["quality_rate"],
         "mcts_censored_median_s": mcts["censored_median_s"],
+        "mcts_censored_geomean_s": mcts["censored_geomean_s"],
         "mcts_censored_p10_s": mcts["censored_p10_s"],
         "mcts_censored_p90_s": mcts["censored_p90_s"],
         "mcts_iterations_to_quality_median": quality["median_iterations_to_quality"],
@@ -112,12 +113,14 @@ def eval_metrics(refs: Mapping[str, Mapping[str, dict]], rows: list[dict]) -> di
 
 
 def best_key(metrics: Mapping[str, float], group: str) -> tuple[str, float, float]:
-    """What best.pt is chosen by: (the group used, its censored median MCTS time, minus its
-    success rate), lower is better; a group without scenarios falls back to all."""
-    used = group if f"eval/{group}/mcts_censored_median_s" in metrics else "all"
+    """What best.pt is chosen by: (the group used, the geometric mean of its censored MCTS
+    times, minus its success rate), lower is better; a group without scenarios falls back to
+    all. The geometric mean, not the median: over 60 scenes a median moves with a few of them
+    and ignores the misses past it (a run's best median came from a model that missed more)."""
+    used = group if f"eval/{group}/mcts_censored_geomean_s" in metrics else "all"
     return (
         used,
-        float(metrics[f"eval/{used}/mcts_censored_median_s"]),
+        float(metrics[f"eval/{used}/mcts_censored_geomean_s"]),
         -float(metrics[f"eval/{used}/mcts_success_rate"]),
     )
 

@@ -63,6 +63,17 @@ def _eval_planner(
     return replace(cfg, time_limit_s=limit_s)
 
 
+def _demonstrator(root: Mapping, shared, block: str, selfplay: MCTSConfig):
+    """A demonstrator's planner block (a tuned Hybrid A*), searching in self-play's direction."""
+    cfg = planner_config(root.get(block), shared, block, "hybrid_astar_tuned")
+    if cfg.direction != selfplay.direction:
+        raise ConfigError(
+            f"{block}.direction must be self-play's ({selfplay.direction.value}): its "
+            f"path teaches the search's moves in the search's own order"
+        )
+    return cfg
+
+
 def training_setup(root: Mapping, composed: dict | None = None) -> TrainingSetup:
     """The run a training config describes. composed (default: root) is what gets logged."""
     shared = shared_settings(root)
@@ -84,16 +95,11 @@ def training_setup(root: Mapping, composed: dict | None = None) -> TrainingSetup
     if eval_mcts.mode != SearchMode.PLANNING:
         raise ConfigError(f"mcts.mode must be 'planning', got {eval_mcts.mode.value!r}")
     samples = build(SampleConfig, root.get("samples"), "samples")
-    demonstrator = None
+    demonstrator = forward_demonstrator = None
     if samples.demonstrations:
-        demonstrator = planner_config(
-            root.get("demonstrator"), shared, "demonstrator", "hybrid_astar_tuned"
-        )
-        if demonstrator.direction != selfplay.direction:
-            raise ConfigError(
-                f"demonstrator.direction must be self-play's ({selfplay.direction.value}): its "
-                f"path teaches the search's moves in the search's own order"
-            )
+        demonstrator = _demonstrator(root, shared, "demonstrator", selfplay)
+        if samples.asks_forward_demonstration(1.0):  # a path all reversed would be shown it
+            forward_demonstrator = _demonstrator(root, shared, "forward_demonstrator", selfplay)
     by_layout = tuple(
         (layout.value, replace(selfplay, max_expansions=budget))
         for layout in train.layouts
@@ -111,6 +117,7 @@ def training_setup(root: Mapping, composed: dict | None = None) -> TrainingSetup
         net=build(NetConfig, root.get("net"), "net"),
         selfplay_by_layout=by_layout,
         demonstrator=demonstrator,  # type: ignore[arg-type]
+        forward_demonstrator=forward_demonstrator,  # type: ignore[arg-type]
     )
     cluster = build(ClusterConfig, root.get("cluster"), "cluster")
     tracking = build(TrackingConfig, root.get("tracking"), "tracking")

@@ -14,7 +14,7 @@ import numpy as np
 
 from parkzero.collision import CollisionConfig, CollisionWorld
 from parkzero.composition.protocol import run_reference, run_to_quality
-from parkzero.learning.episodes import run_episodes
+from parkzero.learning.episodes import Demonstrator, run_episodes
 from parkzero.learning.features import FeatureConfig
 from parkzero.learning.net import NetConfig
 from parkzero.learning.samples import SampleConfig, SampleSet
@@ -60,6 +60,9 @@ class TaskContext:
     # The tuned Hybrid A* whose path completes a self-play search that found none
     # (samples.demonstrations); None: no demonstrations.
     demonstrator: HybridAStarConfig | None = None
+    # The unweighted one, shown where the best path so far backs down
+    # (samples.forward_demonstration_above); None: never.
+    forward_demonstrator: HybridAStarConfig | None = None
 
     # Self-play's MCTS by layout where it differs from selfplay_mcts (a layout's own budget).
     selfplay_by_layout: tuple[tuple[str, MCTSConfig], ...] = ()
@@ -99,6 +102,11 @@ class WorldCache:
         return hit
 
 
+def _planner(cfg: HybridAStarConfig | None) -> Demonstrator | None:
+    """A demonstrator's plan function (None: no such demonstrator)."""
+    return None if cfg is None else (lambda sc, w: hybrid_astar.plan(sc, w, cfg))
+
+
 def play(
     specs: list[ScenarioSpec],
     evaluator: Evaluator,
@@ -119,9 +127,8 @@ def play(
         rng,
         weights_version=weights_version,
         world_factory=lambda sc: by_name[sc.name],
-        demonstrator=None
-        if ctx.demonstrator is None
-        else (lambda sc, w: hybrid_astar.plan(sc, w, ctx.demonstrator)),
+        demonstrator=_planner(ctx.demonstrator),
+        forward_demonstrator=_planner(ctx.forward_demonstrator),
     )
     elapsed = time.perf_counter() - t0
     sets = [r.samples for r in results if len(r.samples)]
@@ -146,6 +153,7 @@ def play(
         "episodes_with_path": sum(r.found for r in results),
         "paths": sum(r.num_paths for r in results),
         "demonstrated": sum(r.demonstrated for r in results),
+        "forward_demonstrated": sum(r.forward_demonstrated for r in results),
         "expansions": sum(r.expansions for r in results),
         "samples": 0 if samples is None else len(samples),
         "search_s": elapsed,

@@ -22,6 +22,7 @@ from parkzero.learning.samples import (
 )
 from parkzero.planning.common import PlanResult
 from parkzero.planning.mcts import Evaluator, MCTSConfig, Search, run_lockstep
+from parkzero.planning.paths import cost_of
 from parkzero.scenario import Scenario
 
 
@@ -42,6 +43,40 @@ class EpisodeResult:
     samples: SampleSet
     # the good samples are a demonstration's: no path found, or a costlier one than it
     demonstrated: bool = False
+    # ... and that demonstration is the forward demonstrator's (samples.forward_demonstration_above)
+    forward_demonstrated: bool = False
+
+
+Demonstrator = Callable[[Scenario, object], PlanResult]
+
+
+def _demonstration(
+    search: Search,
+    sample_cfg: SampleConfig,
+    demonstrator: Demonstrator | None,
+    forward_demonstrator: Demonstrator | None,
+) -> tuple[np.ndarray | None, bool]:
+    """The lineage that teaches a finished search instead of its own good nodes (None: its own
+    teach it), and whether it is the forward demonstrator's. The demonstrator is asked when the
+    search found nothing or could be taught a cheaper path; the forward one after it, when the
+    cheapest path so far backs down for most of its length."""
+    best = search.best
+    cost = None if best is None else float(best.cost)
+    if demonstrator is None or not sample_cfg.asks_demonstration(cost):
+        return None, False
+    lineage = None
+    shown = demonstrator(search.scenario, search.world)
+    if shown.found and sample_cfg.teaches(shown.cost.total, cost):
+        lineage, cost, share = shown.lineage, shown.cost.total, shown.cost.reversed_share
+    elif best is not None and forward_demonstrator is not None:
+        share = cost_of(best.path, search.world, search.vehicle, search.config.cost).reversed_share
+    else:
+        share = None
+    if forward_demonstrator is not None and sample_cfg.asks_forward_demonstration(share):
+        forward = forward_demonstrator(search.scenario, search.world)
+        if forward.found and sample_cfg.teaches(forward.cost.total, cost):
+            return forward.lineage, True
+    return lineage, False
 
 
 def run_episodes(
@@ -54,7 +89,8 @@ def run_episodes(
     lockstep: int | None = None,
     weights_version: int = -1,
     world_factory: Callable[[Scenario], object] | None = None,
-    demonstrator: Callable[[Scenario, object], PlanResult] | None = None,
+    demonstrator: Demonstrator | None = None,
+    forward_demonstrator: Demonstrator | None = None,
 ) -> list[EpisodeResult]:
     """Training-mode MCTS on each scenario (lockstep groups of `lockstep`, default all at once),
     then FPS samples from each finished tree. mcts_cfg: one config for all, or one per scenario
@@ -63,6 +99,8 @@ def run_episodes(
     demonstrator (with sample_cfg.demonstrations): a planner over the same action set and search
     direction whose path completes a search that found none, or replaces the tree's good nodes
     when it is cheaper by sample_cfg.demonstrate_cheaper_by (`demonstrated_episode_samples`).
+    forward_demonstrator: one asked as well when the best path so far reverses for more than
+    sample_cfg.forward_demonstration_above of its length, which teaches when cheaper still.
     """
     if world_factory is None:
         world_factory = CollisionWorld
@@ -86,18 +124,13 @@ def run_episodes(
         for i, search in zip(chunk, searches, strict=True):
             split = split_nodes(search, sample_cfg.mask_trimmed)
             best = search.best
-            demo = None
-            tree_cost = None if best is None else float(best.cost)
-            if demonstrator is not None and sample_cfg.asks_demonstration(tree_cost):
-                shown = demonstrator(search.scenario, search.world)
-                if shown.found and sample_cfg.teaches(shown.cost.total, tree_cost):
-                    demo = shown.lineage
+            demo, forward = _demonstration(search, sample_cfg, demonstrator, forward_demonstrator)
             if demo is not None and len(demo) >= 2:
                 samples = demonstrated_episode_samples(
                     search, demo, sample_cfg, sample_rngs[i], weights_version
                 )
             else:
-                demo = None
+                demo, forward = None, False
                 samples = episode_samples(search, sample_cfg, sample_rngs[i], weights_version)
             results.append(
                 EpisodeResult(
@@ -113,9 +146,10 @@ def run_episodes(
                     num_bad=len(split.bad),
                     samples=samples,
                     demonstrated=demo is not None,
+                    forward_demonstrated=forward,
                 )
             )
     return results
 
 
-__all__ = ["EpisodeResult", "run_episodes"]
+__all__ = ["Demonstrator", "EpisodeResult", "run_episodes"]

@@ -41,6 +41,13 @@ class SampleConfig:
     # down a whole aisle (reverse costs 1.5 / m), and its own labels would teach that route again.
     # None: demonstrations only complete searches that found nothing.
     demonstrate_cheaper_by: float | None = 0.05
+    # The tuned Hybrid A* with weight 2 backs down a whole aisle as often as the tree does (it
+    # reverses a median 39 m of lot approaches >= 35 m; unweighted, 8 m): when the best path so far
+    # (the tree's, or the demonstration that replaced it) is reversed for more than this share of
+    # its length, the `forward_demonstrator` block (the tuned one unweighted, which drives past
+    # the slot and reverses into it) is shown too, and teaches when cheaper by the same margin.
+    # None: never (an unweighted plan costs ~20x a weighted one).
+    forward_demonstration_above: float | None = 0.5
 
     def __post_init__(self) -> None:
         t = self.temperature
@@ -59,6 +66,13 @@ class SampleConfig:
             raise ValueError(
                 f"samples.demonstrate_cheaper_by must be a number in [0, 1) or null, got {c!r}"
             )
+        f = self.forward_demonstration_above
+        if f is not None and (
+            isinstance(f, bool) or not isinstance(f, (int, float)) or not 0 <= f < 1
+        ):
+            raise ValueError(
+                f"samples.forward_demonstration_above must be a number in [0, 1) or null, got {f!r}"
+            )
 
     def asks_demonstration(self, tree_best_cost: float | None) -> bool:
         """Whether a finished search (its best path's cost, None if it found none) is shown a
@@ -73,6 +87,18 @@ class SampleConfig:
             return True
         c = self.demonstrate_cheaper_by
         return c is not None and demonstration_cost < (1.0 - c) * tree_best_cost
+
+    def asks_forward_demonstration(self, reversed_share: float | None) -> bool:
+        """Whether the best path so far, reversed for this share of its length (None: there is
+        none), is shown the forward demonstrator too."""
+        f = self.forward_demonstration_above
+        return (
+            self.demonstrations
+            and self.demonstrate_cheaper_by is not None
+            and f is not None
+            and reversed_share is not None
+            and reversed_share > f
+        )
 
 
 # ---------------------------------------------------------------------------- FPS

@@ -58,6 +58,11 @@ class CostBreakdown:
     def total(self) -> float:
         return self.efficiency + self.comfort + self.safety
 
+    @property
+    def reversed_share(self) -> float:
+        """The share of the path's length driven in reverse (0 for a path of no length)."""
+        return self.reverse_length_m / self.length_m if self.length_m > 0 else 0.0
+
     def to_dict(self) -> dict[str, float]:
         return {
             "total": self.total,
