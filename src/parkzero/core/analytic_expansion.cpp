@@ -12,6 +12,7 @@ namespace parkzero::core::analytic {
 namespace {
 
 constexpr std::size_t kCoarseStride = 5;  // the coarse pass checks every this-many-th pose
+constexpr std::size_t kFirstStretch = 4;  // coarse poses sampled before the first check
 constexpr double kSteerChangeEps = 1e-3;  // costs.STEER_CHANGE_EPS_RAD
 
 double steer_of(const Connector& c, char kind) {
@@ -22,6 +23,45 @@ double steer_of(const Connector& c, char kind) {
 void accumulate_hits(const collision::World& world, const double* poses, std::size_t n,
                      std::int64_t& first, collision::Counts& counts) {
     expansion::accumulate(counts, world.first_hits(poses, 1, n, false, &first));
+}
+
+// Whether a coarse pose of a word collides, as first_hits over all of them says (stages 1-2 at
+// every pose, then the exact test of the poses they leave open, in order, up to a hit), with the
+// poses sampled a stretch at a time, each stretch twice the last, and stages 1-2 run on each as
+// it comes: most shots collide there, and the rows after the stretch that shows it are never
+// computed. The open poses (few) wait for the exact test until stages 1-2 have cleared every pose,
+// as in first_hits. Each pose's verdict is its own, so the answer is first_hits'.
+bool coarse_hit(const collision::World& world, const Connector& c, const Pose& start,
+                const sampling::Segment* segs, std::size_t count, collision::Counts& counts,
+                std::vector<double>& stretch, std::vector<double>& open,
+                std::vector<std::int8_t>& verdict) {
+    open.clear();
+    bool hit = false;
+    sampling::sample_every_in_stretches(
+        start, segs, count, c.radius_m, c.spacing_m, kCoarseStride, kFirstStretch,
+        [&](const double* poses, std::size_t n) -> std::size_t {
+            verdict.resize(n);
+            expansion::accumulate(counts, world.prefilter(poses, n, n, false, verdict.data()));
+            for (std::size_t i = 0; i < n && !hit; ++i) {
+                hit = verdict[i] == collision::kOutside || verdict[i] == collision::kHit;
+                if (verdict[i] == collision::kUndecided) {
+                    open.insert(open.end(), &poses[3 * i], &poses[3 * i + 3]);
+                }
+            }
+            return hit ? 0 : 2 * n;
+        },
+        stretch);
+    // the open poses never tested exactly count as skipped, as first_hits counts them
+    const std::size_t num_open = open.size() / 3;
+    std::size_t tested = 0;
+    while (!hit && tested < num_open) {
+        bool meets = false;
+        world.collides_exact(&open[3 * tested++], 1, &meets);
+        hit = meets;
+    }
+    counts.exact += static_cast<std::int64_t>(tested);
+    counts.skipped += static_cast<std::int64_t>(num_open - tested);
+    return hit;
 }
 
 }  // namespace
@@ -105,8 +145,8 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
     // full cost cannot beat it (ties go to the better-ranked word).
     bool found = false;
     sampling::Segment segs[Word::kMaxSegments];
-    std::vector<double> poses, curvature, coarse, clear, rate;
-    std::vector<std::int8_t> gears;
+    std::vector<double> poses, curvature, coarse, open, clear, rate;
+    std::vector<std::int8_t> gears, verdict;
     for (std::size_t i : order) {
         const double base = ranked_cost[i];
         if (!(base < budget) || (found && !(base < out.cost))) continue;
@@ -116,12 +156,8 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
         // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
         // The coarse poses are sampled alone (the same rows of the full sampling, to the bit):
         // the full sampling is for the few words they leave free.
-        coarse.resize(3 * ((n + kCoarseStride - 1) / kCoarseStride));
-        const std::size_t nc = sampling::sample_every(start, segs, w.size, c.radius_m,
-                                                      c.spacing_m, kCoarseStride, coarse.data());
+        if (coarse_hit(world, c, start, segs, w.size, counts, coarse, open, verdict)) continue;
         std::int64_t first = 0;
-        accumulate_hits(world, coarse.data(), nc, first, counts);
-        if (first < static_cast<std::int64_t>(nc)) continue;
         poses.resize(3 * n);
         gears.resize(n);
         curvature.resize(n);

@@ -60,7 +60,8 @@ namespace {
 // sample()'s walk along the segments, computing only rows 0, stride, 2 stride, ...: each row is a
 // function of its segment's start alone (which every segment end advances exactly, sampled or
 // not), so a row comes out the same whatever the stride. emit(row, x, y, yaw, gear, kappa) for
-// each computed row; then at(row, x, y, yaw) for the last row, which is the exact end.
+// each computed row, in row order, until it returns false (the walk then ends there); then
+// at(row, x, y, yaw) for the last row, which is the exact end.
 template <class Emit, class End>
 void walk(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
           double spacing_m, std::size_t stride, Emit&& emit, End&& at_end) {
@@ -76,7 +77,9 @@ void walk(const Pose& start, const Segment* segments, std::size_t count, double 
     }
     double x0 = start.x, y0 = start.y, th0 = start.yaw;
     std::size_t row = 0;
-    emit(row++, x0, y0, th0, gear_of(first.length_m), curvature(first.kind, radius_m));
+    if (!emit(row++, x0, y0, th0, gear_of(first.length_m), curvature(first.kind, radius_m))) {
+        return;
+    }
     for (std::size_t i = 0; i < count; ++i) {
         const Segment& seg = segments[i];
         const double kappa = curvature(seg.kind, radius_m);
@@ -91,12 +94,12 @@ void walk(const Pose& start, const Segment* segments, std::size_t count, double 
                 const double sl = seg.length_m * (static_cast<double>(k) / static_cast<double>(n));
                 const double th = th0 + kappa * sl;
                 const std::size_t r = r0 + k - 1;
-                if (kappa == 0.0) {
-                    emit(r, x0 + sl * c0, y0 + sl * s0, th, gear, kappa);
-                } else {
-                    emit(r, x0 + (std::sin(th) - s0) / kappa, y0 - (std::cos(th) - c0) / kappa,
-                         th, gear, kappa);
-                }
+                const bool more =
+                    kappa == 0.0
+                        ? emit(r, x0 + sl * c0, y0 + sl * s0, th, gear, kappa)
+                        : emit(r, x0 + (std::sin(th) - s0) / kappa,
+                               y0 - (std::cos(th) - c0) / kappa, th, gear, kappa);
+                if (!more) return;
             }
             row = r0 + n;
         }
@@ -130,6 +133,7 @@ void sample(const Pose& start, const Segment* segments, std::size_t count, doubl
              put(row, x, y, th);
              gears[row] = gear;
              curvatures[row] = kappa;
+             return true;
          },
          put);
 }
@@ -149,9 +153,35 @@ std::size_t sample_every(const Pose& start, const Segment* segments, std::size_t
     walk(start, segments, count, radius_m, spacing_m, stride,
          [&](std::size_t row, double x, double y, double th, std::int8_t, double) {
              put(row, x, y, th);
+             return true;
          },
          put);
     return written;
+}
+
+void sample_every_in_stretches(const Pose& start, const Segment* segments, std::size_t count,
+                               double radius_m, double spacing_m, std::size_t stride,
+                               std::size_t size, const Take& take, std::vector<double>& buffer) {
+    if (stride < 1) throw std::invalid_argument("the stride must be >= 1");
+    // walk emits the last row before at_end corrects it to the exact end: it is held back for
+    // at_end, so that every row is handed over once, with sample_every's value.
+    const std::size_t last = rows(segments, count, radius_m, spacing_m) - 1;
+    buffer.clear();
+    if (size < 1) throw std::invalid_argument("a stretch must hold >= 1 row");
+    auto put = [&](std::size_t row, double x, double y, double th) {
+        // walk computes only the rows on the stride, and the last
+        if (row % stride == 0) buffer.insert(buffer.end(), {x, y, wrap_angle(th)});
+        if (buffer.size() < 3 * size && row != last) return true;
+        if (buffer.empty()) return false;  // the last row is off the stride: nothing left
+        size = take(buffer.data(), buffer.size() / 3);
+        buffer.clear();
+        return size > 0;
+    };
+    walk(start, segments, count, radius_m, spacing_m, stride,
+         [&](std::size_t row, double x, double y, double th, std::int8_t, double) {
+             return row == last || put(row, x, y, th);
+         },
+         put);
 }
 
 }  // namespace parkzero::core::sampling

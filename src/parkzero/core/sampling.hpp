@@ -4,6 +4,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <vector>
 
 #include "paths.hpp"
 
@@ -35,5 +37,17 @@ void sample(const Pose& start, const Segment* segments, std::size_t count, doubl
 // collide there: the other rows' arcs are never computed.
 std::size_t sample_every(const Pose& start, const Segment* segments, std::size_t count,
                          double radius_m, double spacing_m, std::size_t stride, double* poses);
+
+// What sample_every_in_stretches hands each stretch to: its poses [n, 3]; returns how many rows
+// the next stretch holds, 0 to stop the walk.
+using Take = std::function<std::size_t(const double* poses, std::size_t n)>;
+
+// sample_every's poses, the same to the bit, in row order, computed stretch by stretch: the first
+// `size` rows, then as many as take returns, each stretch handed to take (the last may be
+// shorter); no row after a stretch on which take returns 0 is computed. A goal shot stops at its
+// first stretch that collides. buffer holds the stretch.
+void sample_every_in_stretches(const Pose& start, const Segment* segments, std::size_t count,
+                               double radius_m, double spacing_m, std::size_t stride,
+                               std::size_t size, const Take& take, std::vector<double>& buffer);
 
 }  // namespace parkzero::core::sampling
