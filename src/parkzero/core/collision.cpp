@@ -418,10 +418,16 @@ Counts World::free_prefixes(const double* poses, std::size_t m, std::size_t k,
     return prefixes(poses, m, k, first, nullptr, nullptr, cs, sn, looked);
 }
 
+Counts World::free_prefixes(double* poses, const PoseMaker& maker, std::size_t m, std::size_t k,
+                            std::int64_t* first, double* cs, double* sn, Lookups looked) const {
+    return prefixes(poses, m, k, first, nullptr, nullptr, cs, sn, looked, maker, poses);
+}
+
 PARKZERO_HOT_CLONES Counts World::prefixes(const double* poses, std::size_t m, std::size_t k,
                                            std::int64_t* first, const double* cs_in,
                                            const double* sn_in, double* cs_out, double* sn_out,
-                                           Lookups looked) const {
+                                           Lookups looked, const PoseMaker& maker,
+                                           double* made) const {
     std::vector<double>& lower = scratch().centre_lower;
     lower.resize(fp_.circle_offsets.size());
     Counts counts;
@@ -429,6 +435,7 @@ PARKZERO_HOT_CLONES Counts World::prefixes(const double* poses, std::size_t m, s
         std::size_t hit = k;
         for (std::size_t i = 0; i < k; ++i) {
             const std::size_t p = j * k + i;
+            if (maker.make) maker.make(maker.context, p, made + 3 * p);
             double c, s;
             if (cs_in) {
                 c = cs_in[p];

@@ -62,6 +62,13 @@ struct Lookups {
     double* circles = nullptr;
 };
 
+// Makes pose p of a query's poses [.., 3] at out: a caller whose poses cost work to compute
+// hands this instead, and a pose no check reaches is never made.
+struct PoseMaker {
+    void (*make)(const void* context, std::size_t p, double* out) = nullptr;
+    const void* context = nullptr;
+};
+
 class World {
 public:
     World(distance_field::Field field, Bounds bounds, Footprint footprint, double tol,
@@ -101,6 +108,10 @@ public:
     // are left as they were), and with `looked` the lookups there.
     Counts free_prefixes(const double* poses, std::size_t m, std::size_t k, std::int64_t* first,
                          double* cs, double* sn, Lookups looked = {}) const;
+    // The same with each pose made by maker into poses [m * k, 3] just before it is looked at:
+    // the poses after a motion's first hit are never made (they keep what they held).
+    Counts free_prefixes(double* poses, const PoseMaker& maker, std::size_t m, std::size_t k,
+                         std::int64_t* first, double* cs, double* sn, Lookups looked = {}) const;
 
     // Stage 1 and stage 3 alone, for every pose [n, 3]: the exact answer without the prefilter
     // (what the tests set against fcl).
@@ -147,10 +158,11 @@ private:
     bool collides_at(const double* poses, std::size_t p, double c, double s, double* lower,
                      Counts& counts, Lookups looked) const;
     // Per motion [m, k, 3], its first colliding pose (k: none), the poses in driving order up to
-    // it: the yaws' trig read from cs_in and sn_in, or (cs_in null) computed into cs_out, sn_out.
+    // it: the yaws' trig read from cs_in and sn_in, or (cs_in null) computed into cs_out, sn_out;
+    // with maker.make, each pose made into made (the poses' array) first.
     Counts prefixes(const double* poses, std::size_t m, std::size_t k, std::int64_t* first,
                     const double* cs_in, const double* sn_in, double* cs_out, double* sn_out,
-                    Lookups looked) const;
+                    Lookups looked, const PoseMaker& maker = {}, double* made = nullptr) const;
     // Stage 1 for one pose: is its footprint's axis-aligned box inside the bounds.
     bool inside_bounds(double x, double y, double c, double s) const;
     // Stage 3 for one pose inside the bounds: does the footprint meet an obstacle.

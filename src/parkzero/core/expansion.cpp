@@ -166,11 +166,22 @@ void first_hits_in_steps(const collision::World& world, const double* samples, s
     }
 }
 
-}  // namespace
+// What a lazy expand's PoseMaker reads: sample p is arcs[p] driven from start.
+struct Along {
+    const double* start;
+    const Arc* arcs;
+};
 
-void expand(const collision::World& world, const double* start, const double* samples,
-            std::size_t a, std::size_t k, const double* curvature, const double* distance,
-            const CutRule& rule, Motions& out, collision::Counts& counts) {
+void advance_along(const void* context, std::size_t p, double* out) {
+    const Along& along = *static_cast<const Along*>(context);
+    advance(along.start, along.arcs[p], out);
+}
+
+// Both expands: with arcs, samples is the buffer the samples are advanced into.
+void expand_motions(const collision::World& world, const double* start, const Arc* arcs,
+                    double* made, const double* samples, std::size_t a, std::size_t k,
+                    const double* curvature, const double* distance, const CutRule& rule,
+                    Motions& out, collision::Counts& counts) {
     out.k = k;
     out.actions.clear();
     out.driven.clear();
@@ -191,8 +202,17 @@ void expand(const collision::World& world, const double* start, const double* sa
     sn.resize(a * k);
     one.resize(a * k);
     circles.resize(a * k);
-    first_hits_in_steps(world, samples, a, k, rule.shortens, whole.data(), cs.data(), sn.data(),
-                        {one.data(), circles.data()}, counts);
+    if (arcs && rule.shortens) {
+        const Along along{start, arcs};
+        accumulate(counts, world.free_prefixes(made, {advance_along, &along}, a, k, whole.data(),
+                                               cs.data(), sn.data(),
+                                               {one.data(), circles.data()}));
+    } else {
+        // every sample may be read (the stretches of first_hits_in_steps): all made first
+        for (std::size_t q = 0; arcs && q < a * k; ++q) advance(start, arcs[q], &made[3 * q]);
+        first_hits_in_steps(world, samples, a, k, rule.shortens, whole.data(), cs.data(),
+                            sn.data(), {one.data(), circles.data()}, counts);
+    }
     // A living motion's row: its samples, their trig and lookups (filled for every pose it keeps).
     auto add_row = [&](std::size_t i) {
         out.poses.insert(out.poses.end(), samples + i * k * 3, samples + (i + 1) * k * 3);
@@ -305,6 +325,22 @@ void expand(const collision::World& world, const double* start, const double* sa
             r[q] = r[num - 1];
         }
     }
+}
+
+}  // namespace
+
+void expand(const collision::World& world, const double* start, const double* samples,
+            std::size_t a, std::size_t k, const double* curvature, const double* distance,
+            const CutRule& rule, Motions& out, collision::Counts& counts) {
+    expand_motions(world, start, nullptr, nullptr, samples, a, k, curvature, distance, rule, out,
+                   counts);
+}
+
+void expand(const collision::World& world, const double* start, const Arc* arcs, double* samples,
+            std::size_t a, std::size_t k, const double* curvature, const double* distance,
+            const CutRule& rule, Motions& out, collision::Counts& counts) {
+    expand_motions(world, start, arcs, samples, samples, a, k, curvature, distance, rule, out,
+                   counts);
 }
 
 double safety_rate(double clearance_m, const Safety& w) {

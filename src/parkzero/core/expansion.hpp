@@ -65,6 +65,13 @@ struct Motions {
 void expand(const collision::World& world, const double* start, const double* samples,
             std::size_t a, std::size_t k, const double* curvature, const double* distance,
             const CutRule& rule, Motions& out, collision::Counts& counts);
+// The same with the samples advanced from start along arcs [A, K] (each action's arc to its j-th
+// sample) into samples [A, K, 3] as the checks reach them: when a colliding motion is cut back
+// (rule.shortens), the checks walk each motion only to its first hit, and the samples after it
+// are never computed (most motions from a node collide early).
+void expand(const collision::World& world, const double* start, const Arc* arcs, double* samples,
+            std::size_t a, std::size_t k, const double* curvature, const double* distance,
+            const CutRule& rule, Motions& out, collision::Counts& counts);
 
 // The safety terms of C_path (costs.CostWeights).
 struct Safety {

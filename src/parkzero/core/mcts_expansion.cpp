@@ -36,8 +36,7 @@ bool Expander::expand(Tree& tree, const collision::World& world, std::int32_t le
     const double* pose = &tree.pose[3 * static_cast<std::size_t>(leaf)];
     samples_.resize(a * k * 3);
     const double kd = static_cast<double>(k);
-    for (std::size_t q = 0; q < a * k; ++q) expansion::advance(pose, arcs_[q], &samples_[q * 3]);
-    expansion::expand(world, pose, samples_.data(), a, k, s_.curvature_per_m.data(),
+    expansion::expand(world, pose, arcs_.data(), samples_.data(), a, k, s_.curvature_per_m.data(),
                       s_.distance_m.data(), s_.cut, motions_, counts);
     // A motion into a cell the tree already holds is trimmed; the first to reach a cell keeps it.
     std::vector<std::size_t>& living = living_;
