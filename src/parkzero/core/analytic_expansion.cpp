@@ -12,7 +12,7 @@ namespace parkzero::core::analytic {
 namespace {
 
 constexpr std::size_t kCoarseStride = 5;  // the coarse pass checks every this-many-th pose
-constexpr std::size_t kFirstStretch = 4;  // coarse poses sampled before the first check
+constexpr std::size_t kFirstRound = 8;  // the coarse check's first round: every 8th coarse pose
 constexpr double kSteerChangeEps = 1e-3;  // costs.STEER_CHANGE_EPS_RAD
 
 double steer_of(const Connector& c, char kind) {
@@ -25,39 +25,58 @@ void accumulate_hits(const collision::World& world, const double* poses, std::si
     expansion::accumulate(counts, world.first_hits(poses, 1, n, false, &first));
 }
 
+// A coarse check's buffers, reused from word to word: a round's poses, their verdicts and trig,
+// and the poses stages 1-2 leave open [.., 3].
+struct CoarseScratch {
+    std::vector<double> round, cs, sn, open;
+    std::vector<std::int8_t> verdict;
+};
+
 // Whether a coarse pose of a word collides, as first_hits over all of them says (stages 1-2 at
-// every pose, then the exact test of the poses they leave open, in order, up to a hit), with the
-// poses sampled a stretch at a time, each stretch twice the last, and stages 1-2 run on each as
-// it comes: most shots collide there, and the rows after the stretch that shows it are never
-// computed. The open poses (few) wait for the exact test until stages 1-2 have cleared every pose,
-// as in first_hits. Each pose's verdict is its own, so the answer is first_hits'.
+// every pose, then the exact test of the poses they leave open, up to a hit), the poses sampled
+// and put through stages 1-2 in rounds, spread out first: coarse poses 0, 8, 16, ..., then 4, 12,
+// ..., then the odd multiples of 2, then the rest. A shot that collides mostly does so along a
+// metre or more, which the first round's poses (4 m apart) seldom miss, so the later rounds' poses
+// are never computed. The open poses (few) wait for the exact test until stages 1-2 have cleared
+// every pose, as in first_hits. Each pose's verdict is its own, so the answer is first_hits'.
 bool coarse_hit(const collision::World& world, const Connector& c, const Pose& start,
                 const sampling::Segment* segs, std::size_t count, collision::Counts& counts,
-                std::vector<double>& stretch, std::vector<double>& open,
-                std::vector<std::int8_t>& verdict) {
-    open.clear();
+                CoarseScratch& b) {
+    const sampling::Rows rows(start, segs, count, c.radius_m, c.spacing_m);
+    const std::size_t num_coarse = (rows.size() + kCoarseStride - 1) / kCoarseStride;
+    b.open.clear();
     bool hit = false;
-    sampling::sample_every_in_stretches(
-        start, segs, count, c.radius_m, c.spacing_m, kCoarseStride, kFirstStretch,
-        [&](const double* poses, std::size_t n) -> std::size_t {
-            verdict.resize(n);
-            expansion::accumulate(counts, world.prefilter(poses, n, n, false, verdict.data()));
+    for (std::size_t step = kFirstRound; !hit; step /= 2) {
+        // the first round every step-th coarse pose, each later one those halfway between
+        const std::size_t from = step == kFirstRound ? 0 : step;
+        const std::size_t by = step == kFirstRound ? step : 2 * step;
+        b.round.clear();
+        for (std::size_t q = from; q < num_coarse; q += by) {
+            b.round.resize(b.round.size() + 3);
+            rows.at(q * kCoarseStride, &b.round[b.round.size() - 3]);
+        }
+        const std::size_t n = b.round.size() / 3;
+        if (n > 0) {
+            b.verdict.resize(n);
+            b.cs.resize(n);
+            b.sn.resize(n);
+            expansion::accumulate(counts, world.prefilter(b.round.data(), n, n, false,
+                                                          b.verdict.data(), b.cs.data(),
+                                                          b.sn.data()));
             for (std::size_t i = 0; i < n && !hit; ++i) {
-                hit = verdict[i] == collision::kOutside || verdict[i] == collision::kHit;
-                if (verdict[i] == collision::kUndecided) {
-                    open.insert(open.end(), &poses[3 * i], &poses[3 * i + 3]);
+                hit = b.verdict[i] == collision::kOutside || b.verdict[i] == collision::kHit;
+                if (b.verdict[i] == collision::kUndecided) {
+                    b.open.insert(b.open.end(), &b.round[3 * i], &b.round[3 * i + 3]);
                 }
             }
-            return hit ? 0 : 2 * n;
-        },
-        stretch);
+        }
+        if (step == 1) break;
+    }
     // the open poses never tested exactly count as skipped, as first_hits counts them
-    const std::size_t num_open = open.size() / 3;
+    const std::size_t num_open = b.open.size() / 3;
     std::size_t tested = 0;
     while (!hit && tested < num_open) {
-        bool meets = false;
-        world.collides_exact(&open[3 * tested++], 1, &meets);
-        hit = meets;
+        world.collides_exact(&b.open[3 * tested++], 1, &hit);
     }
     counts.exact += static_cast<std::int64_t>(tested);
     counts.skipped += static_cast<std::int64_t>(num_open - tested);
@@ -145,8 +164,9 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
     // full cost cannot beat it (ties go to the better-ranked word).
     bool found = false;
     sampling::Segment segs[Word::kMaxSegments];
-    std::vector<double> poses, curvature, coarse, open, clear, rate;
-    std::vector<std::int8_t> gears, verdict;
+    std::vector<double> poses, curvature, clear, rate;
+    CoarseScratch coarse;
+    std::vector<std::int8_t> gears;
     for (std::size_t i : order) {
         const double base = ranked_cost[i];
         if (!(base < budget) || (found && !(base < out.cost))) continue;
@@ -156,7 +176,7 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
         // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
         // The coarse poses are sampled alone (the same rows of the full sampling, to the bit):
         // the full sampling is for the few words they leave free.
-        if (coarse_hit(world, c, start, segs, w.size, counts, coarse, open, verdict)) continue;
+        if (coarse_hit(world, c, start, segs, w.size, counts, coarse)) continue;
         std::int64_t first = 0;
         poses.resize(3 * n);
         gears.resize(n);

@@ -380,11 +380,21 @@ bool World::meets_obstacle(double x, double y, double c, double s) const {
 
 Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
                         std::int8_t* verdict) const {
+    std::vector<double> cs(n), sn(n);
+    return prefilter(poses, n, per_motion, prefix, verdict, cs.data(), sn.data());
+}
+
+Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
+                        std::int8_t* verdict, double* cs, double* sn) const {
     if (per_motion > 0 && n % per_motion != 0) {
         throw std::invalid_argument("per_motion must divide the number of poses");
     }
-    const Trig t(poses, n);
-    stages(poses, n, t.c.data(), t.s.data(), per_motion, prefix, verdict);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double yaw = poses[3 * i + 2];  // one yaw for both: one sincos
+        cs[i] = std::cos(yaw);
+        sn[i] = std::sin(yaw);
+    }
+    stages(poses, n, cs, sn, per_motion, prefix, verdict);
     return count(verdict, n);
 }
 

@@ -80,6 +80,10 @@ public:
     // poses after the motion's first known one. K = 0: independent poses. Returns the counts.
     Counts prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
                      std::int8_t* verdict) const;
+    // The same, the yaws' cosines and sines computed into cs and sn [n] (a caller that queries
+    // often keeps them, instead of an allocation per query).
+    Counts prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
+                     std::int8_t* verdict, double* cs, double* sn) const;
 
     // Does the footprint at each pose [n, 3] leave the bounds or meet an obstacle (stages 1-3).
     Counts collides(const double* poses, std::size_t n, bool* out) const;

@@ -55,16 +55,9 @@ std::size_t rows(const Segment* segments, std::size_t count, double radius_m, do
     return n;
 }
 
-namespace {
-
-// sample()'s walk along the segments, computing only rows 0, stride, 2 stride, ...: each row is a
-// function of its segment's start alone (which every segment end advances exactly, sampled or
-// not), so a row comes out the same whatever the stride. emit(row, x, y, yaw, gear, kappa) for
-// each computed row, in row order, until it returns false (the walk then ends there); then
-// at(row, x, y, yaw) for the last row, which is the exact end.
-template <class Emit, class End>
-void walk(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
-          double spacing_m, std::size_t stride, Emit&& emit, End&& at_end) {
+Rows::Rows(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
+           double spacing_m)
+    : size_(rows(segments, count, radius_m, spacing_m)) {
     // The start pose takes the first real segment's gear and curvature (a straight forward
     // stand-in when there is none).
     Segment first{'S', 0.0};
@@ -75,33 +68,19 @@ void walk(const Pose& start, const Segment* segments, std::size_t count, double 
             break;
         }
     }
+    start_ = {start.x, start.y, start.yaw, gear_of(first.length_m),
+              curvature(first.kind, radius_m)};
     double x0 = start.x, y0 = start.y, th0 = start.yaw;
-    std::size_t row = 0;
-    if (!emit(row++, x0, y0, th0, gear_of(first.length_m), curvature(first.kind, radius_m))) {
-        return;
-    }
+    std::size_t row = 1;
     for (std::size_t i = 0; i < count; ++i) {
         const Segment& seg = segments[i];
         const double kappa = curvature(seg.kind, radius_m);
         const double s0 = std::sin(th0), c0 = std::cos(th0);
         if (!is_noise(seg)) {
             const std::size_t n = samples_of(seg, spacing_m);
-            const std::int8_t gear = gear_of(seg.length_m);
-            // sample k of the segment is row r0 + k - 1: the first on the stride, then every one
-            const std::size_t r0 = row;
-            for (std::size_t k = 1 + (stride - r0 % stride) % stride; k <= n; k += stride) {
-                // k/n is exactly 1 at k = n: the segment end is hit exactly.
-                const double sl = seg.length_m * (static_cast<double>(k) / static_cast<double>(n));
-                const double th = th0 + kappa * sl;
-                const std::size_t r = r0 + k - 1;
-                const bool more =
-                    kappa == 0.0
-                        ? emit(r, x0 + sl * c0, y0 + sl * s0, th, gear, kappa)
-                        : emit(r, x0 + (std::sin(th) - s0) / kappa,
-                               y0 - (std::cos(th) - c0) / kappa, th, gear, kappa);
-                if (!more) return;
-            }
-            row = r0 + n;
+            pieces_.push_back({row, n, seg.length_m, kappa, x0, y0, th0, c0, s0,
+                               gear_of(seg.length_m)});
+            row += n;
         }
         // Continue from the exact segment end (noise segments move it too); the unwrapped yaw
         // avoids wrap jumps inside arcs.
@@ -116,72 +95,58 @@ void walk(const Pose& start, const Segment* segments, std::size_t count, double 
         }
     }
     // Trailing noise segments moved only the pose: the last row is the exact end.
-    at_end(row - 1, x0, y0, th0);
+    end_ = {x0, y0, th0};
 }
 
-}  // namespace
+void Rows::at(std::size_t row, double* pose, std::int8_t* gear, double* kappa) const {
+    if (!(row < size_)) throw std::out_of_range("row " + std::to_string(row) + " of " +
+                                                std::to_string(size_));
+    // row 0 is the start, row r0 + k - 1 sample k of the piece starting at row r0
+    double x = start_.x, y = start_.y, th = start_.yaw;
+    std::int8_t g = start_.gear;
+    double kap = start_.kappa;
+    if (row > 0) {
+        std::size_t p = 0;
+        while (row >= pieces_[p].first_row + pieces_[p].n) ++p;
+        const Piece& piece = pieces_[p];
+        const std::size_t k = row - piece.first_row + 1;
+        // k/n is exactly 1 at k = n: the segment end is hit exactly.
+        const double sl =
+            piece.length_m * (static_cast<double>(k) / static_cast<double>(piece.n));
+        th = piece.th0 + piece.kappa * sl;
+        if (piece.kappa == 0.0) {
+            x = piece.x0 + sl * piece.c0;
+            y = piece.y0 + sl * piece.s0;
+        } else {
+            x = piece.x0 + (std::sin(th) - piece.s0) / piece.kappa;
+            y = piece.y0 - (std::cos(th) - piece.c0) / piece.kappa;
+        }
+        g = piece.gear;
+        kap = piece.kappa;
+    }
+    if (row + 1 == size_) x = end_[0], y = end_[1], th = end_[2];
+    pose[0] = x;
+    pose[1] = y;
+    pose[2] = wrap_angle(th);
+    if (gear) *gear = g;
+    if (kappa) *kappa = kap;
+}
 
 void sample(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
             double spacing_m, double* poses, std::int8_t* gears, double* curvatures) {
-    auto put = [poses](std::size_t row, double x, double y, double th) {
-        poses[3 * row] = x;
-        poses[3 * row + 1] = y;
-        poses[3 * row + 2] = wrap_angle(th);
-    };
-    walk(start, segments, count, radius_m, spacing_m, 1,
-         [&](std::size_t row, double x, double y, double th, std::int8_t gear, double kappa) {
-             put(row, x, y, th);
-             gears[row] = gear;
-             curvatures[row] = kappa;
-             return true;
-         },
-         put);
+    const Rows rows(start, segments, count, radius_m, spacing_m);
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+        rows.at(r, &poses[3 * r], &gears[r], &curvatures[r]);
+    }
 }
 
 std::size_t sample_every(const Pose& start, const Segment* segments, std::size_t count,
                          double radius_m, double spacing_m, std::size_t stride, double* poses) {
     if (stride < 1) throw std::invalid_argument("the stride must be >= 1");
+    const Rows rows(start, segments, count, radius_m, spacing_m);
     std::size_t written = 0;
-    auto put = [&](std::size_t row, double x, double y, double th) {
-        if (row % stride != 0) return;
-        const std::size_t out = row / stride;
-        poses[3 * out] = x;
-        poses[3 * out + 1] = y;
-        poses[3 * out + 2] = wrap_angle(th);
-        written = std::max(written, out + 1);
-    };
-    walk(start, segments, count, radius_m, spacing_m, stride,
-         [&](std::size_t row, double x, double y, double th, std::int8_t, double) {
-             put(row, x, y, th);
-             return true;
-         },
-         put);
+    for (std::size_t r = 0; r < rows.size(); r += stride) rows.at(r, &poses[3 * written++]);
     return written;
-}
-
-void sample_every_in_stretches(const Pose& start, const Segment* segments, std::size_t count,
-                               double radius_m, double spacing_m, std::size_t stride,
-                               std::size_t size, const Take& take, std::vector<double>& buffer) {
-    if (stride < 1) throw std::invalid_argument("the stride must be >= 1");
-    // walk emits the last row before at_end corrects it to the exact end: it is held back for
-    // at_end, so that every row is handed over once, with sample_every's value.
-    const std::size_t last = rows(segments, count, radius_m, spacing_m) - 1;
-    buffer.clear();
-    if (size < 1) throw std::invalid_argument("a stretch must hold >= 1 row");
-    auto put = [&](std::size_t row, double x, double y, double th) {
-        // walk computes only the rows on the stride, and the last
-        if (row % stride == 0) buffer.insert(buffer.end(), {x, y, wrap_angle(th)});
-        if (buffer.size() < 3 * size && row != last) return true;
-        if (buffer.empty()) return false;  // the last row is off the stride: nothing left
-        size = take(buffer.data(), buffer.size() / 3);
-        buffer.clear();
-        return size > 0;
-    };
-    walk(start, segments, count, radius_m, spacing_m, stride,
-         [&](std::size_t row, double x, double y, double th, std::int8_t, double) {
-             return row == last || put(row, x, y, th);
-         },
-         put);
 }
 
 }  // namespace parkzero::core::sampling

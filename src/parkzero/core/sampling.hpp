@@ -3,8 +3,8 @@
 #pragma once
 
 #include <cstddef>
+#include <array>
 #include <cstdint>
-#include <functional>
 #include <vector>
 
 #include "paths.hpp"
@@ -38,16 +38,36 @@ void sample(const Pose& start, const Segment* segments, std::size_t count, doubl
 std::size_t sample_every(const Pose& start, const Segment* segments, std::size_t count,
                          double radius_m, double spacing_m, std::size_t stride, double* poses);
 
-// What sample_every_in_stretches hands each stretch to: its poses [n, 3]; returns how many rows
-// the next stretch holds, 0 to stop the walk.
-using Take = std::function<std::size_t(const double* poses, std::size_t n)>;
+// sample()'s rows one at a time, in any order, each the same to the bit: the segments' starts
+// are worked out once, as sample() advances them, and a row from its segment's start alone. A
+// goal shot checks a few spread-out rows first: most shots collide, and a few rows show it.
+class Rows {
+public:
+    // Throws as rows() does.
+    Rows(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
+         double spacing_m);
+    std::size_t size() const { return size_; }  // rows()
+    // Row `row`'s pose [x, y, yaw wrapped to (-pi, pi]] into pose [3], and its gear and
+    // curvature where given; throws std::out_of_range for a row >= size().
+    void at(std::size_t row, double* pose, std::int8_t* gear = nullptr,
+            double* kappa = nullptr) const;
 
-// sample_every's poses, the same to the bit, in row order, computed stretch by stretch: the first
-// `size` rows, then as many as take returns, each stretch handed to take (the last may be
-// shorter); no row after a stretch on which take returns 0 is computed. A goal shot stops at its
-// first stretch that collides. buffer holds the stretch.
-void sample_every_in_stretches(const Pose& start, const Segment* segments, std::size_t count,
-                               double radius_m, double spacing_m, std::size_t stride,
-                               std::size_t size, const Take& take, std::vector<double>& buffer);
+private:
+    // A segment longer than noise: its rows [first_row, first_row + n) and where it starts.
+    struct Piece {
+        std::size_t first_row, n;
+        double length_m, kappa, x0, y0, th0, c0, s0;
+        std::int8_t gear;
+    };
+    struct Start {
+        double x, y, yaw;
+        std::int8_t gear;
+        double kappa;
+    };
+    std::size_t size_;
+    Start start_{};
+    std::vector<Piece> pieces_;
+    std::array<double, 3> end_{};  // the exact end (unwrapped yaw)
+};
 
 }  // namespace parkzero::core::sampling
