@@ -39,10 +39,8 @@ struct CoarseScratch {
 // metre or more, which the first round's poses (4 m apart) seldom miss, so the later rounds' poses
 // are never computed. The open poses (few) wait for the exact test until stages 1-2 have cleared
 // every pose, as in first_hits. Each pose's verdict is its own, so the answer is first_hits'.
-bool coarse_hit(const collision::World& world, const Connector& c, const Pose& start,
-                const sampling::Segment* segs, std::size_t count, collision::Counts& counts,
-                CoarseScratch& b) {
-    const sampling::Rows rows(start, segs, count, c.radius_m, c.spacing_m);
+bool coarse_hit(const collision::World& world, const sampling::Rows& rows,
+                collision::Counts& counts, CoarseScratch& b) {
     const std::size_t num_coarse = (rows.size() + kCoarseStride - 1) / kCoarseStride;
     b.open.clear();
     bool hit = false;
@@ -50,12 +48,11 @@ bool coarse_hit(const collision::World& world, const Connector& c, const Pose& s
         // the first round every step-th coarse pose, each later one those halfway between
         const std::size_t from = step == kFirstRound ? 0 : step;
         const std::size_t by = step == kFirstRound ? step : 2 * step;
-        b.round.clear();
-        for (std::size_t q = from; q < num_coarse; q += by) {
-            b.round.resize(b.round.size() + 3);
-            rows.at(q * kCoarseStride, &b.round[b.round.size() - 3]);
+        const std::size_t n = from < num_coarse ? (num_coarse - from + by - 1) / by : 0;
+        b.round.resize(3 * n);
+        for (std::size_t j = 0; j < n; ++j) {
+            rows.at((from + j * by) * kCoarseStride, &b.round[3 * j]);
         }
-        const std::size_t n = b.round.size() / 3;
         if (n > 0) {
             b.verdict.resize(n);
             b.cs.resize(n);
@@ -172,11 +169,12 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
         if (!(base < budget) || (found && !(base < out.cost))) continue;
         const Word& w = words[i];
         for (std::size_t s = 0; s < w.size; ++s) segs[s] = {w.kinds[s], w.lengths_m[s]};
-        const std::size_t n = sampling::rows(segs, w.size, c.radius_m, c.spacing_m);
+        const sampling::Rows rows(start, segs, w.size, c.radius_m, c.spacing_m);
+        const std::size_t n = rows.size();
         // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
         // The coarse poses are sampled alone (the same rows of the full sampling, to the bit):
         // the full sampling is for the few words they leave free.
-        if (coarse_hit(world, c, start, segs, w.size, counts, coarse)) continue;
+        if (coarse_hit(world, rows, counts, coarse)) continue;
         std::int64_t first = 0;
         poses.resize(3 * n);
         gears.resize(n);

@@ -72,6 +72,7 @@ Rows::Rows(const Pose& start, const Segment* segments, std::size_t count, double
               curvature(first.kind, radius_m)};
     double x0 = start.x, y0 = start.y, th0 = start.yaw;
     std::size_t row = 1;
+    pieces_.reserve(count);
     for (std::size_t i = 0; i < count; ++i) {
         const Segment& seg = segments[i];
         const double kappa = curvature(seg.kind, radius_m);
