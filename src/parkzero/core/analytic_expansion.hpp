@@ -5,7 +5,8 @@
 // tree included (a lower bound of their full cost, connection.GoalConnector.base_cost's rule);
 // the best max_words under the budget are, in rank order and only while their bound is below the
 // best free word's full cost, sampled and checked coarsely (every 5th pose: most shots collide,
-// and a fifth of the poses shows it), then at every pose; the cheapest free word by full cost
+// and a fifth of the poses shows it; those poses spread out first, sampled as they are checked),
+// then at every pose; the cheapest free word by full cost
 // (base + safety from the clearance bound) is the shot. The arithmetic is
 // tests/planning/connection_reference.py's, so shots and costs are bit-identical to it.
 #pragma once

@@ -71,12 +71,13 @@ Rows::Rows(const Pose& start, const Segment* segments, std::size_t count, double
     start_ = {start.x, start.y, start.yaw, gear_of(first.length_m),
               curvature(first.kind, radius_m)};
     double x0 = start.x, y0 = start.y, th0 = start.yaw;
+    // sin and cos of th0: a segment's end yaw is the next one's start yaw, to the bit
+    double s0 = std::sin(th0), c0 = std::cos(th0);
     std::size_t row = 1;
     pieces_.reserve(count);
     for (std::size_t i = 0; i < count; ++i) {
         const Segment& seg = segments[i];
         const double kappa = curvature(seg.kind, radius_m);
-        const double s0 = std::sin(th0), c0 = std::cos(th0);
         if (!is_noise(seg)) {
             const std::size_t n = samples_of(seg, spacing_m);
             pieces_.push_back({row, n, seg.length_m, kappa, x0, y0, th0, c0, s0,
@@ -90,9 +91,12 @@ Rows::Rows(const Pose& start, const Segment* segments, std::size_t count, double
             y0 += seg.length_m * s0;
         } else {
             const double th1 = th0 + kappa * seg.length_m;
-            x0 += (std::sin(th1) - s0) / kappa;
-            y0 -= (std::cos(th1) - c0) / kappa;
+            const double s1 = std::sin(th1), c1 = std::cos(th1);
+            x0 += (s1 - s0) / kappa;
+            y0 -= (c1 - c0) / kappa;
             th0 = th1;
+            s0 = s1;
+            c0 = c1;
         }
     }
     // Trailing noise segments moved only the pose: the last row is the exact end.

@@ -33,14 +33,14 @@ void sample(const Pose& start, const Segment* segments, std::size_t count, doubl
             double spacing_m, double* poses, std::int8_t* gears, double* curvatures);
 
 // The poses of sample()'s rows 0, stride, 2 stride, ... alone, the same to the bit, into poses
-// [ceil(rows() / stride), 3]; returns how many. A goal shot checks these first, and most shots
-// collide there: the other rows' arcs are never computed.
+// [ceil(rows() / stride), 3]; returns how many.
 std::size_t sample_every(const Pose& start, const Segment* segments, std::size_t count,
                          double radius_m, double spacing_m, std::size_t stride, double* poses);
 
 // sample()'s rows one at a time, in any order, each the same to the bit: the segments' starts
 // are worked out once, as sample() advances them, and a row from its segment's start alone. A
-// goal shot checks a few spread-out rows first: most shots collide, and a few rows show it.
+// goal shot checks a few spread-out rows first (most shots collide, and a few rows show it): the
+// other rows are never computed.
 class Rows {
 public:
     // Throws as rows() does.
