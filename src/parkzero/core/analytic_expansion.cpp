@@ -12,7 +12,7 @@ namespace parkzero::core::analytic {
 namespace {
 
 constexpr std::size_t kCoarseStride = 5;  // the coarse pass checks every this-many-th pose
-constexpr std::size_t kFirstRound = 8;  // the coarse check's first round: every 8th coarse pose
+constexpr std::size_t kFirstRound = 32;  // the coarse check's first round: every 32nd coarse pose
 constexpr double kSteerChangeEps = 1e-3;  // costs.STEER_CHANGE_EPS_RAD
 
 double steer_of(const Connector& c, char kind) {
@@ -34,11 +34,12 @@ struct CoarseScratch {
 
 // Whether a coarse pose of a word collides, as first_hits over all of them says (stages 1-2 at
 // every pose, then the exact test of the poses they leave open, up to a hit), the poses sampled
-// and put through stages 1-2 in rounds, spread out first: coarse poses 0, 8, 16, ..., then 4, 12,
-// ..., then the odd multiples of 2, then the rest. A shot that collides mostly does so along a
-// metre or more, which the first round's poses (4 m apart) seldom miss, so the later rounds' poses
-// are never computed. The open poses (few) wait for the exact test until stages 1-2 have cleared
-// every pose, as in first_hits. Each pose's verdict is its own, so the answer is first_hits'.
+// and put through stages 1-2 in rounds, spread out first: coarse poses 0, 32, 64, ..., then 16,
+// 48, ..., then the odd multiples of 8, and so on halving, the odd ones last. A shot that collides
+// mostly does so along a metre or more, which the early rounds seldom miss, so the later rounds'
+// poses are never computed (of kFirstRound 8, 16 and 32, 32 costs an MCTS iteration the fewest
+// instructions). The open poses (few) wait for the exact test until stages 1-2 have cleared every
+// pose, as in first_hits. Each pose's verdict is its own, so the answer is first_hits'.
 bool coarse_hit(const collision::World& world, const sampling::Rows& rows,
                 collision::Counts& counts, CoarseScratch& b) {
     const std::size_t num_coarse = (rows.size() + kCoarseStride - 1) / kCoarseStride;
