@@ -12,6 +12,7 @@ namespace parkzero::core::analytic {
 namespace {
 
 constexpr std::size_t kCoarseStride = 5;  // the coarse pass checks every this-many-th pose
+constexpr std::size_t kFirstRound = 32;  // the coarse check's first round: every 32nd coarse pose
 constexpr double kSteerChangeEps = 1e-3;  // costs.STEER_CHANGE_EPS_RAD
 
 double steer_of(const Connector& c, char kind) {
@@ -22,6 +23,62 @@ double steer_of(const Connector& c, char kind) {
 void accumulate_hits(const collision::World& world, const double* poses, std::size_t n,
                      std::int64_t& first, collision::Counts& counts) {
     expansion::accumulate(counts, world.first_hits(poses, 1, n, false, &first));
+}
+
+// A coarse check's buffers, reused from word to word: a round's poses, their verdicts and trig,
+// and the poses stages 1-2 leave open [.., 3].
+struct CoarseScratch {
+    std::vector<double> round, cs, sn, open;
+    std::vector<std::int8_t> verdict;
+};
+
+// Whether a coarse pose of a word collides, as first_hits over all of them says (stages 1-2 at
+// every pose, then the exact test of the poses they leave open, up to a hit), the poses sampled
+// and put through stages 1-2 in rounds, spread out first: coarse poses 0, 32, 64, ..., then 16,
+// 48, ..., then the odd multiples of 8, and so on halving, the odd ones last. A shot that collides
+// mostly does so along a metre or more, which the early rounds seldom miss, so the later rounds'
+// poses are never computed (of kFirstRound 8, 16 and 32, 32 costs an MCTS iteration the fewest
+// instructions). The open poses (few) wait for the exact test until stages 1-2 have cleared every
+// pose, as in first_hits. Each pose's verdict is its own, so the answer is first_hits'.
+bool coarse_hit(const collision::World& world, const sampling::Rows& rows,
+                collision::Counts& counts, CoarseScratch& b) {
+    const std::size_t num_coarse = (rows.size() + kCoarseStride - 1) / kCoarseStride;
+    b.open.clear();
+    bool hit = false;
+    for (std::size_t step = kFirstRound; !hit; step /= 2) {
+        // the first round every step-th coarse pose, each later one those halfway between
+        const std::size_t from = step == kFirstRound ? 0 : step;
+        const std::size_t by = step == kFirstRound ? step : 2 * step;
+        const std::size_t n = from < num_coarse ? (num_coarse - from + by - 1) / by : 0;
+        b.round.resize(3 * n);
+        for (std::size_t j = 0; j < n; ++j) {
+            rows.at((from + j * by) * kCoarseStride, &b.round[3 * j]);
+        }
+        if (n > 0) {
+            b.verdict.resize(n);
+            b.cs.resize(n);
+            b.sn.resize(n);
+            expansion::accumulate(counts, world.prefilter(b.round.data(), n, n, false,
+                                                          b.verdict.data(), b.cs.data(),
+                                                          b.sn.data()));
+            for (std::size_t i = 0; i < n && !hit; ++i) {
+                hit = b.verdict[i] == collision::kOutside || b.verdict[i] == collision::kHit;
+                if (b.verdict[i] == collision::kUndecided) {
+                    b.open.insert(b.open.end(), &b.round[3 * i], &b.round[3 * i + 3]);
+                }
+            }
+        }
+        if (step == 1) break;
+    }
+    // the open poses never tested exactly count as skipped, as first_hits counts them
+    const std::size_t num_open = b.open.size() / 3;
+    std::size_t tested = 0;
+    while (!hit && tested < num_open) {
+        world.collides_exact(&b.open[3 * tested++], 1, &hit);
+    }
+    counts.exact += static_cast<std::int64_t>(tested);
+    counts.skipped += static_cast<std::int64_t>(num_open - tested);
+    return hit;
 }
 
 }  // namespace
@@ -105,23 +162,21 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
     // full cost cannot beat it (ties go to the better-ranked word).
     bool found = false;
     sampling::Segment segs[Word::kMaxSegments];
-    std::vector<double> poses, curvature, coarse, clear, rate;
+    std::vector<double> poses, curvature, clear, rate;
+    CoarseScratch coarse;
     std::vector<std::int8_t> gears;
     for (std::size_t i : order) {
         const double base = ranked_cost[i];
         if (!(base < budget) || (found && !(base < out.cost))) continue;
         const Word& w = words[i];
         for (std::size_t s = 0; s < w.size; ++s) segs[s] = {w.kinds[s], w.lengths_m[s]};
-        const std::size_t n = sampling::rows(segs, w.size, c.radius_m, c.spacing_m);
+        const sampling::Rows rows(start, segs, w.size, c.radius_m, c.spacing_m);
+        const std::size_t n = rows.size();
         // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
         // The coarse poses are sampled alone (the same rows of the full sampling, to the bit):
         // the full sampling is for the few words they leave free.
-        coarse.resize(3 * ((n + kCoarseStride - 1) / kCoarseStride));
-        const std::size_t nc = sampling::sample_every(start, segs, w.size, c.radius_m,
-                                                      c.spacing_m, kCoarseStride, coarse.data());
+        if (coarse_hit(world, rows, counts, coarse)) continue;
         std::int64_t first = 0;
-        accumulate_hits(world, coarse.data(), nc, first, counts);
-        if (first < static_cast<std::int64_t>(nc)) continue;
         poses.resize(3 * n);
         gears.resize(n);
         curvature.resize(n);

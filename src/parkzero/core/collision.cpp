@@ -380,11 +380,21 @@ bool World::meets_obstacle(double x, double y, double c, double s) const {
 
 Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
                         std::int8_t* verdict) const {
+    std::vector<double> cs(n), sn(n);
+    return prefilter(poses, n, per_motion, prefix, verdict, cs.data(), sn.data());
+}
+
+Counts World::prefilter(const double* poses, std::size_t n, std::size_t per_motion, bool prefix,
+                        std::int8_t* verdict, double* cs, double* sn) const {
     if (per_motion > 0 && n % per_motion != 0) {
         throw std::invalid_argument("per_motion must divide the number of poses");
     }
-    const Trig t(poses, n);
-    stages(poses, n, t.c.data(), t.s.data(), per_motion, prefix, verdict);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double yaw = poses[3 * i + 2];  // one yaw for both: one sincos
+        cs[i] = std::cos(yaw);
+        sn[i] = std::sin(yaw);
+    }
+    stages(poses, n, cs, sn, per_motion, prefix, verdict);
     return count(verdict, n);
 }
 
@@ -418,10 +428,16 @@ Counts World::free_prefixes(const double* poses, std::size_t m, std::size_t k,
     return prefixes(poses, m, k, first, nullptr, nullptr, cs, sn, looked);
 }
 
+Counts World::free_prefixes(double* poses, const PoseMaker& maker, std::size_t m, std::size_t k,
+                            std::int64_t* first, double* cs, double* sn, Lookups looked) const {
+    return prefixes(poses, m, k, first, nullptr, nullptr, cs, sn, looked, maker, poses);
+}
+
 PARKZERO_HOT_CLONES Counts World::prefixes(const double* poses, std::size_t m, std::size_t k,
                                            std::int64_t* first, const double* cs_in,
                                            const double* sn_in, double* cs_out, double* sn_out,
-                                           Lookups looked) const {
+                                           Lookups looked, const PoseMaker& maker,
+                                           double* made) const {
     std::vector<double>& lower = scratch().centre_lower;
     lower.resize(fp_.circle_offsets.size());
     Counts counts;
@@ -429,6 +445,7 @@ PARKZERO_HOT_CLONES Counts World::prefixes(const double* poses, std::size_t m, s
         std::size_t hit = k;
         for (std::size_t i = 0; i < k; ++i) {
             const std::size_t p = j * k + i;
+            if (maker.make) maker.make(maker.context, p, made + 3 * p);
             double c, s;
             if (cs_in) {
                 c = cs_in[p];

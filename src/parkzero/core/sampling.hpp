@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstddef>
+#include <array>
 #include <cstdint>
+#include <vector>
 
 #include "paths.hpp"
 
@@ -31,9 +33,41 @@ void sample(const Pose& start, const Segment* segments, std::size_t count, doubl
             double spacing_m, double* poses, std::int8_t* gears, double* curvatures);
 
 // The poses of sample()'s rows 0, stride, 2 stride, ... alone, the same to the bit, into poses
-// [ceil(rows() / stride), 3]; returns how many. A goal shot checks these first, and most shots
-// collide there: the other rows' arcs are never computed.
+// [ceil(rows() / stride), 3]; returns how many.
 std::size_t sample_every(const Pose& start, const Segment* segments, std::size_t count,
                          double radius_m, double spacing_m, std::size_t stride, double* poses);
+
+// sample()'s rows one at a time, in any order, each the same to the bit: the segments' starts
+// are worked out once, as sample() advances them, and a row from its segment's start alone. A
+// goal shot checks a few spread-out rows first (most shots collide, and a few rows show it): the
+// other rows are never computed.
+class Rows {
+public:
+    // Throws as rows() does.
+    Rows(const Pose& start, const Segment* segments, std::size_t count, double radius_m,
+         double spacing_m);
+    std::size_t size() const { return size_; }  // rows()
+    // Row `row`'s pose [x, y, yaw wrapped to (-pi, pi]] into pose [3], and its gear and
+    // curvature where given; throws std::out_of_range for a row >= size().
+    void at(std::size_t row, double* pose, std::int8_t* gear = nullptr,
+            double* kappa = nullptr) const;
+
+private:
+    // A segment longer than noise: its rows [first_row, first_row + n) and where it starts.
+    struct Piece {
+        std::size_t first_row, n;
+        double length_m, kappa, x0, y0, th0, c0, s0;
+        std::int8_t gear;
+    };
+    struct Start {
+        double x, y, yaw;
+        std::int8_t gear;
+        double kappa;
+    };
+    std::size_t size_;
+    Start start_{};
+    std::vector<Piece> pieces_;
+    std::array<double, 3> end_{};  // the exact end (unwrapped yaw)
+};
 
 }  // namespace parkzero::core::sampling
