@@ -21,7 +21,7 @@ collision:
 generator:
   size_per_cell: 1000
   seed: 0
-run_dir: runs/demo-long
+run_dir: runs/fwd-long
 resume: null
 display: true
 hybrid_astar:
@@ -115,6 +115,26 @@ demonstrator:
   heuristic_grid_m: 0.2
   heuristic_inflation_m: null
   heuristic_weight: 2.0
+  analytic_every: 5
+  analytic_near_goal_m: 5.0
+  max_analytic_words: 6
+  stop_at_first_connection: true
+  key_by_gear: true
+  sample_spacing_m: 0.1
+  heuristic_batch: 32
+forward_demonstrator:
+  name: hybrid_astar_tuned
+  discretisation:
+    xy_m: 0.5
+    yaw_rad: 0.0873
+    tight_factor: 20
+  time_limit_s: 2.0
+  max_expansions: 1000000
+  direction: from_goal
+  connector: reeds_shepp
+  heuristic_grid_m: 0.2
+  heuristic_inflation_m: null
+  heuristic_weight: 1.0
   analytic_every: 5
   analytic_near_goal_m: 5.0
   max_analytic_words: 6
@@ -217,6 +237,7 @@ samples:
   mask_trimmed: true
   demonstrations: true
   demonstrate_cheaper_by: 0.05
+  forward_demonstration_above: 0.5
 learner:
   lr: 0.001
   weight_decay: 0.0001
