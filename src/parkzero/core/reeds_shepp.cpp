@@ -20,9 +20,20 @@ struct Tuv {
     double v;
 };
 
-// A base formula takes the normalised goal (x, y, phi) with sin(phi) and cos(phi), which every
-// transform of one pair shares up to sign; false where the word is infeasible.
-using Solver = bool (*)(double x, double y, double phi, double sphi, double cphi, Tuv& out);
+// One transform of the normalised goal: what the base formula sees, and how to map its word
+// back. sin(-phi) = -sin(phi) and cos(-phi) = cos(phi) exactly in libm, so trig is done once.
+// The goal's left (ll_*) and right (lr_*) turning circles' centres relative to the start's left
+// one, with their distances and the left one's bearing: several formulas need the same ones, so
+// each is computed once per transform (the same expressions, so the same bits).
+struct Transformed {
+    double x, y, phi, sphi;
+    bool timeflip, reflect, backwards;
+    double ll_xi, ll_eta, ll_rho, ll_theta;  // x - sin(phi), y - 1 + cos(phi)
+    double lr_xi, lr_eta, lr_rho2, lr_rho;   // x + sin(phi), y - 1 - cos(phi)
+};
+
+// A base formula takes one transform of the normalised goal; false where the word is infeasible.
+using Solver = bool (*)(const Transformed& in, Tuv& out);
 
 // t and v of the CCCC formulas from their middle arcs u and v (v = -u in 8.7, u in 8.8).
 void tau_omega(double u, double v, double xi, double eta, double phi, Tuv& out) {
@@ -36,91 +47,85 @@ void tau_omega(double u, double v, double xi, double eta, double phi, Tuv& out) 
 }
 
 // Formula 8.1: L+ S+ L+.
-bool lpsplp(double x, double y, double phi, double sphi, double cphi, Tuv& o) {
-    const double xi = x - sphi, eta = y - 1.0 + cphi;
-    o.u = std::sqrt(xi * xi + eta * eta);
-    o.t = std::atan2(eta, xi);
+bool lpsplp(const Transformed& in, Tuv& o) {
+    o.u = in.ll_rho;
+    o.t = in.ll_theta;
     if (!(o.t >= -kZero)) return false;
-    o.v = mod2pi_signed(phi - o.t);
+    o.v = mod2pi_signed(in.phi - o.t);
     return o.v >= -kZero;
 }
 
 // Formula 8.2: L+ S+ R+.
-bool lpsprp(double x, double y, double phi, double sphi, double cphi, Tuv& o) {
-    const double xi = x + sphi, eta = y - 1.0 - cphi;
-    const double u1 = xi * xi + eta * eta;
+bool lpsprp(const Transformed& in, Tuv& o) {
+    const double u1 = in.lr_rho2;
     if (!(u1 >= 4.0)) return false;
     o.u = std::sqrt(u1 - 4.0);
-    o.t = mod2pi_signed(std::atan2(eta, xi) + std::atan2(2.0, o.u));
-    o.v = mod2pi_signed(o.t - phi);
+    o.t = mod2pi_signed(std::atan2(in.lr_eta, in.lr_xi) + std::atan2(2.0, o.u));
+    o.v = mod2pi_signed(o.t - in.phi);
     return o.t >= -kZero && o.v >= -kZero;
 }
 
 // Formulas 8.3/8.4: L+ R- L(either gear).
-bool lprml(double x, double y, double phi, double sphi, double cphi, Tuv& o) {
-    const double xi = x - sphi, eta = y - 1.0 + cphi;
-    const double u1 = std::sqrt(xi * xi + eta * eta);
+bool lprml(const Transformed& in, Tuv& o) {
+    const double u1 = in.ll_rho;
     if (!(u1 <= 4.0)) return false;
     o.u = -2.0 * std::asin(0.25 * u1);
-    o.t = mod2pi_signed(std::atan2(eta, xi) + 0.5 * o.u + kPi);
-    o.v = mod2pi_signed(phi - o.t + o.u);
+    o.t = mod2pi_signed(in.ll_theta + 0.5 * o.u + kPi);
+    o.v = mod2pi_signed(in.phi - o.t + o.u);
     return o.t >= -kZero && o.u <= kZero;
 }
 
 // Formula 8.7: L+ R+u L-u R-.
-bool lpruplumrm(double x, double y, double phi, double sphi, double cphi, Tuv& o) {
-    const double xi = x + sphi, eta = y - 1.0 - cphi;
-    const double rho = 0.25 * (2.0 + std::sqrt(xi * xi + eta * eta));
+bool lpruplumrm(const Transformed& in, Tuv& o) {
+    const double rho = 0.25 * (2.0 + in.lr_rho);
     if (!(rho <= 1.0)) return false;
     o.u = std::acos(rho);
-    tau_omega(o.u, -o.u, xi, eta, phi, o);
+    tau_omega(o.u, -o.u, in.lr_xi, in.lr_eta, in.phi, o);
     return o.t >= -kZero && o.v <= kZero;
 }
 
 // Formula 8.8: L+ R-u L-u R+.
-bool lprumlumrp(double x, double y, double phi, double sphi, double cphi, Tuv& o) {
-    const double xi = x + sphi, eta = y - 1.0 - cphi;
+bool lprumlumrp(const Transformed& in, Tuv& o) {
+    const double xi = in.lr_xi, eta = in.lr_eta;
     const double rho = (20.0 - xi * xi - eta * eta) / 16.0;
     if (!(rho >= 0.0 && rho <= 1.0)) return false;
     o.u = -std::acos(rho);
     if (!(o.u >= -kHalfPi)) return false;
-    tau_omega(o.u, o.u, xi, eta, phi, o);
+    tau_omega(o.u, o.u, xi, eta, in.phi, o);
     return o.t >= -kZero && o.v >= -kZero;
 }
 
 // Formula 8.9: L+ R-(pi/2) S- L-.
-bool lprmsmlm(double x, double y, double phi, double sphi, double cphi, Tuv& o) {
-    const double xi = x - sphi, eta = y - 1.0 + cphi;
-    const double rho = std::sqrt(xi * xi + eta * eta);
+bool lprmsmlm(const Transformed& in, Tuv& o) {
+    const double rho = in.ll_rho;
     if (!(rho >= 2.0)) return false;
     const double r = std::sqrt(rho * rho - 4.0);
     o.u = 2.0 - r;
-    o.t = mod2pi_signed(std::atan2(eta, xi) + std::atan2(r, -2.0));
-    o.v = mod2pi_signed(phi - kHalfPi - o.t);
+    o.t = mod2pi_signed(in.ll_theta + std::atan2(r, -2.0));
+    o.v = mod2pi_signed(in.phi - kHalfPi - o.t);
     return o.t >= -kZero && o.u <= kZero && o.v <= kZero;
 }
 
 // Formula 8.10: L+ R-(pi/2) S- R-.
-bool lprmsmrm(double x, double y, double phi, double sphi, double cphi, Tuv& o) {
-    const double xi = x + sphi, eta = y - 1.0 - cphi;
-    const double rho = std::sqrt(eta * eta + xi * xi);
+bool lprmsmrm(const Transformed& in, Tuv& o) {
+    const double rho = in.lr_rho;  // sqrt(eta^2 + xi^2): addition commutes exactly
     if (!(rho >= 2.0)) return false;
-    o.t = std::atan2(xi, -eta);
+    o.t = std::atan2(in.lr_xi, -in.lr_eta);
     o.u = 2.0 - rho;
-    o.v = mod2pi_signed(o.t + kHalfPi - phi);
+    o.v = mod2pi_signed(o.t + kHalfPi - in.phi);
     return o.t >= -kZero && o.u <= kZero && o.v <= kZero;
 }
 
 // Formula 8.11: L+ R-(pi/2) S- L-(pi/2) R+.
-bool lprmslmrp(double x, double y, double phi, double sphi, double cphi, Tuv& o) {
-    const double xi = x + sphi, eta = y - 1.0 - cphi;
-    const double rho = std::sqrt(xi * xi + eta * eta);
+bool lprmslmrp(const Transformed& in, Tuv& o) {
+    const double xi = in.lr_xi, eta = in.lr_eta;
+    const double rho = in.lr_rho;
     if (!(rho >= 2.0)) return false;
     o.u = 4.0 - std::sqrt(rho * rho - 4.0);
     if (!(o.u <= kZero)) return false;
     o.t = mod2pi_signed(
         std::atan2((4.0 - o.u) * xi - 2.0 * eta, -2.0 * xi + (o.u - 4.0) * eta));
-    o.v = mod2pi_signed(o.t - phi);
+    o.v = mod2pi_signed(o.t - in.phi);
     return o.t >= -kZero && o.v >= -kZero;
 }
 
@@ -186,18 +191,28 @@ const Family kFamilies[] = {
     {lprmslmrp, "LRSLR", 5, false, lengths_t_half_u_half_v, driven_tuv_pi},
 };
 
-// One transform of the normalised goal: what the base formula sees, and how to map its word
-// back. sin(-phi) = -sin(phi) and cos(-phi) = cos(phi) exactly in libm, so trig is done once.
-struct Transformed {
-    double x, y, phi, sphi;
-    bool timeflip, reflect, backwards;
-};
-
 // Identity, timeflip, reflect, timeflip+reflect; then the same four "backwards" (reversing the
-// word maps the goal into its own frame, mirrored: OMPL's xb/yb).
+// word maps the goal into its own frame, mirrored: OMPL's xb/yb). Only the backwards families
+// read the last four, so their circles are computed once the first of those is reached
+// (shortest_length may stop before).
 struct Transforms {
     Transformed rows[8];
     double cphi;
+    std::size_t ready = 0;  // rows whose circles are computed
+
+    void prepare(std::size_t n) {
+        for (; ready < n; ++ready) {
+            Transformed& r = rows[ready];
+            r.ll_xi = r.x - r.sphi;
+            r.ll_eta = r.y - 1.0 + cphi;
+            r.ll_rho = std::sqrt(r.ll_xi * r.ll_xi + r.ll_eta * r.ll_eta);
+            r.ll_theta = std::atan2(r.ll_eta, r.ll_xi);
+            r.lr_xi = r.x + r.sphi;
+            r.lr_eta = r.y - 1.0 - cphi;
+            r.lr_rho2 = r.lr_xi * r.lr_xi + r.lr_eta * r.lr_eta;
+            r.lr_rho = std::sqrt(r.lr_rho2);
+        }
+    }
 };
 
 Transforms transforms(const Pose& p) {
@@ -221,14 +236,15 @@ char swap_lr(char k) { return k == 'L' ? 'R' : (k == 'R' ? 'L' : k); }
 }  // namespace
 
 std::vector<Word> all_words(const Pose& start, const Pose& goal, double radius_m) {
-    const Transforms tf = transforms(normalise(start, goal, radius_m));
+    Transforms tf = transforms(normalise(start, goal, radius_m));
     std::vector<Word> words;
     words.reserve(44);
     for (const Family& fam : kFamilies) {
+        tf.prepare(rows_of(fam));
         for (std::size_t r = 0; r < rows_of(fam); ++r) {
             const Transformed& in = tf.rows[r];
             Tuv sol;
-            if (!fam.solve(in.x, in.y, in.phi, in.sphi, tf.cphi, sol)) continue;
+            if (!fam.solve(in, sol)) continue;
             double lengths[Word::kMaxSegments];
             char kinds[Word::kMaxSegments];
             fam.lengths(sol, lengths);
@@ -249,13 +265,14 @@ std::vector<Word> all_words(const Pose& start, const Pose& goal, double radius_m
 }
 
 double shortest_length(const Pose& start, const Pose& goal, double radius_m, double enough) {
-    const Transforms tf = transforms(normalise(start, goal, radius_m));
+    Transforms tf = transforms(normalise(start, goal, radius_m));
     double best = std::numeric_limits<double>::infinity();
     for (const Family& fam : kFamilies) {
+        tf.prepare(rows_of(fam));
         for (std::size_t r = 0; r < rows_of(fam); ++r) {
             const Transformed& in = tf.rows[r];
             Tuv sol;
-            if (fam.solve(in.x, in.y, in.phi, in.sphi, tf.cphi, sol)) {
+            if (fam.solve(in, sol)) {
                 best = std::min(best, fam.driven(sol));
             }
         }
