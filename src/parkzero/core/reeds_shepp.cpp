@@ -35,13 +35,15 @@ struct Transformed {
 // A base formula takes one transform of the normalised goal; false where the word is infeasible.
 using Solver = bool (*)(const Transformed& in, Tuv& out);
 
-// t and v of the CCCC formulas from their middle arcs u and v (v = -u in 8.7, u in 8.8).
+// t and v of the CCCC formulas from their middle arcs u and v (v = -u in 8.7, u in 8.8): either
+// way cos(v) is cos(u), to the bit (cos is even in libm, as transforms relies on).
 void tau_omega(double u, double v, double xi, double eta, double phi, Tuv& out) {
     const double delta = mod2pi_signed(u - v);
+    const double cu = std::cos(u), cdelta = std::cos(delta);
     const double a = std::sin(u) - std::sin(delta);
-    const double b = std::cos(u) - std::cos(delta) - 1.0;
+    const double b = cu - cdelta - 1.0;
     const double t1 = std::atan2(eta * a - xi * b, xi * a + eta * b);
-    const double t2 = 2.0 * (std::cos(delta) - std::cos(v) - std::cos(u)) + 3.0;
+    const double t2 = 2.0 * (cdelta - cu - cu) + 3.0;
     out.t = t2 < 0 ? mod2pi_signed(t1 + kPi) : mod2pi_signed(t1);
     out.v = mod2pi_signed(out.t - u + v - phi);
 }
