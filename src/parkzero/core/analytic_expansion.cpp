@@ -81,6 +81,20 @@ bool coarse_hit(const collision::World& world, const sampling::Rows& rows,
     return hit;
 }
 
+// connect's buffers, one set per thread, reused from shot to shot (a shot's handful of vectors
+// would otherwise be allocated and freed every time, several times per MCTS iteration).
+struct ShotScratch {
+    std::vector<double> ranked_cost, poses, curvature, clear, rate;
+    std::vector<std::size_t> order;
+    std::vector<std::int8_t> gears;
+    CoarseScratch coarse;
+};
+
+[[gnu::noinline]] ShotScratch& shot_scratch() {
+    thread_local ShotScratch buffers;
+    return buffers;
+}
+
 }  // namespace
 
 double base_cost(const Connector& c, const Word& word, int node_action) {
@@ -147,11 +161,14 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
                                [&](const Word& w) { return !(w.length_m <= c.max_length_m); }),
                 words.end());
     // Ranked by cost without safety (ties: enumeration order), the best few under the budget.
-    std::vector<double> ranked_cost(words.size());
+    ShotScratch& b = shot_scratch();
+    std::vector<double>& ranked_cost = b.ranked_cost;
+    ranked_cost.resize(words.size());
     for (std::size_t i = 0; i < words.size(); ++i) {
         ranked_cost[i] = base_cost(c, words[i], node_action);
     }
-    std::vector<std::size_t> order(words.size());
+    std::vector<std::size_t>& order = b.order;
+    order.resize(words.size());
     std::iota(order.begin(), order.end(), std::size_t{0});
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
         return ranked_cost[a] < ranked_cost[b];
@@ -162,9 +179,8 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
     // full cost cannot beat it (ties go to the better-ranked word).
     bool found = false;
     sampling::Segment segs[Word::kMaxSegments];
-    std::vector<double> poses, curvature, clear, rate;
-    CoarseScratch coarse;
-    std::vector<std::int8_t> gears;
+    std::vector<double>&poses = b.poses, &curvature = b.curvature, &clear = b.clear, &rate = b.rate;
+    std::vector<std::int8_t>& gears = b.gears;
     for (std::size_t i : order) {
         const double base = ranked_cost[i];
         if (!(base < budget) || (found && !(base < out.cost))) continue;
@@ -175,7 +191,7 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
         // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
         // The coarse poses are sampled alone (the same rows of the full sampling, to the bit):
         // the full sampling is for the few words they leave free.
-        if (coarse_hit(world, rows, counts, coarse)) continue;
+        if (coarse_hit(world, rows, counts, b.coarse)) continue;
         std::int64_t first = 0;
         poses.resize(3 * n);
         gears.resize(n);
