@@ -161,13 +161,13 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
                                [&](const Word& w) { return !(w.length_m <= c.max_length_m); }),
                 words.end());
     // Ranked by cost without safety (ties: enumeration order), the best few under the budget.
-    ShotScratch& b = shot_scratch();
-    std::vector<double>& ranked_cost = b.ranked_cost;
+    ShotScratch& scratch = shot_scratch();
+    std::vector<double>& ranked_cost = scratch.ranked_cost;
     ranked_cost.resize(words.size());
     for (std::size_t i = 0; i < words.size(); ++i) {
         ranked_cost[i] = base_cost(c, words[i], node_action);
     }
-    std::vector<std::size_t>& order = b.order;
+    std::vector<std::size_t>& order = scratch.order;
     order.resize(words.size());
     std::iota(order.begin(), order.end(), std::size_t{0});
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -179,8 +179,9 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
     // full cost cannot beat it (ties go to the better-ranked word).
     bool found = false;
     sampling::Segment segs[Word::kMaxSegments];
-    std::vector<double>&poses = b.poses, &curvature = b.curvature, &clear = b.clear, &rate = b.rate;
-    std::vector<std::int8_t>& gears = b.gears;
+    std::vector<double>&poses = scratch.poses, &curvature = scratch.curvature;
+    std::vector<double>&clear = scratch.clear, &rate = scratch.rate;
+    std::vector<std::int8_t>& gears = scratch.gears;
     for (std::size_t i : order) {
         const double base = ranked_cost[i];
         if (!(base < budget) || (found && !(base < out.cost))) continue;
@@ -191,7 +192,7 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
         // Coarse first, then every pose: a word stops being looked at once one of its poses hits.
         // The coarse poses are sampled alone (the same rows of the full sampling, to the bit):
         // the full sampling is for the few words they leave free.
-        if (coarse_hit(world, rows, counts, b.coarse)) continue;
+        if (coarse_hit(world, rows, counts, scratch.coarse)) continue;
         std::int64_t first = 0;
         poses.resize(3 * n);
         gears.resize(n);
