@@ -37,7 +37,11 @@ With --selfplay also each tree's `python -m parkzero.cli.train train=smoke run_d
 on 127.0.0.1; a few minutes each, old first): episodes and replay rows of its summary.json, per
 CPU-second of its self-play workers (user + system time of the Ray actor processes titled
 SelfPlayWorker, sampled every 0.5 s; they also run the evaluation rounds) and per second of the
-driver's loop (elapsed_s).
+driver's loop (elapsed_s). A smoke run's worker time is mostly start-up, evaluation and waiting
+on its 40 learner steps, so --selfplay also measures self-play's own cost: each tree's one warm
+worker (benchmarks/selfplay_worker_cpu.py, the worker process's CPU clock around its tasks only)
+under train=smoke's and the default self-play settings, each tree with its own teachers, this tree
+also with only the old tree's (OLD_TEACHER: equal settings).
 
 Writes DIR/nodes.json (settings, the summary, every plan's row, the self-play figures), DIR/nodes.md
 (the tables), each benchmark's own output under DIR/bench/TREE/CHECKPOINT/LAYOUT-LEVEL/ (its
@@ -455,6 +459,78 @@ def selfplay_markdown(entries: list[dict], revisions: dict[str, str]) -> str:
     return "Self-play throughput\n\n" + markdown_table(head, rows)
 
 
+# Self-play's own cost (benchmarks/selfplay_worker_cpu.py, one warm worker, its CPU clock): under
+# train=smoke's settings and under the default ones, each tree at its defaults; this tree also with
+# only the teacher the old one had (a demonstration completes a search that found nothing), so
+# one comparison is at equal settings.
+WORKER_SETTINGS = {"train=smoke": ["train=smoke"], "train default": []}
+OLD_TEACHER = ["samples.demonstrate_cheaper_by=null", "samples.forward_demonstration_above=null"]
+WORKER_TASKS, WORKER_EPISODES_PER_TASK = 6, 4
+
+
+def worker_runs(trees: Sequence[Tree]) -> list[tuple[Tree, str, str, list[str]]]:
+    """(tree, settings, teachers, overrides) of every warm-worker run, old first in each
+    settings; teachers "own" (the tree's defaults) or "old's" (this tree with the old one's)."""
+    runs = []
+    for settings, overrides in WORKER_SETTINGS.items():
+        for tree in trees:
+            runs.append((tree, settings, "own", overrides))
+            if tree.label == "new" and len(trees) > 1:
+                runs.append((tree, settings, "old's", overrides + OLD_TEACHER))
+    return runs
+
+
+def selfplay_worker(
+    tree: Tree, settings: str, teachers: str, overrides: list[str], scratch: Path, log: Log
+) -> dict:
+    """One warm self-play worker of the tree: replay rows and episodes per CPU-second."""
+    cmd = [sys.executable, str(REPO / "benchmarks" / "selfplay_worker_cpu.py"),
+           "--tasks", str(WORKER_TASKS), "--episodes-per-task", str(WORKER_EPISODES_PER_TASK),
+           *overrides]  # fmt: skip
+    what = f"the {tree.label} tree's self-play worker ({settings})"
+    proc = _run(cmd, what, cwd=scratch, env=tree.env())
+    try:
+        entry = json.loads(proc.stdout.strip().splitlines()[-1])
+    except (IndexError, json.JSONDecodeError) as err:
+        raise RuntimeError(f"{what} printed no JSON line: {_tail(proc)}") from err
+    entry.update(tree=tree.label, settings=settings, teachers=teachers)
+    log(f"{what}, teachers {teachers}: {entry['rows_per_cpu_s']:.1f} rows/CPU-s")
+    return entry
+
+
+def worker_markdown(entries: list[dict], revisions: dict[str, str]) -> str:
+    """The warm-worker table: every run, then each new run's rates over the old tree's."""
+    keys = ("episodes_per_cpu_s", "rows_per_cpu_s")
+    rows = [
+        [
+            e["settings"],
+            f"{e['tree']} ({revisions[e['tree']]})",
+            e["teachers"],
+            e["episodes"],
+            e["replay_rows"],
+            e["expansions"],
+            f"{e['worker_cpu_s']:.1f}",
+            *(f"{e[k]:.2f}" for k in keys),
+        ]  # fmt: skip
+        for e in entries
+    ]
+    old = {e["settings"]: e for e in entries if e["tree"] == "old"}
+    for e in entries:
+        base = old.get(e["settings"])
+        if e["tree"] == "new" and base is not None:
+            ratios = [f"{e[k] / base[k]:.2f}×" for k in keys]
+            label = f"speed-up new/old (new with {e['teachers']} teachers)"
+            rows.append([e["settings"], label, "", "", "", "", "", *ratios])
+    head = ["settings", "tree", "teachers", "episodes", "replay rows", "MCTS expansions",
+            "worker CPU s", "episodes/CPU-s", "rows/CPU-s"]  # fmt: skip
+    intro = (
+        f"Self-play per CPU-second of one warm worker ({WORKER_TASKS} tasks x "
+        f"{WORKER_EPISODES_PER_TASK} train-split episodes, untrained net; "
+        "benchmarks/selfplay_worker_cpu.py)"
+    )
+    return intro + "\n\n" + markdown_table(head, rows)
+
+
 # ---------------------------------------------------------------------------- main
 def main(argv: Sequence[str] | None = None) -> None:
     parser = harness.parser(__doc__, harness.BENCH_OVERRIDES + ", for both trees")
@@ -465,7 +541,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--levels", nargs="+", default=["normal", "complex", "extreme"])
     parser.add_argument("--time-limit-s", type=float, default=None, help="default: conf's")
     parser.add_argument("--min-nodes", type=int, default=MIN_NODES)
-    parser.add_argument("--selfplay", action="store_true", help="also train=smoke per tree")
+    parser.add_argument(
+        "--selfplay",
+        action="store_true",
+        help="also self-play per tree: train=smoke and a warm worker",
+    )
     parser.add_argument("--out", default="bench-out/nodes")
     args = parser.parse_args(argv)
     harness.check_choices(parser, "layouts", args.layouts, [v.value for v in SceneLayout])
@@ -494,6 +574,11 @@ def main(argv: Sequence[str] | None = None) -> None:
             check_tree(tree, scratch)
         rows, runs = measure(args, trees, scratch, out, log)
         played = [selfplay(t, scratch, out, log) for t in trees] if args.selfplay else []
+        workers = (
+            [selfplay_worker(*run, scratch, log) for run in worker_runs(trees)]
+            if args.selfplay
+            else []
+        )
     revisions = {t.label: t.revision for t in trees}
     summary = summarise(rows, args.min_nodes)
     order = "cell by cell (checkpoint=none, then default), the trees alternating which goes first"
@@ -503,6 +588,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         tables.append(f"**The trees' shipped models differ**: {sorted(models)}")
     if played:
         tables.append(selfplay_markdown(played, revisions))
+        tables.append(worker_markdown(workers, revisions))
     settings = {
         "baseline": args.baseline,
         "revisions": revisions,
@@ -515,7 +601,14 @@ def main(argv: Sequence[str] | None = None) -> None:
         "overrides": args.overrides,
         "order": order,
     }
-    doc = {"settings": settings, "summary": summary, "selfplay": played, "runs": runs, "rows": rows}
+    doc = {
+        "settings": settings,
+        "summary": summary,
+        "selfplay": played,
+        "selfplay_worker": workers,
+        "runs": runs,
+        "rows": rows,
+    }
     harness.write_results(out, "nodes", doc, "\n\n".join(tables))
 
 

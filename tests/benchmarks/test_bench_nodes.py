@@ -113,6 +113,66 @@ def test_selfplay_rates_per_worker_cpu_second_and_loop_second(bn):
     assert "| speed-up new/old |  |  |  |  | 1.00× | 2.00× | 1.00× | 2.00× |" in table
 
 
+def test_warm_worker_runs_each_settings_old_first_and_this_tree_also_with_the_old_teacher(bn):
+    old, new = bn.Tree("old", "r", Path("/o")), bn.Tree("new", "this", Path("/n"))
+    runs = bn.worker_runs([old, new])
+    assert [(t.label, s, teachers) for t, s, teachers, _ in runs] == [
+        (tree, s, teachers)
+        for s in bn.WORKER_SETTINGS
+        for tree, teachers in (("old", "own"), ("new", "own"), ("new", "old's"))
+    ]
+    for _tree, s, teachers, overrides in runs:
+        extra = bn.OLD_TEACHER if teachers == "old's" else []
+        assert overrides == bn.WORKER_SETTINGS[s] + extra
+    alone = bn.worker_runs([new])  # nothing to be equal to: only its own settings
+    assert [teachers for _, _, teachers, _ in alone] == ["own"] * len(bn.WORKER_SETTINGS)
+
+
+def test_warm_worker_entry_parsed_from_the_last_line_and_a_silent_run_refused(bn, monkeypatch):
+    line = {"episodes": 4, "replay_rows": 40, "expansions": 90, "worker_cpu_s": 2.0,
+            "episodes_per_cpu_s": 2.0, "rows_per_cpu_s": 20.0}  # fmt: skip
+    calls = []
+
+    def run(cmd, what, check=True, **kwargs):
+        calls.append((cmd, kwargs))
+        return subprocess.CompletedProcess(cmd, 0, "ray says hello\n" + json.dumps(line), "")
+
+    monkeypatch.setattr(bn, "_run", run)
+    tree = bn.Tree("new", "this", Path("/n"))
+    entry = bn.selfplay_worker(tree, "train=smoke", "own", ["train=smoke"], Path("/s"), print)
+    assert entry == {**line, "tree": "new", "settings": "train=smoke", "teachers": "own"}
+    cmd, kwargs = calls[0]
+    assert cmd[1].endswith("selfplay_worker_cpu.py") and cmd[-1] == "train=smoke"
+    assert kwargs["env"]["PYTHONPATH"] == "/n/src" and kwargs["cwd"] == Path("/s")
+    monkeypatch.setattr(
+        bn, "_run", lambda cmd, what, **kw: subprocess.CompletedProcess(cmd, 0, "", "boom")
+    )
+    with pytest.raises(RuntimeError, match="printed no JSON line"):
+        bn.selfplay_worker(tree, "train=smoke", "own", [], Path("/s"), print)
+
+
+def test_warm_worker_table_divides_each_new_run_by_the_old_one_of_its_settings(bn):
+    def entry(tree, settings, teachers, rows_per_cpu_s):
+        return {"tree": tree, "settings": settings, "teachers": teachers, "episodes": 24,
+                "replay_rows": 100, "expansions": 500, "worker_cpu_s": 10.0,
+                "episodes_per_cpu_s": 2.4, "rows_per_cpu_s": rows_per_cpu_s}  # fmt: skip
+
+    entries = [entry("old", "a", "own", 10.0), entry("new", "a", "own", 30.0),
+               entry("new", "a", "old's", 50.0), entry("old", "b", "own", 4.0),
+               entry("new", "b", "own", 6.0)]  # fmt: skip
+    table = bn.worker_markdown(entries, {"old": "r", "new": "this"})
+    assert (
+        "| a | speed-up new/old (new with own teachers) |  |  |  |  |  | 1.00× | 3.00× |" in table
+    )
+    assert (
+        "| a | speed-up new/old (new with old's teachers) |  |  |  |  |  | 1.00× | 5.00× |" in table
+    )
+    assert (
+        "| b | speed-up new/old (new with own teachers) |  |  |  |  |  | 1.00× | 1.50× |" in table
+    )
+    assert "speed-up" not in bn.worker_markdown(entries[1:3], {"new": "this"})  # no old: no ratio
+
+
 def _fake_bench(rc: int, write: bool):
     """A stand-in for running a tree's parkzero-bench: exit rc, its results.json written or not."""
 
