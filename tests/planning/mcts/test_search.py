@@ -21,6 +21,7 @@ from parkzero.planning.mcts import (
     run_lockstep,
 )
 from parkzero.planning.mcts.config import FirstPlayUrgency
+from parkzero.planning.mcts.search import batch_of
 from parkzero.planning.mcts.tree import TRIMMED_CHILD, Tree
 from parkzero.planning.paths import check_path
 from parkzero.scenario import scenario_from_dict
@@ -266,6 +267,31 @@ def test_lockstep_batches_leaves_of_many_searches(bay):
     assert all(s.done() for s in searches)
     assert all(s.tree.status[ROOT] in (EXPLORED, TRIMMED) for s in searches)
     assert sum(ev.batch_sizes) == sum(s.simulations for s in searches)
+
+
+def test_a_batch_of_many_searches_gives_each_item_its_own_search_scene_and_node(bay):
+    # Items interleaved from three searches on two scenes (two searches share one scene): each
+    # row is its own search's node, scene and target, whatever the order of the items.
+    scenario, world = bay
+    other = _scenario(BAY[:1], start=(-5.0, 3.0, 0.2), name="other")
+    forward = MCTSConfig(mode="training", direction=Direction.FORWARD, max_expansions=6)
+    from_goal = MCTSConfig(mode="training", direction=Direction.FROM_GOAL, max_expansions=6)
+    searches = [
+        Search(scenario, world, forward, np.random.default_rng(0)),
+        Search(other, CollisionWorld(other), from_goal, np.random.default_rng(1)),
+        Search(scenario, world, from_goal, np.random.default_rng(2)),
+    ]
+    run_lockstep(searches, UniformEvaluator(forward.actions.num_actions))
+    assert all(s.tree.size > 3 for s in searches)
+    items = [(searches[i], node) for i, node in [(2, 1), (0, 3), (1, 2), (2, 0), (0, 1), (1, 3)]]
+    batch = batch_of(items)
+    assert len(batch) == len(items) and len(batch.scenes) == 2
+    for b, (search, node) in enumerate(items):
+        assert batch.scenes[batch.scene_index[b]] is search.scenario
+        np.testing.assert_array_equal(batch.target_pose[b], search.target)
+        np.testing.assert_array_equal(batch.pose[b], search.tree.pose[node])
+        parent = node if node == ROOT else search.tree.parent[node]  # a root is its own parent
+        np.testing.assert_array_equal(batch.parent_pose[b], search.tree.pose[parent])
 
 
 class _PreferringEvaluator(UniformEvaluator):

@@ -279,26 +279,36 @@ class Search:
 
 
 def batch_of(items: list[tuple[Search, int]]) -> NodeBatch:
-    """A NodeBatch of (search, node) pairs, scenes deduplicated; the core fills the arrays."""
-    scenes: list[Scenario] = []
+    """A NodeBatch of (search, node) pairs, scenes deduplicated; the core fills the arrays.
+
+    Built per search, not per item: a round's items come from a few searches (planning's one,
+    a lockstep's one each), and numpy indexes the per-search rows out to the items in one go
+    (a per-item loop of numpy scalar stores cost more than the rest of the round's Python)."""
+    search_row: dict[int, int] = {}
+    searches: list[Search] = []
+    rows = []
+    for search, _ in items:
+        row = search_row.setdefault(id(search), len(searches))
+        if row == len(searches):
+            searches.append(search)
+        rows.append(row)
     scene_ids: dict[int, int] = {}
-    trees: list[Tree] = []
-    tree_ids: dict[int, int] = {}
-    index = np.empty(len(items), dtype=np.int64)
-    tree_index = np.empty(len(items), dtype=np.int64)
-    nodes = np.empty(len(items), dtype=np.int64)
-    target = np.empty((len(items), 3))
-    for i, (search, node) in enumerate(items):
-        index[i] = scene_ids.setdefault(id(search.scenario), len(scenes))
-        if index[i] == len(scenes):
+    scenes: list[Scenario] = []
+    scene_of_search = []
+    for search in searches:
+        scene = scene_ids.setdefault(id(search.scenario), len(scenes))
+        if scene == len(scenes):
             scenes.append(search.scenario)
-        tree_index[i] = tree_ids.setdefault(id(search.tree), len(trees))
-        if tree_index[i] == len(trees):
-            trees.append(search.tree)
-        nodes[i], target[i] = node, search.target
+        scene_of_search.append(scene)
+    row_of = np.array(rows, dtype=np.int64)
+    # Searches are distinct and each has its own tree: a tree's index is its search's.
+    nodes = np.array([node for _, node in items], dtype=np.int64)
+    target = np.array([search.target for search in searches], dtype=float).reshape(-1, 3)[row_of]
+    trees = [search.tree for search in searches]
     pose, parent_pose, gear, steer, parent_gear, parent_steer = type(trees[0]).node_batch(
-        trees, tree_index, nodes
+        trees, row_of, nodes
     )
+    index = np.array(scene_of_search, dtype=np.int64)[row_of]
     return NodeBatch(
         tuple(scenes), index, pose, parent_pose, target, gear, steer, parent_gear, parent_steer
     )
