@@ -146,21 +146,17 @@ void Search::add_candidate(const collision::World& world, std::int32_t node,
     }
 }
 
-void Search::test_connections(const collision::World& world,
-                              const std::vector<std::int32_t>& nodes,
-                              collision::Counts& counts) {
-    // A shot depends only on the node's pose and arriving action: each node is tested once.
-    analytic::Shot shot;
+void Search::test_connection(const collision::World& world, std::int32_t node,
+                             collision::Counts& counts) {
     tested_.resize(tree.size, 0);
-    for (std::int32_t node : nodes) {
-        if (tested_[node]) continue;
-        tested_[node] = 1;
-        const double* p = &tree.pose[3 * static_cast<std::size_t>(node)];
-        const int action = node == kRoot ? analytic::kRootAction : tree.action[node];
-        if (analytic::connect(world, connector_, {p[0], p[1], p[2]}, action, target_,
-                              std::numeric_limits<double>::infinity(), shot, counts)) {
-            add_candidate(world, node, shot);
-        }
+    if (tested_[node]) return;
+    tested_[node] = 1;
+    analytic::Shot shot;
+    const double* p = &tree.pose[3 * static_cast<std::size_t>(node)];
+    const int action = node == kRoot ? analytic::kRootAction : tree.action[node];
+    if (analytic::connect(world, connector_, {p[0], p[1], p[2]}, action, target_,
+                          std::numeric_limits<double>::infinity(), shot, counts)) {
+        add_candidate(world, node, shot);
     }
 }
 
@@ -170,19 +166,28 @@ void Search::test_likely_children(const collision::World& world, const std::int3
     // already satisfies the stop rule makes them pointless.
     const auto k = static_cast<std::size_t>(s_.connect_children);
     if (k == 0 || *path_stop_reason()) return;
-    std::vector<std::int32_t> children;
+    std::vector<int>& living = living_;
     for (std::size_t i = 0; i < n; ++i) {
         const std::int32_t leaf = leaves[i];
-        std::vector<int> living = tree.living_actions(leaf);
+        living.clear();
+        for (int a = 0; a < tree.num_actions; ++a) {
+            if (tree.child(leaf, a) >= 0) living.push_back(a);
+        }
         const double* prior = &tree.prior[tree.edge(leaf, 0)];
-        // Most probable first; ties keep action order, so the choice is deterministic.
-        std::stable_sort(living.begin(), living.end(),
-                         [prior](int a, int b) { return prior[a] > prior[b]; });
+        // Most probable first; ties keep action order, so the choice is deterministic: the k
+        // first of a stable sort by descending prior, picked one at a time (the first maximum
+        // of the actions left), as a shot needs only those and a sort allocates its buffer.
+        // A shot adds a candidate but changes no prior or child: testing each child as it is
+        // picked tests the same nodes in the same order as collecting them all first.
         for (std::size_t j = 0; j < std::min(k, living.size()); ++j) {
-            children.push_back(tree.child(leaf, living[j]));
+            std::size_t top = j;
+            for (std::size_t q = j + 1; q < living.size(); ++q) {
+                if (prior[living[q]] > prior[living[top]]) top = q;
+            }
+            std::rotate(living.begin() + j, living.begin() + top, living.begin() + top + 1);
+            test_connection(world, tree.child(leaf, living[j]), counts);
         }
     }
-    test_connections(world, children, counts);
 }
 
 // ---------------------------------------------------------------------------- one iteration
@@ -208,7 +213,7 @@ bool Search::prepare(const collision::World& world, std::int32_t leaf,
                      collision::Counts& counts) {
     expansions += 1;
     if (tree.status[leaf] != kUnexplored) return false;  // the root itself was trimmed
-    test_connections(world, {leaf}, counts);
+    test_connection(world, leaf, counts);
     if (!expander_.expand(tree, world, leaf, counts)) {
         // A connected leaf with no room to move is still a solution; value it, then trim it.
         if (tree.connected[leaf]) backpropagate(tree, leaf, value(leaf, 0.0));

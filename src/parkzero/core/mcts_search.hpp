@@ -89,8 +89,10 @@ public:
 
 private:
     bool prepare(const collision::World& world, std::int32_t leaf, collision::Counts& counts);
-    void test_connections(const collision::World& world, const std::vector<std::int32_t>& nodes,
-                          collision::Counts& counts);
+    // The goal shot of one node, unless already tested (a shot depends only on the node's pose
+    // and arriving action).
+    void test_connection(const collision::World& world, std::int32_t node,
+                         collision::Counts& counts);
     void test_likely_children(const collision::World& world, const std::int32_t* leaves,
                               std::size_t n, collision::Counts& counts);
     void add_candidate(const collision::World& world, std::int32_t node,
@@ -107,6 +109,8 @@ private:
     // (read only for connected nodes).
     std::vector<std::uint8_t> tested_;
     std::vector<double> connected_cost_;
+    // test_likely_children's buffer, kept from call to call: a leaf's living actions.
+    std::vector<int> living_;
     std::chrono::steady_clock::time_point t0_;
 };
 
