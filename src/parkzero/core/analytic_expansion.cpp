@@ -170,10 +170,16 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
     std::vector<std::size_t>& order = scratch.order;
     order.resize(words.size());
     std::iota(order.begin(), order.end(), std::size_t{0});
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-        return ranked_cost[a] < ranked_cost[b];
-    });
-    order.resize(std::min(order.size(), c.max_words));
+    // A stable sort's first max_words, without ordering the rest (or the buffer a stable sort
+    // allocates): ranked by cost, equal costs by enumeration order, a total order, so the
+    // partial sort's first max_words are the stable sort's.
+    const std::size_t kept = std::min(order.size(), c.max_words);
+    std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(kept),
+                      order.end(), [&](std::size_t a, std::size_t b) {
+                          return ranked_cost[a] < ranked_cost[b] ||
+                                 (!(ranked_cost[b] < ranked_cost[a]) && a < b);
+                      });
+    order.resize(kept);
     // In rank order, each word sampled and checked only when it can still win: its cost is its
     // base plus a safety term >= 0, so a word whose base is no less than the best free word's
     // full cost cannot beat it (ties go to the better-ranked word).
