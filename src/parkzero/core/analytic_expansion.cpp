@@ -84,6 +84,7 @@ bool coarse_hit(const collision::World& world, const sampling::Rows& rows,
 // connect's buffers, one set per thread, reused from shot to shot (a shot's handful of vectors
 // would otherwise be allocated and freed every time, several times per MCTS iteration).
 struct ShotScratch {
+    std::vector<Word> words;
     std::vector<double> ranked_cost, poses, curvature, clear, rate;
     std::vector<std::size_t> order;
     std::vector<std::int8_t> gears;
@@ -155,13 +156,20 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
     }
     const Pose& start = c.forward ? pose : target;
     const Pose& goal = c.forward ? target : pose;
-    std::vector<Word> words = c.dubins ? dubins::all_words(start, goal, c.radius_m)
-                                       : reeds_shepp::all_words(start, goal, c.radius_m);
+    // all_words less the words too long for a shot: those dropped before the sort by length
+    // (most of them; a stable sort keeps the rest in the order it gives them among all).
+    ShotScratch& scratch = shot_scratch();
+    std::vector<Word>& words = scratch.words;
+    if (c.dubins) {
+        dubins::enumerate_words(start, goal, c.radius_m, words);
+    } else {
+        reeds_shepp::enumerate_words(start, goal, c.radius_m, words);
+    }
     words.erase(std::remove_if(words.begin(), words.end(),
                                [&](const Word& w) { return !(w.length_m <= c.max_length_m); }),
                 words.end());
+    sort_by_length(words);
     // Ranked by cost without safety (ties: enumeration order), the best few under the budget.
-    ShotScratch& scratch = shot_scratch();
     std::vector<double>& ranked_cost = scratch.ranked_cost;
     ranked_cost.resize(words.size());
     for (std::size_t i = 0; i < words.size(); ++i) {
@@ -171,8 +179,8 @@ bool connect(const collision::World& world, const Connector& c, const Pose& pose
     order.resize(words.size());
     std::iota(order.begin(), order.end(), std::size_t{0});
     // A stable sort's first max_words, without ordering the rest (or the buffer a stable sort
-    // allocates): ranked by cost, equal costs by enumeration order, a total order, so the
-    // partial sort's first max_words are the stable sort's.
+    // allocates): ranked by cost, equal costs in the order the words come, a total order, so
+    // the partial sort's first max_words are the stable sort's.
     const std::size_t kept = std::min(order.size(), c.max_words);
     std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(kept),
                       order.end(), [&](std::size_t a, std::size_t b) {

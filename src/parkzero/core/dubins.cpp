@@ -61,16 +61,22 @@ const DubinsWord kWords[] = {
 }  // namespace
 
 std::vector<Word> all_words(const Pose& start, const Pose& goal, double radius_m) {
-    const Pose p = normalise(start, goal, radius_m);
     std::vector<Word> words;
     words.reserve(6);
+    enumerate_words(start, goal, radius_m, words);
+    sort_by_length(words);
+    return words;
+}
+
+void enumerate_words(const Pose& start, const Pose& goal, double radius_m,
+                     std::vector<Word>& words) {
+    const Pose p = normalise(start, goal, radius_m);
+    words.clear();
     for (const DubinsWord& w : kWords) {
         double tuv[3];
         const bool ok = w.mirrored ? w.solve(p.x, -p.y, -p.yaw, tuv) : w.solve(p.x, p.y, p.yaw, tuv);
         if (ok) words.push_back(make_word(w.kinds, tuv, 3, radius_m));
     }
-    sort_by_length(words);
-    return words;
 }
 
 }  // namespace parkzero::core::dubins

@@ -238,9 +238,17 @@ char swap_lr(char k) { return k == 'L' ? 'R' : (k == 'R' ? 'L' : k); }
 }  // namespace
 
 std::vector<Word> all_words(const Pose& start, const Pose& goal, double radius_m) {
-    Transforms tf = transforms(normalise(start, goal, radius_m));
     std::vector<Word> words;
     words.reserve(44);
+    enumerate_words(start, goal, radius_m, words);
+    sort_by_length(words);
+    return words;
+}
+
+void enumerate_words(const Pose& start, const Pose& goal, double radius_m,
+                     std::vector<Word>& words) {
+    Transforms tf = transforms(normalise(start, goal, radius_m));
+    words.clear();
     for (const Family& fam : kFamilies) {
         tf.prepare(rows_of(fam));
         for (std::size_t r = 0; r < rows_of(fam); ++r) {
@@ -262,8 +270,6 @@ std::vector<Word> all_words(const Pose& start, const Pose& goal, double radius_m
             words.push_back(make_word(kinds, lengths, fam.size, radius_m));
         }
     }
-    sort_by_length(words);
-    return words;
 }
 
 double shortest_length(const Pose& start, const Pose& goal, double radius_m, double enough) {

@@ -17,6 +17,9 @@ namespace parkzero::core::reeds_shepp {
 
 // Every feasible word of the 44 evaluations, by driven length (ties in enumeration order).
 std::vector<Word> all_words(const Pose& start, const Pose& goal, double radius_m);
+// The same words into out (cleared first), in enumeration order, unsorted: a caller that keeps
+// only some (a goal shot, the short ones) sorts only those, and keeps out from call to call.
+void enumerate_words(const Pose& start, const Pose& goal, double radius_m, std::vector<Word>& out);
 
 // The shortest driven length (m). Each family's length is summed as the planners' heuristic
 // has always summed it (e.g. |t| + 2|u| + |v| for CCCC), which can differ from the word's
