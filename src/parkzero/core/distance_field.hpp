@@ -70,7 +70,9 @@ struct Field {
 // field [ny, nx] (row = y, holding the walls' distance) becomes, in place, the minimum of itself
 // and every polygon's exact signed distance at the nodes xs [nx] x ys [ny] (even-odd rule inside).
 // Largest polygon box first, each over the window of nodes within the field's current maximum of
-// its box: a node farther than that from the box cannot change (exact, not an approximation).
+// its box, and there only over the tiles of nodes (kTile x kTile) that are not farther from it
+// than their own maximum: a node farther than its value from the box cannot change (exact, not
+// an approximation; the values are the same bits as without either cut).
 void min_polygons_signed_distance(double* field, std::ptrdiff_t nx, std::ptrdiff_t ny,
                                   const double* xs, const double* ys,
                                   const std::vector<collision::Polygon>& polygons);
