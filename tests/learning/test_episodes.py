@@ -116,9 +116,10 @@ def test_a_search_that_finds_no_path_is_completed_by_a_demonstration():
     assert not plain.demonstrated and len(plain.samples) == 0
 
 
-def _priced_teacher(total_cost, reversed_share=None, calls=None):
+def _priced_teacher(total_cost, reversed_share=None, calls=None, one_node=False):
     """The tuned Hybrid A*'s real path on the scene, reported at a chosen C_path (and share of
-    its length reversed); calls, if given, counts the plans."""
+    its length reversed); calls, if given, counts the plans; one_node: its lineage cut to the
+    root, as a shot straight from it would leave it."""
     from dataclasses import replace
 
     from parkzero.planning import hybrid_astar
@@ -134,7 +135,8 @@ def _priced_teacher(total_cost, reversed_share=None, calls=None):
             cost = replace(cost, reverse_length_m=reversed_share * cost.length_m)
         if calls is not None:
             calls.append(scenario.name)
-        return replace(result, cost=cost)
+        lineage = result.lineage[:1] if one_node else result.lineage
+        return replace(result, cost=cost, lineage=lineage)
 
     return demonstrator
 
@@ -191,7 +193,7 @@ def test_a_demonstration_that_backs_down_is_shown_the_forward_demonstrator():
     )[0].best_cost  # fmt: skip
     assert best is not None
 
-    def episode(share, forward_cost, above=0.5):
+    def episode(share, forward_cost, above=0.5, one_node=False):
         calls: list[str] = []
         (e,) = run_episodes(
             [scene],
@@ -200,7 +202,9 @@ def test_a_demonstration_that_backs_down_is_shown_the_forward_demonstrator():
             SampleConfig(max_per_class=50, forward_demonstration_above=above),
             np.random.default_rng(0),
             demonstrator=_priced_teacher(0.9 * best, reversed_share=share),
-            forward_demonstrator=_priced_teacher(forward_cost * best, calls=calls),
+            forward_demonstrator=_priced_teacher(
+                forward_cost * best, calls=calls, one_node=one_node
+            ),
         )
         assert e.demonstrated  # the first demonstration (0.9 x) teaches in every case
         return e, len(calls)
@@ -212,6 +216,9 @@ def test_a_demonstration_that_backs_down_is_shown_the_forward_demonstrator():
     # Within the margin of the demonstration it would replace: asked, not taught.
     e, asked = episode(share=1.0, forward_cost=0.88)
     assert asked == 1 and not e.forward_demonstrated
+    # A forward plan with no move to teach (its lineage the root alone) leaves the first one.
+    e, asked = episode(share=1.0, forward_cost=0.5, one_node=True)
+    assert asked == 1 and e.demonstrated and not e.forward_demonstrated
     # A demonstration that drives mostly forward, or the option off: never asked.
     for share, above in ((0.3, 0.5), (1.0, None)):
         e, asked = episode(share=share, forward_cost=0.5, above=above)

@@ -64,9 +64,19 @@ def _demonstration(
     cost = None if best is None else float(best.cost)
     if demonstrator is None or not sample_cfg.asks_demonstration(cost):
         return None, False
+
+    def teaches(shown: PlanResult) -> bool:
+        # A lineage of one node (a shot straight from the root) has no move to teach.
+        return (
+            shown.found
+            and shown.lineage is not None
+            and len(shown.lineage) >= 2
+            and sample_cfg.teaches(shown.cost.total, cost)
+        )
+
     lineage = None
     shown = demonstrator(search.scenario, search.world)
-    if shown.found and sample_cfg.teaches(shown.cost.total, cost):
+    if teaches(shown):
         lineage, cost, share = shown.lineage, shown.cost.total, shown.cost.reversed_share
     elif best is not None and forward_demonstrator is not None:
         share = cost_of(best.path, search.world, search.vehicle, search.config.cost).reversed_share
@@ -74,7 +84,7 @@ def _demonstration(
         share = None
     if forward_demonstrator is not None and sample_cfg.asks_forward_demonstration(share):
         forward = forward_demonstrator(search.scenario, search.world)
-        if forward.found and sample_cfg.teaches(forward.cost.total, cost):
+        if teaches(forward):
             return forward.lineage, True
     return lineage, False
 
@@ -125,12 +135,11 @@ def run_episodes(
             split = split_nodes(search, sample_cfg.mask_trimmed)
             best = search.best
             demo, forward = _demonstration(search, sample_cfg, demonstrator, forward_demonstrator)
-            if demo is not None and len(demo) >= 2:
+            if demo is not None:
                 samples = demonstrated_episode_samples(
                     search, demo, sample_cfg, sample_rngs[i], weights_version
                 )
             else:
-                demo, forward = None, False
                 samples = episode_samples(search, sample_cfg, sample_rngs[i], weights_version)
             results.append(
                 EpisodeResult(
