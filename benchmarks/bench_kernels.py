@@ -7,10 +7,12 @@
   scenarios per kind x level (normal, complex, extreme);
 - sampling the three shortest Reeds-Shepp words of one goal shot at 0.1 m, word by word
   (sample_path) and in one pass (sample_paths, when this checkout has it);
-- the signed distance field of a scene (the collision prefilter's), and the obstacle-aware grid
-  heuristic (parkzero._core: its blocked mask, which needs no field, then its Dijkstra) whole and
-  by step, at the route planes' 1 m and Hybrid A*'s 0.2 m, built on every plan inside planning
-  time; median over --field-scenes val scenarios per layout x level (kinds round-robin).
+- the signed distance field of a scene at the collision world's resolution (0.1 m: built once
+  per scene, with the world, before any plan), and the obstacle-aware grid heuristic
+  (parkzero._core: its blocked mask, which needs no field, then its Dijkstra) whole and by step,
+  with the field at the same resolution for comparison, at the route planes' 1 m and Hybrid A*'s
+  0.2 m, built on every plan inside planning time; median over --field-scenes val scenarios per
+  layout x level (kinds round-robin).
 """
 
 from __future__ import annotations
@@ -21,11 +23,14 @@ import harness
 import numpy as np
 
 from parkzero import _core
-from parkzero.collision import build_distance_field
+from parkzero.collision import CollisionConfig, build_distance_field
 from parkzero.learning.features import rasterise_scenario
 from parkzero.planning import reeds_shepp as rs
 from parkzero.planning.heuristics import build_grid_heuristic, grid_blocked_yx
 from parkzero.scenario.generator import generate
+
+# The collision world's field (CollisionWorld builds it once per scene at this spacing).
+WORLD_RESOLUTION_M = CollisionConfig().grid_resolution_m
 
 
 def _per_call_ms(fn, calls: int) -> float:
@@ -69,7 +74,7 @@ def _fields(n: int) -> None:
     for layout in ("aisle", "lot"):
         for level in ("normal", "complex", "extreme"):
             scenes = [generate(kinds[i % 3], level, "val", i // 3, layout=layout) for i in range(n)]
-            for res in (1.0, 0.2):
+            for res in (WORLD_RESOLUTION_M, 1.0, 0.2):
                 times: dict[str, list[float]] = {
                     "field": [],
                     "grid": [],
@@ -80,6 +85,8 @@ def _fields(n: int) -> None:
                     polygons = [o.vertices for o in scene.obstacles]
                     build = partial(build_distance_field, scene.bounds, polygons, res)
                     times["field"].append(_per_call_ms(build, 3))
+                    if res == WORLD_RESOLUTION_M:  # no plan builds a heuristic grid this fine
+                        continue
                     target = scene.start.as_array()[:2]
                     grid = partial(build_grid_heuristic, scene, target, res)
                     times["grid"].append(_per_call_ms(grid, 3))
@@ -88,8 +95,8 @@ def _fields(n: int) -> None:
                     source = int(built.node_index(target))
                     dijkstra = partial(_core.grid_distances, built.blocked_yx, source, res)
                     times["dijkstra"].append(_per_call_ms(dijkstra, 3))
-                med = {k: float(np.median(v)) for k, v in times.items()}
-                rows.append((layout, level, f"{res:g} m", *(f"{med[k]:.2f}" for k in times)))
+                med = {k: f"{np.median(v):.2f}" if v else "–" for k, v in times.items()}
+                rows.append((layout, level, f"{res:g} m", *(med[k] for k in times)))
     header = ("layout", "level", "resolution", "field ms", "grid heuristic ms", "its mask ms",
               "its Dijkstra ms")  # fmt: skip
     print("\n" + harness.markdown_table(header, rows))
