@@ -120,6 +120,7 @@ net::Network network_of(py::ssize_t in_channels, const py::handle& stem, const p
     n.value_out = linear_of(value_out, "value_head.2");
     try {
         net::validate(n);
+        net::pack(n);
     } catch (const std::invalid_argument& err) {
         throw py::value_error(err.what());
     }

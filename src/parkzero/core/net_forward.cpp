@@ -1,11 +1,11 @@
 // The policy/value network's forward pass (net_forward.hpp).
 //
-// Activations are laid out channel-major across a chunk of the batch, [C][B][H][W], so one
-// convolution of the chunk is one matrix product out[O][B*H*W] = W[O][C*k*k] x col[C*k*k][B*H*W],
-// its columns (im2col) gathered once. Every sum runs over a weight index with independent outputs
-// side by side: the linears' innermost loop over outputs is what GCC vectorises under
-// -ffp-contract=off without -ffast-math (a reduction it would not), and the product holds its
-// block of outputs in GCC's vector type (plain loops of that block it vectorised poorly).
+// Each convolution is direct: no im2col (which cost more than the products themselves at these
+// sizes: rows of 4 and 8 pixels gathered one short strided copy at a time). Activations are one
+// sample's pixels, [H][W][lanes], each pixel's output channels side by side in whole vectors, so a
+// tile of pixels x output channels keeps its sums in registers (GCC's vector type) while every
+// input value it needs is broadcast into them. The linears' innermost loop over outputs is what
+// GCC vectorises under -ffp-contract=off without -ffast-math (a reduction it would not).
 
 #include "net_forward.hpp"
 
@@ -20,11 +20,6 @@
 namespace parkzero::core::net {
 
 namespace {
-
-// Columns of the stem's product a chunk of the batch holds, so its im2col buffer (C*k*k rows of
-// these) stays in L2: one sample of the shipped net (16 x 16 after its stem; 8 samples a chunk,
-// 1.4 MB of im2col, ran a fifth slower), several of a net with a smaller stem output.
-constexpr std::size_t kChunkColumns = 256;
 
 [[noreturn]] void fail(const std::string& layer, const std::string& what) {
     throw std::invalid_argument(layer + ": " + what);
@@ -87,142 +82,150 @@ std::size_t conv_size(const Conv& c, std::size_t n) {
     return (n + 2 * c.padding - c.kernel) / c.stride + 1;
 }
 
-// GCC and Clang build the product and im2col twice, for AVX2 and for the baseline (SSE2 on
-// x86-64), and pick one at load time: the wheel stays portable and uses AVX2 where the CPU has it.
+// GCC and Clang build the convolution twice, for AVX2 and for the baseline (SSE2 on x86-64), and
+// pick one at load time: the wheel stays portable and uses AVX2 where the CPU has it.
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 #define PARKZERO_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define PARKZERO_VECTOR_CLONES
 #endif
-
-// dst[x] = src[x * S] for x < n: a stride the compiler knows, so it can vectorise the loads.
-template <std::size_t S>
-inline void strided(const float* __restrict src, float* __restrict dst, std::size_t n) {
-    for (std::size_t x = 0; x < n; ++x) dst[x] = src[x * S];
-}
-
-// The size of im2col's staging buffer: one input plane with its zero padding.
-std::size_t stage_size(const Conv& cv, std::size_t h, std::size_t w) {
-    return (h + 2 * cv.padding) * (w + 2 * cv.padding);
-}
-
-// col[(c*k + ky)*k + kx][(b*ho + oy)*wo + ox] = input (c, b) at (oy*s + ky - p, ox*s + kx - p),
-// 0 in the padding. Plane (c, b) starts at in + c*cs + b*bs.
-//
-// A padded layer's planes are copied, one at a time, into the middle of `stage`, whose zero border
-// is written once: then every row of col reads inside one plane, with no bounds to test. (Splitting
-// the staged plane by stride phase, so those reads were contiguous, cost more than it saved.)
-PARKZERO_VECTOR_CLONES void im2col(const Conv& cv, const float* in, std::size_t cs,
-                                   std::size_t bs, std::size_t nb, std::size_t h, std::size_t w,
-                                   std::size_t ho, std::size_t wo, float* col, float* stage) {
-    const std::size_t k = cv.kernel, s = cv.stride, p = cv.padding, wp = w + 2 * p;
-    const std::size_t cols = nb * ho * wo;
-    if (p > 0) std::fill(stage, stage + (h + 2 * p) * wp, 0.0f);
-    for (std::size_t c = 0; c < cv.in; ++c) {
-        for (std::size_t b = 0; b < nb; ++b) {
-            const float* plane = in + c * cs + b * bs;
-            const float* padded = plane;
-            std::size_t stride_y = w;
-            if (p > 0) {
-                for (std::size_t y = 0; y < h; ++y) {
-                    std::copy(plane + y * w, plane + (y + 1) * w, stage + (y + p) * wp + p);
-                }
-                padded = stage;
-                stride_y = wp;
-            }
-            for (std::size_t ky = 0; ky < k; ++ky) {
-                for (std::size_t kx = 0; kx < k; ++kx) {
-                    float* row = col + ((c * k + ky) * k + kx) * cols + b * ho * wo;
-                    for (std::size_t oy = 0; oy < ho; ++oy) {
-                        const float* src = padded + (oy * s + ky) * stride_y + kx;
-                        float* dst = row + oy * wo;
-                        switch (s) {  // the strides of the PolicyValueNet family, then any
-                            case 1: strided<1>(src, dst, wo); break;
-                            case 2: strided<2>(src, dst, wo); break;
-                            case 4: strided<4>(src, dst, wo); break;
-                            default:
-                                for (std::size_t x = 0; x < wo; ++x) dst[x] = src[x * s];
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
-// out[o][j] += sum_k w[o][k] * col[k][j] for o < rows, j < cols, out already holding the bias.
-// A block of kRows x kBlock sums stays in registers through the whole k loop, as GCC's vector
-// type of 8 floats (one AVX2 register, two SSE2 ones: the compiler lowers it to what the target
-// has); col's block of depth x kBlock floats stays in L1 while every block of rows passes over
-// it. Each sum is still a multiply then an add, in k order, as the scalar loop's. Rows and columns
-// past the last whole block take the plain loop, whose innermost j loop GCC vectorises itself.
+// The tiles are inlined into each clone of convolve, so they are built for its target (a function
+// called from a clone is built for the baseline, its vectors spilled to memory: ten times slower).
 #if defined(__GNUC__)
-using Vec = float __attribute__((vector_size(32)));
-#define PARKZERO_VECTOR_TYPE 1
+#define PARKZERO_INLINE inline __attribute__((always_inline))
+#else
+#define PARKZERO_INLINE inline
 #endif
-constexpr std::size_t kRows = 4, kBlock = 16;
 
-PARKZERO_VECTOR_CLONES void product(const float* __restrict w, const float* __restrict col,
-                                    float* __restrict out, std::size_t rows, std::size_t depth,
-                                    std::size_t cols) {
-    std::size_t whole_rows = 0, whole_cols = 0;
-#ifdef PARKZERO_VECTOR_TYPE
-    constexpr std::size_t lanes = sizeof(Vec) / sizeof(float), parts = kBlock / lanes;
-    whole_rows = rows - rows % kRows;
-    whole_cols = cols - cols % kBlock;
-    for (std::size_t j0 = 0; j0 < whole_cols; j0 += kBlock) {
-        for (std::size_t o = 0; o < whole_rows; o += kRows) {
-            Vec acc[kRows][parts];
-            for (std::size_t r = 0; r < kRows; ++r) {
-                for (std::size_t q = 0; q < parts; ++q) {
-                    std::memcpy(&acc[r][q], out + (o + r) * cols + j0 + q * lanes, sizeof(Vec));
-                }
+// A vector of kLanes output channels: GCC's vector type (one AVX2 register, two SSE2 ones: the
+// compiler lowers it to what the target has), elsewhere a plain array the compiler may vectorise.
+constexpr std::size_t kLanes = 8;
+#if defined(__GNUC__)
+using Vec = float __attribute__((vector_size(kLanes * sizeof(float))));
+#else
+struct Vec {
+    float v[kLanes];
+    Vec& operator+=(const Vec& o) {
+        for (std::size_t i = 0; i < kLanes; ++i) v[i] += o.v[i];
+        return *this;
+    }
+    friend Vec operator*(float a, const Vec& x) {
+        Vec r;
+        for (std::size_t i = 0; i < kLanes; ++i) r.v[i] = a * x.v[i];
+        return r;
+    }
+    float& operator[](std::size_t i) { return v[i]; }
+};
+#endif
+
+std::size_t lanes_of(std::size_t channels) { return (channels + kLanes - 1) / kLanes * kLanes; }
+
+// Where a convolution reads its input: value (c, y, x) of an h x w input at
+// data[c * channel_stride + (y * w + x) * pixel_stride]. The caller's features are planes
+// (channel_stride h*w, pixel_stride 1); the activations between layers are pixels of lanes(C)
+// channels (channel_stride 1, pixel_stride lanes(C)), so a layer's store of a pixel is whole
+// vectors and the next layer's reads of it are adjacent.
+struct Input {
+    const float* data;
+    std::size_t channel_stride, pixel_stride, h, w;
+};
+
+// One zero the taps that fall in the padding read, at channel stride 0: adding its products (0
+// times a finite weight) leaves a sum as it was, with no test in the innermost loop.
+constexpr float kZero = 0.0f;
+
+// kPixels output pixels of one row (ox0 onward) x kGroups vectors of output channels (g0 onward),
+// their sums in registers through every tap and input channel: each input value read once is
+// multiplied into kGroups vectors of weights, each vector of weights loaded once into kPixels
+// sums. out[(oy*wo + ox)*lanes + o] = max(sum + residual at the same place, 0) (relu), or the sum
+// plus the residual; residual may be null.
+template <std::size_t kPixels, std::size_t kGroups>
+PARKZERO_INLINE void conv_tile(const Conv& cv, const Input& in, std::size_t oy, std::size_t ox0,
+                      std::size_t g0, std::size_t wo, const float* residual, bool relu,
+                      float* out) {
+    const std::size_t k = cv.kernel, s = cv.stride, p = cv.padding, lanes = cv.packed_bias.size();
+    Vec acc[kPixels][kGroups];
+    for (std::size_t g = 0; g < kGroups; ++g) {
+        Vec b;
+        std::memcpy(&b, cv.packed_bias.data() + (g0 + g) * kLanes, sizeof(Vec));
+        for (std::size_t i = 0; i < kPixels; ++i) acc[i][g] = b;
+    }
+    for (std::size_t ky = 0; ky < k; ++ky) {
+        // Signed: the padding's rows and columns lie before the input's first.
+        const auto iy = static_cast<std::ptrdiff_t>(oy * s + ky) - static_cast<std::ptrdiff_t>(p);
+        const bool row_in = iy >= 0 && iy < static_cast<std::ptrdiff_t>(in.h);
+        for (std::size_t kx = 0; kx < k; ++kx) {
+            const float* src[kPixels];
+            std::size_t step[kPixels];
+            for (std::size_t i = 0; i < kPixels; ++i) {
+                const auto ix = static_cast<std::ptrdiff_t>((ox0 + i) * s + kx) -
+                                static_cast<std::ptrdiff_t>(p);
+                const bool inside = row_in && ix >= 0 && ix < static_cast<std::ptrdiff_t>(in.w);
+                src[i] = inside ? in.data + (static_cast<std::size_t>(iy) * in.w +
+                                             static_cast<std::size_t>(ix)) *
+                                                in.pixel_stride
+                                : &kZero;
+                step[i] = inside ? in.channel_stride : 0;
             }
-            const float* wo = w + o * depth;
-            for (std::size_t k = 0; k < depth; ++k) {
-                Vec c[parts];
-                for (std::size_t q = 0; q < parts; ++q) {
-                    std::memcpy(&c[q], col + k * cols + j0 + q * lanes, sizeof(Vec));
+            const float* wt = cv.packed_weight.data() + (ky * k + kx) * cv.in * lanes + g0 * kLanes;
+            for (std::size_t c = 0; c < cv.in; ++c) {
+                Vec wv[kGroups];
+                for (std::size_t g = 0; g < kGroups; ++g) {
+                    std::memcpy(&wv[g], wt + c * lanes + g * kLanes, sizeof(Vec));
                 }
-                for (std::size_t r = 0; r < kRows; ++r) {
-                    const float a = wo[r * depth + k];
-                    for (std::size_t q = 0; q < parts; ++q) acc[r][q] += a * c[q];
-                }
-            }
-            for (std::size_t r = 0; r < kRows; ++r) {
-                for (std::size_t q = 0; q < parts; ++q) {
-                    std::memcpy(out + (o + r) * cols + j0 + q * lanes, &acc[r][q], sizeof(Vec));
+                for (std::size_t i = 0; i < kPixels; ++i) {
+                    const float a = src[i][c * step[i]];
+                    for (std::size_t g = 0; g < kGroups; ++g) acc[i][g] += a * wv[g];
                 }
             }
         }
     }
-#endif
-    // The rest: rows past the last block of kRows (all columns), columns past the last kBlock.
-    for (std::size_t o = 0; o < rows; ++o) {
-        const std::size_t j_from = o < whole_rows ? whole_cols : 0;
-        if (j_from == cols) continue;
-        float* __restrict r = out + o * cols;
-        for (std::size_t k = 0; k < depth; ++k) {
-            const float a = w[o * depth + k];
-            const float* __restrict c = col + k * cols;
-            for (std::size_t j = j_from; j < cols; ++j) r[j] += a * c[j];
+    for (std::size_t i = 0; i < kPixels; ++i) {
+        for (std::size_t g = 0; g < kGroups; ++g) {
+            const std::size_t at = (oy * wo + ox0 + i) * lanes + (g0 + g) * kLanes;
+            Vec v = acc[i][g];
+            if (residual != nullptr) {
+                Vec r;
+                std::memcpy(&r, residual + at, sizeof(Vec));
+                v += r;
+            }
+            if (relu) {
+                for (std::size_t q = 0; q < kLanes; ++q) v[q] = std::max(v[q], 0.0f);
+            }
+            std::memcpy(out + at, &v, sizeof(Vec));
         }
     }
 }
 
-// One convolution of nb samples into out [cv.out][nb][ho][wo], ReLU'd if relu.
-void convolve(const Conv& cv, const float* in, std::size_t cs, std::size_t bs, std::size_t nb,
-              std::size_t h, std::size_t w, std::size_t ho, std::size_t wo, float* col,
-              float* stage, float* out, bool relu) {
-    const std::size_t cols = nb * ho * wo;
-    im2col(cv, in, cs, bs, nb, h, w, ho, wo, col, stage);
-    for (std::size_t o = 0; o < cv.out; ++o) {
-        std::fill(out + o * cols, out + (o + 1) * cols, cv.bias[o]);
+// Output channels two vectors at a time (the shipped net's 16), then one.
+template <std::size_t kPixels>
+PARKZERO_INLINE void conv_pixels(const Conv& cv, const Input& in, std::size_t oy, std::size_t ox0,
+                        std::size_t wo, const float* residual, bool relu, float* out) {
+    const std::size_t groups = cv.packed_bias.size() / kLanes;
+    std::size_t g = 0;
+    for (; g + 2 <= groups; g += 2) {
+        conv_tile<kPixels, 2>(cv, in, oy, ox0, g, wo, residual, relu, out);
     }
-    product(cv.weight.data(), col, out, cv.out, cv.in * cv.kernel * cv.kernel, cols);
-    if (relu) {
-        for (std::size_t i = 0; i < cv.out * cols; ++i) out[i] = std::max(out[i], 0.0f);
+    if (g < groups) conv_tile<kPixels, 1>(cv, in, oy, ox0, g, wo, residual, relu, out);
+}
+
+// One sample's convolution, direct (no im2col: a tile's sums stay in registers while its input
+// values are read in place), into out [ho][wo][lanes(cv.out)], the residual (same layout, or null)
+// added and ReLU applied as the tile is stored. Pixels four at a time along a row (the shipped
+// net's rows are 8 and 4 wide), then one.
+PARKZERO_VECTOR_CLONES void convolve(const Conv& cv, const Input& in, std::size_t ho,
+                                     std::size_t wo, const float* residual, bool relu,
+                                     float* out) {
+    for (std::size_t oy = 0; oy < ho; ++oy) {
+        std::size_t ox = 0;
+        for (; ox + 4 <= wo; ox += 4) conv_pixels<4>(cv, in, oy, ox, wo, residual, relu, out);
+        for (; ox < wo; ++ox) conv_pixels<1>(cv, in, oy, ox, wo, residual, relu, out);
     }
+}
+
+// An activation of one sample, [h][w][lanes(channels)], as the next convolution reads it.
+Input activation(const float* x, std::size_t channels, std::size_t h, std::size_t w) {
+    return {x, 1, lanes_of(channels), h, w};
 }
 
 // y[b][:] = x[b][:] * W^T + bias for b < nb, ReLU'd if relu.
@@ -248,23 +251,21 @@ std::size_t bin_end(std::size_t i, std::size_t n, std::size_t m) {
     return ((i + 1) * n + m - 1) / m;
 }
 
-// x [C][nb][h][w] -> feat [nb][C*m*m], in torch's flatten order (c, i, j).
-void pool(const float* x, std::size_t channels, std::size_t nb, std::size_t h, std::size_t w,
-          std::size_t m, float* feat) {
+// One sample's x [h][w][lanes(channels)] -> feat [channels*m*m], in torch's flatten order (c,i,j).
+void pool(const float* x, std::size_t channels, std::size_t h, std::size_t w, std::size_t m,
+          float* feat) {
+    const std::size_t lanes = lanes_of(channels);
     for (std::size_t c = 0; c < channels; ++c) {
-        for (std::size_t b = 0; b < nb; ++b) {
-            const float* plane = x + (c * nb + b) * h * w;
-            for (std::size_t i = 0; i < m; ++i) {
-                const std::size_t y0 = bin_start(i, h, m), y1 = bin_end(i, h, m);
-                for (std::size_t j = 0; j < m; ++j) {
-                    const std::size_t x0 = bin_start(j, w, m), x1 = bin_end(j, w, m);
-                    double sum = 0.0;
-                    for (std::size_t y = y0; y < y1; ++y) {
-                        for (std::size_t xx = x0; xx < x1; ++xx) sum += plane[y * w + xx];
-                    }
-                    feat[b * channels * m * m + (c * m + i) * m + j] =
-                        static_cast<float>(sum / static_cast<double>((y1 - y0) * (x1 - x0)));
+        for (std::size_t i = 0; i < m; ++i) {
+            const std::size_t y0 = bin_start(i, h, m), y1 = bin_end(i, h, m);
+            for (std::size_t j = 0; j < m; ++j) {
+                const std::size_t x0 = bin_start(j, w, m), x1 = bin_end(j, w, m);
+                double sum = 0.0;
+                for (std::size_t y = y0; y < y1; ++y) {
+                    for (std::size_t xx = x0; xx < x1; ++xx) sum += x[(y * w + xx) * lanes + c];
                 }
+                feat[(c * m + i) * m + j] =
+                    static_cast<float>(sum / static_cast<double>((y1 - y0) * (x1 - x0)));
             }
         }
     }
@@ -274,7 +275,7 @@ void pool(const float* x, std::size_t channels, std::size_t nb, std::size_t h, s
 // afresh costs more than a small batch's whole pass (a buffer past malloc's mmap threshold comes
 // back as fresh pages, every one of them faulted in again).
 struct Workspace {
-    std::vector<float> buffers[11];
+    std::vector<float> buffers[9];
     std::size_t next = 0;
 
     float* take(std::size_t n) {
@@ -344,102 +345,104 @@ void backbone_size(const Network& net, std::size_t h, std::size_t w, std::size_t
     out_w = w;
 }
 
+void pack(Network& net) {
+    std::vector<Conv*> convs{&net.stem};
+    for (Block& b : net.blocks) {
+        convs.push_back(&b.conv1);
+        convs.push_back(&b.conv2);
+        if (b.projected) convs.push_back(&b.skip);
+    }
+    for (Conv* c : convs) {
+        const std::size_t lanes = lanes_of(c->out), k = c->kernel;
+        c->packed_weight.assign(k * k * c->in * lanes, 0.0f);
+        c->packed_bias.assign(lanes, 0.0f);
+        std::copy(c->bias.begin(), c->bias.end(), c->packed_bias.begin());
+        for (std::size_t o = 0; o < c->out; ++o) {
+            for (std::size_t i = 0; i < c->in; ++i) {
+                for (std::size_t t = 0; t < k * k; ++t) {
+                    c->packed_weight[(t * c->in + i) * lanes + o] =
+                        c->weight[(o * c->in + i) * k * k + t];
+                }
+            }
+        }
+    }
+}
+
 void forward(const Network& net, const float* input, std::size_t batch, std::size_t h,
              std::size_t w, float* logits, double* priors, double* values) {
     if (batch == 0) return;
     std::size_t bh = 0, bw = 0;
     backbone_size(net, h, w, bh, bw);
     const std::size_t sh = conv_size(net.stem, h), sw = conv_size(net.stem, w);
-    const std::size_t chunk = std::clamp<std::size_t>(kChunkColumns / (sh * sw), 1, batch);
 
-    // The largest activation, im2col and staging buffer of any layer, for `chunk` samples.
-    std::size_t act = net.stem.out * sh * sw;
-    std::size_t col = net.stem.in * net.stem.kernel * net.stem.kernel * sh * sw;
-    std::size_t stage = stage_size(net.stem, h, w);
+    // The largest activation of any layer, one sample's: the backbone runs a sample at a time, so
+    // its activations stay in L1 from layer to layer; the linears then take the whole batch.
+    std::size_t act = lanes_of(net.stem.out) * sh * sw;
     std::size_t ch = sh, cw = sw;
     for (const Block& b : net.blocks) {
         const std::size_t h1 = conv_size(b.conv1, ch), w1 = conv_size(b.conv1, cw);
-        const std::size_t h2 = conv_size(b.conv2, h1), w2 = conv_size(b.conv2, w1);
-        act = std::max({act, b.conv1.out * h1 * w1, b.conv2.out * h2 * w2});
-        for (const Conv* c : {&b.conv1, &b.conv2, &b.skip}) {
-            if (c == &b.skip && !b.projected) continue;
-            const std::size_t in_h = c == &b.conv2 ? h1 : ch, in_w = c == &b.conv2 ? w1 : cw;
-            col = std::max(col, c->in * c->kernel * c->kernel * conv_size(*c, in_h) *
-                                    conv_size(*c, in_w));
-            stage = std::max(stage, stage_size(*c, in_h, in_w));
-        }
-        ch = h2;
-        cw = w2;
+        act = std::max(act, lanes_of(b.conv1.out) * h1 * w1);
+        ch = conv_size(b.conv2, h1);
+        cw = conv_size(b.conv2, w1);
+        act = std::max(act, lanes_of(b.conv2.out) * ch * cw);
     }
     const std::size_t actions = net.policy_out.out;
     thread_local Workspace work;
     work.next = 0;
-    float* x = work.take(act * chunk);
-    float* y2 = work.take(act * chunk);
-    float* y1 = work.take(act * chunk);
-    float* skip_out = work.take(act * chunk);
-    float* cols = work.take(col * chunk);
-    float* staged = work.take(stage);
-    float* feat = work.take(net.feature.in * chunk);
-    float* hidden = work.take(net.feature.out * chunk);
-    float* head = work.take(std::max(net.policy_hidden.out, net.value_hidden.out) * chunk);
-    float* out_logits = work.take(actions * chunk);
-    float* value = work.take(chunk);
+    float* x = work.take(act);
+    float* y2 = work.take(act);
+    float* y1 = work.take(act);
+    float* skip_out = work.take(act);
+    float* feat = work.take(net.feature.in * batch);
+    float* hidden = work.take(net.feature.out * batch);
+    float* head = work.take(std::max(net.policy_hidden.out, net.value_hidden.out) * batch);
+    float* out_logits = work.take(actions * batch);
+    float* value = work.take(batch);
 
-    for (std::size_t b0 = 0; b0 < batch; b0 += chunk) {
-        const std::size_t nb = std::min(chunk, batch - b0);
-        const float* in = input + b0 * net.in_channels * h * w;
-        convolve(net.stem, in, h * w, net.in_channels * h * w, nb, h, w, sh, sw, cols,
-                 staged, x, true);
+    for (std::size_t b = 0; b < batch; ++b) {
+        const Input planes{input + b * net.in_channels * h * w, h * w, 1, h, w};
+        convolve(net.stem, planes, sh, sw, nullptr, true, x);
         std::size_t channels = net.stem.out;
         ch = sh;
         cw = sw;
-        for (const Block& b : net.blocks) {
-            const std::size_t plane = ch * cw;
-            const std::size_t h1 = conv_size(b.conv1, ch), w1 = conv_size(b.conv1, cw);
-            const std::size_t h2 = conv_size(b.conv2, h1), w2 = conv_size(b.conv2, w1);
-            convolve(b.conv1, x, nb * plane, plane, nb, ch, cw, h1, w1, cols,
-                     staged, y1, true);
-            convolve(b.conv2, y1, nb * h1 * w1, h1 * w1, nb, h1, w1, h2, w2, cols,
-                     staged, y2, false);
+        for (const Block& blk : net.blocks) {
+            const Input in = activation(x, channels, ch, cw);
+            const std::size_t h1 = conv_size(blk.conv1, ch), w1 = conv_size(blk.conv1, cw);
+            const std::size_t h2 = conv_size(blk.conv2, h1), w2 = conv_size(blk.conv2, w1);
             const float* skip = x;
-            if (b.projected) {
-                convolve(b.skip, x, nb * plane, plane, nb, ch, cw, h2, w2, cols,
-                         staged, skip_out, false);
+            if (blk.projected) {
+                convolve(blk.skip, in, h2, w2, nullptr, false, skip_out);
                 skip = skip_out;
             }
-            float* sum = y2;
-            const std::size_t n = b.conv2.out * nb * h2 * w2;
-            for (std::size_t i = 0; i < n; ++i) sum[i] = std::max(sum[i] + skip[i], 0.0f);
+            convolve(blk.conv1, in, h1, w1, nullptr, true, y1);
+            convolve(blk.conv2, activation(y1, blk.conv1.out, h1, w1), h2, w2, skip, true, y2);
             std::swap(x, y2);
             ch = h2;
             cw = w2;
-            channels = b.conv2.out;
+            channels = blk.conv2.out;
         }
-        pool(x, channels, nb, ch, cw, net.pool, feat);
-        dense(net.feature, feat, nb, hidden, true);
-        dense(net.policy_hidden, hidden, nb, head, true);
-        dense(net.policy_out, head, nb, out_logits, false);
-        dense(net.value_hidden, hidden, nb, head, true);
-        dense(net.value_out, head, nb, value, false);
-
-        for (std::size_t b = 0; b < nb; ++b) {
-            const float* l = out_logits + b * actions;
-            double* p = priors + (b0 + b) * actions;
-            // torch.softmax(logits.double()): exp(l - max) / sum.
-            const double top = *std::max_element(l, l + actions);
-            double sum = 0.0;
-            for (std::size_t a = 0; a < actions; ++a) {
-                p[a] = std::exp(static_cast<double>(l[a]) - top);
-                sum += p[a];
-            }
-            for (std::size_t a = 0; a < actions; ++a) p[a] /= sum;
-            values[b0 + b] = 1.0 / (1.0 + std::exp(-static_cast<double>(value[b])));
-        }
-        if (logits != nullptr) {
-            std::copy(out_logits, out_logits + nb * actions, logits + b0 * actions);
-        }
+        pool(x, channels, ch, cw, net.pool, feat + b * net.feature.in);
     }
+    dense(net.feature, feat, batch, hidden, true);
+    dense(net.policy_hidden, hidden, batch, head, true);
+    dense(net.policy_out, head, batch, out_logits, false);
+    dense(net.value_hidden, hidden, batch, head, true);
+    dense(net.value_out, head, batch, value, false);
+
+    for (std::size_t b = 0; b < batch; ++b) {
+        const float* l = out_logits + b * actions;
+        double* p = priors + b * actions;
+        // torch.softmax(logits.double()): exp(l - max) / sum.
+        const double top = *std::max_element(l, l + actions);
+        double sum = 0.0;
+        for (std::size_t a = 0; a < actions; ++a) {
+            p[a] = std::exp(static_cast<double>(l[a]) - top);
+            sum += p[a];
+        }
+        for (std::size_t a = 0; a < actions; ++a) p[a] /= sum;
+        values[b] = 1.0 / (1.0 + std::exp(-static_cast<double>(value[b])));
+    }
+    if (logits != nullptr) std::copy(out_logits, out_logits + batch * actions, logits);
 }
 
 }  // namespace parkzero::core::net

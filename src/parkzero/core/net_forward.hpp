@@ -24,6 +24,9 @@ struct Conv {
     std::size_t in = 0, out = 0, kernel = 0, stride = 1, padding = 0;
     std::vector<float> weight;  // [out][in][kernel][kernel], batch norm folded in
     std::vector<float> bias;    // [out]
+    // What forward reads, filled by pack: the weight as [kernel][kernel][in][lanes] and the bias as
+    // [lanes], lanes = out rounded up to a whole vector of outputs, the extra lanes 0.
+    std::vector<float> packed_weight, packed_bias;
 };
 
 struct Block {
@@ -50,6 +53,9 @@ struct Network {
 // Every layer's sizes against its neighbours' and every weight finite; std::invalid_argument
 // naming the layer otherwise. Called once, when a network is built.
 void validate(const Network& net);
+
+// Fills every convolution's packed_weight and packed_bias; called once, after validate.
+void pack(Network& net);
 
 // The spatial size of the backbone's output for an input of h x w; std::invalid_argument if a
 // block's skip does not come out at its convolutions' size.
