@@ -32,13 +32,14 @@ T clip(T v, T lo, T hi) {
 }
 
 // The crop's points in the ego frame: cell centres (float64, and as float32) and the supersample
-// points (float32), row-major; row 0 ahead (x), column 0 on the left (y); and a scratch row of
-// the cells' obstacle bits.
+// points (float32), row-major; row 0 ahead (x), column 0 on the left (y); and scratch rows of the
+// supersample points' raster indices and the cells' obstacle bits.
 struct Cells {
     std::size_t n = 0, s = 0;
     double r = 0.0;
     std::vector<double> x, y;
     std::vector<float> x32, y32, sub_x, sub_y;
+    std::vector<std::int32_t> index;
     std::vector<std::uint8_t> bits;
 
     void build(std::size_t n_, double r_, std::size_t s_) {
@@ -49,7 +50,7 @@ struct Cells {
         for (std::size_t i = 0; i < n; ++i) e[i] = (static_cast<double>(n) / 2.0 - i - 0.5) * r;
         for (std::size_t a = 0; a < s; ++a) sub[a] = ((a + 0.5) / static_cast<double>(s) - 0.5) * r;
         x.resize(count), y.resize(count), x32.resize(count), y32.resize(count), bits.resize(count);
-        sub_x.resize(count * s * s), sub_y.resize(count * s * s);
+        sub_x.resize(count * s * s), sub_y.resize(count * s * s), index.resize(count * s * s);
         for (std::size_t i = 0; i < n; ++i) {
             for (std::size_t j = 0; j < n; ++j) {
                 const std::size_t p = i * n + j;
@@ -117,17 +118,22 @@ void static_layers(Cells& cells, std::size_t ss, const Scene& scene, const doubl
     const auto row_max = static_cast<float>(static_cast<double>(r.rows - 2) + 1.0);
     const auto cols = static_cast<std::int32_t>(r.cols);
     const std::size_t count = cells.x32.size();
+    // The samples' raster indices first, in a loop of float arithmetic the compiler vectorises,
+    // then the lookups (a gather it would not): one loop of both ran scalar.
+    const float* __restrict sub_x = cells.sub_x.data();
+    const float* __restrict sub_y = cells.sub_y.data();
+    std::int32_t* __restrict index = cells.index.data();
+    for (std::size_t q = 0; q < count * ss; ++q) {
+        const float fx = col0 + cr * sub_x[q] - sr * sub_y[q];
+        const float fy = row0 + sr * sub_x[q] + cr * sub_y[q];
+        const auto jj = static_cast<std::int32_t>(clip(fx + 1.0f, 0.0f, col_max));
+        const auto ii = static_cast<std::int32_t>(clip(fy + 1.0f, 0.0f, row_max));
+        index[q] = ii * cols + jj;
+    }
     std::uint8_t* bits = cells.bits.data();
     for (std::size_t p = 0; p < count; ++p) {
         std::uint8_t cell = 0;
-        for (std::size_t q = p * ss; q < (p + 1) * ss; ++q) {
-            const float sx = cells.sub_x[q], sy = cells.sub_y[q];
-            const float fx = col0 + cr * sx - sr * sy;
-            const float fy = row0 + sr * sx + cr * sy;
-            const auto jj = static_cast<std::int32_t>(clip(fx + 1.0f, 0.0f, col_max));
-            const auto ii = static_cast<std::int32_t>(clip(fy + 1.0f, 0.0f, row_max));
-            cell |= r.padded[ii * cols + jj];
-        }
+        for (std::size_t q = p * ss; q < (p + 1) * ss; ++q) cell |= r.padded[index[q]];
         bits[p] = cell;
     }
     for (std::size_t k = 0; k < kObstacleKinds; ++k) {
@@ -139,13 +145,15 @@ void static_layers(Cells& cells, std::size_t ss, const Scene& scene, const doubl
     const auto y_min = static_cast<float>(b.y_min_m), y_max = static_cast<float>(b.y_max_m);
     const auto c32 = static_cast<float>(c), s32 = static_cast<float>(s);
     const auto px = static_cast<float>(pose[0]), py = static_cast<float>(pose[1]);
-    float* oob = out + kOutOfBounds * count;
+    // Restrict pointers and a select of floats: so written, the loop is vectorised (it ran scalar).
+    float* __restrict oob = out + kOutOfBounds * count;
+    const float* __restrict x32 = cells.x32.data();
+    const float* __restrict y32 = cells.y32.data();
     for (std::size_t p = 0; p < count; ++p) {
-        const float gx = cells.x32[p], gy = cells.y32[p];
-        const float cx = px + c32 * gx - s32 * gy;
-        const float cy = py + s32 * gx + c32 * gy;
+        const float cx = px + c32 * x32[p] - s32 * y32[p];
+        const float cy = py + s32 * x32[p] + c32 * y32[p];
         const bool inside = (cx >= x_min) & (cx <= x_max) & (cy >= y_min) & (cy <= y_max);
-        oob[p] = static_cast<float>(!inside);
+        oob[p] = inside ? 0.0f : 1.0f;
     }
 }
 
