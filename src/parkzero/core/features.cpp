@@ -130,11 +130,11 @@ void static_layers(Cells& cells, std::size_t ss, const Scene& scene, const doubl
         const auto ii = static_cast<std::int32_t>(clip(fy + 1.0f, 0.0f, row_max));
         index[q] = ii * cols + jj;
     }
-    std::uint8_t* bits = cells.bits.data();
-    for (std::size_t p = 0; p < count; ++p) {
-        std::uint8_t cell = 0;
-        for (std::size_t q = p * ss; q < (p + 1) * ss; ++q) cell |= r.padded[index[q]];
-        bits[p] = cell;
+    // Sample a of every cell in turn, OR-ed into its cell: no inner loop of ss (mostly 1) per cell.
+    std::uint8_t* __restrict bits = cells.bits.data();
+    for (std::size_t p = 0; p < count; ++p) bits[p] = r.padded[index[p * ss]];
+    for (std::size_t a = 1; a < ss; ++a) {
+        for (std::size_t p = 0; p < count; ++p) bits[p] |= r.padded[index[p * ss + a]];
     }
     for (std::size_t k = 0; k < kObstacleKinds; ++k) {
         float* plane = out + k * count;
