@@ -16,7 +16,9 @@ from setuptools import find_namespace_packages, setup
 from setuptools.command.build_ext import build_ext
 
 # The compiled code must round every step as its Python reference does: no fused multiply-add
-# (floating-point contraction is GCC's default wherever the target has FMA, e.g. aarch64).
+# (floating-point contraction is GCC's default wherever the target has FMA, e.g. aarch64). The one
+# exception is the network's convolution, whose oracle is torch to 1e-5: it turns contraction back
+# on for itself alone (core/net_forward.cpp).
 _NO_CONTRACTION = {"unix": ["-ffp-contract=off"], "mingw32": ["-ffp-contract=off"],
                    "msvc": ["/fp:precise"]}  # fmt: skip
 
