@@ -14,11 +14,12 @@ std::ptrdiff_t search_sorted(const double* sorted, std::ptrdiff_t n, double valu
                  : std::lower_bound(sorted, sorted + n, value) - sorted;
 }
 
-// One polygon's edges with what the per-node arithmetic divides by, divided once: the quotients
+// One polygon's edges (start, end's y, vector) with what the per-node arithmetic divides by,
+// divided once, so no node's loop wraps an index or divides: the quotients
 // are the same doubles the reference computes per node (a division is exactly rounded), so the
 // values keep their bits.
 struct Edges {
-    std::vector<double> ax, ay, ex, ey, length2, qx, qy, slope;
+    std::vector<double> ax, ay, by, ex, ey, length2, qx, qy, slope;
 
     explicit Edges(const collision::Polygon& p) {
         const double* v = p.xy.data();
@@ -30,6 +31,7 @@ struct Edges {
             const double l2 = x * x + y * y;
             ax.push_back(a[0]);
             ay.push_back(a[1]);
+            by.push_back(b[1]);
             ex.push_back(x);
             ey.push_back(y);
             length2.push_back(l2);
@@ -52,8 +54,6 @@ void min_polygon(double* f, std::ptrdiff_t nx, const double* xs, const double* y
                  const collision::Polygon& p, const Edges& edges, std::ptrdiff_t i0,
                  std::ptrdiff_t i1, std::ptrdiff_t j0, std::ptrdiff_t j1) {
     const std::size_t ne = edges.size();
-    const double* v = p.xy.data();
-    const std::size_t nv = p.size();
     for (std::ptrdiff_t j = j0; j < j1; ++j) {
         const double y = ys[j];
         const double gy = std::fmax(std::fmax(p.y0 - y, 0.0), y - p.y1);
@@ -79,7 +79,7 @@ void min_polygon(double* f, std::ptrdiff_t nx, const double* xs, const double* y
                     d2 = rx * rx + ry * ry;
                 }
                 if (d2 < best) best = d2;  // np.minimum; no NaN here
-                const double ay = edges.ay[e], by = v[2 * ((e + 1) % nv) + 1];
+                const double ay = edges.ay[e], by = edges.by[e];
                 if ((ay > y) != (by > y)) {
                     const double x_cross = edges.ax[e] + (y - ay) * edges.slope[e];
                     if (x < x_cross) inside = !inside;

@@ -169,10 +169,7 @@ void Search::test_likely_children(const collision::World& world, const std::int3
     std::vector<int>& living = living_;
     for (std::size_t i = 0; i < n; ++i) {
         const std::int32_t leaf = leaves[i];
-        living.clear();
-        for (int a = 0; a < tree.num_actions; ++a) {
-            if (tree.child(leaf, a) >= 0) living.push_back(a);
-        }
+        tree.living_actions(leaf, living);
         const double* prior = &tree.prior[tree.edge(leaf, 0)];
         // Most probable first; ties keep action order, so the choice is deterministic: the k
         // first of a stable sort by descending prior, picked one at a time (the first maximum

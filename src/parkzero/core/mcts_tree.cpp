@@ -64,10 +64,15 @@ std::vector<std::int32_t> Tree::path_to(std::int32_t node) const {
 
 std::vector<int> Tree::living_actions(std::int32_t node) const {
     std::vector<int> out;
+    living_actions(node, out);
+    return out;
+}
+
+void Tree::living_actions(std::int32_t node, std::vector<int>& out) const {
+    out.clear();
     for (int a = 0; a < num_actions; ++a) {
         if (child(node, a) >= 0) out.push_back(a);
     }
-    return out;
 }
 
 }  // namespace parkzero::core::mcts

@@ -58,8 +58,10 @@ struct Tree {
 
     // Node ids from the root down to `node`.
     std::vector<std::int32_t> path_to(std::int32_t node) const;
-    // Actions of `node` whose child lives (not yet trimmed), ascending.
+    // Actions of `node` whose child lives (not yet trimmed), ascending; the second form into a
+    // caller's buffer (cleared first), which a hot loop keeps from call to call.
     std::vector<int> living_actions(std::int32_t node) const;
+    void living_actions(std::int32_t node, std::vector<int>& out) const;
 
     std::int32_t child(std::int32_t node, int a) const {
         return children[static_cast<std::size_t>(node) * num_actions + a];

@@ -74,15 +74,15 @@ def _demonstration(
             and sample_cfg.teaches(shown.cost.total, cost)
         )
 
-    lineage = None
+    lineage, share = None, None
     shown = demonstrator(search.scenario, search.world)
     if teaches(shown):
         lineage, cost, share = shown.lineage, shown.cost.total, shown.cost.reversed_share
-    elif best is not None and forward_demonstrator is not None:
+    if forward_demonstrator is None:
+        return lineage, False
+    if lineage is None and best is not None:  # the tree's best is the cheapest so far
         share = cost_of(best.path, search.world, search.vehicle, search.config.cost).reversed_share
-    else:
-        share = None
-    if forward_demonstrator is not None and sample_cfg.asks_forward_demonstration(share):
+    if sample_cfg.asks_forward_demonstration(share):
         forward = forward_demonstrator(search.scenario, search.world)
         if teaches(forward):
             return forward.lineage, True

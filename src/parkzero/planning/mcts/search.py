@@ -278,28 +278,27 @@ class Search:
         return np.array(sorted(good), dtype=np.int64)
 
 
+def _distinct(objects: list) -> tuple[list, list[int]]:
+    """The distinct objects by identity, in first-seen order, and each object's index into them."""
+    index_of: dict[int, int] = {}
+    distinct: list = []
+    rows = []
+    for obj in objects:
+        row = index_of.setdefault(id(obj), len(distinct))
+        if row == len(distinct):
+            distinct.append(obj)
+        rows.append(row)
+    return distinct, rows
+
+
 def batch_of(items: list[tuple[Search, int]]) -> NodeBatch:
     """A NodeBatch of (search, node) pairs, scenes deduplicated; the core fills the arrays.
 
     Built per search, not per item: a round's items come from a few searches (planning's one,
     a lockstep's one each), and numpy indexes the per-search rows out to the items in one go
     (a per-item loop of numpy scalar stores cost more than the rest of the round's Python)."""
-    search_row: dict[int, int] = {}
-    searches: list[Search] = []
-    rows = []
-    for search, _ in items:
-        row = search_row.setdefault(id(search), len(searches))
-        if row == len(searches):
-            searches.append(search)
-        rows.append(row)
-    scene_ids: dict[int, int] = {}
-    scenes: list[Scenario] = []
-    scene_of_search = []
-    for search in searches:
-        scene = scene_ids.setdefault(id(search.scenario), len(scenes))
-        if scene == len(scenes):
-            scenes.append(search.scenario)
-        scene_of_search.append(scene)
+    searches, rows = _distinct([search for search, _ in items])
+    scenes, scene_of_search = _distinct([search.scenario for search in searches])
     row_of = np.array(rows, dtype=np.int64)
     # Searches are distinct and each has its own tree: a tree's index is its search's.
     nodes = np.array([node for _, node in items], dtype=np.int64)
