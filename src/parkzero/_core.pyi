@@ -305,6 +305,8 @@ class MctsSearch:
         wheelbase_m: float,
         weights: tuple[float, float, float, float, float, float],
         steer_change_eps_rad: float,
+        cost_to_go_weight: float = 0.0,
+        route: tuple[np.ndarray, float, float, float] | None = None,
     ) -> None: ...
     def collect(
         self, world: CollisionCore

@@ -51,6 +51,36 @@ py::array_t<double> rows(const std::vector<double>& data, py::ssize_t width) {
     return out;
 }
 
+// route: (distance_yx_m float64 [ny, nx], origin_x_m, origin_y_m, resolution_m), the features'
+// route-grid tuple; distances >= 0 or inf.
+mcts::RouteDistances route_of(const py::tuple& route) {
+    if (route.size() != 4) {
+        throw py::value_error(
+            "route must be (distance_yx_m, origin_x_m, origin_y_m, resolution_m), got " +
+            std::to_string(route.size()) + " items");
+    }
+    const Doubles d = Doubles::ensure(route[0]);
+    if (!d || d.ndim() != 2 || d.shape(0) < 1 || d.shape(1) < 1) {
+        PyErr_Clear();
+        throw py::value_error("route's distance_yx_m must be a non-empty float array [ny, nx]");
+    }
+    mcts::RouteDistances r;
+    r.ny = static_cast<std::size_t>(d.shape(0));
+    r.nx = static_cast<std::size_t>(d.shape(1));
+    r.distance_yx_m.assign(d.data(), d.data() + d.size());
+    for (double v : r.distance_yx_m) {
+        if (!(v >= 0)) throw py::value_error("route's distances must be >= 0 or inf");
+    }
+    r.origin_x_m = route[1].cast<double>();
+    r.origin_y_m = route[2].cast<double>();
+    r.resolution_m = route[3].cast<double>();
+    if (!std::isfinite(r.origin_x_m) || !std::isfinite(r.origin_y_m) ||
+        !(std::isfinite(r.resolution_m) && r.resolution_m > 0)) {
+        throw py::value_error("route's origin must be finite and its resolution_m > 0");
+    }
+    return r;
+}
+
 mcts::Search make_search(const mcts::Expander& expander, const analytic::Connector& connector,
                          std::array<double, 3> root_pose, std::array<double, 3> target,
                          bool planning, double c_puct, bool fpu_parent, double virtual_loss_value,
@@ -58,7 +88,8 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
                          std::optional<double> target_cost, std::int64_t max_expansions,
                          double time_limit_s, double value_weight, double cost_scale,
                          bool forward, double wheelbase_m, std::array<double, 6> weights,
-                         double steer_change_eps_rad) {
+                         double steer_change_eps_rad, double cost_to_go_weight,
+                         const std::optional<py::tuple>& route) {
     if (!(std::isfinite(c_puct) && c_puct > 0)) {
         throw py::value_error("c_puct must be > 0, got " + std::to_string(c_puct));
     }
@@ -71,6 +102,13 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
     }
     if (!(cost_scale > 0)) {
         throw py::value_error("cost_scale must be > 0, got " + std::to_string(cost_scale));
+    }
+    if (!(std::isfinite(cost_to_go_weight) && cost_to_go_weight >= 0)) {
+        throw py::value_error("cost_to_go_weight must be >= 0, got " +
+                              std::to_string(cost_to_go_weight));
+    }
+    if (cost_to_go_weight > 0 && !route) {
+        throw py::value_error("cost_to_go_weight > 0 needs the route distances (route=None)");
     }
     if (connector.forward != forward) {
         throw py::value_error("the connector's direction must be the search's (forward=" +
@@ -90,6 +128,8 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
     s.time_limit_s = time_limit_s;
     s.value_weight = value_weight;
     s.cost_scale = cost_scale;
+    s.cost_to_go_weight = cost_to_go_weight;
+    if (route) s.route = route_of(*route);
     s.forward = forward;
     s.wheelbase_m = wheelbase_m;
     s.weights = path_weights(weights);
@@ -195,7 +235,8 @@ void bind_mcts_search(py::module_& m) {
              py::arg("connect_children"), py::arg("num_paths"), py::arg("target_cost"),
              py::arg("max_expansions"), py::arg("time_limit_s"), py::arg("value_weight"),
              py::arg("cost_scale"), py::arg("forward"), py::arg("wheelbase_m"),
-             py::arg("weights"), py::arg("steer_change_eps_rad"))
+             py::arg("weights"), py::arg("steer_change_eps_rad"),
+             py::arg("cost_to_go_weight") = 0.0, py::arg("route") = py::none())
         // The search's own tree: the wrapper keeps the search alive while it is held.
         .def_property_readonly(
             "tree", [](mcts::Search& s) { return &s.tree; },

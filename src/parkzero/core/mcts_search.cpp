@@ -52,6 +52,17 @@ std::vector<double> reverse_path(const std::vector<double>& path) {
 
 }  // namespace
 
+double RouteDistances::lookup(double x_m, double y_m) const {
+    // heuristics._node_index's arithmetic: rint of the offset times the reciprocal, clamped.
+    const double inv = 1.0 / resolution_m;
+    const double fx = std::clamp(std::nearbyint((x_m - origin_x_m) * inv), 0.0,
+                                 static_cast<double>(nx - 1));
+    const double fy = std::clamp(std::nearbyint((y_m - origin_y_m) * inv), 0.0,
+                                 static_cast<double>(ny - 1));
+    const double d = distance_yx_m[static_cast<std::size_t>(fy) * nx + static_cast<std::size_t>(fx)];
+    return std::max(d - resolution_m * std::sqrt(2.0), 0.0);
+}
+
 Search::Search(SearchSettings settings, Expander expander, analytic::Connector connector,
                const double* root_pose, const double* target)
     : tree(static_cast<int>(expander.settings().distance_m.size())),
@@ -190,11 +201,20 @@ void Search::test_likely_children(const collision::World& world, const std::int3
 // ---------------------------------------------------------------------------- one iteration
 
 double Search::value(std::int32_t node, double v) const {
-    // eq. (5), a connected node valued as the complete path it closes (r_t = 1).
+    // eq. (5), a connected node valued as the complete path it closes (r_t = 1); an unconnected
+    // one by its cost so far plus the weighted estimate of the rest (cost_to_go_weight).
     // Costs are scaled by the reciprocal, as the Python expression rounds.
     const double per_cost = 1.0 / s_.cost_scale;
     if (!tree.connected[node]) {
-        return std::clamp(s_.value_weight * v - tree.cost[node] * per_cost, -1.0, 1.0);
+        double cost = tree.cost[node];
+        if (s_.cost_to_go_weight > 0) {
+            const double* p = &tree.pose[3 * static_cast<std::size_t>(node)];
+            const double h = s_.route.lookup(p[0], p[1]);
+            // No collision-free pose lies in a node the grid cannot reach (heuristics.py).
+            if (std::isinf(h)) return -1.0;
+            cost += s_.cost_to_go_weight * h;
+        }
+        return std::clamp(s_.value_weight * v - cost * per_cost, -1.0, 1.0);
     }
     const auto id = static_cast<std::size_t>(node);
     if (id >= connected_cost_.size() || std::isnan(connected_cost_[id])) {

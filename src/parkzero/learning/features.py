@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from parkzero import _core
-from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic
+from parkzero.planning.heuristics import GridHeuristic, route_grid
 from parkzero.planning.mcts.evaluators import NodeBatch
 from parkzero.scenario import ObstacleKind, Scenario
 
@@ -254,9 +254,8 @@ class FeatureRenderer:
             self._routes.move_to_end(key)
             return hit
         # Built for the target rounded to the key's 0.1 mm, so every target under one key gets
-        # the same grid (np.round, as the key's grid was always built).
-        target = np.round(np.asarray(target_xy, dtype=float)[:2], 4)
-        grid = build_grid_heuristic(scenario, target, self.config.route_resolution_m)
+        # the same grid; the process's shared grid, which the MCTS search's cost-to-go reads too.
+        grid = route_grid(scenario, target_xy, self.config.route_resolution_m)
         core_grid = (grid.distance_yx_m, grid.origin_x_m, grid.origin_y_m, grid.resolution_m)
         entry = (scenario, grid, core_grid)
         self._routes[key] = entry

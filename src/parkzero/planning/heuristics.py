@@ -19,6 +19,7 @@ is that oracle). About 1 ms on a car park at 0.2 m, where the field and scipy to
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +41,7 @@ __all__ = [
     "build_grid_heuristic",
     "grid_blocked_yx",
     "rear_axle_clearance_m",
+    "route_grid",
     "rs_lengths",
 ]
 
@@ -134,6 +136,30 @@ def build_grid_heuristic(
     dist.setflags(write=False)
     blocked.setflags(write=False)
     return GridHeuristic(b.x_min_m, b.y_min_m, float(resolution_m), dist, blocked)
+
+
+# route_grid's grids, most recently used last: a process plans or renders a few scenes at a time
+# (a self-play task's 4, a bench case's 1); a learner's replay window keeps its own larger cache
+# (learning.features.FeatureRenderer) over this one.
+_ROUTE_GRIDS: OrderedDict[tuple, tuple[Scenario, GridHeuristic]] = OrderedDict()
+_ROUTE_GRIDS_KEPT = 64
+
+
+def route_grid(scenario: Scenario, target_xy: np.ndarray, resolution_m: float) -> GridHeuristic:
+    """build_grid_heuristic to target_xy rounded to 0.1 mm, shared by the process: MCTS's
+    cost-to-go and the network's route planes read the same grid, built once per scene and
+    target (a scene is recognised by its name and checked equal)."""
+    target = np.round(np.asarray(target_xy, dtype=float)[:2], 4)
+    key = (scenario.name, float(target[0]), float(target[1]), float(resolution_m))
+    hit = _ROUTE_GRIDS.get(key)
+    if hit is not None and (hit[0] is scenario or hit[0] == scenario):
+        _ROUTE_GRIDS.move_to_end(key)
+        return hit[1]
+    grid = build_grid_heuristic(scenario, target, resolution_m)
+    _ROUTE_GRIDS[key] = (scenario, grid)
+    while len(_ROUTE_GRIDS) > _ROUTE_GRIDS_KEPT:
+        _ROUTE_GRIDS.popitem(last=False)
+    return grid
 
 
 def rs_lengths(

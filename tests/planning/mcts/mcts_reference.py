@@ -8,6 +8,7 @@ that tree with the former numpy expansion, so the two differ only in the code th
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -18,6 +19,7 @@ from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction
 from parkzero.planning.connection import ROOT_ACTION
 from parkzero.planning.costs import motion_cost
+from parkzero.planning.heuristics import build_grid_heuristic
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
 from parkzero.planning.mcts.evaluators import Evaluator
 from parkzero.planning.mcts.search import Candidate, SearchParts, _round
@@ -207,6 +209,12 @@ class LoopSearch:
         self.t0 = time.perf_counter()
         self.stop_reason = ""
         self._cost_scale = 1.0 / cfg.cost_scale
+        # The cost-to-go's grid: built here from scratch, not taken from the shared cache.
+        self._route = (
+            build_grid_heuristic(scenario, np.round(parts.target[:2], 4), cfg.route_resolution_m)
+            if cfg.cost_to_go_weight > 0
+            else None
+        )
 
     def _new_tree(self):
         return _core.MctsTree(self.num_actions)
@@ -334,7 +342,13 @@ class LoopSearch:
             cost = self._connected_cost[node]
             value = cfg.value_weight * 1.0 - cost * self._cost_scale
         else:
-            value = cfg.value_weight * v - tree.cost[node] * self._cost_scale
+            cost = tree.cost[node]
+            if self._route is not None:
+                h = float(self._route.lookup(tree.pose[node][:2]))
+                if math.isinf(h):  # the grid cannot reach it: no path goes through it
+                    return -1.0
+                cost = cost + cfg.cost_to_go_weight * h
+            value = cfg.value_weight * v - cost * self._cost_scale
         return float(np.clip(value, -1.0, 1.0))
 
     def collect(self) -> list[int]:

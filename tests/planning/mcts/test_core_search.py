@@ -4,6 +4,7 @@ layouts, in planning and training mode, the two make the same decisions."""
 
 import gc
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,8 +12,11 @@ from mcts_reference import LoopSearch
 
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction
-from parkzero.planning.mcts import MCTSConfig, Search, SearchMode, run_lockstep
+from parkzero.planning.heuristics import route_grid
+from parkzero.planning.mcts import MCTSConfig, Search, SearchMode, UniformEvaluator, run_lockstep
+from parkzero.planning.mcts import search as search_module
 from parkzero.planning.mcts.evaluators import Evaluation, NodeBatch
+from parkzero.planning.mcts.tree import ROOT
 from parkzero.scenario.generator import generate
 from parkzero.scenario.sets import LAYOUTS
 
@@ -62,15 +66,23 @@ def _same_decisions(core: Search, loop: LoopSearch) -> None:
 
 
 @pytest.mark.parametrize(
-    ("direction", "leaf_batch", "connect_children"),
-    [(Direction.FROM_GOAL, 1, 0), (Direction.FROM_GOAL, 4, 3), (Direction.FORWARD, 8, 2)],
+    ("direction", "leaf_batch", "connect_children", "cost_to_go_weight"),
+    [
+        (Direction.FROM_GOAL, 1, 0, 1.0),
+        (Direction.FROM_GOAL, 4, 3, 1.0),
+        (Direction.FORWARD, 8, 2, 1.0),
+        (Direction.FROM_GOAL, 4, 3, 0.0),  # eq. (5) without the cost-to-go (mcts_paper)
+    ],
 )
-def test_planning_searches_decide_as_the_python_loop(direction, leaf_batch, connect_children):
+def test_planning_searches_decide_as_the_python_loop(
+    direction, leaf_batch, connect_children, cost_to_go_weight
+):
     found = 0
     for scenario in _scenarios():
         cfg = MCTSConfig(
             direction=direction, leaf_batch=leaf_batch, connect_children=connect_children,
             max_expansions=150, num_paths=3, time_limit_s=1e6,
+            cost_to_go_weight=cost_to_go_weight,
         )  # fmt: skip
         evaluator = _PoseEvaluator(cfg.actions.num_actions)
         world = CollisionWorld(scenario)
@@ -108,6 +120,47 @@ def test_training_lockstep_decides_as_the_python_loop():
         # the noise was drawn once, at the root, from the same stream
         assert core.rng.bit_generator.state == loop.rng.bit_generator.state
     assert sum(core.best is not None for core, _ in pairs) >= 2
+
+
+def _root_value_after_one_iteration(scenario, cfg: MCTSConfig) -> float:
+    search = Search(scenario, CollisionWorld(scenario), cfg)
+    search.step(UniformEvaluator(cfg.actions.num_actions, value=0.5))
+    assert search.expansions == 1 and not search.tree.connected[ROOT]
+    return float(search.tree.value[ROOT])
+
+
+@pytest.mark.parametrize("weight", [1.0, 2.5])
+def test_an_unconnected_node_is_valued_by_its_cost_so_far_plus_the_weighted_route_distance(weight):
+    # From the spot out, the root is the goal: no cost so far, h its route distance to the start.
+    scenario = generate("perpendicular", "complex", "val", 3, layout="lot")
+    cfg = MCTSConfig(max_expansions=1, time_limit_s=1e6, cost_to_go_weight=weight)
+    h = float(route_grid(scenario, scenario.start.as_array(), 1.0).lookup(scenario.goal.as_array()[:2]))
+    assert h > 10.0  # a car-park approach: the term matters
+    value = _root_value_after_one_iteration(scenario, cfg)
+    assert value == pytest.approx(0.5 - weight * h / cfg.cost_scale, abs=1e-12)
+    plain = _root_value_after_one_iteration(scenario, replace(cfg, cost_to_go_weight=0.0))
+    assert plain == pytest.approx(0.5, abs=1e-12)
+
+
+def test_a_node_the_route_grid_cannot_reach_is_valued_as_a_dead_end(monkeypatch):
+    scenario = generate("parallel", "normal", "val", 1)
+    real = route_grid(scenario, scenario.start.as_array(), 1.0)
+    walled = replace(real, distance_yx_m=np.full_like(real.distance_yx_m, np.inf))
+    monkeypatch.setattr(search_module, "route_grid", lambda *_: walled)
+    assert _root_value_after_one_iteration(scenario, MCTSConfig(time_limit_s=1e6)) == -1.0
+
+
+def test_the_cost_to_go_needs_a_valid_weight_and_route(monkeypatch):
+    with pytest.raises(ValueError, match="cost_to_go_weight"):
+        MCTSConfig(cost_to_go_weight=-1.0)
+    with pytest.raises(ValueError, match="route_resolution_m"):
+        MCTSConfig(route_resolution_m=0.0)
+    scenario = generate("parallel", "normal", "val", 1)
+    real = route_grid(scenario, scenario.start.as_array(), 1.0)
+    negative = replace(real, distance_yx_m=-np.ones_like(real.distance_yx_m))
+    monkeypatch.setattr(search_module, "route_grid", lambda *_: negative)
+    with pytest.raises(ValueError, match="route's distances must be >= 0"):
+        Search(scenario, CollisionWorld(scenario), MCTSConfig())
 
 
 def test_the_noise_changes_a_training_search_and_its_seed_fixes_it():

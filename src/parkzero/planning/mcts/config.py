@@ -36,9 +36,17 @@ class MCTSConfig:
     connector: Connector = Connector.REEDS_SHEPP
     c_puct: float = 1.25
     # eq. (5): V = alpha0 * v - C_path / cost_scale (C_path >= 0 here, the paper's negative reward),
-    # clipped to [-1, 1]; cost_scale ~ the cost of a long parking manoeuvre keeps V inside.
+    # clipped to [-1, 1]. An unconnected node's C_path is only the cost so far, which makes every
+    # node near the root look better than any complete path: with cost_to_go_weight w > 0 it is
+    # C_path + w * h, h the node's obstacle-aware 2-D distance to the destination (Hybrid A*'s grid
+    # heuristic at route_resolution_m, the features' route grid), so V estimates the whole path's
+    # cost as A*'s f = g + h does. cost_scale ~ the cost of the longest car-park manoeuvres (70-160)
+    # keeps V off its clip there. Both chosen on lot extreme val (docs/results.md); the paper's
+    # form is w = 0 (conf/planner/mcts_paper.yaml).
     value_weight: float = 1.0
-    cost_scale: float = 60.0
+    cost_scale: float = 150.0
+    cost_to_go_weight: float = 1.0
+    route_resolution_m: float = 1.0
     fpu: FirstPlayUrgency = FirstPlayUrgency.PARENT
     time_limit_s: float = 10.0
     max_expansions: int = 50_000
@@ -74,11 +82,15 @@ class MCTSConfig:
             "cost_scale",
             "time_limit_s",
             "max_connect_length_m",
+            "route_resolution_m",
         ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"mcts.{name} must be > 0, got {value!r}")
         check("value_weight", math.isfinite(self.value_weight) and self.value_weight >= 0)
+        check(
+            "cost_to_go_weight", math.isfinite(self.cost_to_go_weight) and self.cost_to_go_weight >= 0
+        )
         for name in ("max_expansions", "num_paths", "max_connect_words"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):

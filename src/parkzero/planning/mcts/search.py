@@ -3,7 +3,8 @@
 Each iteration: 1) selection by eq. (4) PUCT down to an UNEXPLORED node; 2) expansion: every action
 advanced by the bicycle model at once, children trimmed on collision / bounds / repeated cell;
 2.1) connection: the cheapest collision-free Reeds-Shepp (or Dubins) shot to the destination; 3) simulation:
-V = alpha0 * v - C_path / scale, eq. (5), with v from the evaluator; 4) backpropagation, Alg. 1.
+V = alpha0 * v - (C_path + w h) / scale, eq. (5) with the cost-to-go estimate w h (MCTSConfig), v from
+the evaluator; 4) backpropagation, Alg. 1.
 With `connect_children` > 0 the connection of the leaf's most probable children is tested too, once
 the evaluation gives their priors. That touches no statistic (a child is backed up only once it is
 selected), so the search makes the same selections and needs no more iterations for any path; the
@@ -30,6 +31,7 @@ from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction, PlanResult
 from parkzero.planning.connection import GoalConnector, cost_weights
 from parkzero.planning.costs import STEER_CHANGE_EPS_RAD
+from parkzero.planning.heuristics import route_grid
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
 from parkzero.planning.mcts.evaluators import Evaluation, Evaluator, NodeBatch
 from parkzero.planning.mcts.tree import ROOT, UNEXPLORED, Tree
@@ -144,6 +146,10 @@ class Search:
         cfg, self.vehicle = self.config, self.scenario.vehicle
         parts = SearchParts.of(self.scenario, self.world, cfg)
         self.num_actions, self.target = parts.num_actions, parts.target
+        route = None
+        if cfg.cost_to_go_weight > 0:
+            grid = route_grid(self.scenario, parts.target, cfg.route_resolution_m)
+            route = (grid.distance_yx_m, grid.origin_x_m, grid.origin_y_m, grid.resolution_m)
         self.core = _core.MctsSearch(
             expander=parts.expander(cfg, self.world),
             connector=parts.connector.core,
@@ -165,6 +171,8 @@ class Search:
             wheelbase_m=self.vehicle.wheelbase_m,
             weights=cost_weights(cfg.cost),
             steer_change_eps_rad=STEER_CHANGE_EPS_RAD,
+            cost_to_go_weight=cfg.cost_to_go_weight,
+            route=route,
         )
         # One wrapper of the core's tree for the search's life: batch_of tells trees apart by it.
         self.tree: Tree = self.core.tree
