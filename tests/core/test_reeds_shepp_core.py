@@ -5,7 +5,10 @@ order, with no floating-point contraction, so every word, length and sampled pos
 float the reference computed; that is what keeps the planners' decisions unchanged
 (scripts/fingerprint_search.py checks those end to end). The one deliberate exception is
 `shortest_length`, which is the heuristic's batched arithmetic for one pair (1e-9 from the
-reference's scalar sum).
+reference's scalar sum). The batched reference (`shortest_lengths`) runs numpy's array sin, cos
+and arctan2, which numpy dispatches by CPU: on an AVX-512 machine they are numpy's own SIMD
+routines, a few ulp from libm, so that comparison allows 1e-13 relative (the core's lengths are
+libm's on every machine).
 """
 
 from __future__ import annotations
@@ -57,16 +60,16 @@ def test_words_equal_the_reference(rng, radius_m):
 
 def test_shortest_lengths_equal_the_reference(rng):
     starts, goals = planner_pairs(rng, 20_000)
-    batched = rs.shortest_lengths(starts, goals, RADIUS_M)
-    np.testing.assert_array_equal(batched, ref.shortest_lengths(starts, goals, RADIUS_M))
+    def same(got: np.ndarray, want: np.ndarray) -> None:
+        # numpy's array trigonometry is CPU-dispatched (module docstring): ulps, not bits
+        assert np.array_equal(np.isinf(got), np.isinf(want))
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+
+    same(rs.shortest_lengths(starts, goals, RADIUS_M), ref.shortest_lengths(starts, goals, RADIUS_M))
     # Either side broadcast from one pose, in both driving orders (the heuristic's two calls).
     goal = goals[7]
-    np.testing.assert_array_equal(
-        rs.shortest_lengths(starts, goal, RADIUS_M), ref.shortest_lengths(starts, goal, RADIUS_M)
-    )
-    np.testing.assert_array_equal(
-        rs.shortest_lengths(goal, starts, RADIUS_M), ref.shortest_lengths(goal, starts, RADIUS_M)
-    )
+    same(rs.shortest_lengths(starts, goal, RADIUS_M), ref.shortest_lengths(starts, goal, RADIUS_M))
+    same(rs.shortest_lengths(goal, starts, RADIUS_M), ref.shortest_lengths(goal, starts, RADIUS_M))
     pairs = list(zip(starts[:2_000], goals[:2_000], strict=True))
     np.testing.assert_allclose(
         [rs.shortest_length(s, g, RADIUS_M) for s, g in pairs],
