@@ -60,12 +60,15 @@ def test_words_equal_the_reference(rng, radius_m):
 
 def test_shortest_lengths_equal_the_reference(rng):
     starts, goals = planner_pairs(rng, 20_000)
+
     def same(got: np.ndarray, want: np.ndarray) -> None:
         # numpy's array trigonometry is CPU-dispatched (module docstring): ulps, not bits
         assert np.array_equal(np.isinf(got), np.isinf(want))
         np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
 
-    same(rs.shortest_lengths(starts, goals, RADIUS_M), ref.shortest_lengths(starts, goals, RADIUS_M))
+    same(
+        rs.shortest_lengths(starts, goals, RADIUS_M), ref.shortest_lengths(starts, goals, RADIUS_M)
+    )
     # Either side broadcast from one pose, in both driving orders (the heuristic's two calls).
     goal = goals[7]
     same(rs.shortest_lengths(starts, goal, RADIUS_M), ref.shortest_lengths(starts, goal, RADIUS_M))

@@ -134,7 +134,9 @@ def test_an_unconnected_node_is_valued_by_its_cost_so_far_plus_the_weighted_rout
     # From the spot out, the root is the goal: no cost so far, h its route distance to the start.
     scenario = generate("perpendicular", "complex", "val", 3, layout="lot")
     cfg = MCTSConfig(max_expansions=1, time_limit_s=1e6, cost_to_go_weight=weight)
-    h = float(route_grid(scenario, scenario.start.as_array(), 1.0).lookup(scenario.goal.as_array()[:2]))
+    h = float(
+        route_grid(scenario, scenario.start.as_array(), 1.0).lookup(scenario.goal.as_array()[:2])
+    )
     assert h > 10.0  # a car-park approach: the term matters
     value = _root_value_after_one_iteration(scenario, cfg)
     assert value == pytest.approx(0.5 - weight * h / cfg.cost_scale, abs=1e-12)

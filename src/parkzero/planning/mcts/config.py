@@ -89,7 +89,8 @@ class MCTSConfig:
                 raise ValueError(f"mcts.{name} must be > 0, got {value!r}")
         check("value_weight", math.isfinite(self.value_weight) and self.value_weight >= 0)
         check(
-            "cost_to_go_weight", math.isfinite(self.cost_to_go_weight) and self.cost_to_go_weight >= 0
+            "cost_to_go_weight",
+            math.isfinite(self.cost_to_go_weight) and self.cost_to_go_weight >= 0,
         )
         for name in ("max_expansions", "num_paths", "max_connect_words"):
             value = getattr(self, name)
