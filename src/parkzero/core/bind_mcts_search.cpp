@@ -53,7 +53,7 @@ py::array_t<double> rows(const std::vector<double>& data, py::ssize_t width) {
 
 // route: (distance_yx_m float64 [ny, nx], origin_x_m, origin_y_m, resolution_m), the features'
 // route-grid tuple; distances >= 0 or inf.
-mcts::RouteDistances route_of(const py::tuple& route) {
+parkzero::core::grid::DistanceGrid route_of(const py::tuple& route) {
     if (route.size() != 4) {
         throw py::value_error(
             "route must be (distance_yx_m, origin_x_m, origin_y_m, resolution_m), got " +
@@ -64,11 +64,11 @@ mcts::RouteDistances route_of(const py::tuple& route) {
         PyErr_Clear();
         throw py::value_error("route's distance_yx_m must be a non-empty float array [ny, nx]");
     }
-    mcts::RouteDistances r;
-    r.ny = static_cast<std::size_t>(d.shape(0));
-    r.nx = static_cast<std::size_t>(d.shape(1));
-    r.distance_yx_m.assign(d.data(), d.data() + d.size());
-    for (double v : r.distance_yx_m) {
+    parkzero::core::grid::DistanceGrid r;
+    r.ny = d.shape(0);
+    r.nx = d.shape(1);
+    r.distance_m.assign(d.data(), d.data() + d.size());
+    for (double v : r.distance_m) {
         if (!(v >= 0)) throw py::value_error("route's distances must be >= 0 or inf");
     }
     r.origin_x_m = route[1].cast<double>();
@@ -78,6 +78,7 @@ mcts::RouteDistances route_of(const py::tuple& route) {
         !(std::isfinite(r.resolution_m) && r.resolution_m > 0)) {
         throw py::value_error("route's origin must be finite and its resolution_m > 0");
     }
+    r.offset_m = r.resolution_m * std::sqrt(2.0);  // GridHeuristic.lookup's one diagonal
     return r;
 }
 

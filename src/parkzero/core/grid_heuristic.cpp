@@ -195,4 +195,14 @@ void distances(const std::uint8_t* blocked, std::size_t ny, std::size_t nx, std:
     }
 }
 
+double DistanceGrid::lookup(double x, double y) const {
+    const double inv = 1.0 / resolution_m;
+    const double fx = std::clamp(std::nearbyint((x - origin_x_m) * inv), 0.0,
+                                 static_cast<double>(nx - 1));
+    const double fy = std::clamp(std::nearbyint((y - origin_y_m) * inv), 0.0,
+                                 static_cast<double>(ny - 1));
+    const double d = distance_m[static_cast<std::size_t>(fy) * nx + static_cast<std::size_t>(fx)];
+    return std::max(d - offset_m, 0.0);
+}
+
 }  // namespace parkzero::core::grid

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace parkzero::core::grid {
 
@@ -36,5 +37,17 @@ void blocked_mask(const double* xs, std::size_t nx, const double* ys, std::size_
 // distance + edge, whatever order ties settle in).
 void distances(const std::uint8_t* blocked, std::size_t ny, std::size_t nx, std::size_t target,
                double resolution_m, double* distances);
+
+// A grid of distances (m) to one target, as `distances` fills it (GridHeuristic's fields), read
+// by Hybrid A*'s heuristic and MCTS's cost-to-go.
+struct DistanceGrid {
+    double origin_x_m = 0.0, origin_y_m = 0.0, resolution_m = 0.2;
+    double offset_m = 0.0;  // taken off every lookup: one node diagonal (GridHeuristic.lookup)
+    std::int64_t nx = 0, ny = 0;
+    std::vector<double> distance_m;  // [ny, nx]
+    // GridHeuristic.lookup: the nearest node's distance (a point off the grid clamps to its
+    // border) less offset_m, at least 0; infinity where the target cannot be reached.
+    double lookup(double x, double y) const;
+};
 
 }  // namespace parkzero::core::grid

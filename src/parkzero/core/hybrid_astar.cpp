@@ -121,16 +121,6 @@ std::int64_t cell_key(const Cells& cells, const double* pose, double gear, bool 
     return with_gear(keys_of(pose[0], pose[1], pose[2], cells.xy_m, cells.num_yaw_bins));
 }
 
-double Grid::lookup(double x, double y) const {
-    const double inv = 1.0 / resolution_m;
-    const double fx = std::clamp(std::nearbyint((x - origin_x_m) * inv), 0.0,
-                                 static_cast<double>(nx - 1));
-    const double fy = std::clamp(std::nearbyint((y - origin_y_m) * inv), 0.0,
-                                 static_cast<double>(ny - 1));
-    const double d = distance_m[static_cast<std::size_t>(fy) * nx + static_cast<std::size_t>(fx)];
-    return std::max(d - offset_m, 0.0);
-}
-
 Result search(const collision::World& world, const Settings& s, const Pose& root, double g0,
               double h0, std::int64_t root_key, const Pose& target) {
     using Clock = std::chrono::steady_clock;

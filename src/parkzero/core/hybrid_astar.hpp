@@ -16,6 +16,7 @@
 #include "analytic_expansion.hpp"
 #include "collision.hpp"
 #include "expansion.hpp"
+#include "grid_heuristic.hpp"
 
 namespace parkzero::core::hybrid_astar {
 
@@ -31,12 +32,7 @@ struct Cells {
 std::int64_t cell_key(const Cells& cells, const double* pose, double gear, bool tight);
 
 // The 2-D grid heuristic (heuristics.GridHeuristic): distances [ny, nx] to the target's node.
-struct Grid {
-    double origin_x_m = 0.0, origin_y_m = 0.0, resolution_m = 0.2, offset_m = 0.0;
-    std::int64_t nx = 0, ny = 0;
-    std::vector<double> distance_m;
-    double lookup(double x, double y) const;  // GridHeuristic.lookup
-};
+using Grid = grid::DistanceGrid;
 
 struct Settings {
     std::size_t a = 0, k = 0;          // actions, samples of a whole step

@@ -52,17 +52,6 @@ std::vector<double> reverse_path(const std::vector<double>& path) {
 
 }  // namespace
 
-double RouteDistances::lookup(double x_m, double y_m) const {
-    // heuristics._node_index's arithmetic: rint of the offset times the reciprocal, clamped.
-    const double inv = 1.0 / resolution_m;
-    const double fx = std::clamp(std::nearbyint((x_m - origin_x_m) * inv), 0.0,
-                                 static_cast<double>(nx - 1));
-    const double fy = std::clamp(std::nearbyint((y_m - origin_y_m) * inv), 0.0,
-                                 static_cast<double>(ny - 1));
-    const double d = distance_yx_m[static_cast<std::size_t>(fy) * nx + static_cast<std::size_t>(fx)];
-    return std::max(d - resolution_m * std::sqrt(2.0), 0.0);
-}
-
 Search::Search(SearchSettings settings, Expander expander, analytic::Connector connector,
                const double* root_pose, const double* target)
     : tree(static_cast<int>(expander.settings().distance_m.size())),

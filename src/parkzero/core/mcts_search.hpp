@@ -20,26 +20,13 @@
 
 #include "analytic_expansion.hpp"
 #include "collision.hpp"
+#include "grid_heuristic.hpp"
 #include "mcts_expansion.hpp"
 #include "mcts_selection.hpp"
 #include "mcts_tree.hpp"
 #include "path_cost.hpp"
 
 namespace parkzero::core::mcts {
-
-// The obstacle-aware 2-D distance (m) from every node of a grid to the search's target
-// (planning.heuristics.GridHeuristic, inf where unreachable), copied in: the cost-to-go estimate
-// of eq. (5)'s value. Empty: none.
-struct RouteDistances {
-    std::vector<double> distance_yx_m;
-    std::size_t ny = 0, nx = 0;
-    double origin_x_m = 0, origin_y_m = 0, resolution_m = 1;
-
-    bool empty() const { return distance_yx_m.empty(); }
-    // GridHeuristic.lookup: the nearest node's distance (a point off the grid clamps to its
-    // border) less one node diagonal, at least 0; inf where the target cannot be reached.
-    double lookup(double x_m, double y_m) const;
-};
 
 // MCTSConfig's loop settings.
 struct SearchSettings {
@@ -56,7 +43,8 @@ struct SearchSettings {
     // An unconnected node's value counts C_path so far plus this times its route distance to
     // the target (route, which it needs when > 0): V = alpha0 v - (C_path + w h) / cost_scale.
     double cost_to_go_weight = 0.0;
-    RouteDistances route;
+    // The obstacle-aware 2-D distances to the target (the features' route grid), copied in.
+    grid::DistanceGrid route;
     bool forward = true;  // Direction.FORWARD (else FROM_GOAL: the tree grows from the goal)
     double wheelbase_m = 2.8;
     analytic::Weights weights;  // of C_path
