@@ -256,8 +256,7 @@ class FeatureRenderer:
         # Built for the target rounded to the key's 0.1 mm, so every target under one key gets
         # the same grid; the process's shared grid, which the MCTS search's cost-to-go reads too.
         grid = route_grid(scenario, target_xy, self.config.route_resolution_m)
-        core_grid = (grid.distance_yx_m, grid.origin_x_m, grid.origin_y_m, grid.resolution_m)
-        entry = (scenario, grid, core_grid)
+        entry = (scenario, grid, grid.core_grid)
         self._routes[key] = entry
         while len(self._routes) > self.config.route_cache_size:
             self._routes.popitem(last=False)

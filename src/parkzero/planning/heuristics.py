@@ -67,6 +67,12 @@ class GridHeuristic:
         ny, nx = self.distance_yx_m.shape
         return ny, nx
 
+    @property
+    def core_grid(self) -> tuple[np.ndarray, float, float, float]:
+        """(distance_yx_m, origin_x_m, origin_y_m, resolution_m): how the compiled core takes the
+        grid (the features' route planes, MCTS's cost-to-go)."""
+        return (self.distance_yx_m, self.origin_x_m, self.origin_y_m, self.resolution_m)
+
     def node_index(self, points_xy: np.ndarray) -> np.ndarray:
         """Flat index [...] of the nearest node (points off the grid clamp to the border)."""
         return _node_index(

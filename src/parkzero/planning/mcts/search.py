@@ -148,8 +148,7 @@ class Search:
         self.num_actions, self.target = parts.num_actions, parts.target
         route = None
         if cfg.cost_to_go_weight > 0:
-            grid = route_grid(self.scenario, parts.target, cfg.route_resolution_m)
-            route = (grid.distance_yx_m, grid.origin_x_m, grid.origin_y_m, grid.resolution_m)
+            route = route_grid(self.scenario, parts.target, cfg.route_resolution_m).core_grid
         self.core = _core.MctsSearch(
             expander=parts.expander(cfg, self.world),
             connector=parts.connector.core,
