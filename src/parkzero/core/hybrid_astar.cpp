@@ -6,7 +6,6 @@
 #include <limits>
 #include <queue>
 
-#include "angles.hpp"
 #include "reeds_shepp.hpp"
 
 namespace parkzero::core::hybrid_astar {
@@ -14,72 +13,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::int64_t kGoalEntry = -1;  // an open-list entry that is a complete path
-
-std::int64_t keys_of(double x, double y, double yaw, double xy_m, std::int64_t nyaw) {
-    // 21 bits a coordinate: +-1e6 cells, +-25 km on the finest grid.
-    const auto ix = static_cast<std::int64_t>(std::floor(x / xy_m)) + (std::int64_t{1} << 20);
-    const auto iy = static_cast<std::int64_t>(std::floor(y / xy_m)) + (std::int64_t{1} << 20);
-    const double turns = py_mod(yaw, kTwoPi) / kTwoPi * static_cast<double>(nyaw);
-    const std::int64_t iyaw = static_cast<std::int64_t>(std::floor(turns)) % nyaw;
-    return static_cast<std::int64_t>((static_cast<std::uint64_t>(ix) << 42) |
-                                     (static_cast<std::uint64_t>(iy) << 21)) |
-           iyaw;
-}
-
-// The state holding each closed-set cell: cell key -> tree node, open addressing with linear
-// probing (a search looks a key up twice per child; only lookups, never iteration order, reach
-// its decisions). A slot holds its key and node side by side: a probe reads one cache line.
-class CellMap {
-public:
-    CellMap() : slots_(kInitial) {}
-
-    // The node holding key, or kEmpty.
-    std::int64_t find(std::int64_t key) const {
-        for (std::size_t i = slot(key);; i = (i + 1) & (slots_.size() - 1)) {
-            const Slot& e = slots_[i];
-            if (e.node == kEmpty || e.key == key) return e.node;
-        }
-    }
-
-    void set(std::int64_t key, std::int64_t node) {
-        if (2 * (size_ + 1) > slots_.size()) grow();
-        std::size_t i = slot(key);
-        while (slots_[i].node != kEmpty && slots_[i].key != key) {
-            i = (i + 1) & (slots_.size() - 1);
-        }
-        if (slots_[i].node == kEmpty) ++size_;
-        slots_[i] = {key, node};
-    }
-
-    static constexpr std::int64_t kEmpty = -1;  // tree nodes are >= 0
-
-private:
-    static constexpr std::size_t kInitial = 1024;  // a power of two, as every size after
-
-    struct Slot {
-        std::int64_t key = 0, node = kEmpty;
-    };
-
-    std::size_t slot(std::int64_t key) const {
-        // splitmix64's finaliser: the packed keys' low bits alone cluster
-        auto z = static_cast<std::uint64_t>(key);
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-        return static_cast<std::size_t>(z ^ (z >> 31)) & (slots_.size() - 1);
-    }
-
-    void grow() {
-        std::vector<Slot> old(2 * slots_.size());
-        old.swap(slots_);
-        size_ = 0;
-        for (const Slot& e : old) {
-            if (e.node != kEmpty) set(e.key, e.node);
-        }
-    }
-
-    std::vector<Slot> slots_;
-    std::size_t size_ = 0;
-};
 
 struct Entry {
     double f;
@@ -109,18 +42,6 @@ struct Tree {
 
 }  // namespace
 
-std::int64_t cell_key(const Cells& cells, const double* pose, double gear, bool tight) {
-    auto with_gear = [&](std::int64_t key) {
-        return cells.key_by_gear ? key * 2 + (gear > 0 ? 1 : 0) : key;
-    };
-    if (tight && cells.tight_factor != 1) {
-        const double f = static_cast<double>(cells.tight_factor);
-        return -1 - with_gear(keys_of(pose[0], pose[1], pose[2], cells.xy_m / f,
-                                      cells.num_yaw_bins * cells.tight_factor));
-    }
-    return with_gear(keys_of(pose[0], pose[1], pose[2], cells.xy_m, cells.num_yaw_bins));
-}
-
 Result search(const collision::World& world, const Settings& s, const Pose& root, double g0,
               double h0, std::int64_t root_key, const Pose& target) {
     using Clock = std::chrono::steady_clock;
@@ -139,7 +60,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
     const double root_pose[3] = {root.x, root.y, root.yaw};
     tree.add(root_pose, g0, h0, -1, analytic::kRootAction, root_key, 0.0);
     tree.h_done[0] = 1;
-    CellMap cell;
+    cells::CellMap cell;
     cell.set(root_key, 0);
     std::priority_queue<Entry> heap;
     heap.push({h0 * s.h_scale, 0, 0});
@@ -259,11 +180,11 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
         for (std::size_t j = 0; j < m; ++j) {
             const double* end = motions.end(j);
             h_child[j] = s.grid.lookup(end[0], end[1]);
-            keys[j] = cell_key(s.cells, end, s.search_gear[motions.actions[j]],
+            keys[j] = cells::cell_key(s.cells, end, s.search_gear[motions.actions[j]],
                                motions.driven[j] < static_cast<double>(k));
             const std::int64_t holder = cell.find(keys[j]);
             wanted[j] = std::isfinite(h_child[j]) &&
-                        !(holder != CellMap::kEmpty && tree.closed[holder]);
+                        !(holder != cells::CellMap::kEmpty && tree.closed[holder]);
         }
         lap(kOpenList);
         g_child.resize(m);
@@ -288,7 +209,7 @@ Result search(const collision::World& world, const Settings& s, const Pose& root
                 continue;
             }
             const std::int64_t holder = cell.find(keys[j]);
-            if (holder != CellMap::kEmpty &&
+            if (holder != cells::CellMap::kEmpty &&
                 (tree.closed[holder] || tree.g[holder] <= g_child[j])) {
                 continue;
             }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "analytic_expansion.hpp"
+#include "cells.hpp"
 #include "collision.hpp"
 #include "expansion.hpp"
 #include "grid_heuristic.hpp"
@@ -21,16 +22,6 @@
 namespace parkzero::core::hybrid_astar {
 
 // The closed-set cells (common.Discretisation).
-struct Cells {
-    double xy_m = 0.1;
-    std::int64_t num_yaw_bins = 628;
-    std::int64_t tight_factor = 4;
-    bool key_by_gear = true;
-};
-
-// Discretisation.cell_keys for one pose: gear > 0 when key_by_gear, tight for a cut motion's end.
-std::int64_t cell_key(const Cells& cells, const double* pose, double gear, bool tight);
-
 // The 2-D grid heuristic (heuristics.GridHeuristic): distances [ny, nx] to the target's node.
 using Grid = grid::DistanceGrid;
 
@@ -46,7 +37,7 @@ struct Settings {
     expansion::CutRule cut;
     expansion::Safety safety;
     double slack_m = 1e-9;
-    Cells cells;
+    cells::Discretisation cells;
     Grid grid;
     analytic::Connector connector;
     bool forward = false;

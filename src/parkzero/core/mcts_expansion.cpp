@@ -27,7 +27,7 @@ Expander::Expander(ExpansionSettings settings, const double* root_pose)
             arcs_[i * k_ + j] = expansion::arc(s_.curvature_per_m[i], s_.distance_m[i] * fraction);
         }
     }
-    held_.insert(hybrid_astar::cell_key(s_.cells, root_pose, 0.0, false));
+    held_.set(cells::cell_key(s_.cells, root_pose, 0.0, false), kRoot);
 }
 
 bool Expander::expand(Tree& tree, const collision::World& world, std::int32_t leaf,
@@ -43,7 +43,9 @@ bool Expander::expand(Tree& tree, const collision::World& world, std::int32_t le
     living.clear();
     for (std::size_t m = 0; m < motions_.size(); ++m) {
         const bool tight = motions_.driven[m] < kd;
-        if (held_.insert(hybrid_astar::cell_key(s_.cells, motions_.end(m), 0.0, tight)).second) {
+        // the node it becomes: the tree's next id after the living motions before it
+        const auto node = static_cast<std::int64_t>(tree.size + living.size());
+        if (held_.claim(cells::cell_key(s_.cells, motions_.end(m), 0.0, tight), node)) {
             living.push_back(m);
         }
     }

@@ -7,12 +7,11 @@
 #pragma once
 
 #include <cstdint>
-#include <unordered_set>
 #include <vector>
 
+#include "cells.hpp"
 #include "collision.hpp"
 #include "expansion.hpp"
-#include "hybrid_astar.hpp"
 #include "mcts_tree.hpp"
 
 namespace parkzero::core::mcts {
@@ -27,7 +26,7 @@ struct ExpansionSettings {
     double drive_sign = 1.0;
     double spacing_m = 0.1;  // vehicle.arc_samples' spacing
     expansion::CutRule cut;
-    hybrid_astar::Cells cells;  // key_by_gear false: MCTS keys a cell by pose alone
+    cells::Discretisation cells;  // key_by_gear false: MCTS keys a cell by pose alone
     // costs.CostWeights
     double forward_per_m = 1.0, reverse_per_m = 1.5, gear_change = 4.0,
            steer_change_per_rad = 1.0;
@@ -53,7 +52,7 @@ private:
     ExpansionSettings s_;
     std::size_t k_ = 1;                    // samples of a whole step
     std::vector<expansion::Arc> arcs_;     // [A, K]: each action's arc to its j-th sample
-    std::unordered_set<std::int64_t> held_;  // cells the tree holds
+    cells::CellMap held_;  // the cells the tree holds, each by the node that reached it first
     // Scratch, reused from leaf to leaf.
     std::vector<double> samples_, clearance_;
     expansion::Motions motions_;
