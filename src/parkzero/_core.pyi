@@ -307,6 +307,8 @@ class MctsSearch:
         steer_change_eps_rad: float,
         cost_to_go_weight: float = 0.0,
         route: tuple[np.ndarray, float, float, float] | None = None,
+        shortcut_tries: int = 0,
+        shortcut_anchor_every: int = 20,
     ) -> None: ...
     def collect(
         self, world: CollisionCore
@@ -321,6 +323,18 @@ class MctsSearch:
 
 # C_path of a path [K, 4] (core/path_cost.hpp): (efficiency, comfort, safety, length_m,
 # reverse_length_m, gear_changes, steer_change_rad), as planning.paths.cost_of reports it.
+def shortcut_path(
+    world: CollisionCore,
+    connector: GoalConnectorCore,
+    path: Any,
+    cost: float,
+    max_tries: int,
+    anchor_every: int,
+    wheelbase_m: float,
+    weights: tuple[float, float, float, float, float, float],
+    steer_change_eps_rad: float,
+    slack_m: float,
+) -> tuple[np.ndarray, float, int, tuple[int, int, int, int, int]]: ...
 def path_cost(
     world: CollisionCore,
     path: Any,

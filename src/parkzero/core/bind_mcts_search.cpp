@@ -1,7 +1,8 @@
 // parkzero._core's MCTS search loop (mcts_search.hpp) as class MctsSearch, which
 // parkzero.planning.mcts.search.Search drives with one batched evaluation per round, and the
-// path cost (path_cost.hpp) as path_cost, which planning.paths.cost_of reports. Leaves, priors
-// and values are checked here, with errors naming the argument.
+// path cost (path_cost.hpp) as path_cost, which planning.paths.cost_of reports, and the
+// shortcut of a found path (path_shortcut.hpp) as shortcut_path. Leaves, priors and values are
+// checked here, with errors naming the argument.
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -18,12 +19,14 @@
 #include "bind_common.hpp"
 #include "mcts_search.hpp"
 #include "path_cost.hpp"
+#include "path_shortcut.hpp"
 
 namespace py = pybind11;
 namespace mcts = parkzero::core::mcts;
 namespace costs = parkzero::core::costs;
 namespace collision = parkzero::core::collision;
 namespace analytic = parkzero::core::analytic;
+namespace shortcut = parkzero::core::shortcut;
 using parkzero::core::bind::counts_tuple;
 using parkzero::core::bind::shape_of;
 
@@ -82,6 +85,15 @@ parkzero::core::grid::DistanceGrid route_of(const py::tuple& route) {
     return r;
 }
 
+shortcut::Settings shortcut_settings(std::int64_t tries, std::int64_t anchor_every) {
+    if (tries < 0) throw py::value_error("shortcut_tries must be >= 0, got " + std::to_string(tries));
+    if (anchor_every < 1) {
+        throw py::value_error("shortcut_anchor_every must be >= 1, got " +
+                              std::to_string(anchor_every));
+    }
+    return {static_cast<std::size_t>(tries), static_cast<std::size_t>(anchor_every)};
+}
+
 mcts::Search make_search(const mcts::Expander& expander, const analytic::Connector& connector,
                          std::array<double, 3> root_pose, std::array<double, 3> target,
                          bool planning, double c_puct, bool fpu_parent, double virtual_loss_value,
@@ -90,7 +102,8 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
                          double time_limit_s, double value_weight, double cost_scale,
                          bool forward, double wheelbase_m, std::array<double, 6> weights,
                          double steer_change_eps_rad, double cost_to_go_weight,
-                         const std::optional<py::tuple>& route) {
+                         const std::optional<py::tuple>& route, std::int64_t shortcut_tries,
+                         std::int64_t shortcut_anchor_every) {
     if (!(std::isfinite(c_puct) && c_puct > 0)) {
         throw py::value_error("c_puct must be > 0, got " + std::to_string(c_puct));
     }
@@ -111,6 +124,7 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
     if (cost_to_go_weight > 0 && !route) {
         throw py::value_error("cost_to_go_weight > 0 needs the route distances (route=None)");
     }
+    shortcut::Settings cut = shortcut_settings(shortcut_tries, shortcut_anchor_every);
     if (connector.forward != forward) {
         throw py::value_error("the connector's direction must be the search's (forward=" +
                               std::string(forward ? "True" : "False") + ")");
@@ -135,6 +149,7 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
     s.wheelbase_m = wheelbase_m;
     s.weights = path_weights(weights);
     s.steer_change_eps_rad = steer_change_eps_rad;
+    s.shortcut = cut;
     root_pose = finite3(root_pose, "root_pose");
     target = finite3(target, "target");
     return mcts::Search(std::move(s), expander, connector, root_pose.data(), target.data());
@@ -209,6 +224,35 @@ py::list candidates(const mcts::Search& search, std::size_t start) {
     return out;
 }
 
+// (path [K', 4], cost, words looked for, counts) of path_shortcut's improve on a copy of path.
+py::tuple shortcut_path(const collision::World& world, const analytic::Connector& connector,
+                        py::handle path, double cost, std::int64_t max_tries,
+                        std::int64_t anchor_every, double wheelbase_m,
+                        std::array<double, 6> weights, double steer_change_eps_rad,
+                        double slack_m) {
+    const Doubles p = Doubles::ensure(path);
+    if (!p || p.ndim() != 2 || p.shape(1) != 4) {
+        PyErr_Clear();
+        throw py::value_error("path must be [K, 4] (x, y, yaw, gear)" +
+                              (p ? ", got shape " + shape_of(p) : std::string()));
+    }
+    for (py::ssize_t i = 0; i < p.size(); ++i) {
+        if (!std::isfinite(p.data()[i])) throw py::value_error("path must be finite");
+    }
+    if (!connector.forward) {
+        throw py::value_error("the connector must search forwards (a path runs in driving order)");
+    }
+    if (!std::isfinite(cost)) throw py::value_error("cost must be finite");
+    const shortcut::Settings settings = shortcut_settings(max_tries, anchor_every);
+    std::vector<double> out(p.data(), p.data() + p.size());
+    collision::Counts counts;
+    const std::size_t tries =
+        shortcut::improve(world, connector, settings,
+                          {wheelbase_m, path_weights(weights), steer_change_eps_rad, slack_m}, out,
+                          cost, counts);
+    return py::make_tuple(rows(out, 4), cost, tries, counts_tuple(counts));
+}
+
 py::tuple path_cost(const collision::World& world, py::handle path, double wheelbase_m,
                     std::array<double, 6> weights, double steer_change_eps_rad, double slack_m) {
     const Doubles p = Doubles::ensure(path);
@@ -229,6 +273,10 @@ py::tuple path_cost(const collision::World& world, py::handle path, double wheel
 void bind_mcts_search(py::module_& m) {
     m.def("path_cost", &path_cost, py::arg("world"), py::arg("path"), py::arg("wheelbase_m"),
           py::arg("weights"), py::arg("steer_change_eps_rad"), py::arg("slack_m"));
+    m.def("shortcut_path", &shortcut_path, py::arg("world"), py::arg("connector"),
+          py::arg("path"), py::arg("cost"), py::arg("max_tries"), py::arg("anchor_every"),
+          py::arg("wheelbase_m"), py::arg("weights"), py::arg("steer_change_eps_rad"),
+          py::arg("slack_m"));
     py::class_<mcts::Search>(m, "MctsSearch")
         .def(py::init(&make_search), py::arg("expander"), py::arg("connector"),
              py::arg("root_pose"), py::arg("target"), py::arg("planning"), py::arg("c_puct"),
@@ -237,7 +285,8 @@ void bind_mcts_search(py::module_& m) {
              py::arg("max_expansions"), py::arg("time_limit_s"), py::arg("value_weight"),
              py::arg("cost_scale"), py::arg("forward"), py::arg("wheelbase_m"),
              py::arg("weights"), py::arg("steer_change_eps_rad"),
-             py::arg("cost_to_go_weight") = 0.0, py::arg("route") = py::none())
+             py::arg("cost_to_go_weight") = 0.0, py::arg("route") = py::none(),
+             py::arg("shortcut_tries") = 0, py::arg("shortcut_anchor_every") = 20)
         // The search's own tree: the wrapper keeps the search alive while it is held.
         .def_property_readonly(
             "tree", [](mcts::Search& s) { return &s.tree; },

@@ -58,11 +58,13 @@ Search::Search(SearchSettings settings, Expander expander, analytic::Connector c
       s_(std::move(settings)),
       expander_(std::move(expander)),
       connector_(std::move(connector)),
+      shortcut_connector_(connector_),
       target_{target[0], target[1], target[2]},
       t0_(std::chrono::steady_clock::now()) {
     const std::int8_t gear = 0;
     const double zero = 0.0;
     tree.add_nodes(1, root_pose, &gear, &zero, &zero, kNoParent, &kNoAction, &zero);
+    shortcut_connector_.forward = true;
 }
 
 double Search::elapsed_s() const {
@@ -122,7 +124,7 @@ std::vector<double> Search::tree_poses_to(std::int32_t node) const {
 }
 
 void Search::add_candidate(const collision::World& world, std::int32_t node,
-                           const analytic::Shot& shot) {
+                           const analytic::Shot& shot, collision::Counts& counts) {
     // The shot is in driving order; the tree's poses are in search order, from the root.
     std::vector<double> poses = tree_poses_to(node);
     const std::size_t k = shot.size();
@@ -132,13 +134,31 @@ void Search::add_candidate(const collision::World& world, std::int32_t node,
     }
     std::vector<double> path = gears_from_geometry(poses);
     if (!s_.forward) path = reverse_path(path);
-    const double cost =
-        costs::path_cost(world, path.data(), path.size() / 4, s_.wheelbase_m, s_.weights,
-                         s_.steer_change_eps_rad, expander_.settings().clearance_slack_m)
-            .total();
+    const double slack_m = expander_.settings().clearance_slack_m;
+    const double tree_cost = costs::path_cost(world, path.data(), path.size() / 4,
+                                              s_.wheelbase_m, s_.weights,
+                                              s_.steer_change_eps_rad, slack_m)
+                                 .total();
     tree.connected[node] = 1;
     connected_cost_.resize(tree.size, std::numeric_limits<double>::quiet_NaN());
-    connected_cost_[node] = cost;
+    connected_cost_[node] = tree_cost;
+    double cost = tree_cost;
+    const bool cheapest = tree_cost < best_tree_cost_;
+    if (cheapest) best_tree_cost_ = tree_cost;
+    // (A path that already meets the target cost needs no shortcut: the search stops with it.)
+    const bool meets = !std::isnan(s_.target_cost) && tree_cost <= s_.target_cost;
+    // The shortcut's words, all paths' together, stay within the iterations made so far (a word
+    // costs about what an iteration does): a search that found its path quickly spends little.
+    const std::int64_t allowance =
+        std::min<std::int64_t>(static_cast<std::int64_t>(s_.shortcut.max_tries),
+                               expansions - shortcut_words_);
+    if (s_.planning && allowance > 0 && cheapest && !meets) {
+        shortcut::Settings settings = s_.shortcut;
+        settings.max_tries = static_cast<std::size_t>(allowance);
+        shortcut_words_ += static_cast<std::int64_t>(shortcut::improve(
+            world, shortcut_connector_, settings,
+            {s_.wheelbase_m, s_.weights, s_.steer_change_eps_rad, slack_m}, path, cost, counts));
+    }
     candidates.push_back({node, cost, elapsed_s(), std::move(path)});
     if (best < 0 || cost < candidates[best].cost) {
         best = static_cast<std::int64_t>(candidates.size()) - 1;
@@ -156,7 +176,7 @@ void Search::test_connection(const collision::World& world, std::int32_t node,
     const int action = node == kRoot ? analytic::kRootAction : tree.action[node];
     if (analytic::connect(world, connector_, {p[0], p[1], p[2]}, action, target_,
                           std::numeric_limits<double>::infinity(), shot, counts)) {
-        add_candidate(world, node, shot);
+        add_candidate(world, node, shot, counts);
     }
 }
 

@@ -25,6 +25,7 @@
 #include "mcts_selection.hpp"
 #include "mcts_tree.hpp"
 #include "path_cost.hpp"
+#include "path_shortcut.hpp"
 
 namespace parkzero::core::mcts {
 
@@ -49,9 +50,15 @@ struct SearchSettings {
     double wheelbase_m = 2.8;
     analytic::Weights weights;  // of C_path
     double steer_change_eps_rad = 1e-3;
+    // Planning mode: a found path that is the tree's cheapest so far (by its own cost) and does
+    // not meet target_cost is shortcut (path_shortcut) before it counts, with up to max_tries
+    // words and all paths' words together at most the iterations made; the tree keeps its own
+    // cost (eq. (5)).
+    shortcut::Settings shortcut;
 };
 
-// A complete path found through a connected node, in driving order [K, 4].
+// A complete path found through a connected node, in driving order [K, 4] (in planning mode
+// shortcut, and its cost the shortcut path's).
 struct Candidate {
     std::int32_t node;
     double cost;
@@ -102,7 +109,7 @@ private:
     void test_likely_children(const collision::World& world, const std::int32_t* leaves,
                               std::size_t n, collision::Counts& counts);
     void add_candidate(const collision::World& world, std::int32_t node,
-                       const analytic::Shot& shot);
+                       const analytic::Shot& shot, collision::Counts& counts);
     double value(std::int32_t node, double v) const;
     const char* path_stop_reason() const;
     bool planning_done() const { return s_.planning && *path_stop_reason() != '\0'; }
@@ -110,11 +117,14 @@ private:
     SearchSettings s_;
     Expander expander_;
     analytic::Connector connector_;
+    analytic::Connector shortcut_connector_;  // connector_ searching forwards: path order
     Pose target_;
     // Per node id, grown with the tree: was its shot tested; the C_path of the path it closes
     // (read only for connected nodes).
     std::vector<std::uint8_t> tested_;
     std::vector<double> connected_cost_;
+    double best_tree_cost_ = std::numeric_limits<double>::infinity();  // the cheapest of those
+    std::int64_t shortcut_words_ = 0;  // words the shortcuts have looked for, all paths
     // test_likely_children's buffer, kept from call to call: a leaf's living actions.
     std::vector<int> living_;
     std::chrono::steady_clock::time_point t0_;

@@ -29,4 +29,19 @@ Breakdown path_cost(const collision::World& world, const double* path, std::size
                     double wheelbase_m, const analytic::Weights& w, double steer_change_eps_rad,
                     double slack_m);
 
+// One step of a path, pose a to pose b (path rows): its length and the front-wheel angle that
+// drives it (costs.path_steering), which both functions here charge the same way.
+struct Step {
+    double length_m = 0.0, steer_rad = 0.0;
+};
+Step step_of(const double* a, const double* b, double wheelbase_m);
+
+// What path_cost charges each of steps [first, last) of a path (step i runs from pose i to pose
+// i + 1), its junction with the step before it included, into out [last - first]: a sum of them
+// is what replacing those steps changes (summed as the caller likes, not numpy's pairwise
+// order: they rank replacements, and the path that results is costed by path_cost).
+void step_costs(const collision::World& world, const double* path, std::size_t first,
+                std::size_t last, double wheelbase_m, const analytic::Weights& w,
+                double steer_change_eps_rad, double slack_m, double* out);
+
 }  // namespace parkzero::core::costs

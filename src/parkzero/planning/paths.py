@@ -55,6 +55,39 @@ def cost_of(path: np.ndarray, world, vehicle: VehicleParams, weights: CostWeight
     return CostBreakdown(*terms)
 
 
+def shortcut(
+    path: np.ndarray,
+    cost: float,
+    world,
+    vehicle: VehicleParams,
+    weights: CostWeights,
+    connector,
+    max_tries: int,
+    anchor_every: int,
+) -> tuple[np.ndarray, float, int]:
+    """A found path [K, 4] with stretches replaced by cheaper collision-free words between their
+    ends (the core's path_shortcut, which MCTS's planning mode runs on its paths): the path,
+    its C_path (cost_of's total; `cost` is the input's) and the number of words looked for.
+    `connector` is a GoalConnector searching forwards; a stretch ends every anchor_every poses,
+    at a gear change or at the end. The path comes back unchanged unless its cost falls."""
+    if not connector.forward:
+        raise ValueError("shortcut needs a GoalConnector searching forwards (driving order)")
+    out, new_cost, tries, counts = _core.shortcut_path(
+        world.core,
+        connector.core,
+        np.asarray(path, dtype=float),
+        float(cost),
+        int(max_tries),
+        int(anchor_every),
+        vehicle.wheelbase_m,
+        cost_weights(weights),
+        STEER_CHANGE_EPS_RAD,
+        world.clearance_slack_m,
+    )
+    world.stats.add(counts)
+    return out, new_cost, tries
+
+
 @dataclass(frozen=True, slots=True)
 class PathCheck:
     ok: bool

@@ -17,15 +17,15 @@ from costs_reference import path_cost  # tests/costs_reference.py
 from parkzero import _core
 from parkzero.collision import CollisionWorld
 from parkzero.planning.common import Direction
-from parkzero.planning.connection import ROOT_ACTION
+from parkzero.planning.connection import ROOT_ACTION, GoalConnector
 from parkzero.planning.costs import motion_cost
 from parkzero.planning.heuristics import build_grid_heuristic
 from parkzero.planning.mcts.config import FirstPlayUrgency, MCTSConfig, SearchMode
 from parkzero.planning.mcts.evaluators import Evaluator
-from parkzero.planning.mcts.search import Candidate, SearchParts, _round
+from parkzero.planning.mcts.search import Candidate, SearchParts, _round, shortcut_anchor_every
 from parkzero.planning.mcts.tree import EXPLORED, NO_CHILD, ROOT, TRIMMED, TRIMMED_CHILD, UNEXPLORED
 from parkzero.planning.motions import expand, motion_poses
-from parkzero.planning.paths import gears_from_geometry, reverse_path
+from parkzero.planning.paths import gears_from_geometry, reverse_path, shortcut
 from parkzero.scenario import Scenario
 from parkzero.vehicle import arc_samples
 
@@ -203,12 +203,31 @@ class LoopSearch:
         self.best: Candidate | None = None  # kept up to date: done() asks every iteration
         self._connected_cost: dict[int, float] = {}  # node -> cost of the path it closes
         self._tested: set[int] = set()  # nodes whose connection has been tested
+        self._best_tree_cost = math.inf  # the cheapest found path's own cost (before shortcuts)
+        self._shortcut_words = 0  # words the shortcuts have looked for, all paths together
         self.improvements: list[tuple[float, float, int]] = []  # (time_s, cost, iterations)
         self.expansions = 0
         self.simulations = 0
         self.t0 = time.perf_counter()
         self.stop_reason = ""
         self._cost_scale = 1.0 / cfg.cost_scale
+        # Planning mode's shortcut of a found path: the core's piece (planning.paths.shortcut)
+        # with a copy of the shots' connector that searches forwards, as the core's search has.
+        self._shortcut = (
+            GoalConnector(
+                world=world,
+                vehicle=self.vehicle,
+                cost=cfg.cost,
+                direction=Direction.FORWARD,
+                connector=cfg.connector,
+                drive_gear=np.ones(self.num_actions),
+                steer_rad=np.zeros(self.num_actions),
+                max_words=cfg.max_connect_words,
+                max_length_m=cfg.max_connect_length_m,
+            )
+            if cfg.mode == SearchMode.PLANNING and cfg.shortcut_tries > 0
+            else None
+        )
         # The cost-to-go's grid: built here from scratch, not taken from the shared cache.
         self._route = (
             build_grid_heuristic(scenario, np.round(parts.target[:2], 4), cfg.route_resolution_m)
@@ -274,8 +293,26 @@ class LoopSearch:
             # The shot is in driving order; the candidate wants it in search order, from the node.
             candidate = self._candidate(node, shot.path[:, :3] if forward else shot.path[::-1, :3])
             tree.connected[node] = True
+            self._connected_cost[node] = candidate.cost  # eq. (5) values the tree's own path
+            cheapest = candidate.cost < self._best_tree_cost
+            self._best_tree_cost = min(self._best_tree_cost, candidate.cost)
+            target = self.config.target_cost
+            meets = target is not None and candidate.cost <= target
+            allowance = min(self.config.shortcut_tries, self.expansions - self._shortcut_words)
+            if self._shortcut is not None and cheapest and not meets and allowance > 0:
+                path, cost, words = shortcut(
+                    candidate.path,
+                    candidate.cost,
+                    self.world,
+                    self.vehicle,
+                    self.config.cost,
+                    self._shortcut,
+                    allowance,
+                    shortcut_anchor_every(self.config),
+                )
+                self._shortcut_words += words
+                candidate = Candidate(node, cost, self.elapsed_s(), path)
             self.candidates.append(candidate)
-            self._connected_cost[node] = candidate.cost
             if self.best is None or candidate.cost < self.best.cost:
                 self.best = candidate
                 self.improvements.append((candidate.time_s, candidate.cost, self.expansions))

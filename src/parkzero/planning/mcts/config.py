@@ -60,6 +60,17 @@ class MCTSConfig:
     # no more iterations (README, Results). 0 = test only the selected leaf, as the paper does
     # (conf/planner/mcts_paper.yaml).
     connect_children: int = 3
+    # Planning mode only: a found path that is the cheapest the tree has found (by its own cost)
+    # is shortcut (core/path_shortcut.hpp) before it counts: stretches of it, ending every
+    # shortcut_anchor_m of path, at its gear changes and at its end, replaced by the cheapest
+    # collision-free Reeds-Shepp word between their ends where that costs less, up to
+    # shortcut_tries words a path and, all paths together, no more words than the search has
+    # made iterations (a word costs about an iteration). A tree path of whole 2 m motions at seven wheel angles weaves;
+    # one word over the stretch does not. The tree keeps each path's own cost for eq. (5), so the
+    # search makes the same decisions and stops sooner (docs/results.md). 0: off (the paper; and
+    # self-play, whose targets are the tree's own paths, never shortcuts).
+    shortcut_tries: int = 100
+    shortcut_anchor_m: float = 2.0
     # Planning mode only: select up to this many leaves before one batched evaluator call, each
     # selection seeing the ones before it as losses in flight (virtual loss: every edge on the way
     # to a waiting leaf counts one more visit of value virtual_loss_value): the same paths in
@@ -83,6 +94,7 @@ class MCTSConfig:
             "time_limit_s",
             "max_connect_length_m",
             "route_resolution_m",
+            "shortcut_anchor_m",
         ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -103,6 +115,12 @@ class MCTSConfig:
         if not (isinstance(self.connect_children, int) and self.connect_children >= 0):
             raise ValueError(
                 f"mcts.connect_children must be an integer >= 0, got {self.connect_children!r}"
+            )
+        if isinstance(self.shortcut_tries, bool) or not (
+            isinstance(self.shortcut_tries, int) and self.shortcut_tries >= 0
+        ):
+            raise ValueError(
+                f"mcts.shortcut_tries must be an integer >= 0, got {self.shortcut_tries!r}"
             )
         check("dirichlet_alpha", self.dirichlet_alpha > 0)
         check("dirichlet_fraction", 0 <= self.dirichlet_fraction <= 1)

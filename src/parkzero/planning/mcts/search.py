@@ -41,6 +41,11 @@ from parkzero.scenario import Scenario
 _SAMPLE_SPACING_M = 0.1  # vehicle.arc_samples' default: the expander's (and tree_poses_to's)
 
 
+def shortcut_anchor_every(cfg: MCTSConfig) -> int:
+    """The shortcut's anchor spacing in path poses (a path's poses lie _SAMPLE_SPACING_M apart)."""
+    return max(1, round(cfg.shortcut_anchor_m / _SAMPLE_SPACING_M))
+
+
 @dataclass(slots=True)
 class Candidate:
     """A complete path found through a connected node: its C_path, when it was found (seconds from
@@ -172,6 +177,8 @@ class Search:
             steer_change_eps_rad=STEER_CHANGE_EPS_RAD,
             cost_to_go_weight=cfg.cost_to_go_weight,
             route=route,
+            shortcut_tries=cfg.shortcut_tries,
+            shortcut_anchor_every=shortcut_anchor_every(cfg),
         )
         # One wrapper of the core's tree for the search's life: batch_of tells trees apart by it.
         self.tree: Tree = self.core.tree
@@ -373,4 +380,12 @@ def plan(
     return search.result()
 
 
-__all__ = ["Candidate", "Search", "SearchParts", "batch_of", "plan", "run_lockstep"]
+__all__ = [
+    "Candidate",
+    "Search",
+    "SearchParts",
+    "batch_of",
+    "plan",
+    "run_lockstep",
+    "shortcut_anchor_every",
+]
