@@ -8,47 +8,12 @@
 #include <utility>
 
 #include "mcts_backup.hpp"
+#include "path_geometry.hpp"
 
 namespace parkzero::core::mcts {
 namespace {
 
 constexpr double kEps = 1e-9;  // motions._EPS
-
-// paths.gears_from_geometry: poses [K, 3] to a path [K', 4], a pose no farther than 1e-9 m from
-// the one before it dropped (segment junctions), each step's gear the sign of its motion along
-// the heading (pose 0 takes step 1's).
-std::vector<double> gears_from_geometry(const std::vector<double>& poses) {
-    const std::size_t k = poses.size() / 3;
-    std::vector<double> out;
-    out.reserve(4 * k);
-    for (std::size_t i = 0; i < k; ++i) {
-        const double* p = &poses[3 * i];
-        if (i > 0 && !(std::hypot(p[0] - p[-3], p[1] - p[-2]) > 1e-9)) continue;
-        out.insert(out.end(), {p[0], p[1], p[2], 1.0});
-    }
-    const std::size_t m = out.size() / 4;
-    for (std::size_t i = 1; i < m; ++i) {
-        const double* a = &out[4 * (i - 1)];
-        const double along = (out[4 * i] - a[0]) * std::cos(a[2]) +
-                             (out[4 * i + 1] - a[1]) * std::sin(a[2]);
-        out[4 * i + 3] = along >= 0 ? 1.0 : -1.0;
-    }
-    if (m >= 2) out[3] = out[7];
-    return out;
-}
-
-// paths.reverse_path: a path searched from the goal, in driving order (poses reversed, every
-// step's gear flipped: gear k belongs to the step arriving at pose k).
-std::vector<double> reverse_path(const std::vector<double>& path) {
-    const std::size_t k = path.size() / 4;
-    std::vector<double> out(path.size());
-    for (std::size_t i = 0; i < k; ++i) std::copy_n(&path[4 * (k - 1 - i)], 4, &out[4 * i]);
-    if (k >= 2) {
-        for (std::size_t i = 1; i < k; ++i) out[4 * i + 3] = -path[4 * (k - i) + 3];
-        out[3] = out[7];
-    }
-    return out;
-}
 
 }  // namespace
 
@@ -132,8 +97,8 @@ void Search::add_candidate(const collision::World& world, std::int32_t node,
         const double* p = &shot.path[4 * (s_.forward ? i : k - 1 - i)];
         poses.insert(poses.end(), p, p + 3);
     }
-    std::vector<double> path = gears_from_geometry(poses);
-    if (!s_.forward) path = reverse_path(path);
+    std::vector<double> path = paths::gears_from_geometry(poses);
+    if (!s_.forward) path = paths::reverse_path(path);
     const double slack_m = expander_.settings().clearance_slack_m;
     const double tree_cost = costs::path_cost(world, path.data(), path.size() / 4,
                                               s_.wheelbase_m, s_.weights,

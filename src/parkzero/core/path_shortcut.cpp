@@ -4,32 +4,29 @@
 #include <cmath>
 
 #include "path_cost.hpp"
+#include "path_geometry.hpp"
 
 namespace parkzero::core::shortcut {
 namespace {
 
-constexpr double kSamePoseM = 1e-9;  // paths.gears_from_geometry's junction tolerance
-constexpr double kGain = 1e-9;       // a replacement must save more than rounding
+constexpr double kGain = 1e-9;  // a replacement must save more than rounding
 
 bool is_anchor(const std::vector<double>& path, std::size_t j, std::size_t every) {
     const std::size_t k = path.size() / 4;
     return j == k - 1 || j % every == 0 || (j > 0 && path[4 * j + 3] != path[4 * (j + 1) + 3]);
 }
 
-// path[0..i] + the word's poses after its first + path[j + 1..]: the word's gears from its
-// geometry (gears_from_geometry's rule: the sign of each step along the heading before it), a
-// pose as near as kSamePoseM to the one before it dropped. Returns the index of pose j's copy.
+// path[0..i] + the word's poses after its first + path[j + 1..], the word's part made a path by
+// gears_from_geometry (as the tree's own candidates are). Returns the index of pose j's copy.
 std::size_t splice(const std::vector<double>& path, std::size_t i, std::size_t j,
                    const analytic::Shot& shot, std::vector<double>& out) {
-    out.assign(path.begin(), path.begin() + 4 * static_cast<std::ptrdiff_t>(i + 1));
+    std::vector<double> poses(&path[4 * i], &path[4 * i] + 3);  // the word starts at pose i
     for (std::size_t q = 1; q < shot.size(); ++q) {
-        const double* p = &shot.path[4 * q];
-        const double* prev = &out[out.size() - 4];
-        if (!(std::hypot(p[0] - prev[0], p[1] - prev[1]) > kSamePoseM)) continue;
-        const double along =
-            (p[0] - prev[0]) * std::cos(prev[2]) + (p[1] - prev[1]) * std::sin(prev[2]);
-        out.insert(out.end(), {p[0], p[1], p[2], along >= 0 ? 1.0 : -1.0});
+        poses.insert(poses.end(), &shot.path[4 * q], &shot.path[4 * q] + 3);
     }
+    const std::vector<double> word = paths::gears_from_geometry(poses);
+    out.assign(path.begin(), path.begin() + 4 * static_cast<std::ptrdiff_t>(i + 1));
+    out.insert(out.end(), word.begin() + 4, word.end());  // its first row is pose i
     const std::size_t at = out.size() / 4 - 1;
     out.insert(out.end(), path.begin() + 4 * static_cast<std::ptrdiff_t>(j + 1), path.end());
     if (out.size() >= 8) out[3] = out[7];  // pose 0 takes step 1's gear
@@ -57,7 +54,6 @@ std::size_t improve(const collision::World& world, const analytic::Connector& co
     };
     const std::vector<double> original = path;
     std::vector<double> candidate;
-    std::vector<std::size_t> ends;
     analytic::Shot shot;
     std::size_t tries = 0, i = 0;
     sums();
@@ -66,18 +62,12 @@ std::size_t improve(const collision::World& world, const analytic::Connector& co
         if (i + every >= k - 1) break;
         bool replaced = false;
         // The stretch's possible ends, farthest first.
-        ends.clear();
-        for (std::size_t j = k - 1; j > i + every; --j) {
+        for (std::size_t j = k - 1; j > i + every && tries < settings.max_tries; --j) {
             if (!is_anchor(path, j, every)) continue;
             const double* a = &path[4 * i];
             const double* b = &path[4 * j];
             // no word is shorter than the straight line: beyond the connector's reach, none
-            if (std::hypot(b[0] - a[0], b[1] - a[1]) <= connector.max_length_m) ends.push_back(j);
-        }
-        for (const std::size_t j : ends) {
-            if (tries >= settings.max_tries) break;
-            const double* a = &path[4 * i];
-            const double* b = &path[4 * j];
+            if (!(std::hypot(b[0] - a[0], b[1] - a[1]) <= connector.max_length_m)) continue;
             ++tries;
             // The word's budget: the steps it replaces (i .. j - 1).
             shot = analytic::Shot{};

@@ -65,10 +65,11 @@ class MCTSConfig:
     # shortcut_anchor_m of path, at its gear changes and at its end, replaced by the cheapest
     # collision-free Reeds-Shepp word between their ends where that costs less, up to
     # shortcut_tries words a path and, all paths together, no more words than the search has
-    # made iterations (a word costs about an iteration). A tree path of whole 2 m motions at seven wheel angles weaves;
-    # one word over the stretch does not. The tree keeps each path's own cost for eq. (5), so the
-    # search makes the same decisions and stops sooner (docs/results.md). 0: off (the paper; and
-    # self-play, whose targets are the tree's own paths, never shortcuts).
+    # made iterations (a word costs about an iteration). A tree path of whole 2 m motions at
+    # seven wheel angles weaves; one word over the stretch does not. The tree keeps each path's
+    # own cost for eq. (5), so the search makes the same decisions and stops sooner
+    # (docs/results.md). 0: off (the paper; and self-play, whose targets are the tree's own
+    # paths, never shortcuts).
     shortcut_tries: int = 100
     shortcut_anchor_m: float = 2.0
     # Planning mode only: select up to this many leaves before one batched evaluator call, each
