@@ -280,6 +280,35 @@ def test_rasteriser_equals_the_cell_by_cell_reference_with_overlaps_and_many_pol
         assert np.array_equal(rasterise_scenario(sc, r).mask_yx, _reference_raster(sc, r))
 
 
+@pytest.mark.parametrize("r", [0.25, 0.3])
+def test_rasteriser_equals_the_reference_where_edges_meet_cell_centres_and_leave_the_bounds(r):
+    """Rectangle sides on cell centres, one ulp either side of them and on cell borders, and
+    polygons past every side of the bounds: where a cell index worked out from the spacing (the
+    rasteriser's) and the reference's search and floor could part by one."""
+    b = make_scenario().bounds
+    rng = np.random.default_rng(11)
+    obstacles = [
+        Obstacle(ObstacleKind.CURB, ((-12.0, -9.0), (22.0, -9.0), (22.0, -7.5), (-12.0, -7.5))),
+        Obstacle(ObstacleKind.PILLAR, ((19.5, -3.0), (23.0, -3.0), (23.0, 9.5), (19.5, 9.5))),
+        Obstacle(ObstacleKind.GENERIC, ((-11.0, 7.0), (0.0, 7.0), (-11.0, 12.0))),
+    ]
+    for n in range(24):
+        j, i = rng.integers(2, int(b.width_m / r) - 12), rng.integers(2, int(b.height_m / r) - 12)
+        offset = (0.5, 0.0)[n % 2]  # a centre, or a border
+        x0, y0 = b.x_min_m + (j + offset) * r, b.y_min_m + (i + offset) * r
+        x1, y1 = x0 + int(rng.integers(2, 9)) * r, y0 + int(rng.integers(2, 9)) * r
+        nudge = (-np.inf, 0.0, np.inf)[n % 3]  # one ulp below, on, one ulp above
+        if nudge:
+            x0, y0, x1, y1 = (float(np.nextafter(v, nudge)) for v in (x0, y0, x1, y1))
+        kind = list(ObstacleKind)[n % len(ObstacleKind)]
+        obstacles.append(Obstacle(kind, ((x0, y0), (x1, y0), (x1, y1), (x0, y1))))
+    sc = make_scenario("on-the-grid", obstacles=obstacles)
+    for grow in (0, 1):
+        got, want = rasterise_scenario(sc, r, grow), reference_rasterise(sc, r, grow)
+        assert np.array_equal(got.padded_yx, want.padded_yx), grow
+    assert np.array_equal(rasterise_scenario(sc, r).mask_yx, _reference_raster(sc, r))
+
+
 @pytest.mark.parametrize("layout", ["aisle", "lot"])
 def test_compiled_rasteriser_equals_the_numpy_one_on_generated_scenes(layout):
     """Every level and kind, at the raster's default 0.25 m and at cells that do not divide the

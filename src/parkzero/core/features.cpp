@@ -233,6 +233,20 @@ void render_node(const Config& config, Cells& cells, const Scene& scene,
     }
 }
 
+// std::lower_bound(centres, value) over the cell centres centres[j] = origin + (j + 0.5) r
+// (increasing): the count of centres below value. Worked out from the spacing, then moved to the
+// exact answer by comparing with the centres themselves, so it equals the search bit for bit.
+std::size_t centres_below(const std::vector<double>& centres, double origin, double r,
+                          double value) {
+    const std::size_t n = centres.size();
+    const double guess = std::ceil((value - origin) / r - 0.5);
+    std::size_t j = guess <= 0.0 ? 0 : guess >= static_cast<double>(n) ? n
+                                                                         : static_cast<std::size_t>(guess);
+    while (j > 0 && !(centres[j - 1] < value)) --j;
+    while (j < n && centres[j] < value) ++j;
+    return j;
+}
+
 }  // namespace
 
 std::size_t raster_cells(double extent_m, double resolution_m) {
@@ -268,8 +282,8 @@ void rasterise(const Bounds& bounds, double resolution_m, const Polygon* polygon
         // even number of times, so with the columns sorted the odd spans [c0, c1), [c2, c3) ...
         // are the cells toggled an odd number of times. Edges cross only the rows with
         // y_lo <= cy < y_hi.
-        const std::size_t first = std::lower_bound(cy.begin(), cy.end(), y_lo) - cy.begin();
-        const std::size_t last = std::lower_bound(cy.begin(), cy.end(), y_hi) - cy.begin();
+        const std::size_t first = centres_below(cy, bounds.y_min_m, r, y_lo);
+        const std::size_t last = centres_below(cy, bounds.y_min_m, r, y_hi);
         for (std::size_t i = first; i < last; ++i) {
             cols.clear();
             for (std::size_t e = 0; e < poly.count; ++e) {
@@ -277,7 +291,7 @@ void rasterise(const Bounds& bounds, double resolution_m, const Polygon* polygon
                 const double* b = v + 2 * ((e + 1) % poly.count);
                 if ((a[1] > cy[i]) == (b[1] > cy[i])) continue;
                 const double x_at = a[0] + (cy[i] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-                cols.push_back(std::lower_bound(cx.begin(), cx.end(), x_at) - cx.begin());
+                cols.push_back(centres_below(cx, bounds.x_min_m, r, x_at));
             }
             std::sort(cols.begin(), cols.end());
             for (std::size_t c = 0; c + 1 < cols.size(); c += 2) {
@@ -295,8 +309,10 @@ void rasterise(const Bounds& bounds, double resolution_m, const Polygon* polygon
             const double step = 1.0 / static_cast<double>(steps - 1);
             for (std::int64_t n = 0; n < steps; ++n) {
                 const double t = n == steps - 1 ? 1.0 : n * step;
-                const double jj = std::floor((a[0] + t * dx - bounds.x_min_m) / r);
-                const double ii = std::floor((a[1] + t * dy - bounds.y_min_m) / r);
+                // The cell is floor() of these; a point left of or below the bounds has no
+                // cell, and for the others floor is the truncation (no libm call).
+                const double jj = (a[0] + t * dx - bounds.x_min_m) / r;
+                const double ii = (a[1] + t * dy - bounds.y_min_m) / r;
                 if (jj >= 0 && jj < static_cast<double>(nx) && ii >= 0 &&
                     ii < static_cast<double>(ny)) {
                     cell(static_cast<std::size_t>(ii), static_cast<std::size_t>(jj)) |= poly.bit;

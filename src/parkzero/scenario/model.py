@@ -96,10 +96,25 @@ class Bounds:
 class Obstacle:
     kind: ObstacleKind
     polygon: tuple[tuple[float, float], ...]
+    # The polygon as float64 [V, 2], built once and read-only: the raster and the route grid that
+    # a plan builds inside its planning time read every polygon, and converting the tuples again
+    # costs about 2 us a polygon (0.1 ms a car park) each time.
+    _vertices: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        vertices = np.asarray(self.polygon, dtype=float)
+        vertices.setflags(write=False)
+        object.__setattr__(self, "_vertices", vertices)
 
     @property
     def vertices(self) -> np.ndarray:
-        return np.asarray(self.polygon, dtype=float)
+        """The polygon's vertices, float64 [V, 2], read-only."""
+        return self._vertices
+
+    def __reduce__(self):
+        # Rebuilt through __init__, so a copy from pickle (a Ray task, a bench worker) gets its
+        # array read-only again; the array itself does not travel.
+        return (Obstacle, (self.kind, self.polygon))
 
 
 @dataclass(frozen=True, slots=True)
