@@ -5,6 +5,8 @@
 Prints, hard tier first, then each layout by level (hardest first):
 - every planner's success, censored median and p90 time, and median nodes (Hybrid A* expansions,
   MCTS iterations; a miss counts with what it spent up to its limit);
+- every planner held to the one quality (a baseline's path above the scene's target counts as a
+  miss at its limit, as MCTS's does): quality met, censored median and p90;
 - with a second run (the same scenarios, `checkpoint=none`): trained against untrained MCTS
   (success, quality met, median iterations to quality, censored median), and the iterations of
   the scenarios where both met the quality, paired;
@@ -27,6 +29,7 @@ import numpy as np
 from parkzero.composition.statistics import (
     HARD_TIER,
     groups,
+    held_to_quality,
     planner_stats,
     quality_stats,
 )
@@ -79,6 +82,30 @@ def planners_table(rows: list[Row], mcts_label: str = "MCTS") -> str:
         stats = [planner_stats([r for r in rs if r["planner"] == p]) for p in names]
         cells = [_planner(s) for s in stats]
         lines.append(f"| {_bold(lay)} | {lev} | {stats[-1]['n']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def same_quality_table(rows: list[Row]) -> str:
+    """Every planner held to the scene's quality target (statistics.held_to_quality): paths that
+    met it, censored median and p90; the baselines are otherwise timed to their first path."""
+    names = [p for p in PLANNER_LABELS if any(r["planner"] == p for r in rows)]
+    lines = [
+        "| layout | level | n | "
+        + " | ".join(f"{PLANNER_LABELS[p]}: quality met, median s, p90 s" for p in names)
+        + " |",
+        "|" + "---|" * (3 + len(names)),
+    ]
+    for (lay, lev), rs in groups(held_to_quality(rows)).items():
+        cells = []
+        for p in names:
+            prs = [r for r in rs if r["planner"] == p]
+            s = planner_stats(prs)
+            met = sum(bool(r.get("met_quality")) for r in prs)
+            cells.append(
+                f"{met}/{len(prs)}, {_num(s['censored_median_s'])}, {_num(s['censored_p90_s'])}"
+            )
+        n = len({r["key"] for r in rs})
+        lines.append(f"| {_bold(lay)} | {lev} | {n} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -178,6 +205,8 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     trained = load_rows(args.trained)
     print(planners_table(trained, "trained MCTS"), end="\n\n")
+    if any(r["planner"] == "mcts" for r in trained):
+        print(same_quality_table(trained), end="\n\n")
     if args.untrained is not None:
         untrained = load_rows(args.untrained)
         print(planners_table(untrained, "untrained MCTS"), end="\n\n")

@@ -105,3 +105,6 @@ def test_comparison_puts_the_hard_tier_first_and_censors_misses():
     assert entries[-1]["n"] == 4
     text = markdown(summarise(rows, 0.05))
     assert text.index("hard tier") < text.index("| aisle | normal")
+    held = text.index("Every planner held to that quality")
+    # these rows' target (1.0) is below every baseline path (10.0): all count at the limit
+    assert text.index("| hard tier | all | 3 | 0/3 | 10.000 | 10.000 | 0/3 |", held) > held

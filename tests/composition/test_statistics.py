@@ -40,6 +40,53 @@ def test_quality_counts_only_rows_with_a_target_and_reached_takes_any_path_witho
     assert st.quality_stats([no_target_path])["quality_rate"] is None
 
 
+def test_held_to_quality_counts_a_baseline_path_above_the_target_as_a_miss():
+    """The scene's target comes from its MCTS row; a baseline keeps its time only where its own
+    path meets it, and with no target (no baseline path) every row keeps its censored time."""
+    rows = [
+        protocol_row("a", "hybrid_astar", time_s=2.0, cost=10.0, limit_s=5.0),  # sets the target
+        protocol_row("a", "hybrid_astar_tuned", time_s=0.1, cost=12.0, limit_s=5.0),  # too costly
+        protocol_row("a", "mcts", time_s=1.0, target=10.5, ttq=0.3, limit_s=5.0),
+        protocol_row("b", "hybrid_astar_tuned", time_s=0.2, cost=10.5, limit_s=5.0),  # on it
+        protocol_row("b", "mcts", time_s=5.0, target=10.5, limit_s=5.0),  # a path, too costly
+        protocol_row("c", "hybrid_astar", found=False, time_s=5.0, limit_s=5.0),
+        protocol_row("c", "mcts", time_s=0.7, limit_s=5.0),  # no target: its first path counts
+        protocol_row("d", "hybrid_astar_tuned", time_s=0.4, cost=9.0, limit_s=5.0),  # no MCTS
+    ]
+    held = {(r["key"], r["planner"]): r for r in st.held_to_quality(rows)}
+    assert [
+        (k, r["censored_time_s"], r["met_quality"]) for k, r in held.items() if k[0] != "d"
+    ] == [
+        (("a", "hybrid_astar"), 2.0, True),
+        (("a", "hybrid_astar_tuned"), 5.0, False),
+        (("a", "mcts"), 0.3, True),
+        (("b", "hybrid_astar_tuned"), 0.2, True),
+        (("b", "mcts"), 5.0, False),
+        (("c", "hybrid_astar"), 5.0, False),
+        (("c", "mcts"), 0.7, True),
+    ]
+    assert held[("d", "hybrid_astar_tuned")] == rows[-1]  # nothing to hold it to
+    assert rows[1]["censored_time_s"] == 0.1  # the input rows are not changed
+
+
+def test_same_quality_summary_puts_every_planner_under_the_one_target():
+    rows = [
+        protocol_row("a", "hybrid_astar_tuned", layout="lot", time_s=0.1, cost=12.0),
+        protocol_row("a", "mcts", layout="lot", time_s=1.0, target=10.5, ttq=0.3),
+        protocol_row("b", "hybrid_astar_tuned", layout="lot", time_s=0.2, cost=10.0),
+        protocol_row("b", "mcts", layout="lot", time_s=1.0, target=10.5, ttq=0.5),
+    ]
+    entry = summarise(rows, 0.05)["same_quality"][0]
+    assert (entry["layout"], entry["n"]) == (st.HARD_TIER, 2)
+    tuned = entry["hybrid_astar_tuned"]
+    assert tuned["quality_met"] == 1 and tuned["censored_median_s"] == pytest.approx(5.1)
+    assert entry["mcts"]["censored_median_s"] == pytest.approx(0.4)
+    assert entry["ratio_vs_hybrid_astar_tuned"] == pytest.approx(0.4 / 5.1)
+    # the first-path comparison is unchanged: the tuned planner's median is 0.15 s there
+    first = summarise(rows, 0.05)["comparison"][0]
+    assert first["hybrid_astar_tuned"]["censored_median_s"] == pytest.approx(0.15)
+
+
 def test_groups_hard_tier_first_then_each_layout_by_level_hardest_first():
     groups = st.groups(ROWS)
     assert list(groups) == [

@@ -30,6 +30,16 @@ def test_the_planners_table_puts_the_hard_tier_first_and_only_lot_scenes_in_it_h
     assert "1.00, 0.200, 0.200, 4" in table[2]  # trained MCTS on the lot scene
 
 
+def test_same_quality_table_counts_a_baseline_path_above_the_target_at_the_limit(bt):
+    rows = _run({"a": 4, "b": 2})
+    rows[0]["cost"] = 31.0  # the tuned path on the lot scene costs more than its target of 30
+    table = bt.same_quality_table(rows).splitlines()
+    hard = next(line for line in table if line.startswith("| **hard tier**"))
+    assert "| 0/1, 10.000, 10.000 | 1/1, 0.200, 0.200 |" in hard
+    everything = next(line for line in table if line.startswith("| all | all"))
+    assert "| 1/2, 5.250," in everything  # the aisle scene's tuned path (10) meets its 30
+
+
 def test_effect_table_pairs_the_scenarios_both_met(bt):
     trained, untrained = _run({"a": 4, "b": 2}), _run({"a": 40, "b": None})
     table = bt.effect_table(trained, untrained)

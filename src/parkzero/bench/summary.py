@@ -11,6 +11,7 @@ import numpy as np
 from parkzero.composition.statistics import (
     ALL,
     groups,
+    held_to_quality,
     layout_of,
     median,
     percentile,
@@ -93,11 +94,7 @@ def comparison(rows: list[dict]) -> list[dict]:
     to the quality of the best baseline path), their ratio, and MCTS's iterations to that quality.
 
     Rows of the paper's baseline and MCTS at the first discretisation only (the shared one)."""
-    first = {}
-    for r in rows:
-        if r["planner"] in ("hybrid_astar", "mcts"):
-            first.setdefault(r["planner"], r["discretisation"])
-    rows = [r for r in rows if r["discretisation"] == first.get(r["planner"], r["discretisation"])]
+    rows = _first_discretisation(rows)
     out = []
     for (layout, level), rs in groups(rows).items():
         by_planner: dict[str, list[dict]] = defaultdict(list)
@@ -108,6 +105,45 @@ def comparison(rows: list[dict]) -> list[dict]:
             entry[planner] = planner_stats(prs)
         if "mcts" in by_planner:
             entry["mcts"].update(quality_stats(by_planner["mcts"]))
+            for base in BASELINES:
+                if base in entry:
+                    r = ratio(entry["mcts"]["censored_median_s"], entry[base]["censored_median_s"])
+                    if r is not None:
+                        entry[f"ratio_vs_{base}"] = r
+        out.append(entry)
+    return out
+
+
+def _first_discretisation(rows: list[dict]) -> list[dict]:
+    """The rows of the paper's baseline and MCTS at their first discretisation (the shared one),
+    and every other planner's."""
+    first = {}
+    for r in rows:
+        if r["planner"] in ("hybrid_astar", "mcts"):
+            first.setdefault(r["planner"], r["discretisation"])
+    return [r for r in rows if r["discretisation"] == first.get(r["planner"], r["discretisation"])]
+
+
+def same_quality(rows: list[dict]) -> list[dict]:
+    """Every planner held to the one quality (statistics.held_to_quality: a baseline's path that
+    costs more than the scene's target counts as a miss at its time limit, as MCTS's does), in
+    statistics.groups' order: per planner the paths that met it, the censored median and p90,
+    and MCTS's ratios of medians to each baseline. `comparison` times each baseline to its own
+    first path instead; this is the same rule for all."""
+    held = held_to_quality(_first_discretisation(rows))
+    out = []
+    for (layout, level), rs in groups(held).items():
+        entry: dict = {"layout": layout, "level": level, "n": len({r["scenario"] for r in rs})}
+        for planner in sorted({r["planner"] for r in rs}):
+            prs = [r for r in rs if r["planner"] == planner]
+            censored = [float(r["censored_time_s"]) for r in prs]
+            entry[planner] = {
+                "n": len(prs),
+                "quality_met": sum(bool(r.get("met_quality")) for r in prs),
+                "censored_median_s": median(censored),
+                "censored_p90_s": percentile(censored, 90),
+            }
+        if "mcts" in entry:
             for base in BASELINES:
                 if base in entry:
                     r = ratio(entry["mcts"]["censored_median_s"], entry[base]["censored_median_s"])
@@ -141,6 +177,7 @@ def summarise(rows: list[dict], epsilon: float) -> dict:
     return {
         "groups": table,
         "comparison": comparison(rows),
+        "same_quality": same_quality(rows),
         "ratio": ratios(rows, epsilon),
         "invalid_paths": sum(1 for r in rows if r["path_ok"] is False),
     }
@@ -183,8 +220,34 @@ def comparison_markdown(entries: list[dict]) -> list[str]:
     return lines
 
 
+def same_quality_markdown(entries: list[dict]) -> list[str]:
+    """same_quality as a table: per layout and level, each planner's paths that met the one
+    quality, its censored median and p90, and MCTS's ratios of medians."""
+    planners = [p for p in (*BASELINES, "mcts") if any(p in e for e in entries)]
+    if "mcts" not in planners:
+        return []
+    head = ["layout", "level", "n"]
+    for p in planners:
+        head += [f"{p} quality met", f"{p} median s", f"{p} p90 s"]
+    head += [f"ratio vs {b}" for b in BASELINES if b in planners]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for e in entries:
+        cols = [e["layout"], e["level"], str(e["n"])]
+        for p in planners:
+            s = e.get(p, {})
+            cols += [
+                f"{s.get('quality_met', 0)}/{s.get('n', 0)}",
+                _fmt(s.get("censored_median_s")),
+                _fmt(s.get("censored_p90_s")),
+            ]
+        cols += [_fmt(e.get(f"ratio_vs_{b}")) for b in BASELINES if b in planners]
+        lines.append("| " + " | ".join(cols) + " |")
+    return lines
+
+
 def markdown(summary: dict, header: str = "") -> str:
     compared = comparison_markdown(summary.get("comparison", []))
+    held = same_quality_markdown(summary.get("same_quality", []))
     lines = [
         header,
         "",
@@ -197,6 +260,18 @@ def markdown(summary: dict, header: str = "") -> str:
                 "",
             ]
             if compared
+            else []
+        ),
+        *(
+            [
+                "Every planner held to that quality: a baseline's path that costs more than "
+                "(1 + epsilon) x the best baseline path counts as a miss at its time limit, as "
+                "MCTS's does.",
+                "",
+                *held,
+                "",
+            ]
+            if held
             else []
         ),
         "| planner | discretisation | layout | kind | level | n | success | median s | p10 s | "

@@ -108,6 +108,29 @@ def quality_stats(rows: Sequence[Row]) -> dict:
     }
 
 
+def held_to_quality(rows: Sequence[Row]) -> list[Row]:
+    """Every planner's rows held to MCTS's rule: a path counts only when its C_path meets the
+    scene's quality target (the MCTS row's `target_cost`, (1 + epsilon) x the best baseline
+    path); a baseline whose path misses it counts at its time limit, as an MCTS miss does. Each
+    row gets `met_quality`. MCTS's rows and the rows of scenes without an MCTS row are kept as
+    they are. The baselines stop at their first path, so a path that misses is a miss.
+    Where no baseline found a path there is no target, and every planner keeps its censored time
+    (the baselines' limit, MCTS's first path)."""
+    targets = {r["key"]: r.get("target_cost") for r in rows if r["planner"] == "mcts"}
+    out: list[Row] = []
+    for r in rows:
+        if r["planner"] == "mcts" or r["key"] not in targets:
+            out.append(r if r["planner"] != "mcts" else {**r, "met_quality": reached(r)})
+            continue
+        target = targets[r["key"]]
+        met = bool(r["found"]) and (
+            target is None or (r.get("cost") is not None and float(r["cost"]) <= target + 1e-9)
+        )
+        censored = r["censored_time_s"] if met else r["time_limit_s"]
+        out.append({**r, "censored_time_s": censored, "met_quality": met})
+    return out
+
+
 # ---------------------------------------------------------------------------- groups
 def by_cell(rows: Iterable[Row]) -> dict[tuple[str, str], list[Row]]:
     """Rows by (layout, level), in the order the cells first appear."""
@@ -145,6 +168,7 @@ __all__ = [
     "censored_times",
     "groups",
     "has_target",
+    "held_to_quality",
     "in_hard_tier",
     "layout_of",
     "median",
