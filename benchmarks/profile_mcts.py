@@ -6,21 +6,23 @@
 Runs the first --iterations iterations of the benchmark's planning-mode MCTS (conf/bench.yaml and
 conf/planner/mcts.yaml: from the spot out; the shipped model by default) on the first --n val
 scenarios of its round-robin order, with a timer around each phase (harness.PhaseTimer, every
-call counted), and prints milliseconds per iteration.
+call counted), and prints milliseconds per iteration. The phases are timed in the Python round
+(search.run_lockstep, as self-play runs it): a plan (Search.run) runs the same collect,
+evaluation and finish in the core, without the NodeBatch arrays and the Python between them.
 Early iterations are what a median time-to-quality consists of (about 7 iterations on val).
 """
 
 from __future__ import annotations
 
 import harness
+import numpy as np
 import torch
 
 from parkzero.collision import CollisionWorld
 from parkzero.composition.evaluator import evaluator_from, model_label
-from parkzero.composition.planners import make_planner
 from parkzero.learning.features import FeatureRenderer
 from parkzero.planning.mcts import search as search_module
-from parkzero.planning.mcts.search import Search
+from parkzero.planning.mcts.search import Search, run_lockstep
 from parkzero.scenario.generator import generate_spec
 
 
@@ -60,14 +62,19 @@ def main() -> None:
         ]
     )
     evaluator = evaluator_from(job.model, job.mcts_cfg.actions)
-    plan = make_planner(job.mcts_cfg, evaluator)
     total_s, iterations = 0.0, 0
     with harness.PhaseTimer(phases(evaluator)) as timer:
         for spec in job.specs:
             scenario = generate_spec(spec, job.generator)
-            result = plan(scenario, CollisionWorld(scenario, job.collision))
-            total_s += result.planning_time_s
-            iterations += result.expansions
+            search = Search(
+                scenario,
+                CollisionWorld(scenario, job.collision),
+                job.mcts_cfg,
+                np.random.default_rng(job.mcts_cfg.seed),
+            )
+            run_lockstep([search], evaluator)
+            total_s += search.elapsed_s()
+            iterations += search.expansions
     print(
         f"model: {model_label(job.model)}; {args.n} scenarios x <= {args.iterations} iterations"
         f" = {iterations}"

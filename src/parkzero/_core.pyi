@@ -275,6 +275,23 @@ class PolicyValueNetwork:
 # MCTS search loop (core/mcts_search.hpp, bound in core/bind_mcts_search.cpp; parkzero.planning.
 # mcts.search.Search is the facade): one search's tree, expander, goal shots, candidates and stop
 # rules, advanced by collect / finish around one batched evaluation.
+class LeafEvaluator:
+    num_actions: int
+    @staticmethod
+    def uniform(num_actions: int, value: float) -> LeafEvaluator: ...
+    @staticmethod
+    def network(
+        network: PolicyValueNetwork,
+        scene: tuple,
+        route: tuple[np.ndarray, float, float, float] | None,
+        grid_size: int,
+        resolution_m: float,
+        supersample: int,
+        target_scale_m: float,
+        route_scale_m: float,
+        target: tuple[float, float, float],
+    ) -> LeafEvaluator: ...
+
 class MctsSearch:
     tree: MctsTree
     best: int  # index into candidates(); -1 while none
@@ -313,6 +330,9 @@ class MctsSearch:
     def collect(
         self, world: CollisionCore
     ) -> tuple[np.ndarray, tuple[int, int, int, int, int]]: ...
+    def run(
+        self, world: CollisionCore, evaluator: LeafEvaluator
+    ) -> tuple[int, int, int, int, int]: ...
     def finish(
         self, world: CollisionCore, leaves: Any, priors: Any, values: Any
     ) -> tuple[int, int, int, int, int]: ...

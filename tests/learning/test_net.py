@@ -46,3 +46,61 @@ def test_evaluator_gives_distributions_and_leaves_the_model_untouched(open_scena
     assert search.expansions >= 1 and evaluator.nodes > 13
     for k, v in model.state_dict().items():  # eval mode: batch-norm statistics unchanged
         assert torch.equal(v, before[k]), k
+
+
+@pytest.mark.parametrize("route", [True, False])
+def test_the_core_leaf_evaluator_plans_as_the_network_evaluator_does_round_by_round(route):
+    """A planning search with the network's core form (Search.run) equals the same search fed
+    by NetworkEvaluator.evaluate round by round: the same priors, values and so decisions, on
+    a car park (from the spot out, the route planes and eq. (5)'s cost-to-go)."""
+    from parkzero.collision import CollisionWorld
+    from parkzero.planning.common import Direction
+    from parkzero.scenario.generator import generate
+
+    torch.manual_seed(3)
+    features = FeatureConfig(grid_size=32, route=route)
+    model = PolicyValueNet(features.num_channels, 14, NetConfig(channels=8, blocks=2, hidden=16))
+    evaluator = NetworkEvaluator(model, features)
+    scenario = generate("perpendicular", "complex", "val", 2, layout="lot")
+    world = CollisionWorld(scenario)
+    cfg = MCTSConfig(direction=Direction.FROM_GOAL, max_expansions=150, num_paths=10**6)
+    in_core, by_rounds = Search(scenario, world, cfg), Search(scenario, world, cfg)
+    in_core.run(evaluator)
+    assert evaluator.nodes == 0  # the core evaluated every leaf
+    run_lockstep([by_rounds], evaluator)
+    assert evaluator.nodes > 100  # the Python round evaluated them
+    assert in_core.expansions == by_rounds.expansions == 150
+    n = in_core.tree.size
+    assert n == by_rounds.tree.size
+    for name in ("prior", "value", "visits", "edge_visits", "q", "pose"):
+        np.testing.assert_array_equal(
+            getattr(in_core.tree, name)[:n], getattr(by_rounds.tree, name)[:n], name
+        )
+    # the priors came from the network: not uniform
+    assert np.ptp(in_core.tree.prior[:n][in_core.tree.visits[:n] > 0], axis=1).max() > 1e-3
+    assert [c.cost for c in in_core.candidates] == [c.cost for c in by_rounds.candidates]
+
+
+def test_the_core_leaf_evaluator_refuses_a_network_of_other_planes_by_name():
+    from parkzero import _core
+
+    torch.manual_seed(0)
+    with_route = FeatureConfig(grid_size=32)
+    model = PolicyValueNet(with_route.num_channels, 14, NetConfig(channels=8, blocks=2, hidden=16))
+    evaluator = NetworkEvaluator(model, with_route)
+    from learning_helpers import make_scenario
+
+    scene = evaluator.renderer.scene_tuple(make_scenario())
+    with pytest.raises(ValueError, match="the network takes 19 input planes, the features have 17"):
+        _core.LeafEvaluator.network(
+            evaluator.network, scene, None, 32, 1.0, 1, 20.0, 16.0, (0, 0, 0)
+        )
+    with pytest.raises(ValueError, match="grid_size must be even and >= 4"):
+        _core.LeafEvaluator.network(
+            evaluator.network, scene, None, 5, 1.0, 1, 20.0, 16.0, (0, 0, 0)
+        )
+    with pytest.raises(ValueError, match="target must be a finite pose"):
+        route = evaluator.renderer.route_tuple(make_scenario(), np.zeros(2))
+        _core.LeafEvaluator.network(
+            evaluator.network, scene, route, 32, 1.0, 1, 20.0, 16.0, (0, float("nan"), 0)
+        )

@@ -2,7 +2,9 @@
 // parkzero.learning.features.rasterise_scenario calls once per scene, and render_features, which
 // FeatureRenderer.render_into calls with its cached scene rasters and route grids. Arguments are
 // checked here, with errors that name them; the planes are written without the GIL into the
-// caller's buffer, which is never reallocated or copied.
+// caller's buffer, which is never reallocated or copied. Also LeafEvaluator (leaf_evaluator.hpp),
+// the render and the network's forward pass of one planning search's leaves, which its whole
+// loop runs in the core with (MctsSearch.run); it takes the same scene and route tuples.
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -11,15 +13,21 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "bind_common.hpp"
 #include "features.hpp"
+#include "leaf_evaluator.hpp"
+#include "net_forward.hpp"
 
 namespace py = pybind11;
 namespace features = parkzero::core::features;
+namespace mcts = parkzero::core::mcts;
+namespace net = parkzero::core::net;
 
 namespace {
 
@@ -303,6 +311,49 @@ py::array_t<std::uint8_t> rasterise_obstacles(const std::array<double, 4>& bound
     return padded;
 }
 
+// LeafEvaluator.network: the render's settings as FeatureRenderer.render_into passes them, the
+// scene and route tuples of render_features, the search's target.
+mcts::LeafEvaluator network_leaves(std::shared_ptr<net::Network> network, const py::handle& scene,
+                                   const py::object& route, py::ssize_t grid_size,
+                                   double resolution_m, py::ssize_t supersample,
+                                   double target_scale_m, double route_scale_m,
+                                   const std::array<double, 3>& target) {
+    if (!network) throw py::type_error("network must be a PolicyValueNetwork");
+    if (grid_size < 4 || grid_size % 2) {
+        throw py::value_error("grid_size must be even and >= 4, got " + std::to_string(grid_size));
+    }
+    positive(resolution_m, "resolution_m");
+    positive(target_scale_m, "target_scale_m");
+    if (supersample < 1) {
+        throw py::value_error("supersample must be >= 1, got " + std::to_string(supersample));
+    }
+    const bool with_route = !route.is_none();
+    if (with_route) positive(route_scale_m, "route_scale_m");
+    for (double v : target) {
+        if (!std::isfinite(v)) throw py::value_error("target must be a finite pose");
+    }
+    const std::size_t channels = with_route ? features::kRouteChannels : features::kChannels;
+    if (network->in_channels != channels) {
+        throw py::value_error("the network takes " + std::to_string(network->in_channels) +
+                              " input planes, the features have " + std::to_string(channels));
+    }
+    const auto side = static_cast<std::size_t>(grid_size);
+    std::size_t bh = 0, bw = 0;
+    try {
+        net::backbone_size(*network, side, side, bh, bw);
+    } catch (const std::invalid_argument& err) {
+        throw py::value_error(err.what());
+    }
+    std::vector<Bits> held_raster;
+    const features::Scene parsed = scene_of(scene, 0, held_raster);
+    std::vector<Floats> held_route;
+    std::optional<features::RouteGrid> grid;
+    if (with_route) grid = route_of(route, 0, held_route);
+    const features::Config config{side, resolution_m, static_cast<std::size_t>(supersample),
+                                  target_scale_m, with_route, route_scale_m};
+    return mcts::LeafEvaluator(std::move(network), config, parsed, grid, target.data());
+}
+
 }  // namespace
 
 void bind_features(py::module_& m) {
@@ -327,4 +378,30 @@ void bind_features(py::module_& m) {
         names.append(name);
     }
     m.attr("FEATURE_CHANNELS") = py::tuple(names);
+    py::class_<mcts::LeafEvaluator>(
+        m, "LeafEvaluator",
+        "The leaf evaluation of one planning search in the core (MctsSearch.run): untrained "
+        "MCTS's uniform priors, or the render and the network's forward pass on one scene.")
+        .def_static(
+            "uniform",
+            [](int num_actions, double value) {
+                if (num_actions < 1) {
+                    throw py::value_error("num_actions must be >= 1, got " +
+                                          std::to_string(num_actions));
+                }
+                if (!std::isfinite(value)) {
+                    throw py::value_error("value must be finite, got " + std::to_string(value));
+                }
+                return mcts::LeafEvaluator(num_actions, value);
+            },
+            py::arg("num_actions"), py::arg("value"),
+            "UniformEvaluator's: priors 1 / num_actions and `value` for every leaf.")
+        .def_static("network", &network_leaves, py::arg("network"), py::arg("scene"),
+                    py::arg("route"), py::arg("grid_size"), py::arg("resolution_m"),
+                    py::arg("supersample"), py::arg("target_scale_m"), py::arg("route_scale_m"),
+                    py::arg("target"),
+                    "NetworkEvaluator's on one scene: render_features' scene tuple and route "
+                    "tuple (None without the route planes), the renderer's settings, the "
+                    "search's target pose.")
+        .def_property_readonly("num_actions", &mcts::LeafEvaluator::num_actions);
 }

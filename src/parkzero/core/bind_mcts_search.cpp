@@ -1,5 +1,6 @@
 // parkzero._core's MCTS search loop (mcts_search.hpp) as class MctsSearch, which
-// parkzero.planning.mcts.search.Search drives with one batched evaluation per round, and the
+// parkzero.planning.mcts.search.Search drives with one batched evaluation per round, or runs
+// whole in the core with a core leaf evaluator (MctsSearch.run), and the
 // path cost (path_cost.hpp) as path_cost, which planning.paths.cost_of reports, and the
 // shortcut of a found path (path_shortcut.hpp) as shortcut_path. Leaves, priors and values are
 // checked here, with errors naming the argument.
@@ -214,6 +215,33 @@ py::tuple finish(mcts::Search& search, const collision::World& world, py::handle
     return counts_tuple(counts);
 }
 
+// Search::run to the end, the GIL released but for a check for signals every kRoundsPerCheck
+// rounds (Ctrl-C stops a 10 s plan); the collision queries' counts.
+py::tuple run(mcts::Search& search, const collision::World& world,
+              mcts::LeafEvaluator& evaluator) {
+    if (!search.settings().planning) {
+        throw py::value_error("run is planning mode's: a training search's root priors get "
+                              "Dirichlet noise in Python (Search.finish)");
+    }
+    if (evaluator.num_actions() != search.tree.num_actions) {
+        throw py::value_error("the evaluator gives priors over " +
+                              std::to_string(evaluator.num_actions()) + " actions, the tree has " +
+                              std::to_string(search.tree.num_actions));
+    }
+    constexpr std::int64_t kRoundsPerCheck = 64;
+    collision::Counts counts;
+    for (;;) {
+        bool finished = false;
+        {
+            py::gil_scoped_release release;
+            finished = search.run(world, evaluator, kRoundsPerCheck, counts);
+        }
+        if (finished) break;
+        if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+    }
+    return counts_tuple(counts);
+}
+
 // The candidates from index `start` on: (node, cost, time_s, path [K, 4]) each.
 py::list candidates(const mcts::Search& search, std::size_t start) {
     py::list out;
@@ -294,6 +322,7 @@ void bind_mcts_search(py::module_& m) {
         .def("collect", &collect, py::arg("world"))
         .def("finish", &finish, py::arg("world"), py::arg("leaves"), py::arg("priors"),
              py::arg("values"))
+        .def("run", &run, py::arg("world"), py::arg("evaluator"))
         .def("done", &mcts::Search::done)
         .def("candidates", &candidates, py::arg("start") = 0)
         .def_readonly("best", &mcts::Search::best)

@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 
 #include <cstddef>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -196,7 +197,8 @@ py::tuple forward(const net::Network& n, const py::array& features, const py::ob
 }  // namespace
 
 void bind_net(py::module_& m) {
-    py::class_<net::Network>(m, "PolicyValueNetwork",
+    // Held by shared_ptr: a search's core leaf evaluator (LeafEvaluator.network) shares it.
+    py::class_<net::Network, std::shared_ptr<net::Network>>(m, "PolicyValueNetwork",
                              "parkzero.learning.net.PolicyValueNet's forward pass from exported "
                              "weights (parkzero.learning.export), batch norm folded in.")
         .def(py::init(&network_of), py::arg("in_channels"), py::arg("stem"), py::arg("blocks"),

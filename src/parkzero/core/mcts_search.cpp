@@ -239,6 +239,21 @@ std::vector<std::int32_t> Search::collect(const collision::World& world,
     return leaves;
 }
 
+bool Search::run(const collision::World& world, LeafEvaluator& evaluator,
+                 std::int64_t max_rounds, collision::Counts& counts) {
+    const auto a = static_cast<std::size_t>(tree.num_actions);
+    for (std::int64_t round = 0; round < max_rounds; ++round) {
+        if (done()) return true;
+        const std::vector<std::int32_t> leaves = collect(world, counts);
+        if (leaves.empty()) continue;  // the round evaluates nothing, as _round's
+        priors_.resize(leaves.size() * a);
+        values_.resize(leaves.size());
+        evaluator.evaluate(tree, leaves.data(), leaves.size(), priors_.data(), values_.data());
+        finish(world, leaves.data(), leaves.size(), priors_.data(), values_.data(), counts);
+    }
+    return done();
+}
+
 void Search::finish(const collision::World& world, const std::int32_t* leaves, std::size_t n,
                     const double* priors, const double* values, collision::Counts& counts) {
     // No waiting leaf can have been trimmed meanwhile: selection stops at waiting leaves, so no

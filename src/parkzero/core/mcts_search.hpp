@@ -1,5 +1,6 @@
 // One MCTS search's iteration loop (Section IV-A), in two halves per batching round so that one
-// network call can serve the leaves of many searches (parkzero.planning.mcts.search._round):
+// network call can serve the leaves of many searches (parkzero.planning.mcts.search._round), or
+// whole in run() when the search's evaluator is in the core too (leaf_evaluator):
 //   collect: 1) selection under virtual loss, 2.1) the leaf's goal shot, 2) its expansion and
 //            trimming, until leaf_batch leaves await evaluation (one in training mode) or a stop
 //            rule holds;
@@ -21,6 +22,7 @@
 #include "analytic_expansion.hpp"
 #include "collision.hpp"
 #include "grid_heuristic.hpp"
+#include "leaf_evaluator.hpp"
 #include "mcts_expansion.hpp"
 #include "mcts_selection.hpp"
 #include "mcts_tree.hpp"
@@ -87,6 +89,12 @@ public:
                 const double* priors, const double* values, collision::Counts& counts);
     // A stop rule holds (stop_reason says which; once set it stays).
     bool done();
+    // Rounds of collect, evaluation and finish, until a stop rule holds (true) or max_rounds
+    // rounds are made (false): the Python round's loop (parkzero.planning.mcts.search._round
+    // over one search) with the evaluation in the core too. Planning mode only: a training
+    // root's priors get noise in Python first.
+    bool run(const collision::World& world, LeafEvaluator& evaluator, std::int64_t max_rounds,
+             collision::Counts& counts);
 
     // Poses [K, 3] along the tree's motions from the root to node (the expansion's own samples).
     std::vector<double> tree_poses_to(std::int32_t node) const;
@@ -127,6 +135,8 @@ private:
     std::int64_t shortcut_words_ = 0;  // words the shortcuts have looked for, all paths
     // test_likely_children's buffer, kept from call to call: a leaf's living actions.
     std::vector<int> living_;
+    // run's buffers for a round's priors and values, kept from round to round.
+    std::vector<double> priors_, values_;
     std::chrono::steady_clock::time_point t0_;
 };
 

@@ -241,6 +241,15 @@ class FeatureRenderer:
             self._cache.popitem(last=False)
         return entry
 
+    def scene_tuple(self, scenario: Scenario) -> tuple:
+        """The scene as the core's render takes it (render_features' `scenes` item), cached."""
+        return self._scene_entry(scenario)[2]
+
+    def route_tuple(self, scenario: Scenario, target_xy: np.ndarray) -> tuple:
+        """The route grid to target_xy as the core's render takes it (a `routes` item), cached
+        under the same key as the grids render_into uses."""
+        return self._route_entry(scenario, np.asarray(target_xy, dtype=float))[2]
+
     def route_grid(self, scenario: Scenario, target_xy: np.ndarray) -> GridHeuristic:
         """The scene's obstacle-aware distance grid to target_xy, cached per scene and target."""
         return self._route_entry(scenario, target_xy)[1]

@@ -18,9 +18,11 @@ import numpy as np
 import torch
 from torch import nn
 
+from parkzero import _core
 from parkzero.learning.export import export_model
 from parkzero.learning.features import FeatureConfig, FeatureRenderer
 from parkzero.planning.mcts.evaluators import Evaluation, NodeBatch
+from parkzero.scenario import Scenario
 
 
 @dataclass(frozen=True, slots=True)
@@ -174,6 +176,27 @@ class NetworkEvaluator:
         self.batches += 1
         self.nodes += b
         return Evaluation(priors, values)
+
+    def core_leaves(self, scenario: Scenario, target: np.ndarray) -> _core.LeafEvaluator | None:
+        """This evaluation in the core for one search on `scenario` aiming at `target`: the
+        renderer's cached raster and route grid of that scene and target, these weights (a later
+        `load` does not reach it). Its leaves are not counted in `batches` and `nodes`. None for
+        a subclass that evaluates otherwise."""
+        if type(self).evaluate is not NetworkEvaluator.evaluate:
+            return None
+        cfg = self.feature_config
+        target = np.asarray(target, dtype=float).reshape(3)
+        return _core.LeafEvaluator.network(
+            self.network,
+            self.renderer.scene_tuple(scenario),
+            self.renderer.route_tuple(scenario, target[:2]) if cfg.route else None,
+            cfg.grid_size,
+            cfg.resolution_m,
+            cfg.supersample,
+            cfg.target_scale_m,
+            cfg.route_scale_m,
+            (float(target[0]), float(target[1]), float(target[2])),
+        )
 
 
 __all__ = [

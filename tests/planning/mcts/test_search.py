@@ -481,3 +481,65 @@ def test_leaf_batch_must_be_a_positive_integer():
             MCTSConfig(leaf_batch=bad)
     with pytest.raises(ValueError, match="virtual_loss_value"):
         MCTSConfig(virtual_loss_value=-3.0)
+
+
+def _same_search(a, b):
+    """Two searches made the same decisions: the same tree, statistics, paths and stop."""
+    assert (a.expansions, a.simulations, a.stop_reason) == (
+        b.expansions,
+        b.simulations,
+        b.stop_reason,
+    )
+    assert a.tree.size == b.tree.size
+    n = a.tree.size
+    for name in ("pose", "status", "visits", "value", "prior", "edge_visits", "q", "children"):
+        np.testing.assert_array_equal(getattr(a.tree, name)[:n], getattr(b.tree, name)[:n], name)
+    assert [(c.node, c.cost) for c in a.candidates] == [(c.node, c.cost) for c in b.candidates]
+    assert [(c, e) for _, c, e in a.improvements] == [(c, e) for _, c, e in b.improvements]
+
+
+@pytest.mark.parametrize("leaf_batch", [1, 8])
+def test_a_planning_search_runs_in_the_core_as_round_by_round(bay, leaf_batch):
+    """Search.run with a core evaluator loops in the core: the same rounds as run_lockstep's."""
+    scenario, world = bay
+    cfg = MCTSConfig(
+        direction=Direction.FROM_GOAL, max_expansions=400, num_paths=10**6, leaf_batch=leaf_batch
+    )
+    ev = UniformEvaluator(cfg.actions.num_actions, value=0.3)
+    assert ev.core_leaves(scenario, np.zeros(3)) is not None
+    in_core, by_rounds = Search(scenario, world, cfg), Search(scenario, world, cfg)
+    in_core.run(ev)
+    run_lockstep([by_rounds], ev)
+    assert len(in_core.candidates) >= 3 and in_core.expansions >= 20, in_core.stop_reason
+    _same_search(in_core, by_rounds)
+
+
+def test_an_evaluator_of_its_own_and_self_play_run_round_by_round(bay):
+    scenario, world = bay
+    cfg = MCTSConfig(direction=Direction.FROM_GOAL, max_expansions=30, num_paths=50)
+    ev = _CountingEvaluator(cfg.actions.num_actions)  # its own evaluate: no core form
+    assert ev.core_leaves(scenario, np.zeros(3)) is None
+    Search(scenario, world, cfg).run(ev)
+    assert sum(ev.batch_sizes) >= 30
+    training = MCTSConfig(mode="training", max_expansions=20, num_paths=50)
+    ev = _CountingEvaluator(training.actions.num_actions)
+    search = Search(scenario, world, training)
+    search.run(ev)
+    assert sum(ev.batch_sizes) == search.simulations >= 20
+
+
+def test_the_core_loop_refuses_self_play_and_another_action_set_by_name(bay):
+    from parkzero import _core
+
+    scenario, world = bay
+    training = Search(scenario, world, MCTSConfig(mode="training", max_expansions=5))
+    leaves = _core.LeafEvaluator.uniform(training.num_actions, 0.5)
+    with pytest.raises(ValueError, match="planning mode"):
+        training.core.run(world.core, leaves)
+    planning = Search(scenario, world, MCTSConfig(max_expansions=5))
+    with pytest.raises(ValueError, match="over 3 actions, the tree has 14"):
+        planning.core.run(world.core, _core.LeafEvaluator.uniform(3, 0.5))
+    with pytest.raises(ValueError, match="num_actions must be >= 1"):
+        _core.LeafEvaluator.uniform(0, 0.5)
+    with pytest.raises(ValueError, match="value must be finite"):
+        _core.LeafEvaluator.uniform(14, float("nan"))

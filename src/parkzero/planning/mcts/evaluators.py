@@ -7,6 +7,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from parkzero import _core
 from parkzero.scenario import Scenario
 
 
@@ -40,6 +41,11 @@ class Evaluation:
 
 @runtime_checkable
 class Evaluator(Protocol):
+    """What a search's leaves are evaluated by. An evaluator may also offer
+    `core_leaves(scenario, target) -> parkzero._core.LeafEvaluator | None`: the same evaluation
+    in the compiled core for one search on one scenario, with which a planning search runs its
+    whole loop there (`Search.run`) instead of one Python round per batch of leaves."""
+
     num_actions: int
 
     def evaluate(self, batch: NodeBatch) -> Evaluation: ...
@@ -57,3 +63,10 @@ class UniformEvaluator:
         return Evaluation(
             np.full((b, self.num_actions), 1.0 / self.num_actions), np.full(b, self.value)
         )
+
+    def core_leaves(self, scenario: Scenario, target: np.ndarray) -> _core.LeafEvaluator | None:
+        """This evaluation in the core (the same priors and value); None for a subclass that
+        evaluates otherwise, whose own evaluate must run."""
+        if type(self).evaluate is not UniformEvaluator.evaluate:
+            return None
+        return _core.LeafEvaluator.uniform(self.num_actions, float(self.value))

@@ -254,6 +254,19 @@ class Search:
         """One round: up to leaf_batch iterations (one in training mode), one evaluator call."""
         _round([self], evaluator)
 
+    def run(self, evaluator: Evaluator) -> None:
+        """Runs the search until a stop rule holds. A planning search whose evaluator has a core
+        form (`core_leaves`) runs its whole loop in the core, the same rounds without a Python
+        round trip per batch of leaves; any other search round by round (`run_lockstep`)."""
+        core_leaves = getattr(evaluator, "core_leaves", None)
+        leaves = None
+        if self.config.mode == SearchMode.PLANNING and core_leaves is not None:
+            leaves = core_leaves(self.scenario, self.target)
+        if leaves is None:
+            run_lockstep([self], evaluator)
+            return
+        self.world.stats.add(self.core.run(self.world.core, leaves))
+
     # ------------------------------------------------------------------ result
     def result(self) -> PlanResult:
         best = self.best
@@ -376,7 +389,7 @@ def plan(
     search = Search(
         scenario, world, config, rng if rng is not None else np.random.default_rng(config.seed)
     )
-    run_lockstep([search], evaluator)
+    search.run(evaluator)
     return search.result()
 
 
