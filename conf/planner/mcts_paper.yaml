@@ -5,7 +5,6 @@ defaults:
   - mcts_schema
   - _self_
 connect_children: 0   # test the connection of the selected leaf only
-leaf_batch: 1         # one leaf per network call
 cost_to_go_weight: 0  # eq. (5) as written: an unconnected node's cost is its cost so far
 cost_scale: 60.0      # the scale eq. (5) had here before the cost-to-go term
 shortcut_tries: 0     # a found path counts as the tree found it

@@ -257,7 +257,7 @@ def test_baseline_worktree_is_removed_when_its_build_fails(bn, tmp_path, monkeyp
     assert not list(tmp_path.iterdir())
 
 
-def _check_run(bn, out, trees):
+def _check_run(bn, out, trees, min_nodes=20):
     """What a real run leaves: each benchmark's rows, and a summary recomputed from them."""
     doc = json.loads((out / "nodes.json").read_text())
     assert set(doc["settings"]["revisions"]) == set(trees)
@@ -270,7 +270,7 @@ def _check_run(bn, out, trees):
         rows = bn.node_rows(results, run["tree"], run["checkpoint"])
         assert rows and all(r in doc["rows"] for r in rows)
     assert len(doc["rows"]) == len(trees) * 2 * 3  # trees x checkpoints x planners
-    assert doc["summary"] == bn.summarise(doc["rows"], 20)
+    assert doc["summary"] == bn.summarise(doc["rows"], min_nodes)
     assert {e["planner"] for e in doc["summary"]} == set(bn.PLANNER_NAMES)
     return doc
 
@@ -287,9 +287,10 @@ def test_this_tree_alone_end_to_end(bn, tmp_path):
 def test_against_the_commit_before_the_compiled_core_end_to_end(bn, tmp_path):
     out = tmp_path / "nodes"
     before = _worktrees()
+    # --min-nodes 1: an aisle normal plan takes MCTS a few iterations; here every plan counts
     bn.main(["--baseline", "31dc5aa", "--n", "1", "--layouts", "aisle", "--levels", "normal",
-             "--time-limit-s", "0.5", "--out", str(out)])  # fmt: skip
-    doc = _check_run(bn, out, ["old", "new"])
+             "--time-limit-s", "0.5", "--min-nodes", "1", "--out", str(out)])  # fmt: skip
+    doc = _check_run(bn, out, ["old", "new"], min_nodes=1)
     assert all(e["speedup_pairs"] >= 1 for e in doc["summary"])
     assert "speed-up new/old" in (out / "nodes.md").read_text()
     assert _worktrees() == before

@@ -96,6 +96,9 @@ def test_an_eval_planner_limit_of_its_own_is_refused_for_train_eval_time_limit()
 def test_a_selfplay_leaf_batch_is_refused_where_training_mode_would_ignore_it():
     with pytest.raises(ConfigError, match="selfplay.leaf_batch is 4, but .*planning mode only"):
         training_setup(compose_plain("train", ["selfplay.leaf_batch=4"]))
+    # the default before 1, which the config.yaml of a run made then records: it resumes
+    setup = training_setup(compose_plain("train", ["selfplay.leaf_batch=8"]))
+    assert setup.ctx.selfplay_mcts.leaf_batch == 8
 
 
 def test_selfplay_must_be_training_mode():

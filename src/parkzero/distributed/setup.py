@@ -40,11 +40,15 @@ class TrainingSetup:
     temp_dir: str | None = None
 
 
-def _left_at_default(cfg: PlannerConfig, path: str, name: str, why: str) -> None:
+def _left_at_default(
+    cfg: PlannerConfig, path: str, name: str, why: str, earlier: tuple = ()
+) -> None:
     """Refuse a planner setting the training run replaces or cannot use: one that differs from
-    the planner's default was set by the user, and would be dropped without a word."""
+    the planner's default was set by the user, and would be dropped without a word. `earlier`:
+    defaults of earlier versions, which the config.yaml of a run made then records (its resume
+    must not be refused for them)."""
     value, default = getattr(cfg, name), getattr(type(cfg)(), name)
-    if value != default:
+    if value != default and value not in earlier:
         raise ConfigError(f"{path}.{name} is {value!r}, but {why}; leave it at {default!r}")
 
 
@@ -87,6 +91,7 @@ def training_setup(root: Mapping, composed: dict | None = None) -> TrainingSetup
         "leaf_batch",
         "it batches one search's leaves in planning mode only; self-play batches across its "
         "searches in lockstep instead (train.episodes_per_task)",
+        earlier=(8,),  # MCTSConfig's default before plans ran their loop in the core
     )
     e: EvalConfig = train.eval
     eval_mcts = _eval_planner(root, shared, "mcts", e.time_limit_s)

@@ -519,8 +519,9 @@ def test_an_evaluator_of_its_own_and_self_play_run_round_by_round(bay):
     cfg = MCTSConfig(direction=Direction.FROM_GOAL, max_expansions=30, num_paths=50)
     ev = _CountingEvaluator(cfg.actions.num_actions)  # its own evaluate: no core form
     assert ev.core_leaves(scenario, np.zeros(3)) is None
-    Search(scenario, world, cfg).run(ev)
-    assert sum(ev.batch_sizes) >= 30
+    search = Search(scenario, world, cfg)
+    search.run(ev)
+    assert sum(ev.batch_sizes) == search.simulations >= 10
     training = MCTSConfig(mode="training", max_expansions=20, num_paths=50)
     ev = _CountingEvaluator(training.actions.num_actions)
     search = Search(scenario, world, training)

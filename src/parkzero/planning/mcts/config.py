@@ -74,11 +74,12 @@ class MCTSConfig:
     shortcut_anchor_m: float = 2.0
     # Planning mode only: select up to this many leaves before one batched evaluator call, each
     # selection seeing the ones before it as losses in flight (virtual loss: every edge on the way
-    # to a waiting leaf counts one more visit of value virtual_loss_value): the same paths in
-    # about as many iterations, for a quarter of the network calls (README, Components). 1: one
-    # leaf per call, the paper's loop. Training mode batches across searches instead
-    # (run_lockstep); parkzero-train refuses another value for self-play.
-    leaf_batch: int = 8
+    # to a waiting leaf counts one more visit of value virtual_loss_value). 1, the paper's loop,
+    # since a plan's loop runs in the core: a batch of 8 saved a round trip per leaf but spread
+    # its selections over siblings, and on car parks it needs half again the iterations to the
+    # quality (84 against 56, lot val median; docs/results.md). Training mode batches across
+    # searches instead (run_lockstep); parkzero-train refuses another value for self-play.
+    leaf_batch: int = 1
     virtual_loss_value: float = -1.0
     dirichlet_alpha: float = 0.3
     dirichlet_fraction: float = 0.25
