@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every measured figure in the README's Results (the headline comparison first). About 110 minutes
+# Every measured figure in the README's Results (the headline comparison first). About 120 minutes
 # on 2 cores.
 #   bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
@@ -25,11 +25,12 @@ for tries in 0 100; do
     mcts.shortcut_tries=$tries out="$out/shortcut-$tries"
 done
 
-# Batched leaf evaluation: the check (lot, 60 val scenarios) with one leaf per network
-# call and with the default 8
-for lb in 1 8; do
-  $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot] split=val \
-    n=60 workers=2 figures=0 mcts.leaf_batch=$lb out="$out/leaf-batch-$lb"
+# Leaves per network call with the plan's loop in the core: lot, 162 val scenarios, the shipped
+# one leaf against batches of 8, 4 and 2 under virtual loss
+for lb in 8 1 2 4; do
+  $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot] \
+    levels=[normal,complex,extreme] split=val n=162 workers=2 figures=0 mcts.leaf_batch=$lb \
+    out="$out/leaf-batch-$lb"
 done
 
 # Where a planning iteration's time goes, one leaf and eight per network call
