@@ -234,7 +234,7 @@ def test_a_bad_key_or_value_is_one_line_naming_it(args, message):
     "tool, args, keys",
     [
         ("parkzero-generate", [], ["overview:", "size_per_cell:"]),
-        ("parkzero-plan", ["planner=mcts"], ["dirichlet_alpha:", "connect_children: 3"]),
+        ("parkzero-plan", ["planner=mcts"], ["dirichlet_alpha:", "connect_children: 2"]),
         ("parkzero-bench", [], ["discretisations:", "heuristic_batch:", "max_connect_words:"]),
         ("parkzero-train", [], ["steps_per_round:", "cache_size:", "temp_dir:", "mask_trimmed:"]),
     ],

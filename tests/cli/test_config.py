@@ -38,7 +38,7 @@ def test_plan_config_builds_each_planner(planner, tmp_path):
 def test_bench_and_generate_compose():
     job = bench_job(compose_plain("bench", ["planners=[hybrid_astar,mcts]", "n=4"]))
     assert isinstance(job.hybrid_cfg, HybridAStarConfig) and isinstance(job.mcts_cfg, MCTSConfig)
-    assert len(job.specs) == 4 and job.mcts_cfg.connect_children == 3
+    assert len(job.specs) == 4 and job.mcts_cfg.connect_children == 2
     assert len(generate_job(compose_plain("generate")).specs) == 10
 
 

@@ -58,8 +58,10 @@ class MCTSConfig:
     # (by the new priors), so a path through a child is found one or more iterations before the
     # search would select that child: the search makes the same selections and finds a path in
     # no more iterations (README, Results). 0 = test only the selected leaf, as the paper does
-    # (conf/planner/mcts_paper.yaml).
-    connect_children: int = 3
+    # (conf/planner/mcts_paper.yaml). 2 since plans evaluate one leaf a call: on the lot val
+    # scenes 3 found the median plan as fast but its extra shots cost the long searches their
+    # iterations (quality met 152 against 154 of 162, p90 1.5 against 1.0 s; docs/results.md).
+    connect_children: int = 2
     # Planning mode only: a found path that is the cheapest the tree has found (by its own cost)
     # is shortcut (core/path_shortcut.hpp) before it counts: stretches of it, ending every
     # shortcut_anchor_m of path, at its gear changes and at its end, replaced by the cheapest
