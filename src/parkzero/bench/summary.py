@@ -105,13 +105,18 @@ def comparison(rows: list[dict]) -> list[dict]:
             entry[planner] = planner_stats(prs)
         if "mcts" in by_planner:
             entry["mcts"].update(quality_stats(by_planner["mcts"]))
-            for base in BASELINES:
-                if base in entry:
-                    r = ratio(entry["mcts"]["censored_median_s"], entry[base]["censored_median_s"])
-                    if r is not None:
-                        entry[f"ratio_vs_{base}"] = r
+            _add_ratios(entry)
         out.append(entry)
     return out
+
+
+def _add_ratios(entry: dict) -> None:
+    """entry's ratio_vs_<baseline>: MCTS's censored median over each baseline's there."""
+    for base in BASELINES:
+        if base in entry:
+            r = ratio(entry["mcts"]["censored_median_s"], entry[base]["censored_median_s"])
+            if r is not None:
+                entry[f"ratio_vs_{base}"] = r
 
 
 def _first_discretisation(rows: list[dict]) -> list[dict]:
@@ -144,11 +149,7 @@ def same_quality(rows: list[dict]) -> list[dict]:
                 "censored_p90_s": percentile(censored, 90),
             }
         if "mcts" in entry:
-            for base in BASELINES:
-                if base in entry:
-                    r = ratio(entry["mcts"]["censored_median_s"], entry[base]["censored_median_s"])
-                    if r is not None:
-                        entry[f"ratio_vs_{base}"] = r
+            _add_ratios(entry)
         out.append(entry)
     return out
 
@@ -191,21 +192,29 @@ def _fmt(v, digits=3):
     return str(v)
 
 
+def _table(head: list[str], entries: list[dict], cells) -> list[str]:
+    """A markdown table of entries: layout, level, n, then head's columns, cells(entry) each."""
+    head = ["layout", "level", "n", *head]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for e in entries:
+        lines.append("| " + " | ".join([e["layout"], e["level"], str(e["n"]), *cells(e)]) + " |")
+    return lines
+
+
 def comparison_markdown(entries: list[dict]) -> list[str]:
     """The comparison as a table: per layout and level (the hard tier first), each planner's
     success and censored median time, MCTS's ratios to the baselines and iterations to quality."""
     planners = [p for p in (*BASELINES, "mcts") if any(p in e for e in entries)]
     if not planners:
         return []
-    head = ["layout", "level", "n"]
-    for p in planners:
-        head += [f"{p} success", f"{p} censored median s"]
+    bases = [b for b in BASELINES if b in planners]
+    head = [c for p in planners for c in (f"{p} success", f"{p} censored median s")]
     if "mcts" in planners:
         head += ["MCTS quality met", "MCTS median iterations to quality"]
-        head += [f"ratio vs {b}" for b in BASELINES if b in planners]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for e in entries:
-        cols = [e["layout"], e["level"], str(e["n"])]
+        head += [f"ratio vs {b}" for b in bases]
+
+    def cells(e: dict) -> list[str]:
+        cols = []
         for p in planners:
             s = e.get(p, {})
             cols += [_fmt(s.get("success_rate"), 2), _fmt(s.get("censored_median_s"))]
@@ -215,9 +224,10 @@ def comparison_markdown(entries: list[dict]) -> list[str]:
                 f"{m.get('quality_met', 0)}/{m.get('with_target', 0)}",
                 _fmt(m.get("median_iterations_to_quality"), 0),
             ]
-            cols += [_fmt(e.get(f"ratio_vs_{b}")) for b in BASELINES if b in planners]
-        lines.append("| " + " | ".join(cols) + " |")
-    return lines
+            cols += [_fmt(e.get(f"ratio_vs_{b}")) for b in bases]
+        return cols
+
+    return _table(head, entries, cells)
 
 
 def same_quality_markdown(entries: list[dict]) -> list[str]:
@@ -226,13 +236,12 @@ def same_quality_markdown(entries: list[dict]) -> list[str]:
     planners = [p for p in (*BASELINES, "mcts") if any(p in e for e in entries)]
     if "mcts" not in planners:
         return []
-    head = ["layout", "level", "n"]
-    for p in planners:
-        head += [f"{p} quality met", f"{p} median s", f"{p} p90 s"]
-    head += [f"ratio vs {b}" for b in BASELINES if b in planners]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for e in entries:
-        cols = [e["layout"], e["level"], str(e["n"])]
+    bases = [b for b in BASELINES if b in planners]
+    head = [c for p in planners for c in (f"{p} quality met", f"{p} median s", f"{p} p90 s")]
+    head += [f"ratio vs {b}" for b in bases]
+
+    def cells(e: dict) -> list[str]:
+        cols = []
         for p in planners:
             s = e.get(p, {})
             cols += [
@@ -240,9 +249,9 @@ def same_quality_markdown(entries: list[dict]) -> list[str]:
                 _fmt(s.get("censored_median_s")),
                 _fmt(s.get("censored_p90_s")),
             ]
-        cols += [_fmt(e.get(f"ratio_vs_{b}")) for b in BASELINES if b in planners]
-        lines.append("| " + " | ".join(cols) + " |")
-    return lines
+        return cols + [_fmt(e.get(f"ratio_vs_{b}")) for b in bases]
+
+    return _table(head, entries, cells)
 
 
 def markdown(summary: dict, header: str = "") -> str:
