@@ -29,6 +29,7 @@ import numpy as np
 from parkzero.composition.statistics import (
     HARD_TIER,
     groups,
+    held_stats,
     held_to_quality,
     planner_stats,
     quality_stats,
@@ -98,11 +99,10 @@ def same_quality_table(rows: list[Row]) -> str:
     for (lay, lev), rs in groups(held_to_quality(rows)).items():
         cells = []
         for p in names:
-            prs = [r for r in rs if r["planner"] == p]
-            s = planner_stats(prs)
-            met = sum(bool(r.get("met_quality")) for r in prs)
+            s = held_stats([r for r in rs if r["planner"] == p])
             cells.append(
-                f"{met}/{len(prs)}, {_num(s['censored_median_s'])}, {_num(s['censored_p90_s'])}"
+                f"{s['quality_met']}/{s['n']}, {_num(s['censored_median_s'])}, "
+                f"{_num(s['censored_p90_s'])}"
             )
         n = len({r["key"] for r in rs})
         lines.append(f"| {_bold(lay)} | {lev} | {n} | " + " | ".join(cells) + " |")

@@ -11,6 +11,7 @@ import numpy as np
 from parkzero.composition.statistics import (
     ALL,
     groups,
+    held_stats,
     held_to_quality,
     layout_of,
     median,
@@ -140,14 +141,7 @@ def same_quality(rows: list[dict]) -> list[dict]:
     for (layout, level), rs in groups(held).items():
         entry: dict = {"layout": layout, "level": level, "n": len({r["scenario"] for r in rs})}
         for planner in sorted({r["planner"] for r in rs}):
-            prs = [r for r in rs if r["planner"] == planner]
-            censored = [float(r["censored_time_s"]) for r in prs]
-            entry[planner] = {
-                "n": len(prs),
-                "quality_met": sum(bool(r.get("met_quality")) for r in prs),
-                "censored_median_s": median(censored),
-                "censored_p90_s": percentile(censored, 90),
-            }
+            entry[planner] = held_stats([r for r in rs if r["planner"] == planner])
         if "mcts" in entry:
             _add_ratios(entry)
         out.append(entry)

@@ -119,8 +119,11 @@ def held_to_quality(rows: Sequence[Row]) -> list[Row]:
     targets = {r["key"]: r.get("target_cost") for r in rows if r["planner"] == "mcts"}
     out: list[Row] = []
     for r in rows:
-        if r["planner"] == "mcts" or r["key"] not in targets:
-            out.append(r if r["planner"] != "mcts" else {**r, "met_quality": reached(r)})
+        if r["planner"] == "mcts":
+            out.append({**r, "met_quality": reached(r)})
+            continue
+        if r["key"] not in targets:
+            out.append(r)
             continue
         target = targets[r["key"]]
         met = bool(r["found"]) and (
@@ -129,6 +132,11 @@ def held_to_quality(rows: Sequence[Row]) -> list[Row]:
         censored = r["censored_time_s"] if met else r["time_limit_s"]
         out.append({**r, "censored_time_s": censored, "met_quality": met})
     return out
+
+
+def held_stats(rows: Sequence[Row]) -> dict:
+    """planner_stats of one planner's held_to_quality rows, with how many met the quality."""
+    return {**planner_stats(rows), "quality_met": sum(bool(r.get("met_quality")) for r in rows)}
 
 
 # ---------------------------------------------------------------------------- groups
@@ -168,6 +176,7 @@ __all__ = [
     "censored_times",
     "groups",
     "has_target",
+    "held_stats",
     "held_to_quality",
     "in_hard_tier",
     "layout_of",

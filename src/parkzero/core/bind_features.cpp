@@ -179,6 +179,20 @@ features::RouteGrid route_of(const py::handle& obj, std::size_t k, std::vector<F
     return grid;
 }
 
+// The render's settings, checked (the grid side already checked by the caller): what
+// render_features and LeafEvaluator.network pass to features::render.
+features::Config render_config(std::size_t side, double resolution_m, py::ssize_t supersample,
+                               double target_scale_m, bool route, double route_scale_m) {
+    positive(resolution_m, "resolution_m");
+    positive(target_scale_m, "target_scale_m");
+    if (supersample < 1) {
+        throw py::value_error("supersample must be >= 1, got " + std::to_string(supersample));
+    }
+    if (route) positive(route_scale_m, "route_scale_m");
+    return {side, resolution_m, static_cast<std::size_t>(supersample), target_scale_m, route,
+            route_scale_m};
+}
+
 void render_features(py::array out, const py::list& scenes, const py::handle& scene_index,
                      const py::handle& pose, const py::handle& parent_pose,
                      const py::handle& target_pose, const py::handle& gear,
@@ -212,12 +226,9 @@ void render_features(py::array out, const py::list& scenes, const py::handle& sc
         throw py::value_error("out must be C-contiguous");
     }
     if (!out.writeable()) throw py::value_error("out must be writeable");
-    positive(resolution_m, "resolution_m");
-    positive(target_scale_m, "target_scale_m");
-    if (supersample < 1) {
-        throw py::value_error("supersample must be >= 1, got " + std::to_string(supersample));
-    }
-    if (route) positive(route_scale_m, "route_scale_m");
+    const features::Config config =
+        render_config(static_cast<std::size_t>(out.shape(2)), resolution_m, supersample,
+                      target_scale_m, route, route_scale_m);
 
     std::vector<Bits> held_rasters;
     std::vector<features::Scene> scene_list;
@@ -242,9 +253,6 @@ void render_features(py::array out, const py::list& scenes, const py::handle& sc
         }
         route_rows = node_indices(route_index, "route_index", count, route_list.size());
     }
-    const features::Config config{static_cast<std::size_t>(out.shape(2)), resolution_m,
-                                  static_cast<std::size_t>(supersample), target_scale_m, route,
-                                  route_scale_m};
     const features::Nodes nodes{static_cast<std::size_t>(count),
                                 scene_rows.data(),
                                 route ? route_rows.data() : nullptr,
@@ -322,13 +330,10 @@ mcts::LeafEvaluator network_leaves(std::shared_ptr<net::Network> network, const 
     if (grid_size < 4 || grid_size % 2) {
         throw py::value_error("grid_size must be even and >= 4, got " + std::to_string(grid_size));
     }
-    positive(resolution_m, "resolution_m");
-    positive(target_scale_m, "target_scale_m");
-    if (supersample < 1) {
-        throw py::value_error("supersample must be >= 1, got " + std::to_string(supersample));
-    }
     const bool with_route = !route.is_none();
-    if (with_route) positive(route_scale_m, "route_scale_m");
+    const auto side = static_cast<std::size_t>(grid_size);
+    const features::Config config = render_config(side, resolution_m, supersample,
+                                                  target_scale_m, with_route, route_scale_m);
     for (double v : target) {
         if (!std::isfinite(v)) throw py::value_error("target must be a finite pose");
     }
@@ -337,7 +342,6 @@ mcts::LeafEvaluator network_leaves(std::shared_ptr<net::Network> network, const 
         throw py::value_error("the network takes " + std::to_string(network->in_channels) +
                               " input planes, the features have " + std::to_string(channels));
     }
-    const auto side = static_cast<std::size_t>(grid_size);
     std::size_t bh = 0, bw = 0;
     try {
         net::backbone_size(*network, side, side, bh, bw);
@@ -349,8 +353,6 @@ mcts::LeafEvaluator network_leaves(std::shared_ptr<net::Network> network, const 
     std::vector<Floats> held_route;
     std::optional<features::RouteGrid> grid;
     if (with_route) grid = route_of(route, 0, held_route);
-    const features::Config config{side, resolution_m, static_cast<std::size_t>(supersample),
-                                  target_scale_m, with_route, route_scale_m};
     return mcts::LeafEvaluator(std::move(network), config, parsed, grid, target.data());
 }
 
