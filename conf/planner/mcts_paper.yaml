@@ -8,3 +8,4 @@ connect_children: 0   # test the connection of the selected leaf only
 cost_to_go_weight: 0  # eq. (5) as written: an unconnected node's cost is its cost so far
 cost_scale: 60.0      # the scale eq. (5) had here before the cost-to-go term
 shortcut_tries: 0     # a found path counts as the tree found it
+prune_dominated: false  # a search held to a quality expands every leaf it selects

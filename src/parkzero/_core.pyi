@@ -298,6 +298,8 @@ class MctsSearch:
     improvements: list[tuple[float, float, int]]
     expansions: int
     simulations: int
+    pruned: int  # nodes trimmed as dominated (prune_dominated)
+    best_tree_cost: float  # the cheapest found path's own cost, before its shortcut; inf: none
     stop_reason: str
     def __init__(
         self,
@@ -326,6 +328,7 @@ class MctsSearch:
         route: tuple[np.ndarray, float, float, float] | None = None,
         shortcut_tries: int = 0,
         shortcut_anchor_every: int = 20,
+        prune_dominated: bool = False,
     ) -> None: ...
     def collect(
         self, world: CollisionCore

@@ -104,7 +104,7 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
                          bool forward, double wheelbase_m, std::array<double, 6> weights,
                          double steer_change_eps_rad, double cost_to_go_weight,
                          const std::optional<py::tuple>& route, std::int64_t shortcut_tries,
-                         std::int64_t shortcut_anchor_every) {
+                         std::int64_t shortcut_anchor_every, bool prune_dominated) {
     if (!(std::isfinite(c_puct) && c_puct > 0)) {
         throw py::value_error("c_puct must be > 0, got " + std::to_string(c_puct));
     }
@@ -151,6 +151,7 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
     s.weights = path_weights(weights);
     s.steer_change_eps_rad = steer_change_eps_rad;
     s.shortcut = cut;
+    s.prune_dominated = prune_dominated;
     root_pose = finite3(root_pose, "root_pose");
     target = finite3(target, "target");
     return mcts::Search(std::move(s), expander, connector, root_pose.data(), target.data());
@@ -314,7 +315,8 @@ void bind_mcts_search(py::module_& m) {
              py::arg("cost_scale"), py::arg("forward"), py::arg("wheelbase_m"),
              py::arg("weights"), py::arg("steer_change_eps_rad"),
              py::arg("cost_to_go_weight") = 0.0, py::arg("route") = py::none(),
-             py::arg("shortcut_tries") = 0, py::arg("shortcut_anchor_every") = 20)
+             py::arg("shortcut_tries") = 0, py::arg("shortcut_anchor_every") = 20,
+             py::arg("prune_dominated") = false)
         // The search's own tree: the wrapper keeps the search alive while it is held.
         .def_property_readonly(
             "tree", [](mcts::Search& s) { return &s.tree; },
@@ -336,6 +338,8 @@ void bind_mcts_search(py::module_& m) {
                                })
         .def_readonly("expansions", &mcts::Search::expansions)
         .def_readonly("simulations", &mcts::Search::simulations)
+        .def_readonly("pruned", &mcts::Search::pruned)
+        .def_property_readonly("best_tree_cost", &mcts::Search::best_tree_cost)
         .def_readonly("stop_reason", &mcts::Search::stop_reason)
         .def("elapsed_s", &mcts::Search::elapsed_s)
         .def(

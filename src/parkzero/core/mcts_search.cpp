@@ -200,8 +200,28 @@ double Search::value(std::int32_t node, double v) const {
     return std::clamp(value, -1.0, 1.0);
 }
 
+bool Search::dominated(std::int32_t node) const {
+    // Against the cheapest path's own cost, not its shortcut's: C_path so far is the tree's
+    // own, which weaves, and a tree path no cheaper than that one may still shortcut to less.
+    if (!(s_.planning && s_.prune_dominated && best >= 0)) return false;
+    const double* p = &tree.pose[3 * static_cast<std::size_t>(node)];
+    const double per_m = std::min(s_.weights.forward_per_m, s_.weights.reverse_per_m);
+    const double rest = per_m * std::hypot(p[0] - target_.x, p[1] - target_.y);
+    return tree.cost[node] + rest >= best_tree_cost_;
+}
+
 bool Search::prepare(const collision::World& world, std::int32_t leaf,
                      collision::Counts& counts) {
+    if (tree.status[leaf] == kUnexplored && dominated(leaf)) {
+        // No expansion, no shot, no evaluation: its value is eq. (5)'s without the network's
+        // term, backed up as an evaluated leaf's is, so that its ancestors learn the region
+        // is worth less (trimming alone leaves their Q as it was, and the search kept coming
+        // back: lot val, docs/results.md).
+        backpropagate(tree, leaf, value(leaf, 0.0));
+        trim(tree, leaf);
+        ++pruned;
+        return false;
+    }
     expansions += 1;
     if (tree.status[leaf] != kUnexplored) return false;  // the root itself was trimmed
     test_connection(world, leaf, counts);

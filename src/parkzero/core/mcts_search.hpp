@@ -57,6 +57,11 @@ struct SearchSettings {
     // words and all paths' words together at most the iterations made; the tree keeps its own
     // cost (eq. (5)).
     shortcut::Settings shortcut;
+    // Planning mode: once a path is found, a selected leaf that cannot lead to a cheaper one is
+    // valued without the evaluator and trimmed instead of expanded (branch and bound): its
+    // C_path so far plus the least the rest can cost, the straight-line distance to the target
+    // at the cheaper gear's per-metre weight, is at least the cheapest path's own cost.
+    bool prune_dominated = false;
 };
 
 // A complete path found through a connected node, in driving order [K, 4] (in planning mode
@@ -99,12 +104,17 @@ public:
     // Poses [K, 3] along the tree's motions from the root to node (the expansion's own samples).
     std::vector<double> tree_poses_to(std::int32_t node) const;
     double elapsed_s() const;
+    // The cheapest found path's own cost, before its shortcut (infinite while none): what
+    // prune_dominated bounds by.
+    double best_tree_cost() const { return best_tree_cost_; }
 
     Tree tree;
     std::vector<Candidate> candidates;  // in the order found
     std::int64_t best = -1;             // index of the cheapest candidate (the first of equals)
     std::vector<Improvement> improvements;
     std::int64_t expansions = 0, simulations = 0;
+    std::int64_t pruned = 0;  // leaves trimmed as dominated (prune_dominated), not counted
+                              // in expansions
     std::string stop_reason;
     const SearchSettings& settings() const { return s_; }
 
@@ -119,6 +129,8 @@ private:
     void add_candidate(const collision::World& world, std::int32_t node,
                        const analytic::Shot& shot, collision::Counts& counts);
     double value(std::int32_t node, double v) const;
+    // prune_dominated's test of one node against the cheapest path so far.
+    bool dominated(std::int32_t node) const;
     const char* path_stop_reason() const;
     bool planning_done() const { return s_.planning && *path_stop_reason() != '\0'; }
 

@@ -208,6 +208,7 @@ class LoopSearch:
         self.improvements: list[tuple[float, float, int]] = []  # (time_s, cost, iterations)
         self.expansions = 0
         self.simulations = 0
+        self.pruned = 0
         self.t0 = time.perf_counter()
         self.stop_reason = ""
         self._cost_scale = 1.0 / cfg.cost_scale
@@ -359,9 +360,23 @@ class LoopSearch:
             p = (1 - self.config.dirichlet_fraction) * p + self.config.dirichlet_fraction * noise
         self.tree.set_priors(leaf, p)
 
+    def _dominated(self, node: int) -> bool:
+        cfg, best = self.config, self.best
+        if not (cfg.mode == SearchMode.PLANNING and cfg.prune_dominated and best is not None):
+            return False
+        x, y, _ = self.tree.pose[node]
+        per_m = min(cfg.cost.forward_per_m, cfg.cost.reverse_per_m)
+        rest = per_m * math.hypot(x - self.target[0], y - self.target[1])
+        return bool(self.tree.cost[node] + rest >= self._best_tree_cost)
+
     def prepare(self, leaf: int) -> bool:
-        self.expansions += 1
         tree = self.tree
+        if tree.status[leaf] == UNEXPLORED and self._dominated(leaf):
+            tree.backpropagate(leaf, self._value(leaf, 0.0))
+            tree.trim(leaf)
+            self.pruned += 1
+            return False
+        self.expansions += 1
         if tree.status[leaf] != UNEXPLORED:
             return False
         self._test_connections([leaf])

@@ -44,9 +44,10 @@ class _PoseEvaluator:
 
 
 def _same_decisions(core: Search, loop: LoopSearch) -> None:
-    assert (core.expansions, core.simulations, core.stop_reason) == (
+    assert (core.expansions, core.simulations, core.pruned, core.stop_reason) == (
         loop.expansions,
         loop.simulations,
+        loop.pruned,
         loop.stop_reason,
     )
     assert (core.best is None) == (loop.best is None)
@@ -66,23 +67,25 @@ def _same_decisions(core: Search, loop: LoopSearch) -> None:
 
 
 @pytest.mark.parametrize(
-    ("direction", "leaf_batch", "connect_children", "cost_to_go_weight"),
+    ("direction", "leaf_batch", "connect_children", "cost_to_go_weight", "prune"),
     [
-        (Direction.FROM_GOAL, 1, 0, 1.0),
-        (Direction.FROM_GOAL, 4, 3, 1.0),
-        (Direction.FORWARD, 8, 2, 1.0),
-        (Direction.FROM_GOAL, 4, 3, 0.0),  # eq. (5) without the cost-to-go (mcts_paper)
+        (Direction.FROM_GOAL, 1, 0, 1.0, True),
+        (Direction.FROM_GOAL, 4, 3, 1.0, True),
+        (Direction.FORWARD, 8, 2, 1.0, True),
+        (Direction.FORWARD, 1, 2, 1.0, False),
+        (Direction.FROM_GOAL, 4, 3, 0.0, False),  # the paper's eq. (5) and loop (mcts_paper)
     ],
 )
 def test_planning_searches_decide_as_the_python_loop(
-    direction, leaf_batch, connect_children, cost_to_go_weight
+    direction, leaf_batch, connect_children, cost_to_go_weight, prune
 ):
-    found = 0
+    found = pruned = 0
     for scenario in _scenarios():
+        # Three paths: the search goes on after its first, where pruning can act.
         cfg = MCTSConfig(
             direction=direction, leaf_batch=leaf_batch, connect_children=connect_children,
             max_expansions=150, num_paths=3, time_limit_s=1e6,
-            cost_to_go_weight=cost_to_go_weight,
+            cost_to_go_weight=cost_to_go_weight, prune_dominated=prune,
         )  # fmt: skip
         evaluator = _PoseEvaluator(cfg.actions.num_actions)
         world = CollisionWorld(scenario)
@@ -93,7 +96,9 @@ def test_planning_searches_decide_as_the_python_loop(
                 s.step(evaluator)
         _same_decisions(core, loop)
         found += core.best is not None
+        pruned += core.pruned
     assert found >= 2  # the comparison covers found paths, not only empty searches
+    assert (pruned > 0) == prune  # and pruned nodes where pruning is on
 
 
 def test_training_lockstep_decides_as_the_python_loop():

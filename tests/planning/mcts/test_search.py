@@ -375,6 +375,8 @@ def _selections(k, max_expansions):
         connect_children=k,
         max_expansions=max_expansions,
         num_paths=10**6,
+        # Pruning bounds by the paths found, so a path found sooner changes what it prunes.
+        prune_dominated=False,
     )
     search = Search(scenario, world, cfg, np.random.default_rng(0))
     evaluator = _RecordingEvaluator(search.num_actions)
@@ -453,7 +455,9 @@ def test_batched_search_evaluates_distinct_leaves_and_keeps_the_statistics_whole
     for poses in evaluator.batches:  # a batch never holds one leaf twice
         assert len(np.unique(np.round(poses, 9), axis=0)) == len(poses)
     tree = search.tree
-    assert tree.visits[ROOT] == tree.edge_visits[ROOT].sum() == search.simulations - 1
+    # One visit per evaluated leaf but the root, and per pruned one (valued without the network).
+    backups = search.simulations + search.pruned - 1
+    assert tree.visits[ROOT] == tree.edge_visits[ROOT].sum() == backups
     assert search.candidates
     for c in search.candidates:
         check = check_path(

@@ -74,6 +74,15 @@ class MCTSConfig:
     # paths, never shortcuts).
     shortcut_tries: int = 100
     shortcut_anchor_m: float = 2.0
+    # Planning mode only: once a path is found, a selected leaf that cannot lead to a cheaper
+    # one is trimmed instead of expanded (branch and bound), and valued by eq. (5) without the
+    # network's term (v = 0) so that its ancestors learn the region is worth less: its C_path
+    # so far plus a lower bound of the rest (the straight-line distance to the target at the
+    # cheaper gear's cost per metre) is at least the cheapest found path's own cost. A search
+    # held to a quality (target_cost) or asked for more paths spends its iterations where a
+    # cheaper path can still be (docs/results.md). False: the paper's loop; self-play, which
+    # plays on, never prunes.
+    prune_dominated: bool = True
     # Planning mode only: select up to this many leaves before one batched evaluator call, each
     # selection seeing the ones before it as losses in flight (virtual loss: every edge on the way
     # to a waiting leaf counts one more visit of value virtual_loss_value). 1, the paper's loop,
@@ -120,6 +129,7 @@ class MCTSConfig:
             raise ValueError(
                 f"mcts.connect_children must be an integer >= 0, got {self.connect_children!r}"
             )
+        check("prune_dominated", isinstance(self.prune_dominated, bool))
         if isinstance(self.shortcut_tries, bool) or not (
             isinstance(self.shortcut_tries, int) and self.shortcut_tries >= 0
         ):

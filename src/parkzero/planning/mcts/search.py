@@ -179,6 +179,7 @@ class Search:
             route=route,
             shortcut_tries=cfg.shortcut_tries,
             shortcut_anchor_every=shortcut_anchor_every(cfg),
+            prune_dominated=cfg.prune_dominated,
         )
         # One wrapper of the core's tree for the search's life: batch_of tells trees apart by it.
         self.tree: Tree = self.core.tree
@@ -209,6 +210,11 @@ class Search:
     @property
     def simulations(self) -> int:
         return self.core.simulations
+
+    @property
+    def pruned(self) -> int:
+        """Nodes trimmed as unable to lead to a cheaper path (MCTSConfig.prune_dominated)."""
+        return self.core.pruned
 
     @property
     def stop_reason(self) -> str:
