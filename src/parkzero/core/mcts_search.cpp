@@ -9,6 +9,7 @@
 
 #include "mcts_backup.hpp"
 #include "path_geometry.hpp"
+#include "reeds_shepp.hpp"
 
 namespace parkzero::core::mcts {
 namespace {
@@ -26,6 +27,10 @@ Search::Search(SearchSettings settings, Expander expander, analytic::Connector c
       shortcut_connector_(connector_),
       target_{target[0], target[1], target[2]},
       t0_(std::chrono::steady_clock::now()) {
+    for (double kappa : expander_.settings().curvature_per_m) {
+        min_radius_m_ = std::max(min_radius_m_, std::abs(kappa));
+    }
+    min_radius_m_ = min_radius_m_ > 0 ? 1.0 / min_radius_m_ : 0.0;  // 0: no action turns
     const std::int8_t gear = 0;
     const double zero = 0.0;
     tree.add_nodes(1, root_pose, &gear, &zero, &zero, kNoParent, &kNoAction, &zero);
@@ -204,10 +209,19 @@ bool Search::dominated(std::int32_t node) const {
     // Against the cheapest path's own cost, not its shortcut's: C_path so far is the tree's
     // own, which weaves, and a tree path no cheaper than that one may still shortcut to less.
     if (!(s_.planning && s_.prune_dominated && best >= 0)) return false;
-    const double* p = &tree.pose[3 * static_cast<std::size_t>(node)];
+    const double room = best_tree_cost_ - tree.cost[node];  // what the rest may cost
+    if (room <= 0) return true;
     const double per_m = std::min(s_.weights.forward_per_m, s_.weights.reverse_per_m);
-    const double rest = per_m * std::hypot(p[0] - target_.x, p[1] - target_.y);
-    return tree.cost[node] + rest >= best_tree_cost_;
+    if (per_m <= 0) return false;
+    const double need = room / per_m;  // the rest must be at least this long to be dominated
+    const double* p = &tree.pose[3 * static_cast<std::size_t>(node)];
+    if (std::hypot(p[0] - target_.x, p[1] - target_.y) >= need) return true;
+    if (!(min_radius_m_ > 0)) return false;
+    // The shortest Reeds-Shepp length at the tightest action's radius bounds every way the
+    // tree's motions can drive there; it may stop at the first family shorter than need.
+    const Pose from{p[0], p[1], p[2]};
+    const double shorter = std::nextafter(need, -std::numeric_limits<double>::infinity());
+    return reeds_shepp::shortest_length(from, target_, min_radius_m_, shorter) >= need;
 }
 
 bool Search::prepare(const collision::World& world, std::int32_t leaf,

@@ -59,8 +59,9 @@ struct SearchSettings {
     shortcut::Settings shortcut;
     // Planning mode: once a path is found, a selected leaf that cannot lead to a cheaper one is
     // valued without the evaluator and trimmed instead of expanded (branch and bound): its
-    // C_path so far plus the least the rest can cost, the straight-line distance to the target
-    // at the cheaper gear's per-metre weight, is at least the cheapest path's own cost.
+    // C_path so far plus the least the rest can cost, the shortest Reeds-Shepp length to the
+    // target at the tightest action's radius (no shorter than the straight line) at the cheaper
+    // gear's per-metre weight, is at least the cheapest path's own cost.
     bool prune_dominated = false;
 };
 
@@ -149,6 +150,7 @@ private:
     std::vector<int> living_;
     // run's buffers for a round's priors and values, kept from round to round.
     std::vector<double> priors_, values_;
+    double min_radius_m_ = 0.0;  // the tightest action's turning radius (0: none turns)
     std::chrono::steady_clock::time_point t0_;
 };
 

@@ -361,13 +361,19 @@ class LoopSearch:
         self.tree.set_priors(leaf, p)
 
     def _dominated(self, node: int) -> bool:
-        cfg, best = self.config, self.best
-        if not (cfg.mode == SearchMode.PLANNING and cfg.prune_dominated and best is not None):
+        cfg = self.config
+        if not (cfg.mode == SearchMode.PLANNING and cfg.prune_dominated and self.best is not None):
             return False
-        x, y, _ = self.tree.pose[node]
+        room = self._best_tree_cost - float(self.tree.cost[node])
         per_m = min(cfg.cost.forward_per_m, cfg.cost.reverse_per_m)
-        rest = per_m * math.hypot(x - self.target[0], y - self.target[1])
-        return bool(self.tree.cost[node] + rest >= self._best_tree_cost)
+        if room <= 0 or per_m <= 0:
+            return room <= 0
+        pose = self.tree.pose[node]
+        curvature = float(np.abs(self.action_curvature).max())
+        rest = math.hypot(pose[0] - self.target[0], pose[1] - self.target[1])
+        if curvature > 0:
+            rest = max(rest, _core.rs_shortest_length(pose, self.target, 1.0 / curvature))
+        return rest >= room / per_m
 
     def prepare(self, leaf: int) -> bool:
         tree = self.tree

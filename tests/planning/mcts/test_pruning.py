@@ -1,6 +1,6 @@
 """Branch and bound in a planning search (MCTSConfig.prune_dominated): once a path is found, no
-node is expanded whose cost so far plus the straight-line rest could not beat that path's own
-cost (the tree's, before its shortcut)."""
+node is expanded whose cost so far plus the least the rest can cost (the shortest Reeds-Shepp
+length) could not beat that path's own cost (the tree's, before its shortcut)."""
 
 import math
 from dataclasses import replace
@@ -8,8 +8,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from parkzero import _core
 from parkzero.collision import CollisionWorld
 from parkzero.planning.mcts import EXPLORED, MCTSConfig, Search, SearchMode, UniformEvaluator
+from parkzero.planning.mcts.search import SearchParts
 from parkzero.scenario.generator import generate
 
 
@@ -25,9 +27,11 @@ def _config(**kw) -> MCTSConfig:
 
 
 def _lower_bound(search: Search, node: int) -> float:
+    """C_path so far plus the least the rest can cost: the shortest Reeds-Shepp length at the
+    tightest action's radius, at the cheaper gear's cost per metre."""
     cost = search.config.cost
-    x, y, _ = search.tree.pose[node]
-    rest = math.hypot(x - search.target[0], y - search.target[1])
+    curvature = np.abs(SearchParts.of(search.scenario, search.world, search.config).action_curvature)
+    rest = _core.rs_shortest_length(search.tree.pose[node], search.target, 1 / curvature.max())
     return float(search.tree.cost[node]) + min(cost.forward_per_m, cost.reverse_per_m) * rest
 
 
