@@ -44,6 +44,7 @@ def protocol_row(
         "path_problems": [],
         "planning_time_s": time_s,
         "time_to_first_s": time_s if found else None,
+        "first_cost": cost if found else None,
         "target_cost": target,
         "time_to_quality_s": ttq,
         "expansions_to_quality": iterations if ttq is not None else None,

@@ -55,6 +55,9 @@ def test_mcts_runs_to_the_reference_quality_and_rows_say_when(scene):
         assert mcts.row["time_to_quality_s"] <= mcts.row["planning_time_s"]
     else:
         assert mcts.result.stop_reason != "target_cost"
+    # The first path is the first of the improvements, and the reported one no dearer.
+    for run in (ha, mcts) if mcts.row["found"] else (ha,):
+        assert run.row["first_cost"] == run.result.improvements[0][1] >= run.row["cost"] - 1e-9
     assert set(ha.row) == set(mcts.row)
 
 
@@ -64,7 +67,7 @@ def test_a_path_that_fails_the_independent_check_is_not_found(scene):
     result = PlanResult(True, "mcts", 0.1, 3, bad, improvements=((0.05, 1.0, 2),))
     row = result_row(SPEC, scenario, world, "mcts", MCTSConfig(), result, target=2.0)
     assert row["found"] is False and row["path_ok"] is False and row["path_problems"]
-    assert row["time_to_quality_s"] is None
+    assert row["time_to_quality_s"] is None and row["first_cost"] is None
 
 
 def test_the_target_comes_from_the_best_path_either_baseline_found():

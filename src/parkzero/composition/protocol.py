@@ -95,6 +95,9 @@ def result_row(
         "path_problems": [] if check is None else list(check.problems),
         "planning_time_s": result.planning_time_s,
         "time_to_first_s": result.time_to_first_s,
+        # C_path of the first path found (MCTS's after its shortcut): with cost, how far the
+        # search refined it, and with target_cost, how far the first path was from the quality
+        "first_cost": result.improvements[0][1] if (found and result.improvements) else None,
         "target_cost": target,
         "time_to_quality_s": time_to_quality,
         # MCTS iterations (Hybrid A* expansions) done when the path met the target
