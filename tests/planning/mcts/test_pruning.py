@@ -30,7 +30,9 @@ def _lower_bound(search: Search, node: int) -> float:
     """C_path so far plus the least the rest can cost: the shortest Reeds-Shepp length at the
     tightest action's radius, at the cheaper gear's cost per metre."""
     cost = search.config.cost
-    curvature = np.abs(SearchParts.of(search.scenario, search.world, search.config).action_curvature)
+    curvature = np.abs(
+        SearchParts.of(search.scenario, search.world, search.config).action_curvature
+    )
     rest = _core.rs_shortest_length(search.tree.pose[node], search.target, 1 / curvature.max())
     return float(search.tree.cost[node]) + min(cost.forward_per_m, cost.reverse_per_m) * rest
 
