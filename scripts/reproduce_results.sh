@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every measured figure in the README's Results (the headline comparison first). About 120 minutes
+# Every measured figure in the README's Results (the headline comparison first). About 130 minutes
 # on 2 cores.
 #   bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
@@ -17,6 +17,13 @@ for ckpt in default none; do
 done
 $bin/python scripts/bench_tables.py "$out/layouts-default/results.json" \
   "$out/layouts-none/results.json" | tee "$out/tables.md"
+
+# Branch and bound once a path is found, off and on (issue 22): lot, 162 val scenarios
+for prune in false true; do
+  $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot] \
+    levels=[normal,complex,extreme] split=val n=162 workers=2 figures=0 \
+    mcts.prune_dominated=$prune out="$out/prune-$prune"
+done
 
 # The found path's shortcut, off and on (issue 22, item 2): lot, 162 val scenarios
 for tries in 0 100; do
