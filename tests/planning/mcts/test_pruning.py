@@ -37,6 +37,23 @@ def _lower_bound(search: Search, node: int) -> float:
     return float(search.tree.cost[node]) + min(cost.forward_per_m, cost.reverse_per_m) * rest
 
 
+def test_the_bound_never_exceeds_the_cost_of_a_path_through_the_node(lot):
+    # Admissible: on every path the search finds, each node's bound is at most the path's cost
+    # (the tree's own: no shortcut, no pruning, so the paths are the tree's as found).
+    scenario, world = lot
+    cfg = _config(prune_dominated=False, shortcut_tries=0)
+    search = Search(scenario, world, cfg, np.random.default_rng(0))
+    search.run(UniformEvaluator(search.num_actions))
+    assert len(search.candidates) > 20
+    tightest = 0.0
+    for c in search.candidates:
+        for node in search.tree.path_to(c.node):
+            assert _lower_bound(search, node) <= c.cost + 1e-9
+            tightest = max(tightest, _lower_bound(search, node) / c.cost)
+    # Near a path's end the bound is nearly its cost: the tree's C_path so far is the path's own.
+    assert tightest > 0.9
+
+
 def test_no_node_is_expanded_that_could_not_beat_the_best_path(lot):
     scenario, world = lot
     search = Search(scenario, world, _config(), np.random.default_rng(0))
