@@ -298,7 +298,7 @@ class MctsSearch:
     improvements: list[tuple[float, float, int]]
     expansions: int
     simulations: int
-    pruned: int  # nodes trimmed as dominated (prune_dominated)
+    pruned: int  # selected leaves trimmed as dominated (prune_dominated), not iterations
     best_tree_cost: float  # the cheapest found path's own cost, before its shortcut; inf: none
     stop_reason: str
     def __init__(

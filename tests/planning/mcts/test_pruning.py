@@ -26,15 +26,17 @@ def _config(**kw) -> MCTSConfig:
     return MCTSConfig(**{"num_paths": 10**6, "max_expansions": 600, "time_limit_s": 1e6, **kw})
 
 
-def _lower_bound(search: Search, node: int) -> float:
+def _lower_bound(search: Search, node: int, radius_m: float) -> float:
     """C_path so far plus the least the rest can cost: the shortest Reeds-Shepp length at the
     tightest action's radius, at the cheaper gear's cost per metre."""
     cost = search.config.cost
-    curvature = np.abs(
-        SearchParts.of(search.scenario, search.world, search.config).action_curvature
-    )
-    rest = _core.rs_shortest_length(search.tree.pose[node], search.target, 1 / curvature.max())
+    rest = _core.rs_shortest_length(search.tree.pose[node], search.target, radius_m)
     return float(search.tree.cost[node]) + min(cost.forward_per_m, cost.reverse_per_m) * rest
+
+
+def _tightest_radius(search: Search) -> float:
+    parts = SearchParts.of(search.scenario, search.world, search.config)
+    return float(1 / np.abs(parts.action_curvature).max())
 
 
 def test_the_bound_never_exceeds_the_cost_of_a_path_through_the_node(lot):
@@ -45,11 +47,13 @@ def test_the_bound_never_exceeds_the_cost_of_a_path_through_the_node(lot):
     search = Search(scenario, world, cfg, np.random.default_rng(0))
     search.run(UniformEvaluator(search.num_actions))
     assert len(search.candidates) > 20
+    radius = _tightest_radius(search)
     tightest = 0.0
     for c in search.candidates:
         for node in search.tree.path_to(c.node):
-            assert _lower_bound(search, node) <= c.cost + 1e-9
-            tightest = max(tightest, _lower_bound(search, node) / c.cost)
+            bound = _lower_bound(search, node, radius)
+            assert bound <= c.cost + 1e-9
+            tightest = max(tightest, bound / c.cost)
     # Near a path's end the bound is nearly its cost: the tree's C_path so far is the path's own.
     assert tightest > 0.9
 
@@ -58,6 +62,7 @@ def test_no_node_is_expanded_that_could_not_beat_the_best_path(lot):
     scenario, world = lot
     search = Search(scenario, world, _config(), np.random.default_rng(0))
     evaluator = UniformEvaluator(search.num_actions)
+    radius = _tightest_radius(search)
     explored = np.zeros(0, dtype=bool)
     checked = 0
     while not search.done():
@@ -69,7 +74,7 @@ def test_no_node_is_expanded_that_could_not_beat_the_best_path(lot):
         if math.isinf(bound):
             continue
         for node in grown.tolist():
-            assert _lower_bound(search, node) < bound
+            assert _lower_bound(search, node, radius) < bound
             checked += 1
     assert checked > 50 and search.pruned > 0  # the property was tested where pruning acted
 

@@ -77,8 +77,9 @@ class MCTSConfig:
     # Planning mode only: once a path is found, a selected leaf that cannot lead to a cheaper
     # one is trimmed instead of expanded (branch and bound), and valued by eq. (5) without the
     # network's term (v = 0) so that its ancestors learn the region is worth less: its C_path
-    # so far plus a lower bound of the rest (the straight-line distance to the target at the
-    # cheaper gear's cost per metre) is at least the cheapest found path's own cost. A search
+    # so far plus a lower bound of the rest (the shortest Reeds-Shepp length to the target at
+    # the tightest action's radius, at the cheaper gear's cost per metre) is at least the
+    # cheapest found path's own cost, before its shortcut. A search
     # held to a quality (target_cost) or asked for more paths spends its iterations where a
     # cheaper path can still be (docs/results.md). False: the paper's loop; self-play, which
     # plays on, never prunes.

@@ -213,7 +213,8 @@ class Search:
 
     @property
     def pruned(self) -> int:
-        """Nodes trimmed as unable to lead to a cheaper path (MCTSConfig.prune_dominated)."""
+        """Selected leaves trimmed as unable to lead to a cheaper path (MCTSConfig.prune_dominated);
+        not counted in `expansions`."""
         return self.core.pruned
 
     @property
