@@ -328,6 +328,7 @@ class MctsSearch:
         route: tuple[np.ndarray, float, float, float] | None = None,
         shortcut_tries: int = 0,
         shortcut_anchor_every: int = 20,
+        shortcut_radius_scales: list[float] = ...,
         prune_dominated: bool = False,
     ) -> None: ...
     def collect(
@@ -357,6 +358,8 @@ def shortcut_path(
     weights: tuple[float, float, float, float, float, float],
     steer_change_eps_rad: float,
     slack_m: float,
+    radius_scales: list[float] = ...,
+    target_cost: float | None = None,
 ) -> tuple[np.ndarray, float, int, tuple[int, int, int, int, int]]: ...
 def path_cost(
     world: CollisionCore,

@@ -1,7 +1,8 @@
 """paths.shortcut (the core's path_shortcut, which MCTS's planning mode runs on its paths): on real
 tree paths of car-park scenes it never raises a path's cost, keeps it valid (fcl, spacing,
-curvature, endpoints), reports the cost cost_of gives it, and makes the search's paths cheaper
-without changing the search's decisions."""
+curvature, endpoints), reports the cost cost_of gives it, makes the search's paths cheaper
+without changing the search's decisions; wider passes first make them cheaper still, and a met
+target stops it."""
 
 from dataclasses import replace
 
@@ -103,12 +104,58 @@ def test_bad_arguments_are_refused_by_name(tree_paths):
         MCTSConfig(shortcut_tries=-1)
     with pytest.raises(ValueError, match="mcts.shortcut_anchor_m"):
         MCTSConfig(shortcut_anchor_m=0.0)
+    for scales in [(0.9,), (), (2.0, float("nan"))]:
+        with pytest.raises(ValueError, match="radius_scales"):
+            shortcut(path, cost, world, scenario.vehicle, cfg.cost, conn, 10, 20, scales)
+        with pytest.raises(ValueError, match="mcts.shortcut_radius_scales"):
+            MCTSConfig(shortcut_radius_scales=scales)
+    with pytest.raises(ValueError, match="mcts.shortcut_radius_scales"):
+        MCTSConfig(shortcut_radius_scales=(True,))
+
+
+def test_wider_passes_first_make_the_paths_cheaper_than_tight_words_alone(tree_paths):
+    # A word at the car's tightest radius steers by its full lock at every junction of its
+    # arcs; passes at 2 and 1.5 times the radius, then the tight one, steer less where there is
+    # room. Each result is a valid path no costlier than its input, with no arc tighter than
+    # the car turns (check_path's curvature).
+    cfg = MCTSConfig()
+    tight, wide = [], []
+    for scenario, world, path, cost in tree_paths:
+        conn = _connector(world, scenario, cfg)
+        for scales, out in (((1.0,), tight), ((2.0, 1.5, 1.0), wide)):
+            smoothed, new_cost, tries = shortcut(
+                path, cost, world, scenario.vehicle, cfg.cost, conn, 5000, 20, scales
+            )
+            assert 0 < tries <= 5000 and new_cost <= cost
+            check = check_path(smoothed, world, scenario.vehicle, path[0, :3], path[-1, :3])
+            assert check.ok, check.problems
+            out.append(new_cost)
+    assert sum(wide) < sum(tight)
+    assert sum(w < t - 1e-9 for w, t in zip(wide, tight, strict=True)) >= len(tight) // 2
+
+
+def test_a_met_target_cost_stops_the_smoothing(tree_paths):
+    # The passes go as without a target until the path costs at most the target, then stop:
+    # a target between the input's cost and the full smoothing's is met, with fewer words.
+    cfg = MCTSConfig()
+    fewer = 0
+    for scenario, world, path, cost in tree_paths:
+        conn = _connector(world, scenario, cfg)
+        args = (world, scenario.vehicle, cfg.cost, conn, 5000, 20, (2.0, 1.0))
+        _, full_cost, full_tries = shortcut(path, cost, *args)
+        if not full_cost < cost - 1.0:
+            continue
+        target = cost - 0.3 * (cost - full_cost)
+        out, met_cost, tries = shortcut(path, cost, *args, target_cost=target)
+        assert full_cost <= met_cost <= target
+        assert tries <= full_tries
+        fewer += tries < full_tries
+    assert fewer >= 2
 
 
 def test_the_search_shortcuts_its_paths_and_decides_as_without(tree_paths):
     # Same search with and without the shortcut: the same iterations to its first path (the
-    # tree values its own path), a valid path, and one no costlier. Its words are bounded by the
-    # iterations made, so a path found in a few iterations may stay as it is.
+    # tree values its own path), a valid path, and one no costlier.
     base = MCTSConfig(shortcut_tries=0, time_limit_s=1e6, max_expansions=3000)
     cheaper = 0
     for scenario, world, _, _ in tree_paths:

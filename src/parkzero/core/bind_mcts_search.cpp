@@ -86,13 +86,26 @@ parkzero::core::grid::DistanceGrid route_of(const py::tuple& route) {
     return r;
 }
 
-shortcut::Settings shortcut_settings(std::int64_t tries, std::int64_t anchor_every) {
+shortcut::Settings shortcut_settings(std::int64_t tries, std::int64_t anchor_every,
+                                     const std::vector<double>& radius_scales) {
     if (tries < 0) throw py::value_error("shortcut_tries must be >= 0, got " + std::to_string(tries));
     if (anchor_every < 1) {
         throw py::value_error("shortcut_anchor_every must be >= 1, got " +
                               std::to_string(anchor_every));
     }
-    return {static_cast<std::size_t>(tries), static_cast<std::size_t>(anchor_every)};
+    if (radius_scales.empty()) throw py::value_error("shortcut_radius_scales must not be empty");
+    for (double scale : radius_scales) {
+        // a word tighter than the car's turning radius could not be driven
+        if (!(std::isfinite(scale) && scale >= 1.0)) {
+            throw py::value_error("shortcut_radius_scales must be finite and >= 1, got " +
+                                  std::to_string(scale));
+        }
+    }
+    shortcut::Settings out;
+    out.max_tries = static_cast<std::size_t>(tries);
+    out.anchor_every = static_cast<std::size_t>(anchor_every);
+    out.radius_scales = radius_scales;
+    return out;
 }
 
 mcts::Search make_search(const mcts::Expander& expander, const analytic::Connector& connector,
@@ -104,7 +117,8 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
                          bool forward, double wheelbase_m, std::array<double, 6> weights,
                          double steer_change_eps_rad, double cost_to_go_weight,
                          const std::optional<py::tuple>& route, std::int64_t shortcut_tries,
-                         std::int64_t shortcut_anchor_every, bool prune_dominated) {
+                         std::int64_t shortcut_anchor_every,
+                         const std::vector<double>& shortcut_radius_scales, bool prune_dominated) {
     if (!(std::isfinite(c_puct) && c_puct > 0)) {
         throw py::value_error("c_puct must be > 0, got " + std::to_string(c_puct));
     }
@@ -125,7 +139,8 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
     if (cost_to_go_weight > 0 && !route) {
         throw py::value_error("cost_to_go_weight > 0 needs the route distances (route=None)");
     }
-    shortcut::Settings cut = shortcut_settings(shortcut_tries, shortcut_anchor_every);
+    shortcut::Settings cut =
+        shortcut_settings(shortcut_tries, shortcut_anchor_every, shortcut_radius_scales);
     if (connector.forward != forward) {
         throw py::value_error("the connector's direction must be the search's (forward=" +
                               std::string(forward ? "True" : "False") + ")");
@@ -253,12 +268,13 @@ py::list candidates(const mcts::Search& search, std::size_t start) {
     return out;
 }
 
-// (path [K', 4], cost, words looked for, counts) of path_shortcut's improve on a copy of path.
+// (path [K', 4], cost, words looked for, counts) of path_shortcut's smooth on a copy of path.
 py::tuple shortcut_path(const collision::World& world, const analytic::Connector& connector,
                         py::handle path, double cost, std::int64_t max_tries,
                         std::int64_t anchor_every, double wheelbase_m,
                         std::array<double, 6> weights, double steer_change_eps_rad,
-                        double slack_m) {
+                        double slack_m, const std::vector<double>& radius_scales,
+                        std::optional<double> target_cost) {
     const Doubles p = Doubles::ensure(path);
     if (!p || p.ndim() != 2 || p.shape(1) != 4) {
         PyErr_Clear();
@@ -272,11 +288,12 @@ py::tuple shortcut_path(const collision::World& world, const analytic::Connector
         throw py::value_error("the connector must search forwards (a path runs in driving order)");
     }
     if (!std::isfinite(cost)) throw py::value_error("cost must be finite");
-    const shortcut::Settings settings = shortcut_settings(max_tries, anchor_every);
+    shortcut::Settings settings = shortcut_settings(max_tries, anchor_every, radius_scales);
+    if (target_cost) settings.target_cost = *target_cost;
     std::vector<double> out(p.data(), p.data() + p.size());
     collision::Counts counts;
     const std::size_t tries =
-        shortcut::improve(world, connector, settings,
+        shortcut::smooth(world, connector, settings,
                           {wheelbase_m, path_weights(weights), steer_change_eps_rad, slack_m}, out,
                           cost, counts);
     return py::make_tuple(rows(out, 4), cost, tries, counts_tuple(counts));
@@ -305,7 +322,8 @@ void bind_mcts_search(py::module_& m) {
     m.def("shortcut_path", &shortcut_path, py::arg("world"), py::arg("connector"),
           py::arg("path"), py::arg("cost"), py::arg("max_tries"), py::arg("anchor_every"),
           py::arg("wheelbase_m"), py::arg("weights"), py::arg("steer_change_eps_rad"),
-          py::arg("slack_m"));
+          py::arg("slack_m"), py::arg("radius_scales") = std::vector<double>{1.0},
+          py::arg("target_cost") = py::none());
     py::class_<mcts::Search>(m, "MctsSearch")
         .def(py::init(&make_search), py::arg("expander"), py::arg("connector"),
              py::arg("root_pose"), py::arg("target"), py::arg("planning"), py::arg("c_puct"),
@@ -316,6 +334,7 @@ void bind_mcts_search(py::module_& m) {
              py::arg("weights"), py::arg("steer_change_eps_rad"),
              py::arg("cost_to_go_weight") = 0.0, py::arg("route") = py::none(),
              py::arg("shortcut_tries") = 0, py::arg("shortcut_anchor_every") = 20,
+             py::arg("shortcut_radius_scales") = std::vector<double>{1.0},
              py::arg("prune_dominated") = false)
         // The search's own tree: the wrapper keeps the search alive while it is held.
         .def_property_readonly(

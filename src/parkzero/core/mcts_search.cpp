@@ -117,15 +117,16 @@ void Search::add_candidate(const collision::World& world, std::int32_t node,
     if (cheapest) best_tree_cost_ = tree_cost;
     // (A path that already meets the target cost needs no shortcut: the search stops with it.)
     const bool meets = !std::isnan(s_.target_cost) && tree_cost <= s_.target_cost;
-    // The shortcut's words, all paths' together, stay within the iterations made so far (a word
-    // costs about what an iteration does): a search that found its path quickly spends little.
-    const std::int64_t allowance =
-        std::min<std::int64_t>(static_cast<std::int64_t>(s_.shortcut.max_tries),
-                               expansions - shortcut_words_);
+    // Up to max_tries words a path; all paths' together, max_tries plus one a search iteration
+    // (a word costs about a tenth of an iteration): the first path gets a whole smoothing, and a
+    // long search's later paths one as its iterations pay for it.
+    const auto cap = static_cast<std::int64_t>(s_.shortcut.max_tries);
+    const std::int64_t allowance = std::min(cap, cap + expansions - shortcut_words_);
     if (s_.planning && allowance > 0 && cheapest && !meets) {
         shortcut::Settings settings = s_.shortcut;
         settings.max_tries = static_cast<std::size_t>(allowance);
-        shortcut_words_ += static_cast<std::int64_t>(shortcut::improve(
+        settings.target_cost = s_.target_cost;
+        shortcut_words_ += static_cast<std::int64_t>(shortcut::smooth(
             world, shortcut_connector_, settings,
             {s_.wheelbase_m, s_.weights, s_.steer_change_eps_rad, slack_m}, path, cost, counts));
     }

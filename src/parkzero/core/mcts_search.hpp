@@ -53,9 +53,9 @@ struct SearchSettings {
     analytic::Weights weights;  // of C_path
     double steer_change_eps_rad = 1e-3;
     // Planning mode: a found path that is the tree's cheapest so far (by its own cost) and does
-    // not meet target_cost is shortcut (path_shortcut) before it counts, with up to max_tries
-    // words and all paths' words together at most the iterations made; the tree keeps its own
-    // cost (eq. (5)).
+    // not meet target_cost is smoothed (path_shortcut's smooth, a pass per radius scale) before
+    // it counts, with up to max_tries words, and all paths' words together at most max_tries
+    // plus the iterations made; the tree keeps its own cost (eq. (5)).
     shortcut::Settings shortcut;
     // Planning mode: once a path is found, a selected leaf that cannot lead to a cheaper one is
     // valued without the evaluator and trimmed instead of expanded (branch and bound): its

@@ -57,7 +57,10 @@ std::size_t improve(const collision::World& world, const analytic::Connector& co
     analytic::Shot shot;
     std::size_t tries = 0, i = 0;
     sums();
+    const bool has_target = !std::isnan(settings.target_cost);
     while (tries < settings.max_tries) {
+        // before.back(): the path's step costs summed, path_cost's total up to rounding
+        if (has_target && before.back() <= settings.target_cost) break;
         const std::size_t k = path.size() / 4;
         if (i + every >= k - 1) break;
         bool replaced = false;
@@ -104,6 +107,34 @@ std::size_t improve(const collision::World& world, const analytic::Connector& co
         cost = total;
     } else {
         path = original;
+    }
+    return tries;
+}
+
+analytic::Connector at_radius(const analytic::Connector& connector, double scale) {
+    analytic::Connector out = connector;
+    out.radius_m = connector.radius_m * scale;
+    out.max_steer_rad = std::atan(std::tan(connector.max_steer_rad) / scale);  // tan = L / R
+    return out;
+}
+
+std::size_t smooth(const collision::World& world, const analytic::Connector& connector,
+                   const Settings& settings, const CostModel& model, std::vector<double>& path,
+                   double& cost, collision::Counts& counts) {
+    std::vector<analytic::Connector> passes;
+    for (double scale : settings.radius_scales) passes.push_back(at_radius(connector, scale));
+    auto met = [&] { return !std::isnan(settings.target_cost) && cost <= settings.target_cost; };
+    std::size_t tries = 0;
+    for (bool lower = true; lower;) {
+        lower = false;
+        for (const analytic::Connector& pass : passes) {
+            if (tries >= settings.max_tries || met()) return tries;
+            Settings one = settings;
+            one.max_tries = settings.max_tries - tries;
+            const double before = cost;
+            tries += improve(world, pass, one, model, path, cost, counts);
+            lower = lower || cost < before;
+        }
     }
     return tries;
 }

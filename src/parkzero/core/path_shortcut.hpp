@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "analytic_expansion.hpp"
@@ -17,6 +18,11 @@ namespace parkzero::core::shortcut {
 struct Settings {
     std::size_t max_tries = 0;      // words looked for per path (connect calls); 0: off
     std::size_t anchor_every = 20;  // a stretch ends at every this-many-th pose (2 m at 0.1 m)
+    // smooth's passes, in order and then again: each looks for words at this multiple of the
+    // connector's turning radius (>= 1: no tighter than the car can turn).
+    std::vector<double> radius_scales{1.0};
+    // Stop as soon as the path costs at most this (NaN: never): it already meets the quality.
+    double target_cost = std::numeric_limits<double>::quiet_NaN();
 };
 
 // How a path is costed (path_cost's arguments).
@@ -34,8 +40,20 @@ struct CostModel {
 // words' junctions are costed where they join. cost is the path's C_path on entry (path_cost's
 // total) and on return; the path changes only when its path_cost total falls. Returns the
 // number of words looked for; counts accumulate the collision queries'.
+// One pass; settings.radius_scales is not read (the connector's radius is the pass's).
 std::size_t improve(const collision::World& world, const analytic::Connector& connector,
                     const Settings& settings, const CostModel& model, std::vector<double>& path,
                     double& cost, collision::Counts& counts);
+
+// The connector with its turning radius scale times as large, its arcs' wheel angle to match.
+analytic::Connector at_radius(const analytic::Connector& connector, double scale);
+
+// improve's passes, one per radius scale in order, cycled while a cycle lowers the cost, until
+// max_tries words in all or the target cost. A word at the car's tightest radius steers by its
+// full lock at each junction of its arcs; a wider one costs less steering and fits where the
+// space allows, so the wide passes go first and the tight ones fit what is left.
+std::size_t smooth(const collision::World& world, const analytic::Connector& connector,
+                   const Settings& settings, const CostModel& model, std::vector<double>& path,
+                   double& cost, collision::Counts& counts);
 
 }  // namespace parkzero::core::shortcut

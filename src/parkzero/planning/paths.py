@@ -64,12 +64,17 @@ def shortcut(
     connector,
     max_tries: int,
     anchor_every: int,
+    radius_scales: tuple[float, ...] = (1.0,),
+    target_cost: float | None = None,
 ) -> tuple[np.ndarray, float, int]:
     """A found path [K, 4] with stretches replaced by cheaper collision-free words between their
-    ends (the core's path_shortcut, which MCTS's planning mode runs on its paths): the path,
-    its C_path (cost_of's total; `cost` is the input's) and the number of words looked for.
-    `connector` is a GoalConnector searching forwards; a stretch ends every anchor_every poses,
-    at a gear change or at the end. The path comes back unchanged unless its cost falls."""
+    ends (the core's path_shortcut smooth, which MCTS's planning mode runs on its paths): the
+    path, its C_path (cost_of's total; `cost` is the input's) and the number of words looked
+    for. `connector` is a GoalConnector searching forwards; a stretch ends every anchor_every
+    poses, at a gear change or at the end. One pass per radius scale (times the connector's
+    turning radius, each >= 1), cycled while a cycle lowers the cost, up to max_tries words in
+    all; it stops once the cost is at most target_cost. The path comes back unchanged unless
+    its cost falls."""
     if not connector.forward:
         raise ValueError("shortcut needs a GoalConnector searching forwards (driving order)")
     out, new_cost, tries, counts = _core.shortcut_path(
@@ -83,6 +88,8 @@ def shortcut(
         cost_weights(weights),
         STEER_CHANGE_EPS_RAD,
         world.clearance_slack_m,
+        [float(x) for x in radius_scales],
+        target_cost,
     )
     world.stats.add(counts)
     return out, new_cost, tries

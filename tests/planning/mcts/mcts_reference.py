@@ -299,7 +299,8 @@ class LoopSearch:
             self._best_tree_cost = min(self._best_tree_cost, candidate.cost)
             target = self.config.target_cost
             meets = target is not None and candidate.cost <= target
-            allowance = min(self.config.shortcut_tries, self.expansions - self._shortcut_words)
+            cap = self.config.shortcut_tries
+            allowance = min(cap, cap + self.expansions - self._shortcut_words)
             if self._shortcut is not None and cheapest and not meets and allowance > 0:
                 path, cost, words = shortcut(
                     candidate.path,
@@ -310,6 +311,8 @@ class LoopSearch:
                     self._shortcut,
                     allowance,
                     shortcut_anchor_every(self.config),
+                    self.config.shortcut_radius_scales,
+                    target,
                 )
                 self._shortcut_words += words
                 candidate = Candidate(node, cost, self.elapsed_s(), path)

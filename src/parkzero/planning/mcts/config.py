@@ -63,17 +63,21 @@ class MCTSConfig:
     # iterations (quality met 152 against 154 of 162, p90 1.5 against 1.0 s; docs/results.md).
     connect_children: int = 2
     # Planning mode only: a found path that is the cheapest the tree has found (by its own cost)
-    # is shortcut (core/path_shortcut.hpp) before it counts: stretches of it, ending every
+    # is smoothed (core/path_shortcut.hpp) before it counts: stretches of it, ending every
     # shortcut_anchor_m of path, at its gear changes and at its end, replaced by the cheapest
-    # collision-free Reeds-Shepp word between their ends where that costs less, up to
-    # shortcut_tries words a path and, all paths together, no more words than the search has
-    # made iterations (a word costs about an iteration). A tree path of whole 2 m motions at
-    # seven wheel angles weaves; one word over the stretch does not. The tree keeps each path's
-    # own cost for eq. (5), so the search makes the same decisions and stops sooner
-    # (docs/results.md). 0: off (the paper; and self-play, whose targets are the tree's own
-    # paths, never shortcuts).
-    shortcut_tries: int = 100
+    # collision-free Reeds-Shepp word between their ends where that costs less. One pass per
+    # radius in shortcut_radius_scales (multiples of the car's tightest turning radius), in
+    # order, cycled while a cycle lowers the cost: a word at full lock steers 0.75 rad at each
+    # junction of its arcs, a wider one less where there is room, and the tight pass fits what
+    # is left. Up to shortcut_tries words a path and, all paths together, shortcut_tries plus
+    # one a search iteration (a word costs about a tenth of an iteration); it stops once the
+    # path meets target_cost. A tree path of whole 2 m motions at seven wheel angles weaves;
+    # one word over the stretch does not. The tree keeps each path's own cost for eq. (5), so
+    # the search makes the same decisions and stops sooner (docs/results.md). 0: off (the
+    # paper; and self-play, whose targets are the tree's own paths, never shortcuts).
+    shortcut_tries: int = 2000
     shortcut_anchor_m: float = 2.0
+    shortcut_radius_scales: tuple[float, ...] = (2.0, 1.5, 1.0)
     # Planning mode only: once a path is found, a selected leaf that cannot lead to a cheaper
     # one is trimmed instead of expanded (branch and bound), and valued by eq. (5) without the
     # network's term (v = 0) so that its ancestors learn the region is worth less: its C_path
@@ -131,6 +135,20 @@ class MCTSConfig:
                 f"mcts.connect_children must be an integer >= 0, got {self.connect_children!r}"
             )
         check("prune_dominated", isinstance(self.prune_dominated, bool))
+        scales = self.shortcut_radius_scales
+        if not (
+            isinstance(scales, tuple)
+            and scales
+            and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                for x in scales
+            )
+            and min(scales) >= 1
+        ):
+            raise ValueError(
+                "mcts.shortcut_radius_scales must be a non-empty list of numbers >= 1 (a word"
+                f" no tighter than the car can turn), got {scales!r}"
+            )
         if isinstance(self.shortcut_tries, bool) or not (
             isinstance(self.shortcut_tries, int) and self.shortcut_tries >= 0
         ):

@@ -179,6 +179,7 @@ class Search:
             route=route,
             shortcut_tries=cfg.shortcut_tries,
             shortcut_anchor_every=shortcut_anchor_every(cfg),
+            shortcut_radius_scales=list(cfg.shortcut_radius_scales),
             prune_dominated=cfg.prune_dominated,
         )
         # One wrapper of the core's tree for the search's life: batch_of tells trees apart by it.
