@@ -330,6 +330,7 @@ class MctsSearch:
         shortcut_anchor_every: int = 20,
         shortcut_radius_scales: list[float] = ...,
         prune_dominated: bool = False,
+        setup_s: float = 0.0,  # the caller's set-up before it: counted in every time and the limit
     ) -> None: ...
     def collect(
         self, world: CollisionCore

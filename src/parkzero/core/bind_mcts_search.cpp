@@ -118,7 +118,8 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
                          double steer_change_eps_rad, double cost_to_go_weight,
                          const std::optional<py::tuple>& route, std::int64_t shortcut_tries,
                          std::int64_t shortcut_anchor_every,
-                         const std::vector<double>& shortcut_radius_scales, bool prune_dominated) {
+                         const std::vector<double>& shortcut_radius_scales, bool prune_dominated,
+                         double setup_s) {
     if (!(std::isfinite(c_puct) && c_puct > 0)) {
         throw py::value_error("c_puct must be > 0, got " + std::to_string(c_puct));
     }
@@ -169,7 +170,12 @@ mcts::Search make_search(const mcts::Expander& expander, const analytic::Connect
     s.prune_dominated = prune_dominated;
     root_pose = finite3(root_pose, "root_pose");
     target = finite3(target, "target");
-    return mcts::Search(std::move(s), expander, connector, root_pose.data(), target.data());
+    if (!(std::isfinite(setup_s) && setup_s >= 0)) {
+        throw py::value_error("setup_s must be finite and >= 0, got " + std::to_string(setup_s));
+    }
+    mcts::Search out(std::move(s), expander, connector, root_pose.data(), target.data());
+    out.backdate(setup_s);
+    return out;
 }
 
 py::tuple collect(mcts::Search& search, const collision::World& world) {
@@ -335,7 +341,7 @@ void bind_mcts_search(py::module_& m) {
              py::arg("cost_to_go_weight") = 0.0, py::arg("route") = py::none(),
              py::arg("shortcut_tries") = 0, py::arg("shortcut_anchor_every") = 20,
              py::arg("shortcut_radius_scales") = std::vector<double>{1.0},
-             py::arg("prune_dominated") = false)
+             py::arg("prune_dominated") = false, py::arg("setup_s") = 0.0)
         // The search's own tree: the wrapper keeps the search alive while it is held.
         .def_property_readonly(
             "tree", [](mcts::Search& s) { return &s.tree; },

@@ -41,6 +41,11 @@ double Search::elapsed_s() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
 }
 
+void Search::backdate(double seconds) {
+    t0_ -= std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(seconds));
+}
+
 // ---------------------------------------------------------------------------- stop rules
 
 const char* Search::path_stop_reason() const {

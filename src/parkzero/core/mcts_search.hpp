@@ -105,6 +105,10 @@ public:
     // Poses [K, 3] along the tree's motions from the root to node (the expansion's own samples).
     std::vector<double> tree_poses_to(std::int32_t node) const;
     double elapsed_s() const;
+    // Starts the clock seconds earlier: the set-up its caller did before the search was made
+    // (the route grid, the connector) counts in every time and in the time limit, as Hybrid
+    // A*'s set-up counts in its.
+    void backdate(double seconds);
     // The cheapest found path's own cost, before its shortcut (infinite while none): what
     // prune_dominated bounds by.
     double best_tree_cost() const { return best_tree_cost_; }

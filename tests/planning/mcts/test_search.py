@@ -1,6 +1,7 @@
 """MCTS unit properties on hand-built trees, and whole searches on small scenarios."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -548,3 +549,64 @@ def test_the_core_loop_refuses_self_play_and_another_action_set_by_name(bay):
         _core.LeafEvaluator.uniform(0, 0.5)
     with pytest.raises(ValueError, match="value must be finite"):
         _core.LeafEvaluator.uniform(14, float("nan"))
+
+
+def test_the_clock_counts_the_set_up_before_the_core_search(monkeypatch):
+    # Hybrid A*'s time includes its grid heuristic; MCTS's includes its route grid, connector
+    # and expander, built before the core's search starts: a set-up made 50 ms slower shows in
+    # the search's elapsed time and in its path's time, and counts against its limit.
+    import parkzero.planning.mcts.search as search_module
+
+    scenario = _scenario(BAY)
+    world = CollisionWorld(scenario)
+    real = search_module.route_grid
+
+    def slow_route_grid(*args, **kwargs):
+        time.sleep(0.05)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(search_module, "route_grid", slow_route_grid)
+    search = Search(scenario, world, MCTSConfig())
+    assert search.elapsed_s() >= 0.05
+    result = plan(scenario, world, MCTSConfig(), UniformEvaluator(MCTSConfig().actions.num_actions))
+    assert result.found and result.time_to_first_s >= 0.05 and result.planning_time_s >= 0.05
+    late = plan(
+        scenario,
+        world,
+        MCTSConfig(time_limit_s=0.04),
+        UniformEvaluator(MCTSConfig().actions.num_actions),
+    )
+    assert late.stop_reason == "time_limit" and late.expansions <= 1
+
+
+def test_a_negative_set_up_time_is_refused():
+    from parkzero import _core
+    from parkzero.planning.mcts.search import SearchParts
+
+    scenario, cfg = _scenario(BAY), MCTSConfig()
+    world = CollisionWorld(scenario)
+    parts = SearchParts.of(scenario, world, cfg)
+    with pytest.raises(ValueError, match="setup_s"):
+        _core.MctsSearch(
+            expander=parts.expander(cfg, world),
+            connector=parts.connector.core,
+            root_pose=tuple(parts.root_pose),
+            target=tuple(parts.target),
+            planning=True,
+            c_puct=1.0,
+            fpu_parent=True,
+            virtual_loss_value=-1.0,
+            leaf_batch=1,
+            connect_children=0,
+            num_paths=1,
+            target_cost=None,
+            max_expansions=10,
+            time_limit_s=1.0,
+            value_weight=1.0,
+            cost_scale=150.0,
+            forward=parts.connector.forward,
+            wheelbase_m=2.8,
+            weights=(1.0, 1.5, 4.0, 1.0, 4.0, 0.3),
+            steer_change_eps_rad=1e-3,
+            setup_s=-1.0,
+        )

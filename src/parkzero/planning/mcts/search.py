@@ -22,6 +22,7 @@ tests/planning/mcts/mcts_reference.py holds the Python loop the core replaced, a
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -148,6 +149,9 @@ class Search:
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
 
     def __post_init__(self) -> None:
+        # The clock starts here: the set-up (the route grid, the connector, the expander) counts
+        # in the search's times and its time limit, as Hybrid A*'s set-up counts in its.
+        started = time.perf_counter()
         cfg, self.vehicle = self.config, self.scenario.vehicle
         parts = SearchParts.of(self.scenario, self.world, cfg)
         self.num_actions, self.target = parts.num_actions, parts.target
@@ -181,6 +185,7 @@ class Search:
             shortcut_anchor_every=shortcut_anchor_every(cfg),
             shortcut_radius_scales=list(cfg.shortcut_radius_scales),
             prune_dominated=cfg.prune_dominated,
+            setup_s=time.perf_counter() - started,
         )
         # One wrapper of the core's tree for the search's life: batch_of tells trees apart by it.
         self.tree: Tree = self.core.tree
