@@ -10,6 +10,12 @@ Prints, hard tier first, then each layout by level (hardest first):
 - with a second run (the same scenarios, `checkpoint=none`): trained against untrained MCTS
   (success, quality met, median iterations to quality, censored median), and the iterations of
   the scenarios where both met the quality, paired;
+- MCTS's time over the tuned Hybrid A*'s on the same scene (censored, both): the median and
+  geometric mean of the per-scene ratios, steadier than the ratio of medians when the machine's
+  speed drifts, with MCTS's median time to its first path;
+- with --against OTHER/results.json (the same scenarios, another version or setting): MCTS's
+  iterations to quality in this run against the other's, per scene (a miss counts at 50,000,
+  the default iteration budget): medians, p90s, and the scenes needing fewer and more;
 - MCTS's success by the length of the tuned Hybrid A*'s path on the same scene (what limits it);
 - how each planner drives the long lot approaches (tuned path >= 35 m): metres in reverse and
   gear changes, and how many of its paths back down most of the way (>= half the path reversed).
@@ -152,6 +158,71 @@ def effect_table(trained: list[Row], untrained: list[Row]) -> str:
     return "\n".join(lines)
 
 
+def _by_key(rows: list[Row], planner: str) -> dict[str, Row]:
+    return {r["key"]: r for r in rows if r["planner"] == planner}
+
+
+def ratio_table(rows: list[Row]) -> str:
+    """MCTS's censored time over the tuned Hybrid A*'s on each scene both ran: the ratios'
+    median and geometric mean, the ratio of the medians, and MCTS's median time to its first
+    path against the tuned planner's median."""
+    mcts, tuned = _by_key(rows, "mcts"), _by_key(rows, "hybrid_astar_tuned")
+    both = [r for r in rows if r["planner"] == "mcts" and r["key"] in tuned]
+    lines = [
+        "| layout | level | n | per-scene MCTS / tuned: median, geometric mean | ratio of "
+        "medians | MCTS's first path: median s (tuned median s) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for (lay, lev), rs in groups(both).items():
+        m = np.array([mcts[r["key"]]["censored_time_s"] for r in rs])
+        t = np.array([tuned[r["key"]]["censored_time_s"] for r in rs])
+        first = [mcts[r["key"]]["time_to_first_s"] for r in rs]
+        first_s = np.array([x if x is not None else mcts[r["key"]]["time_limit_s"]
+                            for x, r in zip(first, rs, strict=True)])  # fmt: skip
+        ratio = m / t
+        lines.append(
+            f"| {_bold(lay)} | {lev} | {len(rs)} | {np.median(ratio):.2f}, "
+            f"{np.exp(np.mean(np.log(ratio))):.2f} | {np.median(m) / np.median(t):.2f} "
+            f"| {np.median(first_s):.4f} ({np.median(t):.4f}) |"
+        )
+    return "\n".join(lines)
+
+
+MISSED_ITERATIONS = 50_000  # mcts.max_expansions' default: what a miss counts as
+
+
+def _iterations(r: Row) -> int:
+    its = r["expansions_to_quality"]
+    return MISSED_ITERATIONS if its is None else int(its)
+
+
+def paired_table(rows: list[Row], other: list[Row]) -> str:
+    """MCTS's iterations to quality per scene, this run against another on the same scenes:
+    medians and p90s (a miss counts at MISSED_ITERATIONS) and the scenes each needed fewer on.
+    Scenes without a target in this run (no baseline path) are left out."""
+    mine, theirs = _by_key(rows, "mcts"), _by_key(other, "mcts")
+    missing = [k for k in mine if k not in theirs]
+    if missing:
+        raise SystemExit(f"the two runs are not on the same scenarios: {missing[:3]} ...")
+    held = [r for r in mine.values() if r["target_cost"] is not None]
+    lines = [
+        "| layout | level | n | quality met: this, other | iterations to quality, this: "
+        "median, p90 | other: median, p90 | fewer here / more here |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for (lay, lev), rs in groups(held).items():
+        a = np.array([_iterations(r) for r in rs])
+        b = np.array([_iterations(theirs[r["key"]]) for r in rs])
+        met_a = sum(r["expansions_to_quality"] is not None for r in rs)
+        met_b = sum(theirs[r["key"]]["expansions_to_quality"] is not None for r in rs)
+        lines.append(
+            f"| {_bold(lay)} | {lev} | {len(rs)} | {met_a}, {met_b} | {np.median(a):.0f}, "
+            f"{np.quantile(a, 0.9):.0f} | {np.median(b):.0f}, {np.quantile(b, 0.9):.0f} "
+            f"| {int((a < b).sum())} / {int((a > b).sum())} |"
+        )
+    return "\n".join(lines)
+
+
 def length_table(rows: list[Row], layout: str = "lot") -> str:
     """MCTS's success on `layout` by the length of the tuned Hybrid A*'s path there."""
     tuned = {r["key"]: r for r in rows if r["planner"] == "hybrid_astar_tuned" and r["found"]}
@@ -202,6 +273,9 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("trained", type=Path, help="results.json of the run with the model")
     ap.add_argument("untrained", type=Path, nargs="?", help="results.json with checkpoint=none")
+    ap.add_argument(
+        "--against", type=Path, help="results.json of another run to pair MCTS's iterations with"
+    )
     args = ap.parse_args(argv)
     trained = load_rows(args.trained)
     print(planners_table(trained, "trained MCTS"), end="\n\n")
@@ -211,6 +285,11 @@ def main(argv: list[str] | None = None) -> None:
         untrained = load_rows(args.untrained)
         print(planners_table(untrained, "untrained MCTS"), end="\n\n")
         print(effect_table(trained, untrained), end="\n\n")
+    has_mcts = any(r["planner"] == "mcts" for r in trained)
+    if has_mcts and any(r["planner"] == "hybrid_astar_tuned" for r in trained):
+        print(ratio_table(trained), end="\n\n")
+    if args.against is not None:
+        print(paired_table(trained, load_rows(args.against)), end="\n\n")
     if any(r["planner"] == "hybrid_astar_tuned" for r in trained):
         print(length_table(trained), end="\n\n")
         if all("reverse_length_m" in r for r in trained):

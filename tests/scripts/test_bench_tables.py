@@ -84,3 +84,24 @@ def test_driving_table_counts_paths_that_back_down_the_aisle(bt):
     assert "| MCTS | 2 | 22.0 | 0 | 1/2 |" in table
     with pytest.raises(SystemExit, match="reverse_length_m"):
         bt.driving_table([dict(r, reverse_length_m=None) for r in rows])
+
+
+def test_ratio_table_takes_each_scene_s_ratio_before_the_median(bt):
+    rows = _run({"a": 4, "b": 2})  # MCTS 0.2 s against the tuned 0.5 s on both scenes
+    rows[3]["censored_time_s"] = 2.0  # aisle: MCTS 2.0 against 0.5, a ratio of 4
+    table = bt.ratio_table(rows).splitlines()
+    everything = next(line for line in table if line.startswith("| all | all"))
+    # per-scene ratios 0.4 and 4: median 2.2, geometric mean 1.26; medians 1.1 / 0.5 = 2.2
+    assert everything.startswith("| all | all | 2 | 2.20, 1.26 | 2.20 |")
+    hard = next(line for line in table if line.startswith("| **hard tier**"))
+    assert "| 1 | 0.40, 0.40 | 0.40 |" in hard
+
+
+def test_paired_table_counts_the_scenes_each_run_needed_fewer_iterations_on(bt):
+    this, other = _run({"a": 4, "b": 20}), _run({"a": 40, "b": None})
+    table = bt.paired_table(this, other).splitlines()
+    everything = next(line for line in table if line.startswith("| all | all"))
+    # this run: 4 and 20; the other: 40 and a miss (counted at 50,000)
+    assert everything == "| all | all | 2 | 2, 1 | 12, 18 | 25020, 45004 | 2 / 0 |"
+    with pytest.raises(SystemExit, match="not on the same scenarios"):
+        bt.paired_table(this, [dict(r, key="z" + r["key"]) for r in other])
