@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every measured figure in the README's Results (the headline comparison first). About 130 minutes
+# Every measured figure in the README's Results (the headline comparison first). About 140 minutes
 # on 2 cores.
 #   bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
@@ -17,6 +17,16 @@ for ckpt in default none; do
 done
 $bin/python scripts/bench_tables.py "$out/layouts-default/results.json" \
   "$out/layouts-none/results.json" | tee "$out/tables.md"
+
+# The shortcut at wider radii (issue 22): lot, 162 val scenarios, the tightest radius alone
+# against the shipped passes at 2, 1.5 and 1 times it, MCTS's iterations paired per scene
+for scales in "[1.0]" "[2.0,1.5,1.0]"; do
+  $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot] \
+    levels=[normal,complex,extreme] split=val n=162 workers=2 figures=0 \
+    "mcts.shortcut_radius_scales=$scales" out="$out/shortcut-radii-${scales//[^0-9]/}"
+done
+$bin/python scripts/bench_tables.py "$out/shortcut-radii-201510/results.json" \
+  --against "$out/shortcut-radii-10/results.json" | tee "$out/shortcut-radii.md"
 
 # Branch and bound once a path is found, off and on (issue 22): lot, 162 val scenarios
 for prune in false true; do
