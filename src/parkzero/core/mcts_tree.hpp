@@ -18,7 +18,7 @@ constexpr std::int16_t kNoAction = -1;      // the root's arriving action
 enum Status : std::int8_t { kUnexplored = 0, kExplored = 1, kTrimmed = 2 };
 
 struct Tree {
-    explicit Tree(int num_actions, std::size_t capacity = 1024);
+    explicit Tree(int num_actions, std::size_t capacity = 64);
 
     int num_actions;
     std::size_t size = 0;
