@@ -16,6 +16,7 @@ with like.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -51,6 +52,38 @@ def cost_weights(cost: CostWeights) -> tuple[float, float, float, float, float, 
     )
 
 
+@functools.lru_cache(maxsize=32)
+def _connector_core(
+    forward: bool,
+    dubins: bool,
+    radius_m: float,
+    max_steer_rad: float,
+    drive_gear: tuple[float, ...],
+    steer_rad: tuple[float, ...],
+    weights: tuple[float, float, float, float, float, float],
+    max_words: int,
+    spacing_m: float,
+    max_length_m: float,
+    slack_m: float,
+) -> _core.GoalConnectorCore:
+    """The core's connector for these settings, built once and shared: it holds no state of a
+    scene or a search (the core copies it into each search), and building it per plan cost part
+    of the set-up that counts in the planners' times."""
+    return _core.GoalConnectorCore(
+        forward=forward,
+        dubins=dubins,
+        radius_m=radius_m,
+        max_steer_rad=max_steer_rad,
+        drive_gear=np.asarray(drive_gear, dtype=float),
+        steer_rad=np.asarray(steer_rad, dtype=float),
+        weights=weights,
+        max_words=max_words,
+        spacing_m=spacing_m,
+        max_length_m=max_length_m,
+        slack_m=slack_m,
+    )
+
+
 class GoalConnector:
     """Cheapest collision-free shot from a node to the target among the best-ranked words.
 
@@ -76,18 +109,18 @@ class GoalConnector:
         self.world = world
         self.weights = cost
         self.forward = Direction(direction) == Direction.FORWARD
-        self.core = _core.GoalConnectorCore(
-            forward=self.forward,
-            dubins=Connector(connector) == Connector.DUBINS,
-            radius_m=vehicle.min_turning_radius_m,
-            max_steer_rad=vehicle.max_steer_rad,
-            drive_gear=np.asarray(drive_gear, dtype=float),
-            steer_rad=np.asarray(steer_rad, dtype=float),
-            weights=cost_weights(cost),
-            max_words=max_words,
-            spacing_m=spacing_m,
-            max_length_m=max_length_m,
-            slack_m=world.clearance_slack_m,
+        self.core = _connector_core(
+            self.forward,
+            Connector(connector) == Connector.DUBINS,
+            vehicle.min_turning_radius_m,
+            vehicle.max_steer_rad,
+            tuple(np.asarray(drive_gear, dtype=float).tolist()),
+            tuple(np.asarray(steer_rad, dtype=float).tolist()),
+            cost_weights(cost),
+            max_words,
+            spacing_m,
+            max_length_m,
+            world.clearance_slack_m,
         )
 
     def base_cost(self, word: reeds_shepp.Word, node_action: int) -> float:

@@ -610,3 +610,31 @@ def test_a_negative_set_up_time_is_refused():
             steer_change_eps_rad=1e-3,
             setup_s=-1.0,
         )
+
+
+def test_the_scene_free_parts_are_built_once_per_config_and_read_only():
+    # The action arrays and the goal connector depend on the config and the vehicle alone: every
+    # search on them shares one copy (its set-up counts in its planning time), which no search
+    # can change; another config gets its own, and plans on either are unchanged by the sharing.
+    from dataclasses import replace
+
+    from parkzero.planning.mcts.search import SearchParts
+
+    cfg = MCTSConfig()
+    one, other = _scenario(BAY), _scenario(BAY[:2], name="other bay")
+    a = SearchParts.of(one, CollisionWorld(one), cfg)
+    b = SearchParts.of(other, CollisionWorld(other), cfg)
+    assert a.action_steer is b.action_steer and a.action_curvature is b.action_curvature
+    assert a.connector.core is b.connector.core and a.connector.world is not b.connector.world
+    for arr in (a.action_steer, a.action_distance, a.action_curvature, a.action_gear):
+        assert not arr.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        a.action_steer[0] = 0.0
+    fewer_words = replace(cfg, max_connect_words=cfg.max_connect_words - 1)
+    c = SearchParts.of(one, CollisionWorld(one), fewer_words)
+    assert c.connector.core is not a.connector.core and c.action_steer is a.action_steer
+    evaluator = UniformEvaluator(cfg.actions.num_actions)
+    first = plan(one, CollisionWorld(one), cfg, evaluator)
+    again = plan(one, CollisionWorld(one), cfg, evaluator)
+    assert first.found and again.found
+    assert first.expansions == again.expansions and np.array_equal(first.path, again.path)
