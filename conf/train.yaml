@@ -35,4 +35,5 @@ selfplay:
   num_paths: 8          # K: go on past the first path, so a tree holds good and bad nodes
   time_limit_s: 60.0    # only a guard: in lockstep every search's clock includes the others' work
   connect_children: 0   # self-play tests only the selected leaf, as the shipped model was trained
+  cost_to_go_weight: 1.0  # eq. (5)'s route weight as the shipped model was trained (plans use 2)
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every measured figure in the README's Results (the headline comparison first). About 140 minutes
+# Every measured figure in the README's Results (the headline comparison first). About 155 minutes
 # on 2 cores.
 #   bash scripts/reproduce_results.sh [OUT_DIR]
 set -euo pipefail
@@ -27,6 +27,18 @@ for scales in "[1.0]" "[2.0,1.5,1.0]"; do
 done
 $bin/python scripts/bench_tables.py "$out/shortcut-radii-201510/results.json" \
   --against "$out/shortcut-radii-10/results.json" | tee "$out/shortcut-radii.md"
+
+# Eq. (5)'s route weight in plans (issue 22): lot, 162 val scenarios, weights 1, 1.5 and 2 (the
+# shipped one), each paired per scene with 1
+for w in 1.0 1.5 2.0; do
+  $bin/parkzero-bench planners=[hybrid_astar,hybrid_astar_tuned,mcts] layouts=[lot] \
+    levels=[normal,complex,extreme] split=val n=162 workers=2 figures=0 \
+    mcts.cost_to_go_weight=$w out="$out/route-weight-$w"
+done
+for w in 1.5 2.0; do
+  $bin/python scripts/bench_tables.py "$out/route-weight-$w/results.json" \
+    --against "$out/route-weight-1.0/results.json" | tee "$out/route-weight-$w.md"
+done
 
 # Branch and bound once a path is found, off and on (issue 22): lot, 162 val scenarios
 for prune in false true; do

@@ -42,10 +42,12 @@ class MCTSConfig:
     # heuristic at route_resolution_m, the features' route grid), so V estimates the whole path's
     # cost as A*'s f = g + h does. cost_scale ~ the cost of the longest car-park manoeuvres (70-160)
     # keeps V off its clip there. Both chosen on lot extreme val (docs/results.md); the paper's
-    # form is w = 0 (conf/planner/mcts_paper.yaml).
+    # form is w = 0 (conf/planner/mcts_paper.yaml). w = 2 plans with fewer iterations to the
+    # quality than 1 on the lot val scenes (81 fewer, 16 more) and no worse on aisles; 3 and 0.5
+    # did worse. Self-play keeps w = 1, as the shipped model was trained (conf/train.yaml).
     value_weight: float = 1.0
     cost_scale: float = 150.0
-    cost_to_go_weight: float = 1.0
+    cost_to_go_weight: float = 2.0
     route_resolution_m: float = 1.0
     fpu: FirstPlayUrgency = FirstPlayUrgency.PARENT
     time_limit_s: float = 10.0
