@@ -124,12 +124,12 @@ std::size_t smooth(const collision::World& world, const analytic::Connector& con
     std::vector<analytic::Connector> passes;
     for (double scale : settings.radius_scales) passes.push_back(at_radius(connector, scale));
     auto met = [&] { return !std::isnan(settings.target_cost) && cost <= settings.target_cost; };
+    Settings one = settings;  // improve's settings for one pass: the words left
     std::size_t tries = 0;
     for (bool lower = true; lower;) {
         lower = false;
         for (const analytic::Connector& pass : passes) {
             if (tries >= settings.max_tries || met()) return tries;
-            Settings one = settings;
             one.max_tries = settings.max_tries - tries;
             const double before = cost;
             tries += improve(world, pass, one, model, path, cost, counts);

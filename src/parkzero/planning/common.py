@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -111,6 +112,22 @@ class ActionSet:
 
     def curvature_per_m(self, max_steer_rad: float, wheelbase_m: float) -> np.ndarray:
         return np.tan(self.steer_rad(max_steer_rad)) / wheelbase_m
+
+
+@functools.lru_cache(maxsize=16)
+def action_arrays(
+    actions: ActionSet, max_steer_rad: float, wheelbase_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each action's front-wheel angle, signed distance, curvature and search gear (int8), built
+    once per (action set, vehicle) and read-only: both planners' set-ups count in their planning
+    times, and these depend on no scene."""
+    steer = actions.steer_rad(max_steer_rad)
+    distance = actions.distance_m()
+    curvature = actions.curvature_per_m(max_steer_rad, wheelbase_m)
+    gear = np.sign(distance).astype(np.int8)
+    for arr in (steer, distance, curvature, gear):
+        arr.setflags(write=False)
+    return steer, distance, curvature, gear
 
 
 @dataclass(frozen=True, slots=True)

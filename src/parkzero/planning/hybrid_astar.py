@@ -29,7 +29,14 @@ from typing import NoReturn
 import numpy as np
 
 from parkzero import _core
-from parkzero.planning.common import ActionSet, Connector, Direction, Discretisation, PlanResult
+from parkzero.planning.common import (
+    ActionSet,
+    Connector,
+    Direction,
+    Discretisation,
+    PlanResult,
+    action_arrays,
+)
 from parkzero.planning.connection import GoalConnector
 from parkzero.planning.costs import CostWeights, motion_cost, safety_rate
 from parkzero.planning.heuristics import GridHeuristic, build_grid_heuristic, rs_lengths
@@ -153,12 +160,10 @@ class Primitives:
     def build(config: HybridAStarConfig, vehicle: VehicleParams) -> Primitives:
         """The constants of one (config, vehicle): built once and shared, since every array is
         read-only and a search's set-up counts in its planning time (~0.5 ms a plan)."""
-        acts = config.actions
-        steer = acts.steer_rad(vehicle.max_steer_rad)
-        dist = acts.distance_m()
-        kappa = acts.curvature_per_m(vehicle.max_steer_rad, vehicle.wheelbase_m)
+        steer, dist, kappa, search_gear = action_arrays(
+            config.actions, vehicle.max_steer_rad, vehicle.wheelbase_m
+        )
         forward = config.direction == Direction.FORWARD
-        search_gear = np.sign(dist).astype(np.int8)
         drive_gear = search_gear if forward else -search_gear
         drive_dist = dist if forward else -dist
         a = len(steer)
@@ -183,7 +188,7 @@ class Primitives:
         w = config.cost
         per_m = np.where(drive_gear < 0, w.reverse_per_m, w.forward_per_m)
         length = np.abs(dist)
-        for arr in (steer, dist, kappa, search_gear, drive_gear, local, base, length, per_m):
+        for arr in (drive_gear, local, base, length, per_m):  # the rest are read-only already
             arr.setflags(write=False)
         return Primitives(steer, dist, kappa, search_gear, drive_gear, local, base, length, per_m)
 

@@ -21,7 +21,6 @@ tests/planning/mcts/mcts_reference.py holds the Python loop the core replaced, a
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -30,7 +29,7 @@ import numpy as np
 
 from parkzero import _core
 from parkzero.collision import CollisionWorld
-from parkzero.planning.common import ActionSet, Direction, PlanResult
+from parkzero.planning.common import Direction, PlanResult, action_arrays
 from parkzero.planning.connection import GoalConnector, cost_weights
 from parkzero.planning.costs import STEER_CHANGE_EPS_RAD
 from parkzero.planning.heuristics import route_grid
@@ -39,7 +38,6 @@ from parkzero.planning.mcts.evaluators import Evaluation, Evaluator, NodeBatch
 from parkzero.planning.mcts.tree import ROOT, UNEXPLORED, Tree
 from parkzero.planning.paths import cost_of
 from parkzero.scenario import Scenario
-from parkzero.vehicle import VehicleParams
 
 _SAMPLE_SPACING_M = 0.1  # vehicle.arc_samples' default: the expander's (and tree_poses_to's)
 
@@ -58,22 +56,6 @@ class Candidate:
     cost: float
     time_s: float
     path: np.ndarray  # [K, 4] driving order
-
-
-@functools.lru_cache(maxsize=16)
-def _action_arrays(
-    actions: ActionSet, vehicle: VehicleParams
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Each action's front-wheel angle, signed distance, curvature and search gear (int8), built
-    once per (action set, vehicle) and read-only, as Hybrid A*'s Primitives are: a search's
-    set-up counts in its planning time."""
-    steer = actions.steer_rad(vehicle.max_steer_rad)
-    distance = actions.distance_m()
-    curvature = actions.curvature_per_m(vehicle.max_steer_rad, vehicle.wheelbase_m)
-    gear = np.sign(distance).astype(np.int8)
-    for arr in (steer, distance, curvature, gear):
-        arr.setflags(write=False)
-    return steer, distance, curvature, gear
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,7 +78,9 @@ class SearchParts:
     @classmethod
     def of(cls, scenario: Scenario, world: CollisionWorld, cfg: MCTSConfig) -> SearchParts:
         vehicle = scenario.vehicle
-        steer, distance, curvature, gear = _action_arrays(cfg.actions, vehicle)
+        steer, distance, curvature, gear = action_arrays(
+            cfg.actions, vehicle.max_steer_rad, vehicle.wheelbase_m
+        )
         drive_sign = 1.0 if cfg.direction == Direction.FORWARD else -1.0
         if cfg.direction == Direction.FORWARD:
             root_pose, target = scenario.start.as_array(), scenario.goal.as_array()
